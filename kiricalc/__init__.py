@@ -1,0 +1,32 @@
+"""kiricalc: design calculator for bistable kirigami laminates.
+
+Closed-form model of Mungekar et al. (pre-stretched substrate bonded to one
+or two kirigami layers): Mooney-Rivlin energy and stress, laminate bending
+stiffness, the energy-balance curvature, pyramid and cap height laws, the
+bilayer → trilayer rescaling and inverse design. SI units throughout.
+
+Importing kiricalc loads numpy only; scipy, sympy and scikit-fem are imported
+by the modules that need them (:mod:`kiricalc.symbolic`, :mod:`kiricalc.fe`).
+"""
+
+from .balance import curvature, curvature_from_energy, mismatch_strain
+from .design import (Design, Prediction, Rescale, Solution, prestretch_for_height,
+                     rescale_to_trilayer, size_for_height)
+from .laminate import (bending_stiffness_bilayer, bending_stiffness_trilayer,
+                       laminate_stiffness, membrane_stiffness, neutral_axis,
+                       stiffness_ratio_sqrt, trilayer_excess_stiffness)
+from .materials import Material, mr_energy, mr_modulus, mr_stress, preset, presets
+from .patterns import cross_area_fraction
+from .shapes import curvature_length, curvature_length_for_height, height_deficit, height_ratio
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Design", "Material", "Prediction", "Rescale", "Solution",
+    "bending_stiffness_bilayer", "bending_stiffness_trilayer", "cross_area_fraction",
+    "curvature", "curvature_from_energy", "curvature_length", "curvature_length_for_height",
+    "height_deficit", "height_ratio", "laminate_stiffness", "membrane_stiffness",
+    "mismatch_strain", "mr_energy", "mr_modulus", "mr_stress", "neutral_axis", "preset",
+    "presets", "prestretch_for_height", "rescale_to_trilayer", "size_for_height",
+    "stiffness_ratio_sqrt", "trilayer_excess_stiffness",
+]

@@ -1,0 +1,545 @@
+"""A kirigami laminate design, its prediction, the bilayer → trilayer rescaling and inverse design.
+
+A :class:`Design` bundles everything the closed-form model needs. Every
+numeric field may be an array: the fields broadcast, and one
+:meth:`Design.predict` call evaluates them all.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _validate as v
+from .laminate import rho_minus_one, stack_stiffnesses
+from .materials import Material, mr_energy
+from .shapes import CAP_LIMIT, SHAPES, curvature_length_for_height
+
+__all__ = ["Design", "Prediction", "Solution", "Rescale", "rescale_to_trilayer",
+           "prestretch_for_height", "size_for_height", "STACKS", "ENERGIES"]
+
+STACKS = ("trilayer", "bilayer")
+#: "linear": the paper's ½C_sε²; "exact": the Mooney-Rivlin W·t_s.
+ENERGIES = ("linear", "exact")
+#: Largest pre-strain the root searches consider (λ up to 1e6).
+EPS_SEARCH_MAX = 1e6
+_GRID = 241
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """Closed-form prediction for a :class:`Design` (arrays broadcast like its fields).
+
+    Attributes
+    ----------
+    D : bending stiffness of the design's stack [N·m]
+    D_bi, D_tri : bending stiffness of the bilayer and of the trilayer [N·m]
+    rho : √(D_tri/D_bi), the bilayer → trilayer size factor [-]
+    C_s : substrate membrane stiffness [N/m]
+    t_s : substrate thickness the model used (t_s/λ² with thinning) [m]
+    kappa : curvature [1/m]
+    kL : κL [-]
+    hl : H/L [-]
+    H : height [m]
+    shape_valid : False where the cap law is used past κL = 4 (geometrically impossible)
+    """
+
+    D: object
+    D_bi: object
+    D_tri: object
+    rho: object
+    C_s: object
+    t_s: object
+    kappa: object
+    kL: object
+    hl: object
+    H: object
+    shape_valid: object
+
+    def as_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+
+@dataclass(frozen=True)
+class Design:
+    """A substrate with kirigami on one face (bilayer) or both faces (trilayer).
+
+    Parameters
+    ----------
+    substrate, kirigami : Material
+        The sheets (Mooney-Rivlin constants and thickness, SI).
+    L : float or array_like
+        Tip-to-tip size of the pattern [m], > 0.
+    lam, eps : float or array_like
+        Pre-stretch λ >= 1 or pre-strain ε = λ − 1 >= 0; exactly one. Both
+        attributes are set afterwards (ε is the one computed with).
+    n : float or array_like
+        Area fraction covered by kirigami, in [0, 1].
+    nu : float or array_like
+        Poisson's ratio of the plate model, in (−1, ½].
+    shape : {"pyramid", "cap"}
+        Height law (eq50 or rel).
+    stack : {"trilayer", "bilayer"}
+    thinning : bool
+        Use the stretched substrate thickness t_s/λ² in C_s and D (as the
+        paper's FE input does). Off by default, as in the paper's formulas.
+    energy : {"linear", "exact"}
+        Stretching energy in the balance: the paper's ½C_sε² (default) or the
+        exact Mooney-Rivlin W·t_s.
+
+    Examples
+    --------
+    >>> from kiricalc import preset
+    >>> d = Design(preset("substrate"), preset("kg"), L=0.04, lam=1.4)
+    >>> p = d.predict()
+    >>> round(p.hl, 12), round(p.rho, 9)
+    (0.245920269674, 2.916612623)
+    """
+
+    substrate: Material
+    kirigami: Material
+    L: object = 0.04
+    lam: object = None
+    eps: object = None
+    n: object = 1.0
+    nu: object = 0.5
+    shape: str = "pyramid"
+    stack: str = "trilayer"
+    thinning: bool = False
+    energy: str = "linear"
+
+    def __post_init__(self):
+        for name, cls in (("substrate", Material), ("kirigami", Material)):
+            if not isinstance(getattr(self, name), cls):
+                raise ValueError(f"argument '{name}' must be a kiricalc.Material; "
+                                 f"got {getattr(self, name)!r}")
+        if self.shape not in SHAPES:
+            raise ValueError(f"argument 'shape' must be one of {SHAPES}; got {self.shape!r}")
+        if self.stack not in STACKS:
+            raise ValueError(f"argument 'stack' must be one of {STACKS}; got {self.stack!r}")
+        if self.energy not in ENERGIES:
+            raise ValueError(f"argument 'energy' must be one of {ENERGIES}; got {self.energy!r}")
+        if not isinstance(self.thinning, (bool, np.bool_)):
+            raise ValueError(f"argument 'thinning' must be True or False; got {self.thinning!r}")
+        e = v.prestrain(self.lam, self.eps)
+        set_ = object.__setattr__
+        set_(self, "eps", v.scalar_or_array(e))
+        set_(self, "lam", v.scalar_or_array(1.0 + e))
+        set_(self, "L", v.scalar_or_array(v.positive("L", self.L, "m")))
+        set_(self, "n", v.scalar_or_array(v.fraction("n", self.n)))
+        set_(self, "nu", v.scalar_or_array(v.poisson(self.nu)))
+
+    def with_prestretch(self, *, lam=None, eps=None) -> "Design":
+        """A copy with another pre-stretch (``dataclasses.replace`` would carry both)."""
+        return dataclasses.replace(self, lam=lam, eps=eps)
+
+    def replace(self, **changes) -> "Design":
+        """A copy with ``changes``; a new ``lam`` or ``eps`` replaces the pre-stretch."""
+        if "lam" in changes or "eps" in changes:
+            changes.setdefault("lam", None)
+            changes.setdefault("eps", None)
+        else:
+            changes["eps"], changes["lam"] = self.eps, None
+        return dataclasses.replace(self, **changes)
+
+    # -- the model, as functions of the pre-strain (used by predict and by the root solves)
+
+    def _substrate_thickness(self, e):
+        t = np.asarray(self.substrate.thickness, dtype=float)
+        return t / ((1.0 + e) * (1.0 + e)) if self.thinning else t + 0.0 * e
+
+    def _stiffnesses(self, e):
+        t_s = self._substrate_thickness(e)
+        E_s, E_k = self.substrate.E, self.kirigami.E
+        D_bi, dD, D_tri = stack_stiffnesses(E_s, t_s, E_k, self.kirigami.thickness,
+                                            np.asarray(self.n), np.asarray(self.nu))
+        nu = np.asarray(self.nu)
+        C_s = E_s * t_s / ((1.0 - nu) * (1.0 + nu))
+        return t_s, C_s, D_bi, dD, D_tri
+
+    def _curvature(self, e, stack, parts=None):
+        t_s, C_s, D_bi, dD, D_tri = self._stiffnesses(e) if parts is None else parts
+        D = D_tri if stack == "trilayer" else D_bi
+        if self.energy == "linear":
+            return np.sqrt(C_s / D) * (e / (1.0 + e))
+        W = mr_energy(self.substrate.C1, self.substrate.C2, eps=e)
+        U = np.asarray(W) * t_s
+        if np.any(U < 0):
+            raise ValueError("the exact Mooney-Rivlin energy of the substrate is negative at "
+                             "this pre-stretch (C2 < 0 makes it non-convex); argument 'energy' "
+                             "must be 'linear' for it")
+        return np.sqrt(2.0 * U / D) / (1.0 + e)
+
+    def _height(self, kL):
+        if self.shape == "cap":
+            return kL / 8.0
+        return kL / (2.0 * np.hypot(kL, 4.0))
+
+    def predict(self) -> Prediction:
+        """Stiffnesses, curvature and height (eqs. be1-be3, part1, eq50 or rel).
+
+        Returns
+        -------
+        Prediction
+            Floats for scalar designs, arrays where any field is an array.
+        """
+        e = np.asarray(self.eps)
+        parts = self._stiffnesses(e)
+        t_s, C_s, D_bi, dD, D_tri = parts
+        kappa = self._curvature(e, self.stack, parts)
+        kL = kappa * self.L
+        hl = self._height(kL)
+        valid = (kL <= CAP_LIMIT) if self.shape == "cap" else np.ones_like(kL, dtype=bool)
+        out = dict(D=D_tri if self.stack == "trilayer" else D_bi, D_bi=D_bi, D_tri=D_tri,
+                   rho=1.0 + rho_minus_one(D_bi, dD), C_s=C_s, t_s=t_s, kappa=kappa, kL=kL,
+                   hl=hl, H=hl * self.L, shape_valid=valid)
+        return Prediction(**{k: (bool(x) if k == "shape_valid" and np.ndim(x) == 0
+                                 else v.scalar_or_array(x)) for k, x in out.items()})
+
+    # -- closed-form shortcut: κ = k0·s with k0 independent of ε
+
+    @property
+    def _linear_unthinned(self) -> bool:
+        return self.energy == "linear" and not self.thinning
+
+    def _k0(self, stack):
+        _, C_s, D_bi, _, D_tri = self._stiffnesses(np.zeros(()))
+        return np.sqrt(C_s / (D_tri if stack == "trilayer" else D_bi))
+
+
+@dataclass(frozen=True)
+class Solution:
+    """An answer of inverse design or rescaling: feasible or explained why not.
+
+    Attributes
+    ----------
+    feasible : bool or ndarray of bool
+    reason : str or ndarray of str
+        Why an entry is infeasible ("" where feasible).
+    L : size [m]; lam, eps : pre-stretch and pre-strain [-]; kL : κL reached [-]
+        Floats for scalar problems (None where infeasible); masked arrays for
+        array problems, infeasible entries masked.
+    """
+
+    feasible: object
+    reason: object
+    L: object
+    lam: object
+    eps: object
+    kL: object
+
+    def as_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+
+def _solution(feasible, reason, L, eps, kL) -> Solution:
+    feasible = np.asarray(feasible, dtype=bool)
+    shape = np.broadcast_shapes(feasible.shape, np.shape(L), np.shape(eps), np.shape(kL))
+    feasible = np.broadcast_to(feasible, shape)
+    reason = np.broadcast_to(np.asarray(reason, dtype=object), shape)
+
+    def pack(x):
+        x = np.broadcast_to(np.asarray(x, dtype=float), shape)
+        if x.ndim == 0:
+            return float(x) if bool(feasible) else None
+        return np.ma.masked_array(np.where(feasible, x, 0.0), mask=~feasible)
+
+    eps = np.where(feasible, eps, 0.0)
+    if feasible.ndim == 0:
+        return Solution(bool(feasible), str(reason), pack(L), pack(1.0 + eps), pack(eps), pack(kL))
+    return Solution(feasible.copy(), reason.copy(), pack(L), pack(1.0 + eps), pack(eps), pack(kL))
+
+
+def _bisect_log(f, lo, hi, iterations=72):
+    """Vectorised bisection of f(ε) = 0 in log ε on [lo, hi], f(lo) < 0 <= f(hi)."""
+    for _ in range(iterations):
+        mid = np.sqrt(lo * hi)
+        neg = f(mid) < 0
+        lo = np.where(neg, mid, lo)
+        hi = np.where(neg, hi, mid)
+    return hi
+
+
+def _first_crossing(kL_of, target):
+    """Smallest ε with κL(ε) = target, searched on λ <= 1e6; also sup κL and where.
+
+    κL(ε) is increasing in the paper's model but not with thinning (C_s falls
+    as t_s/λ² while D tends to the kirigami's), so the search is a log-spaced
+    scan for the first sign change, bisection inside it, and a golden-section
+    refinement of the maximum where no sign change was found.
+    """
+    target = np.asarray(target, dtype=float)
+    grid = np.logspace(-14, np.log10(EPS_SEARCH_MAX), _GRID)
+    shape = target.shape
+    values = np.stack([np.broadcast_to(kL_of(np.full(shape, g)), shape) for g in grid])
+    above = values >= target
+    found = above.any(axis=0)
+    first = np.argmax(above, axis=0)
+    # below the first grid point κL ∝ ε, so a floor of 1e-30 loses nothing
+    lo = np.where(first > 0, grid[np.maximum(first - 1, 0)], 1e-30)
+    hi = grid[first]
+    eps = np.where(target > 0, _bisect_log(lambda e: kL_of(e) - target, lo, hi), 0.0)
+    best = np.argmax(values, axis=0)
+    a = grid[np.maximum(best - 1, 0)]
+    b = grid[np.minimum(best + 1, _GRID - 1)]
+    g = 0.5 * (np.sqrt(5.0) - 1.0)
+    for _ in range(80):
+        c, d = b - g * (b - a), a + g * (b - a)
+        left = kL_of(c) > kL_of(d)
+        a, b = np.where(left, a, c), np.where(left, d, b)
+    eps_max = 0.5 * (a + b)
+    kL_max = np.maximum(kL_of(eps_max), values.max(axis=0))
+    refine = ~found & (kL_max >= target)
+    if refine.any():
+        # the target lies under a maximum between grid points: bisect on its rising side
+        lo2 = grid[np.maximum(best - 1, 0)]
+        eps2 = _bisect_log(lambda e: kL_of(e) - target, np.minimum(lo2, eps_max), eps_max)
+        eps = np.where(refine, eps2, eps)
+        found = found | refine
+    return eps, found, kL_max, eps_max
+
+
+def _prestrain_for_kL(design: Design, stack: str, L, target):
+    """ε that makes κL = target at size L; with feasibility and an explanation."""
+    L = np.asarray(L, dtype=float)
+    target = np.asarray(target, dtype=float)
+    if design._linear_unthinned:
+        # κL = k0 L s with s = ε/(1 + ε) < 1: closed form, feasible iff s < 1
+        s = target / (design._k0(stack) * L)
+        ok = s < 1.0
+        eps = np.where(ok, s / np.where(ok, 1.0 - s, 1.0), 0.0)
+        reason = np.where(ok, "", "needs eps/(1+eps) = %s >= 1: no pre-stretch is enough at this L")
+        reason = _format_each(reason, s)
+        return eps, ok, reason
+    eps, ok, kL_max, eps_max = _first_crossing(
+        lambda e: design._curvature(e, stack) * L, target)
+    reason = _format_each(np.where(ok, "", "the largest kL reachable at this L is %s "
+                                   "(near lam = %s); the target needs more"),
+                          kL_max, 1.0 + eps_max)
+    return eps, ok, reason
+
+
+def _format_each(template, *values):
+    template = np.asarray(template, dtype=object)
+    vals = [np.broadcast_to(np.asarray(x, dtype=float), template.shape) for x in values]
+    out = np.empty(template.shape, dtype=object)
+    for idx in np.ndindex(template.shape):
+        t = template[idx]
+        out[idx] = t % tuple(f"{x[idx]:.6g}" for x in vals) if t else ""
+    return out
+
+
+def _target_kL(design: Design, hl, height, L):
+    """κL for a target H/L (or H at size L); infeasible targets flagged, not raised."""
+    if (hl is None) == (height is None):
+        raise ValueError(f"give exactly one of 'hl' (target H/L) or 'height' (target H, m); "
+                         f"got hl={hl!r}, height={height!r}")
+    if hl is None:
+        hl = v.positive("height", height, "m") / np.asarray(L)
+    h = v.nonnegative("hl" if height is None else "height", hl)
+    limit_ok = h < 0.5 if design.shape == "pyramid" else h <= 0.5
+    safe = np.where(limit_ok, h, 0.0)
+    if design.shape == "cap":
+        x = 8.0 * safe
+    else:
+        x = 8.0 * safe / np.sqrt((1.0 - 2.0 * safe) * (1.0 + 2.0 * safe))
+    why = ("H/L must be < 1/2 for the pyramid (its law saturates at 1/2); got %s"
+           if design.shape == "pyramid" else
+           "H/L must be <= 1/2 for the cap (kL <= 4); got %s")
+    return x, limit_ok, _format_each(np.where(limit_ok, "", why), h)
+
+
+def prestretch_for_height(design: Design, *, hl=None, height=None) -> Solution:
+    """Inverse design at fixed size: the pre-stretch that gives a target H/L (or H).
+
+    Uses the design's materials, stack, shape, n, ν, L and model options; its
+    own pre-stretch is ignored.
+
+    Parameters
+    ----------
+    design : Design
+    hl : float or array_like, optional
+        Target H/L [-].
+    height : float or array_like, optional
+        Target height H [m] (H/L = H/design.L). Exactly one of ``hl``, ``height``.
+
+    Returns
+    -------
+    Solution
+        ``lam``/``eps`` where feasible; infeasible targets (pyramid H/L >= ½,
+        required ε/(1+ε) >= 1, or beyond the reachable maximum with thinning)
+        explained in ``reason``.
+
+    Examples
+    --------
+    >>> from kiricalc import preset
+    >>> d = Design(preset("substrate"), preset("kg"), L=0.04, lam=1.0)
+    >>> round(prestretch_for_height(d, hl=0.3).lam, 12)
+    1.611191416685
+    >>> prestretch_for_height(d, hl=0.5).reason
+    'H/L must be < 1/2 for the pyramid (its law saturates at 1/2); got 0.5'
+    """
+    x, ok_h, reason_h = _target_kL(design, hl, height, design.L)
+    eps, ok_e, reason_e = _prestrain_for_kL(design, design.stack, design.L, x)
+    ok = ok_h & ok_e
+    reason = np.where(ok_h, reason_e, reason_h)
+    return _solution(ok, reason, np.broadcast_to(design.L, np.shape(eps)), eps, x)
+
+
+def size_for_height(design: Design, *, hl=None, height=None) -> Solution:
+    """Inverse design at fixed pre-stretch: the size L that gives a target H/L (or H).
+
+    Parameters
+    ----------
+    design : Design
+        Its pre-stretch is kept; its L is ignored.
+    hl : float or array_like, optional
+        Target H/L [-].
+    height : float or array_like, optional
+        Target height H [m]. Exactly one of ``hl``, ``height``.
+
+    Returns
+    -------
+    Solution
+        ``L`` where feasible; a flat design (ε = 0), pyramid H/L >= ½ or a
+        cap past κL = 4 come back infeasible with the reason.
+
+    Examples
+    --------
+    >>> from kiricalc import preset
+    >>> d = Design(preset("substrate"), preset("kg"), lam=1.4)
+    >>> round(size_for_height(d, hl=0.3).L * 1e3, 9)  # mm
+    53.107779405
+    """
+    e = np.asarray(design.eps)
+    kappa = design._curvature(e, design.stack)
+    flat = kappa <= 0
+    k_safe = np.where(flat, 1.0, kappa)
+    if height is not None and hl is None:
+        H = v.positive("height", height, "m")
+        x = curvature_length_for_height(k_safe * H, design.shape)
+        ok_h = (x <= CAP_LIMIT) if design.shape == "cap" else np.ones(np.shape(x), bool)
+        reason_h = _format_each(np.where(ok_h, "", "a cap this tall needs kL = %s > 4"), x)
+    else:
+        x, ok_h, reason_h = _target_kL(design, hl, height, 1.0)
+    ok = ok_h & ~flat
+    reason = np.where(flat, "no pre-strain (lam = 1): the design stays flat at any L", reason_h)
+    return _solution(ok, reason, x / k_safe, np.broadcast_to(e, np.shape(x)), x)
+
+
+@dataclass(frozen=True)
+class Rescale:
+    """A bilayer design moved to a trilayer of the same materials, pattern and shape.
+
+    Attributes
+    ----------
+    rho : √(D_tri/D_bi) at the bilayer's pre-stretch [-]
+    kL, hl : the bilayer's κL and H/L, kept by every route [-]
+    same_L : Solution
+        Keep L, change λ: λ_tri = λ_bi/(ρ − (ρ−1)λ_bi) in the paper's model.
+    same_lam : Solution
+        Keep λ, change L: L_tri = ρ·L_bi in the paper's model (always feasible).
+    lam_bound : λ_bi must be below ρ/(ρ−1) for the same-L route (paper's model;
+        None with thinning or exact energy, where L_min says it instead)
+    L_min : the infimum of sizes at which some pre-stretch reaches the bilayer's κL [m]
+    condition : relative condition number of λ_tri in ρ on the same-L route (≈ λ_tri)
+    general : Solution or None
+        The route asked for with ``L=`` or ``lam=``/``eps=``.
+    """
+
+    rho: object
+    kL: object
+    hl: object
+    same_L: Solution
+    same_lam: Solution
+    lam_bound: object
+    L_min: object
+    condition: object
+    general: Solution | None = None
+
+
+def rescale_to_trilayer(design_bilayer: Design, *, L=None, lam=None, eps=None) -> Rescale:
+    """Move a bilayer design to a trilayer with the same H/L (so the same κL).
+
+    The paper's design step (its Fig. 4): with s = ε/(1+ε), s_tri·L_tri = ρ·s_bi·L_bi.
+
+    Parameters
+    ----------
+    design_bilayer : Design
+        A design with ``stack="bilayer"`` (a trilayer is read as its bilayer counterpart).
+    L : float or array_like, optional
+        Trilayer size to use [m]: solve for its pre-stretch (general route).
+    lam, eps : float or array_like, optional
+        Trilayer pre-stretch to use: solve for its size (general route).
+
+    Returns
+    -------
+    Rescale
+
+    Examples
+    --------
+    >>> from kiricalc import preset
+    >>> bi = Design(preset("substrate"), preset("kg"), L=0.04, lam=1.2, n=0.5, stack="bilayer")
+    >>> r = rescale_to_trilayer(bi)
+    >>> round(r.same_L.lam, 9), round(r.same_lam.L * 1e3, 9), round(r.lam_bound, 9)
+    (1.919730509, 114.98245258, 1.533458144)
+    """
+    bi = design_bilayer.replace(stack="bilayer")
+    tri = bi.replace(stack="trilayer")
+    e = np.asarray(bi.eps)
+    parts = bi._stiffnesses(e)
+    _, _, D_bi, dD, _ = parts
+    rm1 = rho_minus_one(D_bi, dD)
+    rho = 1.0 + rm1
+    x_bi = bi._curvature(e, "bilayer", parts) * bi.L
+    hl = bi._height(x_bi)
+    kappa_tri_same = tri._curvature(e, "trilayer")
+    flat = x_bi <= 0
+    # same λ: L_tri = κL_bi / κ_tri(ε_bi)
+    L_same = x_bi / np.where(flat, 1.0, kappa_tri_same)
+    same_lam = _solution(~flat, np.where(flat, "the bilayer is flat (lam = 1)", ""),
+                         np.where(flat, 0.0, L_same), e, x_bi)
+    if bi._linear_unthinned:
+        # ε_tri = ρε/(1 − (ρ−1)ε): its denominator vanishes at λ_bi = ρ/(ρ−1)
+        denom = 1.0 - rm1 * e
+        ok = denom > 0
+        eps_tri = np.where(ok, rho * e / np.where(ok, denom, 1.0), 0.0)
+        lam_bound = np.where(rm1 > 0, 1.0 + 1.0 / np.where(rm1 > 0, rm1, 1.0), np.inf)
+        L_min = rho * (e / (1.0 + e)) * bi.L
+        reason = _format_each(np.where(ok, "", "same L is infeasible: lam_bi must be < "
+                                       "rho/(rho-1) = %s; use L > %s m (the same-lam route "
+                                       "gives L = %s m)"), lam_bound, L_min, L_same)
+        same_L = _solution(ok, reason, np.broadcast_to(bi.L, np.shape(eps_tri)), eps_tri, x_bi)
+        condition = np.where(ok, 1.0 + eps_tri, np.inf)
+    else:
+        eps_tri, ok, _ = _prestrain_for_kL(tri, "trilayer", bi.L, x_bi)
+        _, _, kmax, _ = _first_crossing(lambda t: tri._curvature(t, "trilayer"), 0.0 * x_bi + np.inf)
+        lam_bound = None
+        L_min = x_bi / kmax
+        reason = _format_each(np.where(ok, "", "same L is infeasible: no pre-stretch reaches "
+                                       "kL = %s; use L > %s m (the same-lam route gives "
+                                       "L = %s m)"), x_bi, L_min, L_same)
+        same_L = _solution(ok, reason, np.broadcast_to(bi.L, np.shape(eps_tri)), eps_tri, x_bi)
+        condition = None
+    general = None
+    if L is not None and (lam is not None or eps is not None):
+        raise ValueError("give either 'L' (solve the pre-stretch) or 'lam'/'eps' (solve the "
+                         "size) for the general route, not both")
+    if L is not None:
+        L_t = v.positive("L", L, "m")
+        eps_g, ok_g, reason_g = _prestrain_for_kL(tri, "trilayer", L_t, x_bi)
+        general = _solution(ok_g, reason_g, np.broadcast_to(L_t, np.shape(eps_g)), eps_g, x_bi)
+    elif lam is not None or eps is not None:
+        e_t = v.prestrain(lam, eps)
+        k_t = tri._curvature(e_t, "trilayer")
+        flat_t = k_t <= 0
+        general = _solution(~flat_t, np.where(flat_t, "lam = 1 gives no curvature", ""),
+                            x_bi / np.where(flat_t, 1.0, k_t), e_t, x_bi)
+    return Rescale(rho=v.scalar_or_array(rho), kL=v.scalar_or_array(x_bi),
+                   hl=v.scalar_or_array(hl), same_L=same_L, same_lam=same_lam,
+                   lam_bound=None if lam_bound is None else v.scalar_or_array(lam_bound),
+                   L_min=v.scalar_or_array(L_min),
+                   condition=None if condition is None else v.scalar_or_array(condition),
+                   general=general)
