@@ -1,0 +1,223 @@
+"""Symbolic derivations of the closed-form model, from first principles, with sympy.
+
+Each derivation starts from the physics (an energy, an integral through the
+thickness, a piece of geometry) rather than from the paper's final formula,
+so comparing its result with the numeric functions checks both. sympy is
+imported only here; ``import kiricalc`` does not load this module.
+
+Examples
+--------
+>>> d = derive("stress")
+>>> d.name, d.label
+('stress', 'sigma (FE section)')
+>>> print(d.latex)
+\\sigma = \\left(C_{1} + C_{2} \\lambda^{2}\\right) \\left(2 \\lambda^{2} - \\frac{2}{\\lambda^{4}}\\right)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+__all__ = ["Derivation", "derive", "NAMES", "symbols"]
+
+lam, eps, C1, C2 = sp.symbols("lambda epsilon C_1 C_2", real=True)
+E_s, E_k, t_s, t_k = sp.symbols("E_s E_k t_s t_k", positive=True)
+n, nu, z, zbar = sp.symbols("n nu z zbar", real=True)
+L, H, kappa, phi, R = sp.symbols("L H kappa phi rho", positive=True)
+C_s, D, rho = sp.symbols("C_s D varrho", positive=True)
+L_bi, L_tri, lam_bi, lam_tri = sp.symbols("L_bi L_tri lambda_bi lambda_tri", positive=True)
+D_bi_s, D_tri_s = sp.symbols("D_bi D_tri", positive=True)
+
+
+def symbols() -> dict:
+    """The sympy symbols the derivations use, by name."""
+    return {s.name: s for s in (lam, eps, C1, C2, E_s, E_k, t_s, t_k, n, nu, L, H, kappa,
+                                 phi, C_s, D, rho, L_bi, L_tri, lam_bi, lam_tri)}
+
+
+@dataclass(frozen=True)
+class Derivation:
+    """A derived formula: its result, the steps that led there, and LaTeX for both.
+
+    Attributes
+    ----------
+    name : key for :func:`derive`
+    label : the paper's equation label
+    lhs : the symbol being derived
+    result : sympy expression for it
+    steps : list of (explanation, sympy expression or equation)
+    """
+
+    name: str
+    label: str
+    lhs: sp.Expr
+    result: sp.Expr
+    steps: list = field(default_factory=list)
+
+    @property
+    def latex(self) -> str:
+        return f"{sp.latex(self.lhs)} = {sp.latex(self.result)}"
+
+    def steps_latex(self) -> list[tuple[str, str]]:
+        return [(text, sp.latex(expr)) for text, expr in self.steps]
+
+    def evaluate(self, **values) -> float:
+        """The result at numeric values given by symbol name (e.g. ``E_s=1e5``)."""
+        free = {s.name: s for s in self.result.free_symbols}
+        missing = sorted(set(free) - set(values))
+        if missing:
+            raise ValueError(f"values needed for {missing}")
+        subs = {free[k]: sp.Float(val, 30) for k, val in values.items() if k in free}
+        return float(self.result.subs(subs).evalf(30))
+
+
+def _stress() -> Derivation:
+    W = C1 * (2 * lam**2 + lam**-4 - 3) + C2 * (lam**4 + 2 * lam**-2 - 3)
+    # incompressible equibiaxial: the work conjugate of λ per current area is σ = (λ/2) dW/dλ
+    sigma = sp.factor(sp.simplify(lam / 2 * sp.diff(W, lam)))
+    tidy = 2 * (lam**2 - lam**-4) * (C1 + C2 * lam**2)
+    assert sp.simplify(sigma - tidy) == 0
+    paper = 2 * C1 * (lam**2 - lam**-4) - 2 * C2 * (lam**-2 - lam**4)
+    assert sp.simplify(paper - tidy) == 0
+    q = sp.symbols("q")
+    W_stable = q**2 * (C1 * (2 * lam**2 + 1) / lam**4 + C2 * (lam**2 + 2) / lam**2)
+    assert sp.simplify(W_stable.subs(q, lam**2 - 1) - W) == 0
+    return Derivation("stress", "sigma (FE section)", sp.Symbol("sigma"), tidy, [
+        ("equibiaxial Mooney-Rivlin energy, stretches (λ, λ, λ⁻²)", sp.Eq(sp.Symbol("W"), W)),
+        ("Cauchy stress σ = (λ/2) dW/dλ", sp.Eq(sp.Symbol("sigma"), sigma)),
+        ("cancellation-free energy with q = λ² − 1 = ε(2 + ε)", sp.Eq(sp.Symbol("W"), W_stable)),
+    ])
+
+
+def _first_moment(layers):
+    return sum(sp.integrate(E * z, (z, a, b)) for E, a, b in layers)
+
+
+def _zeroth_moment(layers):
+    return sum(sp.integrate(E, (z, a, b)) for E, a, b in layers)
+
+
+def _bending(layers, axis):
+    return sum(sp.integrate(E * (z - axis) ** 2, (z, a, b)) for E, a, b in layers) / (1 - nu**2)
+
+
+def _neutral_axis() -> Derivation:
+    layers = [(E_s, 0, t_s), (E_k, t_s, t_s + t_k)]
+    axis = sp.simplify(_first_moment(layers) / _zeroth_moment(layers))
+    paper = (t_k * (t_k / 2 + t_s) + (E_s / E_k) * t_s * (t_s / 2)) / (t_k + (E_s / E_k) * t_s)
+    assert sp.simplify(axis - paper) == 0
+    return Derivation("neutral_axis", "be2", sp.Symbol(r"\bar z"), axis, [
+        ("substrate on 0 <= z <= t_s, kirigami on t_s <= z <= t_s + t_k",
+         sp.Eq(sp.Symbol(r"\bar z"), sp.Integral(sp.Symbol("E") * z, z) / sp.Integral(sp.Symbol("E"), z))),
+        ("the paper's eq. be2 (divided through by E_k)", sp.Eq(sp.Symbol(r"\bar z"), paper)),
+    ])
+
+
+def _bilayer() -> Derivation:
+    layers = [(E_s, 0, t_s), (E_k, t_s, t_s + t_k)]
+    axis = _first_moment(layers) / _zeroth_moment(layers)
+    covered = _bending(layers, axis)
+    bare = _bending([(E_s, 0, t_s)], t_s / 2)
+    D_mix = sp.simplify(n * covered + (1 - n) * bare)
+    a_s, a_k = E_s * t_s, E_k * t_k
+    stable = (E_s * t_s**3 / 12 + n * (E_k * t_k**3 / 12
+                                       + a_s * a_k / (a_s + a_k) * ((t_s + t_k) / 2) ** 2)) / (1 - nu**2)
+    assert sp.simplify(D_mix - stable) == 0
+    return Derivation("bilayer", "be3", sp.Symbol(r"D_\mathrm{bi}"), stable, [
+        ("covered region: ∫E(z)(z − z̄)²dz/(1 − ν²) about the neutral axis of be2",
+         sp.Eq(sp.Symbol(r"D_\mathrm{cov}"), sp.factor(covered))),
+        ("Voigt mix with the bare substrate, area fractions n and 1 − n",
+         sp.Eq(sp.Symbol(r"D_\mathrm{bi}"), n * sp.Symbol(r"D_\mathrm{cov}")
+               + (1 - n) * E_s * t_s**3 / (12 * (1 - nu**2)))),
+        ("pairwise (cancellation-free) form", sp.Eq(sp.Symbol(r"D_\mathrm{bi}"), stable)),
+    ])
+
+
+def _trilayer() -> Derivation:
+    layers = [(E_k, -t_s / 2 - t_k, -t_s / 2), (E_s, -t_s / 2, t_s / 2), (E_k, t_s / 2, t_s / 2 + t_k)]
+    axis = sp.simplify(_first_moment(layers) / _zeroth_moment(layers))
+    assert axis == 0
+    covered = _bending(layers, axis)
+    bare = _bending([(E_s, -t_s / 2, t_s / 2)], 0)
+    D_mix = sp.simplify(n * covered + (1 - n) * bare)
+    paper = (n * (2 * E_k * (t_k**3 / 12 + t_k * (t_k / 2 + t_s / 2) ** 2) + E_s * t_s**3 / 12)
+             + (1 - n) * E_s * t_s**3 / 12) / (1 - nu**2)
+    assert sp.simplify(D_mix - paper) == 0
+    result = sp.Mul(sp.expand(sp.simplify(D_mix * (1 - nu**2))), 1 / (1 - nu**2), evaluate=False)
+    return Derivation("trilayer", "be1", sp.Symbol(r"D_\mathrm{tri}"), result, [
+        ("symmetric stack: the neutral axis is the substrate mid-plane", sp.Eq(sp.Symbol(r"\bar z"), axis)),
+        ("∫E(z)z²dz/(1 − ν²), Voigt mix with the bare substrate", sp.Eq(sp.Symbol(r"D_\mathrm{tri}"), paper)),
+    ])
+
+
+def _balance() -> Derivation:
+    e = sp.symbols("epsilon", positive=True)
+    s = e / (1 + e)
+    k = sp.symbols("kappa", positive=True)
+    sol = sp.solve(sp.Eq(sp.Rational(1, 2) * C_s * s**2, sp.Rational(1, 2) * D * k**2), k)
+    result = sp.simplify(sol[0])
+    return Derivation("balance", "part1", sp.Symbol("kappa"), result, [
+        ("stretching energy ½C_s s² with s = ε/(1+ε) equals bending energy ½Dκ² on the same area",
+         sp.Eq(sp.Rational(1, 2) * C_s * s**2, sp.Rational(1, 2) * D * kappa**2)),
+    ])
+
+
+def _pyramid() -> Derivation:
+    x = sp.symbols("x", positive=True)  # κL
+    # two flat faces meeting at angle φ over the half-length L/2: κ = 4 tan(φ/2)/L, H = L sin(φ/2)/2
+    half = sp.atan(x / 4)
+    hl = sp.sin(half) / 2
+    closed = x / (2 * sp.sqrt(x**2 + 16))
+    assert sp.simplify(hl - closed) == 0
+    h = sp.symbols("h", positive=True)
+    inverse = sp.solve(sp.Eq(closed, h), x)
+    return Derivation("pyramid", "eq50", sp.Symbol("H/L"), closed.subs(x, kappa * L), [
+        ("κ = 4 tan(φ/2)/L (part1) and H = L sin(φ/2)/2 (part2)", sp.Eq(phi / 2, half.subs(x, kappa * L))),
+        ("so H/L = sin(φ/2)/2 (eq50's middle term lacks the ½)", sp.Eq(sp.Symbol("H/L"), hl.subs(x, kappa * L))),
+        ("inverse, for 0 <= H/L < ½", sp.Eq(kappa * L, inverse[0])),
+    ])
+
+
+def _cap() -> Derivation:
+    hh = sp.solve(sp.Eq((L / 2) ** 2, R**2 - (R - H) ** 2 + H**2), H)
+    result = sp.simplify(hh[0] / L).subs(R, 1 / kappa)
+    return Derivation("cap", "rel", sp.Symbol("H/L"), sp.simplify(result), [
+        ("chord from pole to rim of a sphere of radius ρ = 1/κ", sp.Eq((L / 2) ** 2, R**2 - (R - H) ** 2 + H**2)),
+        ("valid only while H <= ρ, i.e. κL <= 4", sp.Eq(sp.Symbol("H/L"), sp.simplify(result))),
+    ])
+
+
+def _rescale() -> Derivation:
+    s_bi, s_tri = 1 - 1 / lam_bi, 1 - 1 / lam_tri
+    # same H/L <=> same κL: √(C_s/D_tri)·s_tri·L_tri = √(C_s/D_bi)·s_bi·L_bi, ρ = √(D_tri/D_bi)
+    same_L = sp.solve(sp.Eq(s_tri, rho * s_bi), lam_tri)[0]
+    same_lam = sp.solve(sp.Eq(L_tri, rho * L_bi), L_tri)[0]
+    bound = sp.solve(sp.Eq(rho * s_bi, 1), lam_bi)[0]
+    return Derivation("rescale", "eq5 (design step)", lam_tri, sp.simplify(same_L), [
+        ("same κL with the same substrate: s_tri·L_tri = ρ·s_bi·L_bi, ρ = √(D_tri/D_bi)",
+         sp.Eq(s_tri * L_tri, rho * s_bi * L_bi)),
+        ("keep L", sp.Eq(lam_tri, sp.simplify(same_L))),
+        ("keep λ", sp.Eq(L_tri, same_lam)),
+        ("same-L feasibility: s_tri < 1 needs λ_bi below", sp.Eq(lam_bi, bound)),
+    ])
+
+
+_BUILDERS = {"stress": _stress, "neutral_axis": _neutral_axis, "bilayer": _bilayer,
+             "trilayer": _trilayer, "balance": _balance, "pyramid": _pyramid, "cap": _cap,
+             "rescale": _rescale}
+NAMES = tuple(_BUILDERS)
+
+
+def derive(name: str) -> Derivation:
+    """Derive the named formula; ``NAMES`` lists them.
+
+    Raises
+    ------
+    ValueError
+        for an unknown name.
+    """
+    if name not in _BUILDERS:
+        raise ValueError(f"argument 'name' must be one of {list(NAMES)}; got {name!r}")
+    return _BUILDERS[name]()
