@@ -1,0 +1,5 @@
+"""``python -m kiricalc`` is the ``kiricalc`` command."""
+
+from .cli import main
+
+main()

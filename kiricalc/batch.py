@@ -1,0 +1,196 @@
+"""Many designs from a CSV table, evaluated vectorised; bad rows reported, good rows kept.
+
+Columns are named like the CLI options (``t_s``, ``t-s`` and ``--t-s`` are the
+same column); cells may carry units ("40mm"). A missing column takes the
+option's default; an empty cell too.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+
+import numpy as np
+
+from .design import ENERGIES, STACKS, Design
+from .materials import Material, presets
+from .shapes import SHAPES
+from .units import parse_quantity
+
+__all__ = ["COLUMNS", "RESULT_COLUMNS", "BadCell", "BatchResult", "read_csv", "evaluate"]
+
+# column -> (dimension or kind, default)
+NUMERIC = {
+    "c1_s": ("modulus", None), "c2_s": ("modulus", None), "t_s": ("length", None),
+    "c1_k": ("modulus", None), "c2_k": ("modulus", None), "t_k": ("length", None),
+    "lam": ("dimensionless", None), "eps": ("dimensionless", None),
+    "L": ("length", 0.04), "n": ("dimensionless", 1.0), "nu": ("dimensionless", 0.5),
+}
+CHOICES = {
+    "substrate": (None, "substrate"), "kirigami": (None, "kg"),
+    "shape": (SHAPES, "pyramid"), "stack": (STACKS, "trilayer"),
+    "thinning": (("true", "false", "1", "0", "yes", "no"), "false"),
+    "energy": (ENERGIES, "linear"),
+}
+COLUMNS = tuple(NUMERIC) + tuple(CHOICES)
+RESULT_COLUMNS = ("D", "C_s", "kappa", "kL", "hl", "H", "rho", "shape_valid")
+
+
+@dataclass(frozen=True)
+class BadCell:
+    row: int      # 1-based data row (the header is row 0)
+    column: str
+    message: str
+
+
+@dataclass
+class BatchResult:
+    header: list[str]
+    rows: list[list[str]]
+    results: dict[str, np.ndarray]
+    good: np.ndarray
+    bad: list[BadCell]
+
+
+def _canonical(name: str) -> str:
+    key = name.strip().lstrip("-").replace("-", "_")
+    return "L" if key in ("L", "l") else key
+
+
+def read_csv(path) -> tuple[list[str], list[list[str]]]:
+    """Header and rows of a CSV file."""
+    with open(path, newline="") as fh:
+        reader = csv.reader(fh)
+        try:
+            header = next(reader)
+        except StopIteration:
+            raise ValueError(f"argument 'FILE' must be a CSV file with a header row; {path} is empty") from None
+        return header, [row for row in reader if row]
+
+
+def _numeric_column(name, cells, dimension, bad, rows_ok):
+    option = "--" + name.replace("_", "-")
+    try:
+        values = np.array(cells, dtype=float)  # fast path: plain SI numbers
+        if np.isfinite(values).all():
+            return values
+    except ValueError:
+        pass
+    values = np.empty(len(cells))
+    for i, cell in enumerate(cells):
+        try:
+            values[i] = parse_quantity(cell, dimension, option)
+            if not np.isfinite(values[i]):
+                raise ValueError(f"option {option} must be finite; got {cell!r}")
+        except ValueError as err:
+            values[i] = np.nan
+            rows_ok[i] = False
+            bad.append(BadCell(i + 1, name, str(err)))
+    return values
+
+
+def evaluate(header: list[str], rows: list[list[str]]) -> BatchResult:
+    """Parse, validate and predict every row; one :class:`BadCell` per bad row."""
+    names = [_canonical(h) for h in header]
+    unknown = [h for h, c in zip(header, names) if c not in COLUMNS]
+    if unknown:
+        raise ValueError(f"unknown column(s) {unknown}; columns must be among {list(COLUMNS)}")
+    count = len(rows)
+    width = len(header)
+    cols = {c: [r[j].strip() if j < len(r) else "" for r in rows] for j, c in enumerate(names)}
+    rows_ok = np.ones(count, dtype=bool)
+    bad: list[BadCell] = []
+
+    def flag(mask, column, message):
+        for i in np.flatnonzero(mask & rows_ok):
+            bad.append(BadCell(int(i) + 1, column, message(int(i))))
+        rows_ok[mask] = False
+
+    lengths = np.array([len(r) for r in rows], dtype=int)
+    flag(lengths > width, "(row)", lambda i: f"{lengths[i]} cells for {width} columns")
+
+    numeric = {}
+    for name, (dim, default) in NUMERIC.items():
+        cells = cols.get(name)
+        if cells is None:
+            numeric[name] = None if default is None else np.full(count, default)
+            continue
+        empty = np.array([c == "" for c in cells])
+        filled = [c if c else "nan" for c in cells]
+        values = np.full(count, np.nan if default is None else default)
+        if (~empty).any():
+            sub = [filled[i] for i in np.flatnonzero(~empty)]
+            ok_sub = np.ones(len(sub), dtype=bool)
+            sub_bad: list[BadCell] = []
+            parsed = _numeric_column(name, sub, dim, sub_bad, ok_sub)
+            where = np.flatnonzero(~empty)
+            values[where] = parsed
+            for b in sub_bad:
+                row = int(where[b.row - 1])
+                if rows_ok[row]:
+                    bad.append(BadCell(row + 1, name, b.message))
+                rows_ok[row] = False
+        numeric[name] = values
+
+    choice = {}
+    table = presets()
+    for name, (allowed, default) in CHOICES.items():
+        cells = cols.get(name, [""] * count)
+        values = np.array([c if c else default for c in cells], dtype=object)
+        if allowed is None:
+            allowed = tuple(table)
+        good = np.isin(values.astype(str), np.array(allowed)) if count else np.zeros(0, bool)
+        vals = values
+        flag(~good, name, lambda i, vals=vals, name=name, allowed=allowed:
+             f"column {name} must be one of {list(allowed)}; got {vals[i]!r}")
+        choice[name] = values
+
+    # pre-stretch: exactly one of lam, eps per row
+    lam, eps = numeric["lam"], numeric["eps"]
+    has_lam = np.zeros(count, bool) if lam is None else ~np.isnan(lam)
+    has_eps = np.zeros(count, bool) if eps is None else ~np.isnan(eps)
+    flag(has_lam == has_eps, "lam", lambda i: "give exactly one of columns lam and eps "
+         f"(got {'both' if has_lam[i] else 'neither'})")
+    strain = np.where(has_eps, np.nan_to_num(eps if eps is not None else 0.0),
+                      np.nan_to_num(lam if lam is not None else 1.0) - 1.0)
+    flag(has_lam & (strain < 0), "lam", lambda i: f"column lam must be >= 1; got {float(lam[i]):g}")
+    flag(has_eps & (strain < 0), "eps", lambda i: f"column eps must be >= 0; got {float(eps[i]):g}")
+
+    # materials: the row's preset, overridden by any constant given
+    mats = {}
+    for role, cname, c1, c2, t in (("substrate", "substrate", "c1_s", "c2_s", "t_s"),
+                                   ("kirigami", "kirigami", "c1_k", "c2_k", "t_k")):
+        names_ = choice[cname]
+        base = {k: np.array([table.get(nm, table["substrate"])[k] for nm in names_], dtype=float)
+                for k in ("C1", "C2", "thickness")}
+        for key, col in (("C1", c1), ("C2", c2), ("thickness", t)):
+            given = numeric[col]
+            if given is not None:
+                base[key] = np.where(np.isnan(given), base[key], given)
+        mats[role] = base
+        flag(~(base["C1"] + base["C2"] > 0), c1, lambda i, b=base: "C1 + C2 must be > 0 Pa; got "
+             f"{float(b['C1'][i] + b['C2'][i]):g}")
+        flag(~(base["thickness"] > 0), t, lambda i, b=base: f"column {t} must be > 0 m; got {float(b['thickness'][i]):g}")
+    flag(~(numeric["L"] > 0), "L", lambda i: f"column L must be > 0 m; got {float(numeric['L'][i]):g}")
+    n = numeric["n"]
+    flag(~((n >= 0) & (n <= 1)), "n", lambda i: f"column n must be in [0, 1]; got {float(n[i]):g}")
+    nu = numeric["nu"]
+    flag(~((nu > -1) & (nu <= 0.5)), "nu", lambda i: f"column nu must be in (-1, 0.5]; got {float(nu[i]):g}")
+
+    results = {c: np.full(count, np.nan) for c in RESULT_COLUMNS}
+    thin = np.isin(choice["thinning"].astype(str), np.array(["true", "1", "yes"]))
+    keys = np.array([f"{a}|{b}|{c}|{d}" for a, b, c, d in
+                     zip(choice["shape"], choice["stack"], thin, choice["energy"])], dtype=object)
+    for key in set(keys[rows_ok].tolist()):
+        idx = np.flatnonzero(rows_ok & (keys == key))
+        shape, stack, thinning, energy = key.split("|")
+        s, k_ = mats["substrate"], mats["kirigami"]
+        design = Design(Material(s["C1"][idx], s["C2"][idx], s["thickness"][idx]),
+                        Material(k_["C1"][idx], k_["C2"][idx], k_["thickness"][idx]),
+                        L=numeric["L"][idx], eps=strain[idx], n=n[idx], nu=nu[idx],
+                        shape=shape, stack=stack, thinning=thinning == "True", energy=energy)
+        p = design.predict()
+        for c in RESULT_COLUMNS:
+            results[c][idx] = np.broadcast_to(getattr(p, c), idx.shape)
+    bad.sort(key=lambda b: b.row)
+    return BatchResult(header, rows, results, rows_ok, bad)

@@ -1,0 +1,652 @@
+"""The ``kiricalc`` command: design queries as tables or JSON. No physics here.
+
+Exit status: 0 success; 2 bad option value or usage; 3 the design asked for
+is infeasible (an answer, explained in the output); 4 ``batch`` finished but
+some rows were bad; 5 an FE solve failed (``verify``).
+"""
+
+from __future__ import annotations
+
+import inspect
+import sys
+from enum import Enum
+from typing import Annotated, Optional
+
+import typer
+
+from . import __version__
+from .output import dumps, fmt, table
+from .units import parse_quantity
+
+EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_BAD_ROWS, EXIT_FE_FAILED = 2, 3, 4, 5
+
+app = typer.Typer(
+    name="kiricalc", no_args_is_help=True, rich_markup_mode=None,
+    pretty_exceptions_enable=False,
+    help="Design calculator for bistable kirigami laminates (Mungekar et al.). "
+         "Lengths and moduli take plain SI numbers or units: 40mm, 1.1 mm, 22.1kPa, 1.2MPa.")
+
+
+class Shape(str, Enum):
+    pyramid = "pyramid"
+    cap = "cap"
+
+
+class Stack(str, Enum):
+    trilayer = "trilayer"
+    bilayer = "bilayer"
+
+
+class Energy(str, Enum):
+    linear = "linear"
+    exact = "exact"
+
+
+class Fail(Exception):
+    """A user-facing error: one line on stderr, then the exit status."""
+
+    def __init__(self, message: str, code: int = EXIT_BAD_INPUT):
+        super().__init__(message)
+        self.code = code
+
+
+def _fail_line(message: str, code: int):
+    typer.echo(f"kiricalc: error: {message}", err=True)
+    raise typer.Exit(code)
+
+
+def _command(func):
+    """Register a command whose ValueErrors become one stderr line and exit status 2."""
+    def run(**kwargs):
+        try:
+            return func(**kwargs)
+        except Fail as err:
+            _fail_line(str(err), err.code)
+        except ValueError as err:
+            _fail_line(_option_names(str(err)), EXIT_BAD_INPUT)
+    run.__signature__ = inspect.signature(func, eval_str=True)  # typer needs resolved Annotated
+    run.__annotations__ = dict(func.__annotations__)
+    run.__name__, run.__doc__ = func.__name__, func.__doc__
+    return app.command(func.__name__)(run)
+
+
+_ARGUMENT_TO_OPTION = {"'L'": "--L", "'n'": "--n", "'nu'": "--nu", "'lam'": "--lam",
+                       "'eps'": "--eps", "'hl'": "--hl", "'height'": "--height"}
+
+
+def _option_names(message: str) -> str:
+    """Say "option --L" where the library said "argument 'L'"."""
+    for arg, option in _ARGUMENT_TO_OPTION.items():
+        message = message.replace(f"argument {arg}", f"option {option}")
+    return message
+
+
+# -- shared options --------------------------------------------------------------------------
+
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")]
+SubstrateOpt = Annotated[str, typer.Option(help="Substrate preset (see `kiricalc materials`).")]
+KirigamiOpt = Annotated[str, typer.Option(help="Kirigami preset (see `kiricalc materials`).")]
+C1sOpt = Annotated[Optional[str], typer.Option("--c1-s", help="Substrate C1 [Pa], overrides the preset.")]
+C2sOpt = Annotated[Optional[str], typer.Option("--c2-s", help="Substrate C2 [Pa].")]
+TsOpt = Annotated[Optional[str], typer.Option("--t-s", help="Substrate thickness [m].")]
+C1kOpt = Annotated[Optional[str], typer.Option("--c1-k", help="Kirigami C1 [Pa].")]
+C2kOpt = Annotated[Optional[str], typer.Option("--c2-k", help="Kirigami C2 [Pa].")]
+TkOpt = Annotated[Optional[str], typer.Option("--t-k", help="Kirigami thickness [m].")]
+LamOpt = Annotated[Optional[str], typer.Option("--lam", help="Pre-stretch lambda >= 1.")]
+EpsOpt = Annotated[Optional[str], typer.Option("--eps", help="Pre-strain lambda - 1 >= 0 (precise near 1).")]
+LOpt = Annotated[str, typer.Option("--L", "-L", help="Tip-to-tip size L [m].")]
+NOpt = Annotated[str, typer.Option("--n", help="Area fraction covered by kirigami, in [0, 1].")]
+NuOpt = Annotated[str, typer.Option("--nu", help="Poisson's ratio of the plate model, in (-1, 0.5].")]
+ShapeOpt = Annotated[Shape, typer.Option(help="Height law: pyramid (eq50) or spherical cap (rel).")]
+StackOpt = Annotated[Stack, typer.Option(help="trilayer (kirigami on both faces) or bilayer.")]
+ThinOpt = Annotated[bool, typer.Option("--thinning/--no-thinning",
+                                       help="Substrate thickness t_s/lambda^2 in C_s and D.")]
+EnergyOpt = Annotated[Energy, typer.Option(help="Energy balance: linear (paper, 1/2 C_s eps^2) "
+                                                "or exact (Mooney-Rivlin W t_s).")]
+
+MATERIAL_FIELDS = (("substrate", "c1_s", "c2_s", "t_s"), ("kirigami", "c1_k", "c2_k", "t_k"))
+
+
+def _material(role: str, name: str, overrides: dict):
+    from .materials import Material, preset
+    base = preset(name)
+    _, c1o, c2o, to = next(m for m in MATERIAL_FIELDS if m[0] == role)
+    values = {}
+    for field, key, dim in (("C1", c1o, "modulus"), ("C2", c2o, "modulus"),
+                            ("thickness", to, "length")):
+        raw = overrides.get(key)
+        values[field] = getattr(base, field) if raw is None else \
+            parse_quantity(raw, dim, "--" + key.replace("_", "-"))
+    try:
+        return Material(values["C1"], values["C2"], values["thickness"],
+                        name=base.name if all(overrides.get(k) is None for k in (c1o, c2o, to))
+                        else f"{base.name}*")
+    except ValueError as err:
+        msg = str(err)
+        for field, key in (("'thickness'", to), ("'C1' + 'C2'", f"{c1o}' + '{c2o}"),
+                           ("'C1'", c1o), ("'C2'", c2o)):
+            msg = msg.replace(f"argument {field}", f"option --{key.replace('_', '-')}")
+            msg = msg.replace(f"arguments {field}", f"options --{key.replace('_', '-')}")
+        raise ValueError(msg.replace("' + '", " + --").replace("_", "-")) from None
+
+
+def _design(*, substrate, kirigami, lam, eps, L, n, nu, shape, stack, thinning, energy, **materials):
+    from .design import Design
+    if lam is not None and eps is not None:
+        raise Fail(f"give one of --lam and --eps, not both; got --lam {lam} --eps {eps}")
+    return Design(
+        _material("substrate", substrate, materials), _material("kirigami", kirigami, materials),
+        L=parse_quantity(L, "length", "--L"),
+        lam=None if lam is None else parse_quantity(lam, "dimensionless", "--lam"),
+        eps=None if eps is None else parse_quantity(eps, "dimensionless", "--eps"),
+        n=parse_quantity(n, "dimensionless", "--n"), nu=parse_quantity(nu, "dimensionless", "--nu"),
+        shape=shape.value, stack=stack.value, thinning=thinning, energy=energy.value)
+
+
+def _design_json(d) -> dict:
+    return dict(substrate=_material_json(d.substrate), kirigami=_material_json(d.kirigami),
+                L=d.L, lam=d.lam, eps=d.eps, n=d.n, nu=d.nu, shape=d.shape, stack=d.stack,
+                thinning=d.thinning, energy=d.energy)
+
+
+def _material_json(m) -> dict:
+    return dict(name=m.name, C1=m.C1, C2=m.C2, thickness=m.thickness, E=m.E)
+
+
+def _emit(as_json: bool, payload: dict, text: str):
+    typer.echo(dumps(payload) if as_json else text)
+
+
+def _version(value: bool):
+    if value:
+        typer.echo(f"kiricalc {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                                help="Print the version and exit.")] = False):
+    """Design calculator for bistable kirigami laminates."""
+
+
+# -- commands ----------------------------------------------------------------------------------
+
+PREDICTION_ROWS = (("D", "bending stiffness D", "N m"), ("C_s", "membrane stiffness C_s", "N/m"),
+                   ("kappa", "curvature kappa", "1/m"), ("kL", "kappa L", "-"),
+                   ("hl", "H/L", "-"), ("H", "height H", "m"))
+
+
+def _predict_payload(d):
+    other = d.replace(stack="bilayer" if d.stack == "trilayer" else "trilayer")
+    p, q = d.predict(), other.predict()
+    by_stack = {d.stack: p, other.stack: q}
+    results = {s: {k: getattr(by_stack[s], k) for k, _, _ in PREDICTION_ROWS}
+               | {"shape_valid": by_stack[s].shape_valid} for s in ("trilayer", "bilayer")}
+    return p, dict(command="predict", design=_design_json(d), stack=d.stack, rho=p.rho,
+                   t_s_model=p.t_s, results=results)
+
+
+@_command
+def predict(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
+            c1_s: C1sOpt = None, c2_s: C2sOpt = None, t_s: TsOpt = None,
+            c1_k: C1kOpt = None, c2_k: C2kOpt = None, t_k: TkOpt = None,
+            lam: LamOpt = None, eps: EpsOpt = None, L: LOpt = "40mm", n: NOpt = "1",
+            nu: NuOpt = "0.5", shape: ShapeOpt = Shape.pyramid, stack: StackOpt = Stack.trilayer,
+            thinning: ThinOpt = False, energy: EnergyOpt = Energy.linear, json: JsonOpt = False):
+    """D, C_s, kappa, kappa L, H/L and H of a design and of its other-stack counterpart."""
+    if lam is None and eps is None:
+        raise Fail("give the pre-stretch: --lam (>= 1) or --eps (>= 0)")
+    d = _design(**locals_design(locals()))
+    p, payload = _predict_payload(d)
+    res = payload["results"]
+    rows = [[label, unit, res["trilayer"][k], res["bilayer"][k]] for k, label, unit in PREDICTION_ROWS]
+    rows.append(["rho = sqrt(D_tri/D_bi)", "-", p.rho, p.rho])
+    text = table(["quantity", "unit", "trilayer", "bilayer"], rows,
+                 title=f"{d.substrate.name} + {d.kirigami.name}, L = {fmt(d.L)} m, lambda = {fmt(d.lam)}, "
+                       f"n = {fmt(d.n)}, {d.shape} law (design: {d.stack})")
+    if d.shape == "cap" and not (res["trilayer"]["shape_valid"] and res["bilayer"]["shape_valid"]):
+        text += "\nwarning: kappa L > 4: no spherical cap is that tall; the cap law does not apply"
+    _emit(json, payload, text)
+
+
+def locals_design(scope: dict) -> dict:
+    keys = ("substrate", "kirigami", "c1_s", "c2_s", "t_s", "c1_k", "c2_k", "t_k", "lam", "eps",
+            "L", "n", "nu", "shape", "stack", "thinning", "energy")
+    return {k: scope[k] for k in keys}
+
+
+LayerOpt = Annotated[Optional[list[str]], typer.Option(
+    "--layer", help="A layer 'E,t' (bottom to top), repeated: a general stack.")]
+
+
+@_command
+def stiffness(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
+              c1_s: C1sOpt = None, c2_s: C2sOpt = None, t_s: TsOpt = None,
+              c1_k: C1kOpt = None, c2_k: C2kOpt = None, t_k: TkOpt = None,
+              n: NOpt = "1", nu: NuOpt = "0.5", thinning_lam: Annotated[Optional[str], typer.Option(
+                  "--thinning-lam", help="Thin the substrate to t_s/lambda^2 for this lambda.")] = None,
+              layer: LayerOpt = None, json: JsonOpt = False):
+    """Neutral axis, D_bi, D_tri, their ratio and rho; or D of any --layer stack."""
+    from .laminate import laminate_stiffness, neutral_axis
+    nu_v = parse_quantity(nu, "dimensionless", "--nu")
+    if layer:
+        E, t = [], []
+        for i, spec in enumerate(layer):
+            parts = spec.split(",")
+            if len(parts) != 2:
+                raise Fail(f"option --layer takes 'E,t' (e.g. 614kPa,1.6mm); got {spec!r}")
+            E.append(parse_quantity(parts[0], "modulus", f"--layer #{i + 1} E"))
+            t.append(parse_quantity(parts[1], "length", f"--layer #{i + 1} t"))
+        try:
+            D = laminate_stiffness(E, t, nu_v)
+        except ValueError as err:
+            raise Fail(str(err).replace("argument 'E[", "--layer #[").replace("argument 't[", "--layer #[")) from None
+        payload = dict(command="stiffness", layers=[dict(E=e, t=x) for e, x in zip(E, t)], nu=nu_v, D=D)
+        rows = [[f"layer {i + 1}", e, x] for i, (e, x) in enumerate(zip(E, t))]
+        text = table(["layer (bottom to top)", "E [Pa]", "t [m]"], rows) + f"\n\nD = {fmt(D)} N m (about the neutral axis)"
+        return _emit(json, payload, text)
+    lam = None if thinning_lam is None else parse_quantity(thinning_lam, "dimensionless", "--thinning-lam")
+    d = _design(substrate=substrate, kirigami=kirigami, c1_s=c1_s, c2_s=c2_s, t_s=t_s, c1_k=c1_k,
+                c2_k=c2_k, t_k=t_k, lam=lam if lam is not None else 1.0, eps=None, L="1", n=n, nu=nu,
+                shape=Shape.pyramid, stack=Stack.trilayer, thinning=lam is not None, energy=Energy.linear)
+    p = d.predict()
+    zbar = neutral_axis(d.substrate.E, p.t_s, d.kirigami.E, d.kirigami.thickness)
+    payload = dict(command="stiffness", design=_design_json(d), t_s_model=p.t_s, zbar=zbar,
+                   D_bi=p.D_bi, D_tri=p.D_tri, ratio=p.D_tri / p.D_bi, rho=p.rho, C_s=p.C_s)
+    rows = [["neutral axis zbar (from substrate free face)", "m", zbar], ["D_bi", "N m", p.D_bi],
+            ["D_tri", "N m", p.D_tri], ["D_tri / D_bi", "-", p.D_tri / p.D_bi],
+            ["rho = sqrt(D_tri/D_bi)", "-", p.rho], ["C_s", "N/m", p.C_s]]
+    text = table(["quantity", "unit", "value"], rows,
+                 title=f"{d.substrate.name} (t_s = {fmt(p.t_s)} m) + {d.kirigami.name}, n = {fmt(d.n)}")
+    _emit(json, payload, text)
+
+
+def _solution_json(s) -> dict:
+    return dict(feasible=s.feasible, reason=s.reason, L=s.L, lam=s.lam, eps=s.eps)
+
+
+@_command
+def rescale(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
+            c1_s: C1sOpt = None, c2_s: C2sOpt = None, t_s: TsOpt = None,
+            c1_k: C1kOpt = None, c2_k: C2kOpt = None, t_k: TkOpt = None,
+            lam: LamOpt = None, eps: EpsOpt = None, L: LOpt = "40mm", n: NOpt = "1",
+            nu: NuOpt = "0.5", shape: ShapeOpt = Shape.pyramid, thinning: ThinOpt = False,
+            energy: EnergyOpt = Energy.linear,
+            to_L: Annotated[Optional[str], typer.Option("--to-L", help="Trilayer size: solve its lambda.")] = None,
+            to_lam: Annotated[Optional[str], typer.Option("--to-lam", help="Trilayer lambda: solve its size.")] = None,
+            json: JsonOpt = False):
+    """Move a bilayer design (--lam, --L) to a trilayer with the same H/L: both routes.
+
+    Exit status 3 when the route asked for (--to-L/--to-lam, else same L) is infeasible.
+    """
+    from .design import rescale_to_trilayer
+    if lam is None and eps is None:
+        raise Fail("give the bilayer's pre-stretch: --lam (>= 1) or --eps (>= 0)")
+    scope = dict(locals(), stack=Stack.bilayer)
+    d = _design(**locals_design(scope))
+    kwargs = {}
+    if to_L is not None:
+        kwargs["L"] = parse_quantity(to_L, "length", "--to-L")
+    if to_lam is not None:
+        kwargs["lam"] = parse_quantity(to_lam, "dimensionless", "--to-lam")
+    if len(kwargs) > 1:
+        raise Fail("give one of --to-L and --to-lam, not both")
+    r = rescale_to_trilayer(d, **kwargs)
+    asked = r.general if r.general is not None else r.same_L
+    payload = dict(command="rescale", bilayer=_design_json(d), rho=r.rho, kL=r.kL, hl=r.hl,
+                   lam_bound=r.lam_bound, L_min=r.L_min, condition=r.condition,
+                   same_L=_solution_json(r.same_L), same_lam=_solution_json(r.same_lam),
+                   general=None if r.general is None else _solution_json(r.general),
+                   feasible=asked.feasible)
+    rows = [["same L (change lambda)", r.same_L.feasible, r.same_L.L, r.same_L.lam],
+            ["same lambda (change L)", r.same_lam.feasible, r.same_lam.L, r.same_lam.lam]]
+    if r.general is not None:
+        rows.append(["asked (--to-L / --to-lam)", r.general.feasible, r.general.L, r.general.lam])
+    text = table(["route", "feasible", "L_tri [m]", "lambda_tri"], rows,
+                 title=f"bilayer {d.substrate.name} + {d.kirigami.name}: L = {fmt(d.L)} m, lambda = "
+                       f"{fmt(d.lam)}, n = {fmt(d.n)} -> H/L = {fmt(r.hl)}, kappa L = {fmt(r.kL)}; "
+                       f"rho = {fmt(r.rho)}")
+    notes = []
+    if r.lam_bound is not None:
+        notes.append(f"same-L bound: lambda_bi < rho/(rho-1) = {fmt(r.lam_bound)}")
+    if r.condition is not None and r.same_L.feasible:
+        notes.append(f"condition number of lambda_tri in rho: {fmt(r.condition)}")
+    for s in (r.same_L, r.general):
+        if s is not None and not s.feasible:
+            notes.append(f"infeasible: {s.reason}")
+    _emit(json, payload, text + ("\n" + "\n".join(notes) if notes else ""))
+    if not asked.feasible:
+        raise typer.Exit(EXIT_INFEASIBLE)
+
+
+@_command
+def design(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
+           c1_s: C1sOpt = None, c2_s: C2sOpt = None, t_s: TsOpt = None,
+           c1_k: C1kOpt = None, c2_k: C2kOpt = None, t_k: TkOpt = None,
+           hl: Annotated[Optional[str], typer.Option("--hl", help="Target H/L.")] = None,
+           height: Annotated[Optional[str], typer.Option("--height", help="Target height H [m].")] = None,
+           lam: LamOpt = None, eps: EpsOpt = None,
+           L: Annotated[Optional[str], typer.Option("--L", "-L", help="Size L [m].")] = None,
+           n: NOpt = "1", nu: NuOpt = "0.5", shape: ShapeOpt = Shape.pyramid,
+           stack: StackOpt = Stack.trilayer, thinning: ThinOpt = False,
+           energy: EnergyOpt = Energy.linear, json: JsonOpt = False):
+    """Inverse design: target --hl or --height to lambda (give --L) or to L (give --lam/--eps).
+
+    Exit status 3 when the target is infeasible (the reason is printed).
+    """
+    from .design import prestretch_for_height, size_for_height
+    if (hl is None) == (height is None):
+        raise Fail("give one target: --hl (H/L) or --height (H)")
+    fixed_strain = lam is not None or eps is not None
+    if fixed_strain == (L is not None):
+        raise Fail("give --L to solve the pre-stretch, or --lam/--eps to solve the size (one of them)")
+    scope = dict(locals())
+    if not fixed_strain:
+        scope["lam"] = "1"
+    else:
+        scope["L"] = "1"
+    d = _design(**locals_design(scope))
+    target = {"hl": parse_quantity(hl, "dimensionless", "--hl")} if hl is not None else \
+        {"height": parse_quantity(height, "length", "--height")}
+    sol = (size_for_height if fixed_strain else prestretch_for_height)(d, **target)
+    payload = dict(command="design", solve="L" if fixed_strain else "lam", target=target,
+                   design=_design_json(d) | ({"L": None} if fixed_strain else {"lam": None, "eps": None}),
+                   **_solution_json(sol), kL=sol.kL)
+    what = "size L" if fixed_strain else "pre-stretch lambda"
+    if sol.feasible:
+        rows = [["lambda", "-", sol.lam], ["eps", "-", sol.eps], ["L", "m", sol.L], ["kappa L", "-", sol.kL]]
+        text = table(["quantity", "unit", "value"], rows,
+                     title=f"{d.stack} {d.substrate.name} + {d.kirigami.name}, {d.shape} law: "
+                           f"{what} for {next(iter(target))} = {fmt(next(iter(target.values())))}")
+    else:
+        text = f"infeasible: {sol.reason}"
+    _emit(json, payload, text)
+    if not sol.feasible:
+        raise typer.Exit(EXIT_INFEASIBLE)
+
+
+class SweepFormat(str, Enum):
+    text = "text"
+    csv = "csv"
+    json = "json"
+
+
+def _lam_range(text: str):
+    import numpy as np
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise Fail(f"option --lam-range takes START:STOP:STEP (e.g. 1:2:0.1); got {text!r}")
+    a, b, step = (parse_quantity(x, "dimensionless", "--lam-range") for x in parts)
+    if not step > 0 or b < a:
+        raise Fail(f"option --lam-range needs STEP > 0 and STOP >= START; got {text!r}")
+    count = int(np.floor((b - a) / step + 1e-9)) + 1
+    if count > 100_000:
+        raise Fail(f"option --lam-range gives {count} values; at most 100000")
+    return np.round(a + step * np.arange(count), 12)
+
+
+@_command
+def sweep(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
+          c1_s: C1sOpt = None, c2_s: C2sOpt = None, t_s: TsOpt = None,
+          c1_k: C1kOpt = None, c2_k: C2kOpt = None, t_k: TkOpt = None,
+          lam_range: Annotated[str, typer.Option("--lam-range", help="START:STOP:STEP of lambda.")] = "1:2:0.1",
+          L: Annotated[Optional[list[str]], typer.Option("--L", "-L", help="Size(s) L, repeated.")] = None,
+          n: Annotated[Optional[list[str]], typer.Option("--n", help="Coverage(s) n, repeated.")] = None,
+          nu: NuOpt = "0.5", shape: ShapeOpt = Shape.pyramid, stack: StackOpt = Stack.trilayer,
+          thinning: ThinOpt = False, energy: EnergyOpt = Energy.linear,
+          format: Annotated[SweepFormat, typer.Option("--format", help="text, csv or json.")] = SweepFormat.text,
+          plot: Annotated[Optional[str], typer.Option("--plot", help="Draw H/L against lambda to FILE.png.")] = None,
+          json: JsonOpt = False):
+    """A table of kappa L, H/L and H over lambda (and optionally several L and n)."""
+    import numpy as np
+    lams = _lam_range(lam_range)
+    sizes = L or ["40mm"]
+    covers = n or ["1"]
+    rows = []
+    for size in sizes:
+        for cover in covers:
+            base = _design(substrate=substrate, kirigami=kirigami, c1_s=c1_s, c2_s=c2_s, t_s=t_s,
+                           c1_k=c1_k, c2_k=c2_k, t_k=t_k, lam="1", eps=None, L=size, n=cover,
+                           nu=nu, shape=shape, stack=stack, thinning=thinning, energy=energy)
+            p = base.with_prestretch(eps=lams - 1.0).predict()
+            for i, lm in enumerate(lams):
+                rows.append(dict(L=base.L, n=base.n, lam=float(lm), kL=float(p.kL[i]),
+                                 hl=float(p.hl[i]), H=float(p.H[i]), shape_valid=bool(np.asarray(p.shape_valid)[i])))
+    if plot:
+        _plot_sweep(plot, rows, f"{stack.value} {substrate} + {kirigami}, {shape.value} law")
+    fmt_ = SweepFormat.json if json else format
+    if fmt_ is SweepFormat.json:
+        typer.echo(dumps(dict(command="sweep", stack=stack.value, shape=shape.value, rows=rows)))
+    elif fmt_ is SweepFormat.csv:
+        cols = list(rows[0])
+        typer.echo(",".join(cols))
+        for r in rows:
+            typer.echo(",".join(repr(r[c]) if isinstance(r[c], float) else str(r[c]) for c in cols))
+    else:
+        typer.echo(table(["L [m]", "n", "lambda", "kappa L", "H/L", "H [m]"],
+                         [[r["L"], r["n"], r["lam"], r["kL"], r["hl"], r["H"]] for r in rows],
+                         title=f"{stack.value} {substrate} + {kirigami}, {shape.value} law"))
+
+
+def _matplotlib():
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise Fail("plots need matplotlib: pip install 'kiricalc[plot]'") from None
+    return plt
+
+
+def _plot_sweep(path: str, rows: list[dict], title: str):
+    plt = _matplotlib()
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    groups = {}
+    for r in rows:
+        groups.setdefault((r["L"], r["n"]), []).append(r)
+    for (size, cover), rs in groups.items():
+        ax.plot([r["lam"] for r in rs], [r["hl"] for r in rs], marker="o", ms=3,
+                label=f"L = {size * 1e3:g} mm, n = {cover:.3g}")
+    ax.set_xlabel("pre-stretch λ")
+    ax.set_ylabel("H/L")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+class BatchFormat(str, Enum):
+    csv = "csv"
+    json = "json"
+
+
+@_command
+def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row.")],
+          output: Annotated[Optional[str], typer.Option("--output", "-o", help="Write results here (default stdout).")] = None,
+          format: Annotated[BatchFormat, typer.Option("--format", help="csv or json.")] = BatchFormat.csv,
+          json: JsonOpt = False):
+    """Evaluate every design of a CSV file; results appended as columns.
+
+    Columns are named like the options (substrate, kirigami, c1_s, ..., t_k, lam or eps, L, n,
+    nu, shape, stack, thinning, energy); cells may carry units. Bad rows are reported on
+    stderr by row and column (exit status 4); the good rows are still written.
+    """
+    import csv as csv_mod
+    import io
+
+    from .batch import RESULT_COLUMNS, evaluate, read_csv
+    try:
+        header, rows = read_csv(file)
+    except OSError as err:
+        raise Fail(f"argument FILE: cannot read {file!r}: {err.strerror}") from None
+    result = evaluate(header, rows)
+    fmt_ = BatchFormat.json if json else format
+    good = result.good
+    res = result.results
+    if fmt_ is BatchFormat.json:
+        out_rows = []
+        for i, row in enumerate(rows):
+            rec = dict(zip(header, row))
+            rec.update({c: (bool(res[c][i]) if c == "shape_valid" else float(res[c][i])) if good[i] else None
+                        for c in RESULT_COLUMNS})
+            out_rows.append(rec)
+        text = dumps(dict(command="batch", rows=out_rows, good=int(good.sum()),
+                          bad=[dict(row=b.row, column=b.column, error=b.message) for b in result.bad]))
+    else:
+        buf = io.StringIO()
+        writer = csv_mod.writer(buf, lineterminator="\n")
+        writer.writerow(list(header) + list(RESULT_COLUMNS) + ["error"])
+        errors = {b.row: f"{b.column}: {b.message}" for b in result.bad}
+        cols = [res[c] for c in RESULT_COLUMNS]
+        for i, row in enumerate(rows):
+            if good[i]:
+                vals = [repr(float(col[i])) for col in cols[:-1]] + [str(bool(cols[-1][i]))]
+            else:
+                vals = [""] * len(cols)
+            writer.writerow(list(row) + [""] * (len(header) - len(row)) + vals + [errors.get(i + 1, "")])
+        text = buf.getvalue().rstrip("\n")
+    if output:
+        with open(output, "w") as fh:
+            fh.write(text + "\n")
+    else:
+        typer.echo(text)
+    for b in result.bad:
+        typer.echo(f"kiricalc: row {b.row}, column {b.column}: {b.message}", err=True)
+    if output:
+        typer.echo(f"{int(good.sum())} rows computed, {len(result.bad)} bad -> {output}", err=True)
+    if result.bad:
+        raise typer.Exit(EXIT_BAD_ROWS)
+
+
+@_command
+def derive(name: Annotated[Optional[str], typer.Argument(help="Formula name; omit to list them.")] = None,
+           json: JsonOpt = False):
+    """The symbolic derivation (sympy) and LaTeX of a formula of the model."""
+    from . import symbolic
+    if name is None:
+        items = [(n_, symbolic.derive(n_).label) for n_ in symbolic.NAMES]
+        return _emit(json, dict(command="derive", names=[dict(name=a, label=b) for a, b in items]),
+                     table(["name", "paper label"], [list(x) for x in items]))
+    dv = symbolic.derive(name)
+    payload = dict(command="derive", name=dv.name, label=dv.label, latex=dv.latex,
+                   steps=[dict(text=t, latex=x) for t, x in dv.steps_latex()])
+    lines = [f"{dv.name} ({dv.label})"] + [f"  {t}:\n    {x}" for t, x in dv.steps_latex()]
+    lines.append(f"result:\n    {dv.latex}")
+    _emit(json, payload, "\n".join(lines))
+
+
+@_command
+def materials(json: JsonOpt = False):
+    """The material presets (the paper's table) with their constants."""
+    from .materials import mr_modulus, presets
+    table_ = presets()
+    rows = [[name, m["role"], m["C1"], m["C2"], m["thickness"], mr_modulus(m["C1"], m["C2"]),
+             m["description"]] for name, m in table_.items()]
+    _emit(json, dict(command="materials", presets=table_),
+          table(["name", "role", "C1 [Pa]", "C2 [Pa]", "t [m]", "E [Pa]", "description"], rows))
+
+
+@_command
+def paper(plots: Annotated[Optional[str], typer.Option(
+              "--plots", help="Directory for the figures (needs matplotlib).")] = "kiricalc-paper",
+          no_plots: Annotated[bool, typer.Option("--no-plots", help="Tables only.")] = False,
+          json: JsonOpt = False):
+    """The paper's analyses on its own materials: stiffness ratios, H/L against lambda, rescaling."""
+    from . import paper as analyses
+    stiff = analyses.stiffness_table()
+    heights = analyses.height_sweep()
+    heights_n1 = analyses.height_sweep(n=1.0)
+    res = analyses.rescale_examples()
+    figures = []
+    if not no_plots and plots:
+        figures = _paper_plots(plots, stiff, heights, heights_n1)
+    if json:
+        return typer.echo(dumps(dict(command="paper", stiffness=stiff, heights=heights,
+                                     heights_full_cover=heights_n1, rescale=res, figures=figures)))
+    out = []
+    out.append(table(["kirigami", "n", "lambda", "t_s [m]", "D_bi [N m]", "D_tri [N m]", "D_tri/D_bi", "rho"],
+                     [[r["kirigami"], r["n"], r["lam"], r["t_s"], r["D_bi"], r["D_tri"], r["ratio"], r["rho"]]
+                      for r in stiff],
+                     title="1. Stiffness ratio against coverage n and substrate thinning t_s/lambda^2 "
+                           "(lambda = 1: the paper's unthinned formulas)"))
+    lams = sorted({r["lam"] for r in heights})
+    for label, data in (("cross coverage n = %.3f" % heights[0]["n"], heights), ("full cover n = 1", heights_n1)):
+        grid = [[lm] + [next(r["hl"] for r in data if r["L"] == s and r["lam"] == lm)
+                        for s in (0.04, 0.06, 0.08)] for lm in lams]
+        out.append(table(["lambda", "H/L L=40mm", "H/L L=60mm", "H/L L=80mm"], grid,
+                         title=f"2. Trilayer kg cross, pyramid law, {label} (analytic Fig. 3C-E)"))
+    out.append(table(["kirigami", "lambda_bi", "H/L", "rho", "bound rho/(rho-1)", "same L: lambda_tri",
+                      "same lambda: L_tri [m]"],
+                     [[r["kirigami"], r["lam_bi"], r["hl"], r["rho"], r["lam_bound"],
+                       r["lam_tri"] if r["same_L_feasible"] else "infeasible", r["L_tri"]] for r in res],
+                     title=f"3. Bilayer -> trilayer rescaling at L_bi = 40 mm, n = {res[0]['n']:.3f} (Fig. 4's design step)"))
+    for r in res:
+        if not r["same_L_feasible"]:
+            out.append(f"   {r['kirigami']} at lambda_bi = {r['lam_bi']}: {r['reason']}")
+    if figures:
+        out.append("figures: " + ", ".join(figures))
+    elif not no_plots:
+        out.append("(no figures: install matplotlib, e.g. pip install 'kiricalc[plot]')")
+    typer.echo("\n\n".join(out))
+
+
+def _paper_plots(directory: str, stiff, heights, heights_n1) -> list[str]:
+    import os
+    try:
+        plt = _matplotlib()
+    except Fail:
+        return []
+    os.makedirs(directory, exist_ok=True)
+    paths = []
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True)
+    for ax, data, label in ((axes[0], heights, f"n = {heights[0]['n']:.3f} (cross)"), (axes[1], heights_n1, "n = 1")):
+        for size in (0.04, 0.06, 0.08):
+            rs = [r for r in data if r["L"] == size]
+            ax.plot([r["lam"] for r in rs], [r["hl"] for r in rs], marker="o", ms=3, label=f"L = {size * 1e3:g} mm")
+        ax.set_xlabel("pre-stretch λ")
+        ax.set_title(f"trilayer kg cross, {label}", fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("H/L (pyramid law)")
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    paths.append(os.path.join(directory, "height_vs_lambda.png"))
+    fig.savefig(paths[-1], dpi=120)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    for name in ("kg", "kw"):
+        for nn in sorted({r["n"] for r in stiff}):
+            rs = [r for r in stiff if r["kirigami"] == name and r["n"] == nn]
+            ax.plot([r["lam"] for r in rs], [r["ratio"] for r in rs], marker="o", ms=3, label=f"{name}, n = {nn:.3g}")
+    ax.set_xlabel("λ (substrate thinned to t_s/λ²)")
+    ax.set_ylabel("D_tri / D_bi")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    paths.append(os.path.join(directory, "stiffness_ratio.png"))
+    fig.savefig(paths[-1], dpi=120)
+    plt.close(fig)
+    return paths
+
+
+def main():
+    """Entry point: usage errors as one line on stderr (status 2), never a traceback."""
+    try:
+        from typer._click.exceptions import ClickException
+    except ImportError:  # typer releases that use the external click
+        from click.exceptions import ClickException
+    try:
+        code = app(standalone_mode=False)  # returns the status of a typer.Exit
+    except ClickException as err:
+        typer.echo(f"kiricalc: error: {err.format_message()}", err=True)
+        sys.exit(err.exit_code)
+    except typer.Exit as err:
+        sys.exit(err.exit_code)
+    except KeyboardInterrupt:
+        sys.exit(130)
+    sys.exit(code if isinstance(code, int) else 0)
+
+
+if __name__ == "__main__":
+    main()
