@@ -8,6 +8,7 @@ option's default; an empty cell too.
 from __future__ import annotations
 
 import csv
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,25 +69,33 @@ def read_csv(path) -> tuple[list[str], list[list[str]]]:
         return header, [row for row in reader if row]
 
 
-def _numeric_column(name, cells, dimension, bad, rows_ok):
+def _numeric_column(name, cells, dimension):
+    """Floats of a column of non-empty cells; NaN and a message where a cell is bad."""
     option = "--" + name.replace("_", "-")
     try:
-        values = np.array(cells, dtype=float)  # fast path: plain SI numbers
+        values = cells.astype(float)  # fast path: plain SI numbers, parsed in C
         if np.isfinite(values).all():
-            return values
+            return values, {}
     except ValueError:
         pass
     values = np.empty(len(cells))
-    for i, cell in enumerate(cells):
+    errors = {}
+    for i, cell in enumerate(cells.tolist()):
         try:
             values[i] = parse_quantity(cell, dimension, option)
             if not np.isfinite(values[i]):
                 raise ValueError(f"option {option} must be finite; got {cell!r}")
         except ValueError as err:
             values[i] = np.nan
-            rows_ok[i] = False
-            bad.append(BadCell(i + 1, name, str(err)))
-    return values
+            errors[i] = str(err)
+    return values, errors
+
+
+def _lookup(names: np.ndarray, table: dict, key: str) -> np.ndarray:
+    """table[name][key] for every row, looked up once per distinct name."""
+    uniq, inverse = np.unique(names, return_inverse=True)
+    fallback = next(iter(table.values()))
+    return np.array([table.get(u, fallback)[key] for u in uniq.tolist()], dtype=float)[inverse]
 
 
 def evaluate(header: list[str], rows: list[list[str]]) -> BatchResult:
@@ -97,7 +106,11 @@ def evaluate(header: list[str], rows: list[list[str]]) -> BatchResult:
         raise ValueError(f"unknown column(s) {unknown}; columns must be among {list(COLUMNS)}")
     count = len(rows)
     width = len(header)
-    cols = {c: [r[j].strip() if j < len(r) else "" for r in rows] for j, c in enumerate(names)}
+    lengths = np.array([len(r) for r in rows], dtype=int)
+    # transpose once; short rows are padded with empty cells
+    columns = list(itertools.zip_longest(*rows, fillvalue="")) if count else [()] * width
+    cols = {c: np.char.strip(np.array(columns[j] if j < len(columns) else [""] * count, dtype=str))
+            for j, c in enumerate(names)}
     rows_ok = np.ones(count, dtype=bool)
     bad: list[BadCell] = []
 
@@ -106,7 +119,6 @@ def evaluate(header: list[str], rows: list[list[str]]) -> BatchResult:
             bad.append(BadCell(int(i) + 1, column, message(int(i))))
         rows_ok[mask] = False
 
-    lengths = np.array([len(r) for r in rows], dtype=int)
     flag(lengths > width, "(row)", lambda i: f"{lengths[i]} cells for {width} columns")
 
     numeric = {}
@@ -115,35 +127,29 @@ def evaluate(header: list[str], rows: list[list[str]]) -> BatchResult:
         if cells is None:
             numeric[name] = None if default is None else np.full(count, default)
             continue
-        empty = np.array([c == "" for c in cells])
-        filled = [c if c else "nan" for c in cells]
+        filled = np.flatnonzero(cells != "")
         values = np.full(count, np.nan if default is None else default)
-        if (~empty).any():
-            sub = [filled[i] for i in np.flatnonzero(~empty)]
-            ok_sub = np.ones(len(sub), dtype=bool)
-            sub_bad: list[BadCell] = []
-            parsed = _numeric_column(name, sub, dim, sub_bad, ok_sub)
-            where = np.flatnonzero(~empty)
-            values[where] = parsed
-            for b in sub_bad:
-                row = int(where[b.row - 1])
-                if rows_ok[row]:
-                    bad.append(BadCell(row + 1, name, b.message))
-                rows_ok[row] = False
+        parsed, errors = _numeric_column(name, cells[filled], dim)
+        values[filled] = parsed
+        bad_rows = np.zeros(count, dtype=bool)
+        messages = {}
+        for i, msg in errors.items():
+            bad_rows[filled[i]] = True
+            messages[int(filled[i])] = msg
+        flag(bad_rows, name, messages.__getitem__)
         numeric[name] = values
 
     choice = {}
     table = presets()
     for name, (allowed, default) in CHOICES.items():
-        cells = cols.get(name, [""] * count)
-        values = np.array([c if c else default for c in cells], dtype=object)
-        if allowed is None:
-            allowed = tuple(table)
+        cells = cols.get(name)
+        values = np.full(count, default, dtype=object if cells is None else cells.dtype) \
+            if cells is None else np.where(cells == "", default, cells)
+        allowed = tuple(table) if allowed is None else allowed
         good = np.isin(values.astype(str), np.array(allowed)) if count else np.zeros(0, bool)
-        vals = values
-        flag(~good, name, lambda i, vals=vals, name=name, allowed=allowed:
-             f"column {name} must be one of {list(allowed)}; got {vals[i]!r}")
-        choice[name] = values
+        flag(~good, name, lambda i, vals=values, name=name, allowed=allowed:
+             f"column {name} must be one of {list(allowed)}; got {str(vals[i])!r}")
+        choice[name] = values.astype(str)
 
     # pre-stretch: exactly one of lam, eps per row
     lam, eps = numeric["lam"], numeric["eps"]
@@ -158,11 +164,8 @@ def evaluate(header: list[str], rows: list[list[str]]) -> BatchResult:
 
     # materials: the row's preset, overridden by any constant given
     mats = {}
-    for role, cname, c1, c2, t in (("substrate", "substrate", "c1_s", "c2_s", "t_s"),
-                                   ("kirigami", "kirigami", "c1_k", "c2_k", "t_k")):
-        names_ = choice[cname]
-        base = {k: np.array([table.get(nm, table["substrate"])[k] for nm in names_], dtype=float)
-                for k in ("C1", "C2", "thickness")}
+    for role, c1, c2, t in (("substrate", "c1_s", "c2_s", "t_s"), ("kirigami", "c1_k", "c2_k", "t_k")):
+        base = {k: _lookup(choice[role], table, k) for k in ("C1", "C2", "thickness")}
         for key, col in (("C1", c1), ("C2", c2), ("thickness", t)):
             given = numeric[col]
             if given is not None:
@@ -170,7 +173,8 @@ def evaluate(header: list[str], rows: list[list[str]]) -> BatchResult:
         mats[role] = base
         flag(~(base["C1"] + base["C2"] > 0), c1, lambda i, b=base: "C1 + C2 must be > 0 Pa; got "
              f"{float(b['C1'][i] + b['C2'][i]):g}")
-        flag(~(base["thickness"] > 0), t, lambda i, b=base: f"column {t} must be > 0 m; got {float(b['thickness'][i]):g}")
+        flag(~(base["thickness"] > 0), t,
+             lambda i, b=base, t=t: f"column {t} must be > 0 m; got {float(b['thickness'][i]):g}")
     flag(~(numeric["L"] > 0), "L", lambda i: f"column L must be > 0 m; got {float(numeric['L'][i]):g}")
     n = numeric["n"]
     flag(~((n >= 0) & (n <= 1)), "n", lambda i: f"column n must be in [0, 1]; got {float(n[i]):g}")
@@ -178,17 +182,17 @@ def evaluate(header: list[str], rows: list[list[str]]) -> BatchResult:
     flag(~((nu > -1) & (nu <= 0.5)), "nu", lambda i: f"column nu must be in (-1, 0.5]; got {float(nu[i]):g}")
 
     results = {c: np.full(count, np.nan) for c in RESULT_COLUMNS}
-    thin = np.isin(choice["thinning"].astype(str), np.array(["true", "1", "yes"]))
-    keys = np.array([f"{a}|{b}|{c}|{d}" for a, b, c, d in
-                     zip(choice["shape"], choice["stack"], thin, choice["energy"])], dtype=object)
-    for key in set(keys[rows_ok].tolist()):
-        idx = np.flatnonzero(rows_ok & (keys == key))
+    thin = np.isin(choice["thinning"], np.array(["true", "1", "yes"]))
+    groups = np.char.add(np.char.add(np.char.add(choice["shape"], "|"), np.char.add(choice["stack"], "|")),
+                         np.char.add(np.where(thin, "1|", "0|"), choice["energy"]))
+    for key in np.unique(groups[rows_ok]).tolist():
+        idx = np.flatnonzero(rows_ok & (groups == key))
         shape, stack, thinning, energy = key.split("|")
         s, k_ = mats["substrate"], mats["kirigami"]
         design = Design(Material(s["C1"][idx], s["C2"][idx], s["thickness"][idx]),
                         Material(k_["C1"][idx], k_["C2"][idx], k_["thickness"][idx]),
                         L=numeric["L"][idx], eps=strain[idx], n=n[idx], nu=nu[idx],
-                        shape=shape, stack=stack, thinning=thinning == "True", energy=energy)
+                        shape=shape, stack=stack, thinning=thinning == "1", energy=energy)
         p = design.predict()
         for c in RESULT_COLUMNS:
             results[c][idx] = np.broadcast_to(getattr(p, c), idx.shape)

@@ -5,8 +5,6 @@ is infeasible (an answer, explained in the output); 4 ``batch`` finished but
 some rows were bad; 5 an FE solve failed (``verify``).
 """
 
-from __future__ import annotations
-
 import inspect
 import sys
 from enum import Enum
@@ -64,7 +62,7 @@ def _command(func):
             _fail_line(str(err), err.code)
         except ValueError as err:
             _fail_line(_option_names(str(err)), EXIT_BAD_INPUT)
-    run.__signature__ = inspect.signature(func, eval_str=True)  # typer needs resolved Annotated
+    run.__signature__ = inspect.signature(func)
     run.__annotations__ = dict(func.__annotations__)
     run.__name__, run.__doc__ = func.__name__, func.__doc__
     return app.command(func.__name__)(run)
@@ -109,7 +107,10 @@ MATERIAL_FIELDS = (("substrate", "c1_s", "c2_s", "t_s"), ("kirigami", "c1_k", "c
 
 def _material(role: str, name: str, overrides: dict):
     from .materials import Material, preset
-    base = preset(name)
+    try:
+        base = preset(name)
+    except ValueError as err:
+        raise ValueError(str(err).replace("argument 'name'", f"option --{role}")) from None
     _, c1o, c2o, to = next(m for m in MATERIAL_FIELDS if m[0] == role)
     values = {}
     for field, key, dim in (("C1", c1o, "modulus"), ("C2", c2o, "modulus"),
@@ -240,7 +241,9 @@ def stiffness(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg
         try:
             D = laminate_stiffness(E, t, nu_v)
         except ValueError as err:
-            raise Fail(str(err).replace("argument 'E[", "--layer #[").replace("argument 't[", "--layer #[")) from None
+            import re
+            raise Fail(re.sub(r"argument '([Et])\[(\d+)\]'",
+                              lambda m: f"option --layer #{int(m.group(2)) + 1} {m.group(1)}", str(err))) from None
         payload = dict(command="stiffness", layers=[dict(E=e, t=x) for e, x in zip(E, t)], nu=nu_v, D=D)
         rows = [[f"layer {i + 1}", e, x] for i, (e, x) in enumerate(zip(E, t))]
         text = table(["layer (bottom to top)", "E [Pa]", "t [m]"], rows) + f"\n\nD = {fmt(D)} N m (about the neutral axis)"
@@ -475,6 +478,9 @@ def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row
     """
     import csv as csv_mod
     import io
+    import itertools
+
+    import numpy as np
 
     from .batch import RESULT_COLUMNS, evaluate, read_csv
     try:
@@ -498,14 +504,19 @@ def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row
         buf = io.StringIO()
         writer = csv_mod.writer(buf, lineterminator="\n")
         writer.writerow(list(header) + list(RESULT_COLUMNS) + ["error"])
-        errors = {b.row: f"{b.column}: {b.message}" for b in result.bad}
-        cols = [res[c] for c in RESULT_COLUMNS]
-        for i, row in enumerate(rows):
-            if good[i]:
-                vals = [repr(float(col[i])) for col in cols[:-1]] + [str(bool(cols[-1][i]))]
-            else:
-                vals = [""] * len(cols)
-            writer.writerow(list(row) + [""] * (len(header) - len(row)) + vals + [errors.get(i + 1, "")])
+        # repr is the shortest round-trip text; map over tolist() is the fastest way to it
+        cols = [list(map(repr, res[c].tolist())) for c in RESULT_COLUMNS[:-1]]
+        cols.append(["True" if v else "False" for v in (res["shape_valid"] == 1).tolist()])
+        errors = [""] * len(rows)
+        for b in result.bad:
+            errors[b.row - 1] = f"{b.column}: {b.message}"
+            for c in cols:
+                c[b.row - 1] = ""
+        width = len(header)
+        pad = [[""] * (width - len(r)) if len(r) < width else [] for r in rows] \
+            if any(len(r) < width for r in rows) else itertools.repeat([])
+        writer.writerows(row + p_ + list(vals) for row, p_, vals in
+                         zip(rows, pad, zip(*cols, errors)))
         text = buf.getvalue().rstrip("\n")
     if output:
         with open(output, "w") as fh:

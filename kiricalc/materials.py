@@ -7,9 +7,9 @@ pre-strain ε so that designs with λ close to 1 keep full relative precision.
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
 from functools import lru_cache
-from importlib import resources
 
 import numpy as np
 
@@ -178,7 +178,9 @@ class Material:
 
 @lru_cache(maxsize=1)
 def _table() -> dict:
-    text = resources.files("kiricalc").joinpath("data/materials.json").read_text()
+    # a plain path, not importlib.resources: that import alone costs the CLI ~5 ms
+    with open(os.path.join(os.path.dirname(__file__), "data", "materials.json")) as fh:
+        text = fh.read()
     return {k: val for k, val in json.loads(text).items() if not k.startswith("_")}
 
 

@@ -1,0 +1,225 @@
+"""The CLI through typer's CliRunner: every command, JSON against the Python API, every error path."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import kiricalc as k
+from kiricalc.cli import EXIT_BAD_INPUT, EXIT_BAD_ROWS, EXIT_INFEASIBLE, app
+
+runner = CliRunner()
+SUB, KG, KW = k.preset("substrate"), k.preset("kg"), k.preset("kw")
+
+
+def run(*args, code=0):
+    result = runner.invoke(app, list(args))
+    assert result.exit_code == code, (args, result.exit_code, result.output, result.exception)
+    return result
+
+
+def run_json(*args, code=0):
+    return json.loads(run(*args, "--json", code=code).stdout)
+
+
+def test_version():
+    assert run("--version").stdout.strip() == f"kiricalc {k.__version__}"
+
+
+def test_predict_json_matches_api_field_by_field():
+    out = run_json("predict", "--lam", "1.4", "--L", "60mm", "--n", "0.5", "--kirigami", "kw")
+    for stack in ("trilayer", "bilayer"):
+        p = k.Design(SUB, KW, L=0.06, lam=1.4, n=0.5, stack=stack).predict()
+        got = out["results"][stack]
+        for field in ("D", "C_s", "kappa", "kL", "hl", "H", "shape_valid"):
+            assert got[field] == getattr(p, field), (stack, field)
+        assert out["rho"] == p.rho
+    assert out["design"]["kirigami"] == {"name": "kw", "C1": -2600.0, "C2": 185800.0, "thickness": 0.0014, "E": KW.E}
+
+
+def test_predict_units_and_values_agree():
+    a = run_json("predict", "--eps", "0.4", "--L", "40mm", "--t-s", "1.1mm", "--c1-s", "22.1kPa", "--c2-s", "1.7kPa")
+    b = run_json("predict", "--eps", "0.4", "--L", "0.04", "--t-s", "0.0011", "--c1-s", "22100", "--c2-s", "1700")
+    assert a["results"] == b["results"]
+
+
+def test_predict_options_reach_the_model():
+    out = run_json("predict", "--lam", "1.6", "--thinning", "--energy", "exact", "--shape", "cap",
+                   "--stack", "bilayer", "--nu", "0.45", "--c1-k", "20kPa", "--c2-k", "80kPa", "--t-k", "1.5mm")
+    kir = k.Material(20e3, 80e3, 1.5e-3)
+    p = k.Design(SUB, kir, lam=1.6, thinning=True, energy="exact", shape="cap", stack="bilayer", nu=0.45).predict()
+    assert out["results"]["bilayer"]["hl"] == p.hl and out["stack"] == "bilayer"
+    assert out["results"]["bilayer"]["shape_valid"] is False
+
+
+def test_predict_table():
+    text = run("predict", "--lam", "1.4").stdout
+    assert "trilayer" in text and "bilayer" in text and "0.24592" in text
+
+
+def test_predict_cap_warning():
+    assert "cap law does not apply" in run("predict", "--lam", "2", "--L", "80mm", "--shape", "cap").stdout
+
+
+def test_stiffness_json_matches_api():
+    out = run_json("stiffness", "--kirigami", "kw", "--n", "0.3")
+    E_s, E_k = SUB.E, KW.E
+    assert out["D_bi"] == k.bending_stiffness_bilayer(E_s, SUB.thickness, E_k, KW.thickness, 0.3)
+    assert out["D_tri"] == k.bending_stiffness_trilayer(E_s, SUB.thickness, E_k, KW.thickness, 0.3)
+    assert out["zbar"] == k.neutral_axis(E_s, SUB.thickness, E_k, KW.thickness)
+    assert out["rho"] == k.stiffness_ratio_sqrt(E_s, SUB.thickness, E_k, KW.thickness, 0.3)[0]
+    thin = run_json("stiffness", "--thinning-lam", "1.5")
+    assert thin["t_s_model"] == pytest.approx(SUB.thickness / 2.25, rel=1e-15)
+
+
+def test_stiffness_layers():
+    out = run_json("stiffness", "--layer", "614.4kPa,1.6mm", "--layer", "142.8kPa,1.1mm", "--layer", "614.4kPa,1.6mm")
+    assert out["D"] == pytest.approx(k.bending_stiffness_trilayer(142.8e3, 1.1e-3, 614.4e3, 1.6e-3), rel=1e-15)
+    assert "D = " in run("stiffness", "--layer", "1MPa,1mm").stdout
+
+
+def test_rescale_routes_and_infeasible_status():
+    out = run_json("rescale", "--lam", "1.3", "--n", "0.5")
+    r = k.rescale_to_trilayer(k.Design(SUB, KG, lam=1.3, n=0.5, stack="bilayer"))
+    assert out["same_L"]["lam"] == r.same_L.lam and out["same_lam"]["L"] == r.same_lam.L
+    assert out["lam_bound"] == r.lam_bound and out["feasible"] is True
+    bad = run_json("rescale", "--lam", "1.6", "--n", "0.5", code=EXIT_INFEASIBLE)
+    assert bad["feasible"] is False and bad["same_L"]["lam"] is None and "rho/(rho-1)" in bad["same_L"]["reason"]
+    text = run("rescale", "--lam", "1.6", "--n", "0.5", code=EXIT_INFEASIBLE).stdout
+    assert "infeasible" in text and "use L >" in text
+    gen = run_json("rescale", "--lam", "1.6", "--n", "0.5", "--to-L", "60mm")
+    assert gen["general"]["feasible"] and gen["feasible"]
+    gen2 = run_json("rescale", "--lam", "1.3", "--to-lam", "1.5")
+    r2 = k.rescale_to_trilayer(k.Design(SUB, KG, lam=1.3, stack="bilayer"), lam=1.5)
+    assert gen2["general"]["L"] == r2.general.L
+
+
+def test_design_both_directions():
+    out = run_json("design", "--hl", "0.3", "--L", "40mm")
+    sol = k.prestretch_for_height(k.Design(SUB, KG, L=0.04, lam=1.0), hl=0.3)
+    assert out["lam"] == sol.lam and out["solve"] == "lam"
+    out = run_json("design", "--height", "12mm", "--lam", "1.4", "--stack", "bilayer")
+    sol = k.size_for_height(k.Design(SUB, KG, lam=1.4, stack="bilayer"), height=0.012)
+    assert out["L"] == sol.L and out["solve"] == "L"
+    inf = run_json("design", "--hl", "0.5", "--L", "40mm", code=EXIT_INFEASIBLE)
+    assert inf["feasible"] is False and "1/2" in inf["reason"] and inf["lam"] is None
+    assert "infeasible" in run("design", "--hl", "0.45", "--L", "5mm", code=EXIT_INFEASIBLE).stdout
+
+
+def test_sweep_formats(tmp_path):
+    out = run_json("sweep", "--lam-range", "1:2:0.25", "--L", "40mm", "--L", "80mm", "--n", "0.5")
+    assert len(out["rows"]) == 10
+    p = k.Design(SUB, KG, L=0.08, eps=np.array([0.0, 0.25, 0.5, 0.75, 1.0]), n=0.5).predict()
+    assert [r["hl"] for r in out["rows"][5:]] == p.hl.tolist()
+    csv = run("sweep", "--lam-range", "1:1.2:0.1", "--format", "csv").stdout.splitlines()
+    assert csv[0] == "L,n,lam,kL,hl,H,shape_valid" and len(csv) == 4
+    assert "H/L" in run("sweep").stdout
+    png = tmp_path / "hl.png"
+    run("sweep", "--plot", str(png))
+    assert png.stat().st_size > 1000
+
+
+def test_batch_good_and_bad_rows(tmp_path):
+    f = tmp_path / "designs.csv"
+    f.write_text("kirigami,lam,L,n,stack,t_s\n"
+                 "kg,1.4,40mm,1,trilayer,\n"
+                 "kw,1.2,0.06,0.5,bilayer,1.2mm\n"
+                 "kg,0.9,40mm,1,trilayer,\n"
+                 "kg,1.3,40kPa,1,trilayer,\n")
+    res = runner.invoke(app, ["batch", str(f), "--json"])
+    assert res.exit_code == EXIT_BAD_ROWS
+    out = json.loads(res.stdout)
+    assert out["good"] == 2
+    assert [(b["row"], b["column"]) for b in out["bad"]] == [(3, "lam"), (4, "L")]
+    assert "row 3, column lam" in res.stderr and "row 4, column L" in res.stderr
+    p = k.Design(k.Material(SUB.C1, SUB.C2, 1.2e-3), KW, L=0.06, lam=1.2, n=0.5, stack="bilayer").predict()
+    assert out["rows"][1]["hl"] == p.hl and out["rows"][2]["hl"] is None
+    target = tmp_path / "out.csv"
+    res = runner.invoke(app, ["batch", str(f), "-o", str(target)])
+    assert res.exit_code == EXIT_BAD_ROWS
+    lines = target.read_text().splitlines()
+    assert lines[0].endswith("D,C_s,kappa,kL,hl,H,rho,shape_valid,error") and len(lines) == 5
+    assert lines[3].endswith("lam: column lam must be >= 1; got 0.9")
+
+
+def test_batch_all_good(tmp_path):
+    f = tmp_path / "ok.csv"
+    f.write_text("eps,L\n0.2,0.04\n0.4,50mm\n")
+    out = run_json("batch", str(f))
+    assert out["good"] == 2 and out["bad"] == []
+
+
+def test_derive_and_materials():
+    names = run_json("derive")["names"]
+    assert {"stress", "bilayer", "trilayer", "rescale"} <= {n["name"] for n in names}
+    d = run_json("derive", "trilayer")
+    assert d["label"] == "be1" and d["latex"].startswith("D_")
+    assert "result" in run("derive", "pyramid").stdout
+    mats = run_json("materials")["presets"]
+    assert mats["kw"]["C1"] == -2600.0
+    assert "kg" in run("materials").stdout
+
+
+def test_paper(tmp_path):
+    out = run_json("paper", "--no-plots")
+    ratios = [r["ratio"] for r in out["stiffness"] if r["lam"] == 1.0]
+    assert 7.8 < min(ratios) and max(ratios) < 10.9
+    assert {r["L"] for r in out["heights"]} == {0.04, 0.06, 0.08}
+    assert any(not r["same_L_feasible"] for r in out["rescale"])
+    text = run("paper", "--plots", str(tmp_path / "figs")).stdout
+    assert "Stiffness ratio" in text and "rescaling" in text
+    assert (tmp_path / "figs" / "height_vs_lambda.png").exists()
+
+
+@pytest.mark.parametrize("args,message", [
+    (["predict", "--lam", "1.4", "--t-s", "3kPa"], "option --t-s takes a length"),
+    (["predict", "--lam", "0.9"], "option --lam must be >= 1; got 0.9"),
+    (["predict", "--eps", "-0.1"], "option --eps must be >= 0; got -0.1"),
+    (["predict"], "give the pre-stretch"),
+    (["predict", "--lam", "1.2", "--eps", "0.2"], "not both"),
+    (["predict", "--lam", "1.2", "--L", "-4mm"], "option --L must be > 0 m; got -0.004"),
+    (["predict", "--lam", "1.2", "--L", "abc"], "option --L takes a length"),
+    (["predict", "--lam", "1.2", "--n", "1.5"], r"option --n must be in [0, 1]; got 1.5"),
+    (["predict", "--lam", "1.2", "--nu", "0.7"], "option --nu must be in (-1, 0.5]"),
+    (["predict", "--lam", "1.2", "--kirigami", "steel"], "must be one of"),
+    (["predict", "--lam", "1.2", "--t-k", "0"], "option --t-k must be > 0 m"),
+    (["predict", "--lam", "1.2", "--c1-s", "-10kPa", "--c2-s", "1kPa"], "--c1-s + --c2-s must be > 0"),
+    (["predict", "--lam", "1.2", "--c1-k", "1mm"], "option --c1-k takes a modulus"),
+    (["stiffness", "--layer", "1MPa"], "option --layer takes 'E,t'"),
+    (["stiffness", "--layer", "1MPa,-1mm"], "must be > 0 m"),
+    (["rescale"], "give the bilayer's pre-stretch"),
+    (["rescale", "--lam", "1.2", "--to-L", "1m", "--to-lam", "2"], "not both"),
+    (["design", "--L", "40mm"], "give one target"),
+    (["design", "--hl", "0.2"], "give --L to solve the pre-stretch"),
+    (["design", "--hl", "-0.2", "--L", "40mm"], "option --hl must be >= 0"),
+    (["sweep", "--lam-range", "1:2"], "START:STOP:STEP"),
+    (["sweep", "--lam-range", "2:1:0.1"], "STOP >= START"),
+    (["batch", "/no/such/file.csv"], "cannot read"),
+    (["derive", "nothing"], "must be one of"),
+])
+def test_bad_values_are_one_line_and_status_2(args, message):
+    res = runner.invoke(app, args)
+    assert res.exit_code == EXIT_BAD_INPUT, (args, res.exit_code, res.output)
+    err = res.stderr.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("kiricalc: error:"), err
+    assert message in err, err
+    assert res.exception is None or isinstance(res.exception, SystemExit)
+
+
+def test_usage_errors_from_the_entry_point_are_one_line():
+    res = subprocess.run([sys.executable, "-m", "kiricalc", "predict", "--bogus"],
+                         capture_output=True, text=True)
+    assert res.returncode == 2 and res.stderr.strip() == "kiricalc: error: No such option: --bogus"
+    assert "Traceback" not in res.stderr
+
+
+def test_closed_form_commands_do_not_import_heavy_modules():
+    code = ("import sys\nfrom kiricalc.cli import main\nsys.argv = ['kiricalc', 'predict', '--lam', '1.4', "
+            "'--L', '40mm', '--json']\ntry:\n    main()\nexcept SystemExit:\n    pass\n"
+            "heavy = [m for m in ('scipy', 'sympy', 'skfem', 'matplotlib', 'rich') if m in sys.modules]\n"
+            "print('HEAVY:' + ','.join(heavy))")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert res.stdout.strip().splitlines()[-1] == "HEAVY:"
