@@ -1,0 +1,135 @@
+"""Planar triangulation of a pattern with its kirigami region marked, extruded into a layered tet mesh.
+
+Each triangle of the 2D mesh becomes a prism per sub-layer, and each prism
+three tetrahedra. The split follows the smallest-global-index rule of
+Dompierre et al. (1999), which makes neighbouring prisms agree on their shared
+quadrilateral faces, so the mesh is conforming and the layers are perfectly
+bonded (shared nodes). Kirigami layers exist only above kirigami triangles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .geometry import Pattern
+
+__all__ = ["LayerSpec", "LaminateMesh", "triangulate_pattern", "extrude", "build_mesh"]
+
+# Prism vertex orderings that bring each of the six vertices to position 0
+# (bottom 0, 1, 2; top 3, 4, 5 above them).
+_ROTATE = np.array([[0, 1, 2, 3, 4, 5], [1, 2, 0, 4, 5, 3], [2, 0, 1, 5, 3, 4],
+                    [3, 5, 4, 0, 2, 1], [4, 3, 5, 1, 0, 2], [5, 4, 3, 2, 1, 0]])
+_SPLIT_A = np.array([[0, 1, 2, 5], [0, 1, 5, 4], [0, 4, 5, 3]])
+_SPLIT_B = np.array([[0, 1, 2, 4], [0, 4, 2, 5], [0, 4, 5, 3]])
+
+
+@dataclass(frozen=True)
+class LayerSpec:
+    """One layer of the stack, bottom to top."""
+
+    name: str          # "kirigami_bottom", "substrate", "kirigami_top"
+    thickness: float   # [m] in the mesh (reference) configuration
+    covered_only: bool  # True for kirigami: exists only over the kirigami region
+    sublayers: int = 1
+
+
+@dataclass
+class LaminateMesh:
+    """A layered tetrahedral mesh and what each part of it is.
+
+    Attributes
+    ----------
+    points : (3, N) node coordinates of the reference configuration [m]
+    tets : (4, E) vertex indices
+    layer : (E,) index into ``layers`` of each tet
+    layers : the stack
+    z_levels : (K,) heights of the sub-layer interfaces [m]
+    substrate_mid : height of the substrate's mid-plane [m]
+    n_triangles, n_covered : 2D triangles in all and under kirigami
+    quarter : whether the mirror planes x = 0 and y = 0 bound it
+    """
+
+    points: np.ndarray
+    tets: np.ndarray
+    layer: np.ndarray
+    layers: tuple
+    z_levels: np.ndarray
+    substrate_mid: float
+    n_triangles: int
+    n_covered: int
+    quarter: bool
+
+    def skfem(self):
+        from skfem import MeshTet
+        return MeshTet(self.points, self.tets)
+
+
+def triangulate_pattern(pattern: Pattern, h: float):
+    """Constrained quality triangulation with maximum edge about ``h``.
+
+    Returns
+    -------
+    vertices : (N, 2); triangles : (T, 3); covered : (T,) bool
+    """
+    import triangle
+
+    area = np.sqrt(3.0) / 4.0 * h * h
+    regions = np.column_stack([pattern.seeds, pattern.covered.astype(float) + 1.0,
+                               np.full(len(pattern.seeds), area)])
+    out = triangle.triangulate({"vertices": pattern.vertices, "segments": pattern.segments,
+                                "regions": regions}, f"pq30Aa{area:.20f}")  # no exponent: "e" is a switch
+    tri = out["triangles"]
+    attr = out["triangle_attributes"].ravel()
+    if np.any(attr == 0):
+        raise RuntimeError("the triangulator left triangles outside every region: the "
+                           "pattern's outline is not closed")
+    return out["vertices"], tri, attr > 1.5
+
+
+def extrude(vertices, triangles, covered, layers, quarter: bool) -> LaminateMesh:
+    """Extrude the 2D mesh through ``layers`` (bottom to top) into tetrahedra."""
+    nv = len(vertices)
+    z = [0.0]
+    level_layer = []
+    for li, spec in enumerate(layers):
+        for _ in range(spec.sublayers):
+            z.append(z[-1] + spec.thickness / spec.sublayers)
+            level_layer.append(li)
+    z = np.array(z)
+    prisms, prism_layer = [], []
+    for k, li in enumerate(level_layer):
+        tris = triangles[covered] if layers[li].covered_only else triangles
+        bottom = tris + k * nv
+        prisms.append(np.hstack([bottom, bottom + nv]))
+        prism_layer.append(np.full(len(tris), li))
+    prisms = np.vstack(prisms)
+    prism_layer = np.concatenate(prism_layer)
+    # Dompierre split: rotate so the smallest global index sits at position 0
+    first = np.argmin(prisms, axis=1)
+    rot = prisms[np.arange(len(prisms))[:, None], _ROTATE[first]]
+    use_a = np.minimum(rot[:, 1], rot[:, 5]) < np.minimum(rot[:, 2], rot[:, 4])
+    tets = np.where(use_a[:, None, None], rot[:, _SPLIT_A], rot[:, _SPLIT_B])
+    tets = tets.reshape(-1, 4)
+    tet_layer = np.repeat(prism_layer, 3)
+    used, tets = np.unique(tets, return_inverse=True)
+    tets = tets.reshape(-1, 4)
+    level, vert = np.divmod(used, nv)
+    points = np.vstack([vertices[vert, 0], vertices[vert, 1], z[level]])
+    # positive orientation
+    p = points[:, tets.T]
+    vol = np.einsum("ij,ij->j", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], axis=0), p[:, 3] - p[:, 0])
+    flip = vol < 0
+    tets[flip, 1], tets[flip, 2] = tets[flip, 2].copy(), tets[flip, 1].copy()
+    sub_index = [i for i, s in enumerate(layers) if s.name == "substrate"][0]
+    bottom = sum(s.thickness for s in layers[:sub_index])
+    mid = bottom + 0.5 * layers[sub_index].thickness
+    return LaminateMesh(points, tets.T.copy(), tet_layer, tuple(layers), z, float(mid),
+                        len(triangles), int(covered.sum()), quarter)
+
+
+def build_mesh(pattern: Pattern, layers, h: float) -> LaminateMesh:
+    """Triangulate ``pattern`` at size ``h`` and extrude it through ``layers``."""
+    vertices, triangles, covered = triangulate_pattern(pattern, h)
+    return extrude(vertices, triangles, covered, layers, pattern.quarter)

@@ -1,0 +1,177 @@
+"""Energy terms of the laminate and their vectorised assembly on quadratic tetrahedra.
+
+The unknown is the displacement u of the P2 nodes (interleaved: node·3 + component)
+from the mesh (bonded reference) configuration. Each term gives its energy,
+residual (gradient) and tangent (Hessian); a scene assembles only the terms it
+asks for. The element loops are numpy contractions over all elements at once;
+the sparse pattern and the map from element entries to matrix entries are
+computed once per mesh.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .material import MooneyRivlin
+from .mesh import LaminateMesh
+
+__all__ = ["Discretisation", "HyperelasticLayers", "BodyLoad", "prestretch_map"]
+
+
+class Discretisation:
+    """P2 tetrahedra on a :class:`LaminateMesh`: gradients, weights and the sparse pattern."""
+
+    def __init__(self, lmesh: LaminateMesh, intorder: int = 2):
+        from skfem import CellBasis, ElementTetP2
+
+        self.lmesh = lmesh
+        self.basis = CellBasis(lmesh.skfem(), ElementTetP2(), intorder=intorder)
+        b = self.basis
+        self.nb = len(b.basis)
+        self.dphi = np.stack([b.basis[a][0].grad for a in range(self.nb)])   # (nb, 3, E, Q)
+        self.phi = np.stack([b.basis[a][0].value for a in range(self.nb)])   # (nb, E, Q)
+        self.dx = np.asarray(b.dx)                                            # (E, Q)
+        self.edofs = np.asarray(b.element_dofs)                               # (nb, E)
+        self.nodes = b.doflocs                                                 # (3, N)
+        self.n_nodes = self.nodes.shape[1]
+        self.ndof = 3 * self.n_nodes
+        # vector dofs of each element, local order (a, i)
+        self.vdofs = (3 * self.edofs[:, None, :] + np.arange(3)[None, :, None]).reshape(-1, self.edofs.shape[1])
+        self.layer = lmesh.layer
+        self._pattern = None
+
+    def gradient(self, u, elements=slice(None)):
+        """∇u at the quadrature points, shape (3, 3, E, Q)."""
+        U = u.reshape(-1, 3)[self.edofs[:, elements]]                         # (nb, E, 3)
+        return np.einsum("aei,aJeq->iJeq", U, self.dphi[:, :, elements])
+
+    def scatter(self, local, elements):
+        """Sum element vectors (E, nb·3) into a global vector."""
+        return np.bincount(self.vdofs[:, elements].T.ravel(), weights=local.ravel(),
+                           minlength=self.ndof)
+
+    def set_free(self, free: np.ndarray):
+        """Prepare the reduced sparse pattern for the free dofs (boolean mask)."""
+        self.free = free
+        index = np.full(self.ndof, -1)
+        index[free] = np.arange(int(free.sum()))
+        self.index = index
+        nloc = self.vdofs.shape[0]
+        rows = np.repeat(index[self.vdofs], nloc, axis=0)                     # (nloc·nloc, E)
+        cols = np.tile(index[self.vdofs], (nloc, 1))
+        # element-major order to match the (E, a, i, b, k) layout of the element matrices
+        rows, cols = rows.T.ravel(), cols.T.ravel()
+        keep = (rows >= 0) & (cols >= 0)
+        nfree = int(free.sum())
+        key = rows[keep].astype(np.int64) * nfree + cols[keep]
+        uniq, inverse = np.unique(key, return_inverse=True)
+        r, c = np.divmod(uniq, nfree)
+        indptr = np.zeros(nfree + 1, dtype=np.int64)
+        np.add.at(indptr, r + 1, 1)
+        self._pattern = (keep, inverse, len(uniq), c.astype(np.int32), np.cumsum(indptr), nfree)
+
+    def sparse(self, element_matrices):
+        """The reduced tangent (free x free) as a scipy CSC matrix (symmetric, so CSR = CSC)."""
+        from scipy.sparse import csc_matrix
+
+        keep, inverse, nnz, indices, indptr, nfree = self._pattern
+        data = np.bincount(inverse, weights=element_matrices.ravel()[keep], minlength=nnz)
+        return csc_matrix((data, indices, indptr), shape=(nfree, nfree))
+
+
+def prestretch_map(lam: float, thinning: bool) -> np.ndarray:
+    """Diagonal of the map M from the substrate's natural state to the mesh.
+
+    The elastic deformation of the substrate is F_e = F·M. Without thinning the
+    mesh is the stretched, thinned reference itself: M = diag(λ, λ, λ⁻²), so at
+    F = I the substrate is stretched by λ from its natural state (NOTES.md).
+    With thinning the substrate is meshed at its natural thickness t_s and the
+    solve finds the thinned thickness: M = diag(λ, λ, 1). Either way the
+    natural-state volume is the mesh volume divided by det M.
+    """
+    return np.array([lam, lam, 1.0 if thinning else lam ** -2])
+
+
+@dataclass
+class HyperelasticLayers:
+    """Strain energy of every layer; the substrate carries the pre-stretch map M(λ)."""
+
+    disc: Discretisation
+    materials: dict          # layer index -> MooneyRivlin
+    substrate_layer: int
+    thinning: bool
+    lam: float = 1.0
+
+    name = "hyperelastic layers (pre-stretch in the substrate)"
+
+    def _groups(self):
+        for li, law in self.materials.items():
+            elements = np.flatnonzero(self.disc.layer == li)
+            if len(elements):
+                m = prestretch_map(self.lam, self.thinning) if li == self.substrate_layer else np.ones(3)
+                yield li, elements, law, m, 1.0 / np.prod(m)
+
+    def _deformation(self, u, elements, m):
+        F = self.disc.gradient(u, elements) + np.eye(3)[:, :, None, None]
+        return F * m[None, :, None, None]
+
+    def energy(self, u) -> float:
+        total = 0.0
+        return sum(self.energy_by_layer(u).values())
+
+    def energy_by_layer(self, u) -> dict:
+        """Strain energy of each layer [J], by layer name."""
+        out = {}
+        for li, elements, law, m, w in self._groups():
+            W = law.energy(self._deformation(u, elements, m))
+            out[self.disc.lmesh.layers[li].name] = w * float(np.sum(W * self.disc.dx[elements]))
+        return out
+
+    def residual(self, u) -> np.ndarray:
+        R = np.zeros(self.disc.ndof)
+        for _, elements, law, m, w in self._groups():
+            P = law.stress(self._deformation(u, elements, m)) * (w * m)[None, :, None, None]
+            local = np.einsum("iJeq,aJeq,eq->eai", P, self.disc.dphi[:, :, elements], self.disc.dx[elements])
+            R += self.disc.scatter(local.reshape(len(elements), -1), elements)
+        return R
+
+    def tangent(self, u):
+        """Residual and element tangents (E, nb·3, nb·3) in mesh element order."""
+        d = self.disc
+        R = np.zeros(d.ndof)
+        Ke = np.empty((d.edofs.shape[1], d.nb * 3, d.nb * 3))
+        for _, elements, law, m, w in self._groups():
+            P, A = law.stress_and_tangent(self._deformation(u, elements, m))
+            P = P * (w * m)[None, :, None, None]
+            A = A * (w * np.einsum("j,l->jl", m, m))[None, :, None, :, None, None]
+            dphi = d.dphi[:, :, elements]
+            wdphi = dphi * d.dx[elements][None, None]
+            local = np.einsum("iJeq,aJeq->eai", P, wdphi)
+            R += d.scatter(local.reshape(len(elements), -1), elements)
+            T = np.einsum("iJkLeq,bLeq->eqiJkb", A, dphi, optimize=True)
+            Ke[elements] = np.einsum("aJeq,eqiJkb->eaibk", wdphi, T, optimize=True).reshape(len(elements), d.nb * 3, d.nb * 3)
+        return R, Ke
+
+
+@dataclass
+class BodyLoad:
+    """A uniform body force density f [N/m³] (the imperfection, or gravity): energy −∫ f·u."""
+
+    disc: Discretisation
+    force: np.ndarray        # (3,)
+    scale: float = 1.0
+    name: str = "body load"
+
+    def __post_init__(self):
+        d = self.disc
+        local = np.einsum("aeq,eq->ea", d.phi, d.dx)                            # ∫ φ_a
+        vec = local[:, :, None] * np.asarray(self.force, float)[None, None, :]   # (E, nb, 3)
+        self._load = d.scatter(vec.reshape(vec.shape[0], -1), slice(None))
+
+    def energy(self, u) -> float:
+        return -self.scale * float(self._load @ u)
+
+    def residual(self, u) -> np.ndarray:
+        return -self.scale * self._load

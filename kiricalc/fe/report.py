@@ -1,0 +1,224 @@
+"""Running a scene and reporting it: heights, energies, the path, the closed form beside it, VTU.
+
+Two heights are reported at each pre-stretch:
+
+- ``hl_mid`` (the default): max z − min z of the substrate's mid-surface, over L.
+  This is the geometric rise the closed form predicts, and it is 0 for a flat sheet.
+- ``hl_nodes``: max z − min z over all nodes, over L, as the paper's FE did. It
+  includes the stack's thickness (t/L ≈ 0.11 for the paper's trilayer at
+  L = 40 mm), so a flat sheet reads H/L ≈ 0.11.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import tracemalloc
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .geometry import PATTERNS
+from .material import MooneyRivlin, bulk_modulus_for_poisson
+from .mesh import LayerSpec, build_mesh
+from .model import BodyLoad, Discretisation, HyperelasticLayers
+from .solve import ContinuationOptions, FESolveError, Problem, Step, continuation, newton, _NewtonFailure
+
+__all__ = ["FEResult", "LamResult", "run_scene"]
+
+
+@dataclass
+class LamResult:
+    lam: float
+    hl_mid: float
+    hl_nodes: float
+    H_mid: float
+    H_nodes: float
+    energy: float                 # total strain energy [J] of the model (quarter: of the quarter)
+    energy_full: float            # of the whole structure [J]
+    energy_by_layer: dict
+    hl_closed_form: float         # the design's closed-form H/L at this λ
+    ratio: float                  # hl_mid / hl_closed_form
+    resolve_iterations: int       # Newton iterations of the re-solve without imperfection
+
+
+@dataclass
+class FEResult:
+    """The outcome of a scene: trusted numbers only (a failed solve raises instead)."""
+
+    scene: object
+    level: int
+    dofs: int
+    elements: int
+    quarter: bool
+    results: list
+    path: list
+    assembled: dict
+    solves: list
+    seconds: dict
+    peak_memory_mb: float
+    area_fraction: float
+    states: dict = field(default_factory=dict, repr=False)
+    _disc: object = field(default=None, repr=False)
+
+    @property
+    def hl(self):
+        """H/L at the mid-surface per reported λ (the default definition)."""
+        return [r.hl_mid for r in self.results]
+
+    def as_dict(self) -> dict:
+        d = self.scene.design
+        return dict(
+            design=dict(L=d.L, n=d.n, stack=d.stack, substrate=d.substrate.name,
+                        kirigami=d.kirigami.name, shape=d.shape),
+            pattern=self.scene.pattern, level=self.level, dofs=self.dofs, elements=self.elements,
+            quarter=self.quarter, effects=sorted(self.scene.effects), area_fraction=self.area_fraction,
+            height_definition="hl_mid: substrate mid-surface max z - min z over L (default); "
+                              "hl_nodes: all nodes, as the paper's FE",
+            results=[dataclasses.asdict(r) for r in self.results],
+            path=[dataclasses.asdict(s) for s in self.path],
+            assembled=self.assembled, solves=self.solves, seconds=self.seconds,
+            peak_memory_mb=self.peak_memory_mb)
+
+    def write_vtu(self, path: str, lam: float | None = None):
+        """Write the deformed state at ``lam`` (default: the last) for ParaView (needs meshio)."""
+        import meshio
+
+        lam = self.results[-1].lam if lam is None else lam
+        u = self.states[lam]
+        disc = self._disc
+        nv = disc.lmesh.points.shape[1]
+        disp = u.reshape(-1, 3)[:nv]  # P2 numbering puts the vertices first
+        meshio.write(path, meshio.Mesh(disc.lmesh.points.T, [("tetra", disc.lmesh.tets.T)],
+                                       point_data={"displacement": disp},
+                                       cell_data={"layer": [disc.lmesh.layer.astype(np.int32)]}))
+        return path
+
+
+def _layers(design):
+    t_s = float(design.substrate.thickness)
+    t_k = float(design.kirigami.thickness)
+    layers = [LayerSpec("kirigami_bottom", t_k, True), LayerSpec("substrate", t_s, False)]
+    if design.stack == "trilayer":
+        layers.append(LayerSpec("kirigami_top", t_k, True))
+    return layers
+
+
+def _law(material, scene):
+    C1, C2 = float(material.C1), float(material.C2)
+    K = 2.0 / scene.D1 if scene.D1 is not None else bulk_modulus_for_poisson(C1, C2, scene.poisson)
+    return MooneyRivlin(C1, C2, K)
+
+
+def _constraints(disc, lmesh, quarter: bool):
+    """Mirror planes (quarter) or the centre line and one axis node (full): no rigid motion left."""
+    X = disc.nodes
+    L = np.ptp(X[0]) + np.ptp(X[1])
+    tol = 1e-9 * L
+    fixed = np.zeros((disc.n_nodes, 3), dtype=bool)
+    on_x0 = np.abs(X[0]) < tol
+    on_y0 = np.abs(X[1]) < tol
+    centre = np.flatnonzero(on_x0 & on_y0 & (np.abs(X[2] - lmesh.substrate_mid) < tol))
+    if len(centre) != 1:
+        raise RuntimeError("the mesh has no node at the centre of the substrate's mid-plane")
+    if quarter:
+        fixed[on_x0, 0] = True
+        fixed[on_y0, 1] = True
+    else:
+        line = on_x0 & on_y0
+        fixed[line, 0] = True
+        fixed[line, 1] = True
+        axis = np.flatnonzero(on_y0 & (X[0] > tol) & (np.abs(X[2] - lmesh.substrate_mid) < tol))
+        fixed[axis[np.argmax(X[0, axis])], 1] = True  # no spin about z
+    fixed[centre, 2] = True
+    return ~fixed.ravel()
+
+
+def run_scene(scene, progress=None) -> FEResult:
+    """Build and solve ``scene``; see :class:`kiricalc.fe.Scene`."""
+    tracemalloc.start()
+    t_start = time.perf_counter()
+    design = scene.design
+    L = float(design.L)
+    effects = scene.effects
+    quarter = "symmetry" in effects
+    thinning = "thinning" in effects
+    pattern = PATTERNS[scene.pattern](L, quarter=quarter) if scene.pattern == "full" else \
+        PATTERNS["cross"](L, w_over_L=scene.w_over_L, quarter=quarter)
+    layers = _layers(design)
+    from .scene import LEVELS
+    h_rel, sublayers = LEVELS[scene.level]
+    layers = [dataclasses.replace(s, sublayers=sublayers) for s in layers]
+    lmesh = build_mesh(pattern, layers, h_rel * L)
+    disc = Discretisation(lmesh)
+    sub_index = [i for i, s in enumerate(layers) if s.name == "substrate"][0]
+    kir_law, sub_law = _law(design.kirigami, scene), _law(design.substrate, scene)
+    materials = {i: (sub_law if i == sub_index else kir_law) for i in range(len(layers))}
+    hyper = HyperelasticLayers(disc, materials, sub_index, thinning=thinning)
+    terms = [hyper]
+    load = None
+    if "imperfection" in effects and scene.imperfection > 0:
+        load = BodyLoad(disc, np.array([0.0, 0.0, scene.imperfection * sub_law.mu / L]),
+                        name="imperfection load")
+        terms.append(load)
+    free = _constraints(disc, lmesh, quarter)
+    problem = Problem(disc, terms, free, force_scale=sub_law.mu * L * L, length_scale=L)
+    t_setup = time.perf_counter() - t_start
+
+    mid = np.abs(disc.nodes[2] - lmesh.substrate_mid) < 1e-9 * L
+    closed = design.with_prestretch(lam=np.array(scene.lams)).predict()
+    closed_hl = np.atleast_1d(closed.hl)
+    results, states, solves = [], {}, []
+    opts = ContinuationOptions(max_iter=scene.max_iter, min_step=scene.min_step)
+
+    def measure(lam, u, iterations):
+        x = disc.nodes + u.reshape(-1, 3).T
+        H_nodes = float(np.ptp(x[2]))
+        H_mid = float(np.ptp(x[2][mid]))
+        by_layer = hyper.energy_by_layer(u)
+        total = sum(by_layer.values())
+        k = scene.lams.index(lam)
+        ref = float(closed_hl[k])
+        results.append(LamResult(lam, H_mid / L, H_nodes / L, H_mid, H_nodes, total,
+                                 total * (4.0 if quarter else 1.0), by_layer, ref,
+                                 (H_mid / L) / ref if ref > 0 else float("nan"), iterations))
+        states[lam] = u
+
+    def on_target(lam, u, path):
+        if load is None:
+            measure(lam, u, 0)
+            return
+        load.scale = 0.0
+        try:
+            u_clean, rep = newton(problem, u, max_iter=scene.max_iter, rtol=opts.rtol)
+        except _NewtonFailure as err:
+            raise FESolveError(f"re-solve without the imperfection did not converge ({err})",
+                               lam, path[-1].lam, u, path) from None
+        finally:
+            load.scale = 1.0
+        solves.append(f"re-solve without imperfection at lam = {lam:g}")
+        path.append(Step(lam, rep.iterations, rep.residual, rep.energy, "re-solve without imperfection"))
+        measure(lam, u_clean, rep.iterations)
+
+    def set_lam(lam):
+        hyper.lam = lam
+
+    if "prestretch" in effects:
+        solves.insert(0, "continuation in lam from 1")
+        _, path = continuation(problem, set_lam, scene.lams, options=opts, on_target=on_target,
+                               progress=progress)
+    else:
+        # without the pre-stretch effect the laminate stays at λ = 1 whatever λ is reported
+        set_lam(1.0)
+        u0, rep = newton(problem, np.zeros(disc.ndof), max_iter=scene.max_iter)
+        solves.append("static solve at lam = 1 (no pre-stretch effect)")
+        path = [Step(1.0, rep.iterations, rep.residual, rep.energy, "static")]
+        for lam in scene.lams:
+            on_target(lam, u0, path)
+    seconds = dict(setup=t_setup, solve=time.perf_counter() - t_start - t_setup,
+                   total=time.perf_counter() - t_start)
+    peak = tracemalloc.get_traced_memory()[1] / 2**20
+    tracemalloc.stop()
+    return FEResult(scene, scene.level, int(free.sum()), lmesh.tets.shape[1], quarter, results,
+                    path, dict(problem.assembled), solves, seconds, peak, pattern.area_fraction,
+                    states, disc)

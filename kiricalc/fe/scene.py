@@ -1,0 +1,152 @@
+"""What to simulate: a design, a pattern, a mesh level, the pre-stretches, and the effects.
+
+Effects are separate terms or steps, built only when the scene names them, so
+a scene pays only for what it asks. The result records which terms were
+assembled and which solves ran. Known effects:
+
+- ``prestretch``: the substrate's elastic deformation F·M(λ), continued from λ = 1;
+  without it the laminate stays at λ = 1.
+- ``thinning``: the substrate's natural thickness is t_s, so the bonded
+  substrate is about t_s/λ² thick (as the paper's FE input); without it the
+  bonded substrate is t_s thick (the closed form's assumption).
+- ``imperfection``: a small upward body load during the continuation that picks
+  the "positive" state (arms up); it is removed and the state re-solved before
+  anything is measured.
+- ``symmetry``: a quarter model with mirror planes x = 0 and y = 0.
+
+New effects (gravity, the negative state, snap-through) register in ``EFFECTS``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..design import Design
+
+__all__ = ["Scene", "LEVELS", "EFFECTS", "DEFAULT_POISSON"]
+
+#: mesh level -> (target edge length / L, sub-layers per layer); level 0 is the closed form
+LEVELS = {1: (1 / 12, 1), 2: (1 / 20, 1), 3: (1 / 30, 1), 4: (1 / 40, 2)}
+LEVEL_NAMES = {"quick": 1, "standard": 2, "fine": 3, "finest": 4}
+EFFECTS = ("prestretch", "thinning", "imperfection", "symmetry")
+#: small-strain Poisson ratio of every layer by default: close to the closed form's ½, yet
+#: far enough from it that quadratic tetrahedra do not lock (K ≈ 20 μ)
+DEFAULT_POISSON = 0.475
+PATTERN_NAMES = ("cross", "full")
+
+
+def _level(level) -> int:
+    if isinstance(level, str):
+        if level not in LEVEL_NAMES:
+            raise ValueError(f"argument 'level' must be one of {sorted(LEVEL_NAMES)} or "
+                             f"{sorted(LEVELS)}; got {level!r}")
+        return LEVEL_NAMES[level]
+    if level not in LEVELS:
+        raise ValueError(f"argument 'level' must be one of {sorted(LEVEL_NAMES)} or "
+                         f"{sorted(LEVELS)}; got {level!r}")
+    return int(level)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A simulation request.
+
+    Parameters
+    ----------
+    design : Design
+        Materials, stack, L and n (its pre-stretch is the default of ``lams``).
+    lams : tuple of float
+        Pre-stretches to report, increasing, each >= 1.
+    pattern : {"cross", "full"}
+        The paper's cross on its diamond substrate, or kirigami over a whole square.
+    w_over_L : float
+        Arm width of the cross over L.
+    level : int or str
+        Mesh level 1-4 or "quick", "standard", "fine", "finest".
+    effects : frozenset of str
+        Which of ``EFFECTS`` to simulate.
+    poisson : float
+        Small-strain Poisson ratio of every layer (sets each bulk modulus).
+    D1 : float, optional
+        Abaqus' compressibility [1/Pa] for every layer (K = 2/D1); overrides ``poisson``.
+    imperfection : float
+        Upward body load during continuation, as a fraction of μ_s/L [-].
+    max_iter : int
+        Newton iterations allowed per step before the step is cut.
+    min_step : float
+        Smallest continuation step in λ before the solve gives up.
+    """
+
+    design: Design
+    lams: tuple = ()
+    pattern: str = "cross"
+    w_over_L: float = 1.0 / 12.0
+    level: object = "quick"
+    effects: frozenset = frozenset(EFFECTS)
+    poisson: float = DEFAULT_POISSON
+    D1: float | None = None
+    imperfection: float = 1e-3
+    max_iter: int = 30
+    min_step: float = 1e-3
+
+    def __post_init__(self):
+        if not isinstance(self.design, Design):
+            raise ValueError(f"argument 'design' must be a kiricalc.Design; got {self.design!r}")
+        if np.ndim(self.design.L) or np.ndim(self.design.eps) or np.ndim(self.design.n):
+            raise ValueError("argument 'design' must be a single design (scalar fields) for an FE check")
+        lams = self.lams if len(self.lams) else (float(self.design.lam),)
+        lams = tuple(float(x) for x in np.atleast_1d(lams))
+        if any(not np.isfinite(x) or x < 1 for x in lams):
+            raise ValueError(f"argument 'lams' must hold pre-stretches >= 1; got {lams!r}")
+        if any(b <= a for a, b in zip(lams, lams[1:])):
+            raise ValueError(f"argument 'lams' must be strictly increasing; got {lams!r}")
+        object.__setattr__(self, "lams", lams)
+        object.__setattr__(self, "level", _level(self.level))
+        effects = frozenset(self.effects)
+        unknown = sorted(effects - set(EFFECTS))
+        if unknown:
+            raise ValueError(f"argument 'effects' must be drawn from {list(EFFECTS)}; got {unknown}")
+        object.__setattr__(self, "effects", effects)
+        if self.pattern not in PATTERN_NAMES:
+            raise ValueError(f"argument 'pattern' must be one of {PATTERN_NAMES}; got {self.pattern!r}")
+        if self.D1 is None and not -1.0 < self.poisson < 0.5:
+            raise ValueError(f"argument 'poisson' must be in (-1, 0.5) (0.5 would lock); got {self.poisson!r}")
+        if self.D1 is not None and not self.D1 > 0:
+            raise ValueError(f"argument 'D1' must be > 0 1/Pa; got {self.D1!r}")
+        if not self.imperfection >= 0:
+            raise ValueError(f"argument 'imperfection' must be >= 0; got {self.imperfection!r}")
+
+    @classmethod
+    def from_design(cls, design: Design, **options) -> "Scene":
+        """The scene that checks ``design``: thinning iff the design uses it, all else on.
+
+        Examples
+        --------
+        >>> from kiricalc import Design, preset
+        >>> s = Scene.from_design(Design(preset("substrate"), preset("kg"), lam=1.6))
+        >>> s.lams, s.level, sorted(s.effects)
+        ((1.6,), 1, ['imperfection', 'prestretch', 'symmetry'])
+        """
+        effects = set(EFFECTS)
+        if not design.thinning:
+            effects.discard("thinning")
+        options.setdefault("effects", frozenset(effects))
+        return cls(design, **options)
+
+    def without(self, *effects) -> "Scene":
+        return dataclasses.replace(self, effects=self.effects - set(effects))
+
+    def replace(self, **changes) -> "Scene":
+        return dataclasses.replace(self, **changes)
+
+    @property
+    def mesh_size(self) -> float:
+        return LEVELS[self.level][0] * float(self.design.L)
+
+    def run(self, progress=None):
+        """Mesh, assemble the requested terms, solve, report: an :class:`FEResult`."""
+        from .report import run_scene
+        return run_scene(self, progress=progress)

@@ -1,0 +1,234 @@
+"""Newton with a line search, and continuation in the pre-stretch; honest failures.
+
+A solve that does not converge raises :class:`FESolveError` carrying the last
+converged pre-stretch and state: no number it does not trust leaves this module.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["FESolveError", "Problem", "NewtonReport", "newton", "continuation", "Step"]
+
+
+class FESolveError(RuntimeError):
+    """The FE solve failed.
+
+    Attributes
+    ----------
+    lam_failed : the pre-stretch at which it failed
+    lam_converged : the last pre-stretch that converged (1.0 if none did)
+    state : displacement at ``lam_converged`` (numpy array, interleaved node·3 + component)
+    reason : why (no convergence within the iterations, line search, step too small, ...)
+    path : the steps that did converge
+    """
+
+    def __init__(self, reason, lam_failed, lam_converged, state, path):
+        self.reason = reason
+        self.lam_failed = lam_failed
+        self.lam_converged = lam_converged
+        self.state = state
+        self.path = path
+        super().__init__(f"FE solve failed at lam = {lam_failed:.6g}: {reason}; last converged "
+                         f"lam = {lam_converged:.6g} (its state is in .state)")
+
+
+class _NewtonFailure(Exception):
+    pass
+
+
+@dataclass
+class Problem:
+    """The sum of the energy terms a scene asked for, with homogeneous Dirichlet dofs fixed."""
+
+    disc: object
+    terms: list
+    free: np.ndarray
+    force_scale: float       # a force [N] that sets the residual tolerance
+    length_scale: float      # a length [m] that sets the displacement tolerance
+
+    def __post_init__(self):
+        self.disc.set_free(self.free)
+        self.assembled = {t.name: 0 for t in self.terms}
+
+    def energy(self, u) -> float:
+        return sum(t.energy(u) for t in self.terms)
+
+    def residual_tangent(self, u):
+        R = np.zeros(self.disc.ndof)
+        Ke = None
+        for t in self.terms:
+            self.assembled[t.name] += 1
+            if hasattr(t, "tangent"):
+                r, k = t.tangent(u)
+                R += r
+                Ke = k if Ke is None else Ke + k
+            else:
+                R += t.residual(u)
+        return R[self.free], self.disc.sparse(Ke)
+
+    def residual(self, u):
+        return sum(t.residual(u) for t in self.terms)[self.free]
+
+
+@dataclass
+class NewtonReport:
+    iterations: int
+    residual: float
+    energy: float
+
+
+def _solve(K, r):
+    """K⁻¹r by sparse LU.
+
+    The tangent is symmetric: a minimum-degree ordering of Aᵀ + A with the
+    diagonal pivots kept (SymmetricMode) has 2-3x less fill than COLAMD with
+    partial pivoting on these layered meshes. An indefinite tangent near a
+    bifurcation can make diagonal pivots unstable, so the result is checked and
+    redone with partial pivoting when it is not accurate.
+    """
+    from scipy.sparse.linalg import splu
+
+    x = splu(K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+             options={"SymmetricMode": True}).solve(r)
+    if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= 1e-8 * np.linalg.norm(r):
+        return x
+    return splu(K, permc_spec="COLAMD").solve(r)
+
+
+def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True):
+    """Minimise the problem's energy from ``u0``; returns (u, NewtonReport).
+
+    Converged when the reduced residual is below ``rtol``·force_scale. The line
+    search backtracks on the energy along a descent direction, and on the
+    residual norm otherwise (an indefinite tangent near a bifurcation).
+
+    Raises
+    ------
+    _NewtonFailure
+        when it does not converge in ``max_iter`` iterations or the line search stalls.
+    """
+    u = np.array(u0, dtype=float)
+    free = problem.free
+    tol = rtol * problem.force_scale
+    energy = problem.energy(u)
+    if not np.isfinite(energy):
+        raise _NewtonFailure("the initial guess inverts elements")
+    for it in range(max_iter + 1):
+        rnorm = float(np.linalg.norm(problem.residual(u)))
+        if rnorm <= tol:
+            return u, NewtonReport(it, rnorm, energy)
+        if it == max_iter:
+            break
+        r, K = problem.residual_tangent(u)
+        try:
+            du_free = -_solve(K, r)
+        except RuntimeError as err:  # exactly singular tangent
+            raise _NewtonFailure(f"singular tangent ({err})") from None
+        du = np.zeros_like(u)
+        du[free] = du_free
+        slope = float(r @ du_free)
+        alpha = 1.0
+        while line_search:
+            e_trial = problem.energy(u + alpha * du)
+            if np.isfinite(e_trial):
+                if slope < 0 and e_trial <= energy + 1e-4 * alpha * slope:
+                    break
+                # near convergence energy changes sink below round-off: judge by the residual
+                if np.linalg.norm(problem.residual(u + alpha * du)) < rnorm:
+                    break
+            alpha *= 0.5
+            if alpha < 1.0 / 1024:
+                raise _NewtonFailure(f"line search stalled at iteration {it + 1} "
+                                     f"(residual {rnorm:.3e} N)")
+        u = u + alpha * du
+        energy = problem.energy(u)
+        if not np.isfinite(energy):
+            raise _NewtonFailure("a Newton step inverted elements")
+    raise _NewtonFailure(f"no convergence in {max_iter} iterations (residual {rnorm:.3e} N)")
+
+
+@dataclass
+class Step:
+    lam: float
+    iterations: int
+    residual: float
+    energy: float
+    kind: str = "continuation"      # or "re-solve without imperfection"
+
+
+@dataclass
+class ContinuationOptions:
+    first_step: float = 0.05
+    max_step: float = 0.2
+    min_step: float = 1e-3
+    max_iter: int = 30
+    easy_iterations: int = 5
+    rtol: float = 1e-9
+
+
+def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
+                 on_target=None, progress=None):
+    """Follow the equilibrium path from λ = 1 through the sorted ``targets``.
+
+    Parameters
+    ----------
+    problem : Problem
+    set_lam : callable(lam) that puts λ into the problem's terms
+    targets : increasing pre-stretches at which ``on_target(lam, u, path)`` is called
+    u0 : the state at λ = 1 (zeros by default)
+    options : ContinuationOptions
+    progress : optional callable(lam) after each converged step
+
+    Returns
+    -------
+    u, path : the state at the last target and the list of :class:`Step`
+
+    Raises
+    ------
+    FESolveError
+        with the last converged λ and state when the step size falls below ``min_step``.
+    """
+    opts = options or ContinuationOptions()
+    u = np.zeros(problem.disc.ndof) if u0 is None else np.array(u0, dtype=float)
+    path: list[Step] = []
+    lam = 1.0
+    set_lam(lam)
+    try:
+        u, rep = newton(problem, u, max_iter=opts.max_iter, rtol=opts.rtol)
+    except _NewtonFailure as err:
+        raise FESolveError(str(err), 1.0, 1.0, u, path) from None
+    path.append(Step(1.0, rep.iterations, rep.residual, rep.energy))
+    history = [(1.0, u.copy())]
+    step = opts.first_step
+    for target in targets:
+        while lam < target - 1e-12:
+            trial = min(lam + step, target)
+            if target - trial < 0.25 * step:
+                trial = target  # no sliver steps just before a target
+            guess = u
+            if len(history) >= 2:
+                (l0, u0_), (l1, u1_) = history[-2], history[-1]
+                guess = u1_ + (u1_ - u0_) * ((trial - l1) / (l1 - l0))
+            set_lam(trial)
+            try:
+                u_new, rep = newton(problem, guess, max_iter=opts.max_iter, rtol=opts.rtol)
+            except _NewtonFailure as err:
+                step *= 0.5
+                if step < opts.min_step:
+                    set_lam(lam)
+                    raise FESolveError(f"continuation step fell below {opts.min_step:g} ({err})",
+                                       trial, lam, u, path) from None
+                continue
+            lam, u = trial, u_new
+            history = (history + [(lam, u.copy())])[-2:]
+            path.append(Step(lam, rep.iterations, rep.residual, rep.energy))
+            if progress is not None:
+                progress(lam)
+            if rep.iterations <= opts.easy_iterations:
+                step = min(step * 1.5, opts.max_step)
+        if on_target is not None:
+            on_target(lam, u, path)
+    return u, path
