@@ -641,6 +641,91 @@ def _paper_plots(directory: str, stiff, heights, heights_n1) -> list[str]:
     return paths
 
 
+class Level(str, Enum):
+    quick = "quick"
+    standard = "standard"
+    fine = "fine"
+    finest = "finest"
+
+
+class PatternName(str, Enum):
+    cross = "cross"
+    full = "full"
+
+
+@_command
+def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
+           c1_s: C1sOpt = None, c2_s: C2sOpt = None, t_s: TsOpt = None,
+           c1_k: C1kOpt = None, c2_k: C2kOpt = None, t_k: TkOpt = None,
+           lam: Annotated[Optional[list[str]], typer.Option("--lam", help="Pre-stretch(es) to report, repeated.")] = None,
+           lam_range: Annotated[Optional[str], typer.Option("--lam-range", help="START:STOP:STEP instead of --lam.")] = None,
+           L: LOpt = "40mm", n: Annotated[Optional[str], typer.Option(
+               "--n", help="Coverage for the closed form (default: the pattern's own).")] = None,
+           nu: NuOpt = "0.5", shape: ShapeOpt = Shape.pyramid, stack: StackOpt = Stack.trilayer,
+           thinning: Annotated[bool, typer.Option("--thinning/--no-thinning",
+                                                  help="Substrate of natural thickness t_s, thinned by the stretch "
+                                                       "(the paper's FE).")] = True,
+           level: Annotated[Level, typer.Option(help="Mesh level (docs/accuracy.md).")] = Level.quick,
+           pattern: Annotated[PatternName, typer.Option(help="cross (the paper's) or full cover.")] = PatternName.cross,
+           poisson: Annotated[Optional[str], typer.Option("--poisson", help="Small-strain Poisson ratio of the layers.")] = None,
+           d1: Annotated[Optional[str], typer.Option("--D1", help="Abaqus compressibility D1 [1/Pa] (K = 2/D1).")] = None,
+           vtu: Annotated[Optional[str], typer.Option("--vtu", help="Write the last state to FILE.vtu.")] = None,
+           json: JsonOpt = False):
+    """FE spot-check (scikit-fem): the buckled shape of a design beside the closed form.
+
+    H/L is reported at the substrate mid-surface (default) and over all nodes (the paper's).
+    Exit status 5 when a solve does not converge (the last converged lambda is reported).
+    """
+    import numpy as np
+    if lam and lam_range:
+        raise Fail("give --lam values or --lam-range, not both")
+    lams = _lam_range(lam_range) if lam_range else \
+        np.array([parse_quantity(x, "dimensionless", "--lam") for x in (lam or ["1.6"])])
+    lams = sorted(set(float(x) for x in lams))
+    from .fe import FESolveError, verify as fe_verify
+    from .fe.geometry import cross, full_cover
+    area = (cross(1.0) if pattern is PatternName.cross else full_cover(1.0)).area_fraction
+    d = _design(substrate=substrate, kirigami=kirigami, c1_s=c1_s, c2_s=c2_s, t_s=t_s, c1_k=c1_k,
+                c2_k=c2_k, t_k=t_k, lam=str(lams[-1]), eps=None, L=L,
+                n=n if n is not None else repr(area), nu=nu, shape=shape, stack=stack,
+                thinning=thinning, energy=Energy.linear)
+    options = {}
+    if poisson is not None:
+        options["poisson"] = parse_quantity(poisson, "dimensionless", "--poisson")
+    if d1 is not None:
+        options["D1"] = parse_quantity(d1, "dimensionless", "--D1")
+    bar_length = 1000
+    with typer.progressbar(length=bar_length, label="solving", file=sys.stderr) as bar:
+        done = [0]
+
+        def progress(lam_now):
+            target = int(bar_length * (lam_now - 1.0) / max(lams[-1] - 1.0, 1e-12))
+            bar.update(max(0, min(target, bar_length) - done[0]))
+            done[0] = max(done[0], min(target, bar_length))
+
+        try:
+            result = fe_verify(d, level=level.value, lams=lams, pattern=pattern.value, vtu=vtu,
+                               progress=progress, **options)
+        except FESolveError as err:
+            raise Fail(str(err), EXIT_FE_FAILED) from None
+        bar.update(bar_length - done[0])
+    payload = dict(command="verify", **result.as_dict())
+    rows = [[r.lam, r.hl_mid, r.hl_nodes, r.hl_closed_form, r.ratio, r.buckled, r.energy_full]
+            for r in result.results]
+    text = table(["lambda", "H/L mid-surface", "H/L all nodes", "H/L closed form", "FE/closed",
+                  "buckled", "strain energy [J]"], rows,
+                 title=f"FE check: {d.stack} {d.substrate.name} + {d.kirigami.name}, {pattern.value} "
+                       f"L = {fmt(d.L)} m, level {result.level} ({result.dofs} dofs, "
+                       f"{'quarter' if result.quarter else 'full'} model), "
+                       f"{sum(s.iterations for s in result.path)} Newton iterations, "
+                       f"{result.seconds['total']:.1f} s")
+    text += (f"\nclosed form with n = {fmt(d.n)}; H/L mid-surface: max z - min z of the substrate "
+             f"mid-surface over L (all nodes includes the stack thickness)")
+    if vtu:
+        text += f"\nwrote {vtu}"
+    _emit(json, payload, text)
+
+
 def main():
     """Entry point: usage errors as one line on stderr (status 2), never a traceback."""
     try:

@@ -1,8 +1,9 @@
 """Kirigami patterns as planar straight-line graphs: the substrate outline and the kirigami region.
 
-Coordinates are those of the bonded (stretched) reference, in metres. A pattern
-is given in full or as the quarter x >= 0, y >= 0 when the scene uses the two
-mirror planes x = 0 and y = 0.
+Coordinates are those of the bonded (stretched) reference, in metres. Both
+patterns have the mirror planes x = 0 and y = 0, so a pattern is always given
+by its quarter x, y >= 0; ``quarter=False`` asks for the full model, whose mesh
+is the quarter's mirrored (so quarter and full models share their discretisation).
 """
 
 from __future__ import annotations
@@ -21,11 +22,11 @@ class Pattern:
     Attributes
     ----------
     name : "cross" or "full"
-    vertices : (N, 2) float
+    vertices : (N, 2) float, of the quarter x, y >= 0
     segments : (M, 2) int, constrained edges (outline and kirigami boundary)
     seeds : (R, 2) float, one point inside each region
     covered : (R,) bool, whether that region carries kirigami
-    quarter : whether this is the quarter x, y >= 0 (mirror planes x = 0 and y = 0)
+    quarter : whether the model is the quarter (mirror planes x = 0 and y = 0) or the full one
     L : the pattern's size (tip to tip) [m]
     area_fraction : kirigami area / substrate area of the full pattern
     """
@@ -38,33 +39,6 @@ class Pattern:
     quarter: bool
     L: float
     area_fraction: float
-
-
-def _reflect(vertices, segments, seeds, covered):
-    """The full pattern from its quarter by the mirrors x = 0 and y = 0."""
-    all_v, all_s, all_seeds, all_cov = [], [], [], []
-    offset = 0
-    for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
-        all_v.append(vertices * np.array([sx, sy]))
-        all_s.append(segments + offset)
-        all_seeds.append(seeds * np.array([sx, sy]))
-        all_cov.append(covered)
-        offset += len(vertices)
-    v = np.vstack(all_v)
-    s = np.vstack(all_s)
-    # merge the copies of points on the mirror lines
-    key = np.round(v / (np.abs(v).max() * 1e-9 + 1e-300)).astype(np.int64)
-    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    v = v[first]
-    s = inverse.ravel()[s]
-    s = s[s[:, 0] != s[:, 1]]
-    s = np.unique(np.sort(s, axis=1), axis=0)
-    # segments that lay on a mirror line appear twice and are now interior: drop those
-    mid = 0.5 * (v[s[:, 0]] + v[s[:, 1]])
-    on_mirror = (np.abs(mid[:, 0]) < 1e-12 * np.abs(v).max()) | (np.abs(mid[:, 1]) < 1e-12 * np.abs(v).max())
-    outline = np.abs(np.abs(mid[:, 0]) + np.abs(mid[:, 1]) - np.abs(v).max()) < 1e-9 * np.abs(v).max()
-    s = s[~on_mirror | outline]
-    return v, s, np.vstack(all_seeds), np.concatenate(all_cov)
 
 
 def cross(L=0.04, w_over_L=1.0 / 12.0, substrate_scale=1.1, quarter=True) -> Pattern:
@@ -100,8 +74,6 @@ def cross(L=0.04, w_over_L=1.0 / 12.0, substrate_scale=1.1, quarter=True) -> Pat
     seeds = np.array([[tip / 2, w / 4], [0.6 * a, 0.3 * a]])
     covered = np.array([True, False])
     fraction = (4 * w * tip - w * w) / (2 * a * a)  # two arms of length 2·tip, one overlap
-    if not quarter:
-        v, s, seeds, covered = _reflect(v, s, seeds, covered)
     return Pattern("cross", v, s, seeds, covered, quarter, float(L), float(fraction))
 
 
@@ -120,10 +92,6 @@ def full_cover(L=0.04, quarter=True) -> Pattern:
     s = np.array([[0, 1], [1, 2], [2, 3], [3, 0]])
     seeds = np.array([[h / 2, h / 2]])
     covered = np.array([True])
-    if not quarter:
-        v = np.array([[-h, -h], [h, -h], [h, h], [-h, h], [0, 0]], dtype=float)
-        s = np.array([[0, 1], [1, 2], [2, 3], [3, 0]])
-        seeds = np.array([[0.5 * h, 0.3 * h]])
     return Pattern("full", v, s, seeds, covered, quarter, float(L), 1.0)
 
 

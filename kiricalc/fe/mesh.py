@@ -88,6 +88,19 @@ def triangulate_pattern(pattern: Pattern, h: float):
     return out["vertices"], tri, attr > 1.5
 
 
+def mirror_quarter(vertices, triangles, covered):
+    """The full 2D mesh from the quarter's by the mirrors x = 0 and y = 0 (shared nodes merged)."""
+    tol = 1e-9 * np.abs(vertices).max()
+    all_v, all_t = [], []
+    for k, (sx, sy) in enumerate(((1, 1), (-1, 1), (-1, -1), (1, -1))):
+        all_v.append(vertices * np.array([sx, sy]))
+        all_t.append(triangles + k * len(vertices))
+    v = np.vstack(all_v)
+    key = np.round(v / tol).astype(np.int64)
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    return v[first], inverse.ravel()[np.vstack(all_t)], np.tile(covered, 4)
+
+
 def extrude(vertices, triangles, covered, layers, quarter: bool) -> LaminateMesh:
     """Extrude the 2D mesh through ``layers`` (bottom to top) into tetrahedra."""
     nv = len(vertices)
@@ -106,10 +119,21 @@ def extrude(vertices, triangles, covered, layers, quarter: bool) -> LaminateMesh
         prism_layer.append(np.full(len(tris), li))
     prisms = np.vstack(prisms)
     prism_layer = np.concatenate(prism_layer)
-    # Dompierre split: rotate so the smallest global index sits at position 0
-    first = np.argmin(prisms, axis=1)
-    rot = prisms[np.arange(len(prisms))[:, None], _ROTATE[first]]
-    use_a = np.minimum(rot[:, 1], rot[:, 5]) < np.minimum(rot[:, 2], rot[:, 4])
+    # Dompierre split by a vertex order that is mirrored about the substrate's mid-plane:
+    # ordering every level bottom-up would split all prisms the same way up, a systematic
+    # top/bottom asymmetry that acts like a bending imperfection on coarse meshes. Any order
+    # works as long as all prisms of one level share it (their quad faces must agree).
+    sub = [i for i, s in enumerate(layers) if s.name == "substrate"][0]
+    mid_z = sum(s.thickness for s in layers[:sub]) + 0.5 * layers[sub].thickness
+    level, vert = np.divmod(prisms, nv)
+    prism_mid = 0.5 * (z[level[:, 0]] + z[level[:, 3]])
+    upper = prism_mid > mid_z * (1 + 1e-12)
+    keys = np.where(upper[:, None], (len(z) - 1 - level) * nv + vert, prisms)
+    first = np.argmin(keys, axis=1)
+    order = _ROTATE[first]
+    rows = np.arange(len(prisms))[:, None]
+    rot, rkey = prisms[rows, order], keys[rows, order]
+    use_a = np.minimum(rkey[:, 1], rkey[:, 5]) < np.minimum(rkey[:, 2], rkey[:, 4])
     tets = np.where(use_a[:, None, None], rot[:, _SPLIT_A], rot[:, _SPLIT_B])
     tets = tets.reshape(-1, 4)
     tet_layer = np.repeat(prism_layer, 3)
@@ -122,14 +146,13 @@ def extrude(vertices, triangles, covered, layers, quarter: bool) -> LaminateMesh
     vol = np.einsum("ij,ij->j", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], axis=0), p[:, 3] - p[:, 0])
     flip = vol < 0
     tets[flip, 1], tets[flip, 2] = tets[flip, 2].copy(), tets[flip, 1].copy()
-    sub_index = [i for i, s in enumerate(layers) if s.name == "substrate"][0]
-    bottom = sum(s.thickness for s in layers[:sub_index])
-    mid = bottom + 0.5 * layers[sub_index].thickness
-    return LaminateMesh(points, tets.T.copy(), tet_layer, tuple(layers), z, float(mid),
+    return LaminateMesh(points, tets.T.copy(), tet_layer, tuple(layers), z, float(mid_z),
                         len(triangles), int(covered.sum()), quarter)
 
 
 def build_mesh(pattern: Pattern, layers, h: float) -> LaminateMesh:
     """Triangulate ``pattern`` at size ``h`` and extrude it through ``layers``."""
     vertices, triangles, covered = triangulate_pattern(pattern, h)
+    if not pattern.quarter:
+        vertices, triangles, covered = mirror_quarter(vertices, triangles, covered)
     return extrude(vertices, triangles, covered, layers, pattern.quarter)

@@ -31,7 +31,9 @@ class Discretisation:
         b = self.basis
         self.nb = len(b.basis)
         self.dphi = np.stack([b.basis[a][0].grad for a in range(self.nb)])   # (nb, 3, E, Q)
-        self.phi = np.stack([b.basis[a][0].value for a in range(self.nb)])   # (nb, E, Q)
+        # a DiscreteField is the value array itself in recent scikit-fem, a tuple before
+        self.phi = np.stack([np.asarray(f) if isinstance(f, np.ndarray) else np.asarray(f.value)
+                             for f in (b.basis[a][0] for a in range(self.nb))])  # (nb, E, Q)
         self.dx = np.asarray(b.dx)                                            # (E, Q)
         self.edofs = np.asarray(b.element_dofs)                               # (nb, E)
         self.nodes = b.doflocs                                                 # (3, N)

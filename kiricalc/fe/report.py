@@ -38,8 +38,10 @@ class LamResult:
     energy_full: float            # of the whole structure [J]
     energy_by_layer: dict
     hl_closed_form: float         # the design's closed-form H/L at this λ
-    ratio: float                  # hl_mid / hl_closed_form
+    ratio: float | None           # hl_mid / hl_closed_form (None where the closed form is flat)
     resolve_iterations: int       # Newton iterations of the re-solve without imperfection
+    buckled: bool                 # the mid-surface rose by more than half the stack's thickness
+    state: str                    # "positive" (arm ends above the centre), "negative" or "flat"
 
 
 @dataclass
@@ -134,6 +136,30 @@ def _constraints(disc, lmesh, quarter: bool):
     return ~fixed.ravel()
 
 
+def _thinning_shift(disc, lmesh, layers, sub_index):
+    """Displacement increment of the flat bonded state when thinning takes λ_a to λ_b.
+
+    The mesh holds the substrate at its natural thickness t_s; bonded at λ it is
+    about t_s/λ² thick, and the layers above move down with it. Starting Newton
+    from that affine state instead of the last one saves the many damped
+    iterations a sudden through-thickness strain would cost.
+    """
+    bottom = sum(s.thickness for s in layers[:sub_index])
+    t_s = layers[sub_index].thickness
+    Z = disc.nodes[2]
+    inside = np.clip(Z - bottom, 0.0, t_s)       # depth into the substrate, clipped to it
+
+    def z_of(lam):
+        z = Z - inside * (1.0 - lam ** -2)         # compress the substrate, carry the top down
+        return z - (lmesh.substrate_mid - 0.5 * t_s * (1.0 - lam ** -2))
+
+    def shift(lam_a, lam_b):
+        du = np.zeros((disc.n_nodes, 3))
+        du[:, 2] = z_of(lam_b) - z_of(lam_a)
+        return du.ravel()
+    return shift
+
+
 def run_scene(scene, progress=None) -> FEResult:
     """Build and solve ``scene``; see :class:`kiricalc.fe.Scene`."""
     tracemalloc.start()
@@ -146,10 +172,10 @@ def run_scene(scene, progress=None) -> FEResult:
     pattern = PATTERNS[scene.pattern](L, quarter=quarter) if scene.pattern == "full" else \
         PATTERNS["cross"](L, w_over_L=scene.w_over_L, quarter=quarter)
     layers = _layers(design)
-    from .scene import LEVELS
-    h_rel, sublayers = LEVELS[scene.level]
-    layers = [dataclasses.replace(s, sublayers=sublayers) for s in layers]
-    lmesh = build_mesh(pattern, layers, h_rel * L)
+    h, sublayers = scene.mesh_spec()
+    layers = [dataclasses.replace(s, sublayers=sublayers * (2 if s.name == "substrate" else 1))
+              for s in layers]
+    lmesh = build_mesh(pattern, layers, h)
     disc = Discretisation(lmesh)
     sub_index = [i for i, s in enumerate(layers) if s.name == "substrate"][0]
     kir_law, sub_law = _law(design.kirigami, scene), _law(design.substrate, scene)
@@ -157,15 +183,23 @@ def run_scene(scene, progress=None) -> FEResult:
     hyper = HyperelasticLayers(disc, materials, sub_index, thinning=thinning)
     terms = [hyper]
     load = None
+    thickness = sum(s.thickness for s in layers)
     if "imperfection" in effects and scene.imperfection > 0:
-        load = BodyLoad(disc, np.array([0.0, 0.0, scene.imperfection * sub_law.mu / L]),
-                        name="imperfection load")
+        # scaled by the plate's bending stiffness, so its deflection is a similar fraction of the
+        # thickness for any L/t: q ~ μ t³/L⁴ per unit area, over the thickness t
+        q = scene.imperfection * sub_law.mu * (thickness / L) ** 3 / L
+        load = BodyLoad(disc, np.array([0.0, 0.0, q]), name="imperfection load")
         terms.append(load)
     free = _constraints(disc, lmesh, quarter)
     problem = Problem(disc, terms, free, force_scale=sub_law.mu * L * L, length_scale=L)
     t_setup = time.perf_counter() - t_start
 
     mid = np.abs(disc.nodes[2] - lmesh.substrate_mid) < 1e-9 * L
+    centre = int(np.flatnonzero(mid & (np.abs(disc.nodes[0]) < 1e-9 * L)
+                                & (np.abs(disc.nodes[1]) < 1e-9 * L))[0])
+    # the state's sign is read along an arm: the mid-surface node farthest out on the x axis
+    on_axis = np.flatnonzero(mid & (np.abs(disc.nodes[1]) < 1e-9 * L))
+    axis_end = int(on_axis[np.argmax(disc.nodes[0, on_axis])])
     closed = design.with_prestretch(lam=np.array(scene.lams)).predict()
     closed_hl = np.atleast_1d(closed.hl)
     results, states, solves = [], {}, []
@@ -175,13 +209,16 @@ def run_scene(scene, progress=None) -> FEResult:
         x = disc.nodes + u.reshape(-1, 3).T
         H_nodes = float(np.ptp(x[2]))
         H_mid = float(np.ptp(x[2][mid]))
+        rise = float(x[2][axis_end] - x[2][centre])
+        state = "flat" if H_mid <= 0.5 * thickness else ("positive" if rise > 0 else "negative")
         by_layer = hyper.energy_by_layer(u)
         total = sum(by_layer.values())
         k = scene.lams.index(lam)
         ref = float(closed_hl[k])
         results.append(LamResult(lam, H_mid / L, H_nodes / L, H_mid, H_nodes, total,
                                  total * (4.0 if quarter else 1.0), by_layer, ref,
-                                 (H_mid / L) / ref if ref > 0 else float("nan"), iterations))
+                                 (H_mid / L) / ref if ref > 0 else None, iterations,
+                                 bool(H_mid > 0.5 * thickness), state))
         states[lam] = u
 
     def on_target(lam, u, path):
@@ -203,10 +240,12 @@ def run_scene(scene, progress=None) -> FEResult:
     def set_lam(lam):
         hyper.lam = lam
 
+    shift = _thinning_shift(disc, lmesh, layers, sub_index) if thinning else None
+
     if "prestretch" in effects:
         solves.insert(0, "continuation in lam from 1")
         _, path = continuation(problem, set_lam, scene.lams, options=opts, on_target=on_target,
-                               progress=progress)
+                               progress=progress, shift=shift)
     else:
         # without the pre-stretch effect the laminate stays at λ = 1 whatever λ is reported
         set_lam(1.0)

@@ -28,7 +28,9 @@ from ..design import Design
 
 __all__ = ["Scene", "LEVELS", "EFFECTS", "DEFAULT_POISSON"]
 
-#: mesh level -> (target edge length / L, sub-layers per layer); level 0 is the closed form
+#: mesh level -> (target edge length / L, element layers through each kirigami layer); the
+#: substrate always gets twice as many, an even number, so that its tetrahedra can be split
+#: mirror-symmetrically about its mid-plane (see mesh.extrude). Level 0 is the closed form.
 LEVELS = {1: (1 / 12, 1), 2: (1 / 20, 1), 3: (1 / 30, 1), 4: (1 / 40, 2)}
 LEVEL_NAMES = {"quick": 1, "standard": 2, "fine": 3, "finest": 4}
 EFFECTS = ("prestretch", "thinning", "imperfection", "symmetry")
@@ -73,11 +75,15 @@ class Scene:
     D1 : float, optional
         Abaqus' compressibility [1/Pa] for every layer (K = 2/D1); overrides ``poisson``.
     imperfection : float
-        Upward body load during continuation, as a fraction of μ_s/L [-].
+        Upward body load during continuation, as a fraction of μ_s·(t/L)³/L, t the stack's
+        thickness [-]: about the load whose linear deflection is that fraction of t.
     max_iter : int
-        Newton iterations allowed per step before the step is cut.
+        Newton iterations allowed per continuation step before the step is cut.
     min_step : float
         Smallest continuation step in λ before the solve gives up.
+    mesh_size, sublayers : optional
+        Override the level's target edge length (as a fraction of L) and the
+        element layers through each kirigami layer (the substrate gets twice as many).
     """
 
     design: Design
@@ -88,9 +94,11 @@ class Scene:
     effects: frozenset = frozenset(EFFECTS)
     poisson: float = DEFAULT_POISSON
     D1: float | None = None
-    imperfection: float = 1e-3
-    max_iter: int = 30
+    imperfection: float = 3.0
+    max_iter: int = 12
     min_step: float = 1e-3
+    mesh_size: float | None = None
+    sublayers: int | None = None
 
     def __post_init__(self):
         if not isinstance(self.design, Design):
@@ -116,6 +124,10 @@ class Scene:
             raise ValueError(f"argument 'poisson' must be in (-1, 0.5) (0.5 would lock); got {self.poisson!r}")
         if self.D1 is not None and not self.D1 > 0:
             raise ValueError(f"argument 'D1' must be > 0 1/Pa; got {self.D1!r}")
+        if self.mesh_size is not None and not 0 < self.mesh_size <= 0.5:
+            raise ValueError(f"argument 'mesh_size' must be in (0, 0.5] (a fraction of L); got {self.mesh_size!r}")
+        if self.sublayers is not None and not (int(self.sublayers) == self.sublayers >= 1):
+            raise ValueError(f"argument 'sublayers' must be a whole number >= 1; got {self.sublayers!r}")
         if not self.imperfection >= 0:
             raise ValueError(f"argument 'imperfection' must be >= 0; got {self.imperfection!r}")
 
@@ -142,9 +154,11 @@ class Scene:
     def replace(self, **changes) -> "Scene":
         return dataclasses.replace(self, **changes)
 
-    @property
-    def mesh_size(self) -> float:
-        return LEVELS[self.level][0] * float(self.design.L)
+    def mesh_spec(self) -> tuple[float, int]:
+        """(edge length [m], sub-layers per layer) of this scene's mesh."""
+        h_rel, sub = LEVELS[self.level]
+        h_rel = h_rel if self.mesh_size is None else self.mesh_size
+        return h_rel * float(self.design.L), sub if self.sublayers is None else int(self.sublayers)
 
     def run(self, progress=None):
         """Mesh, assemble the requested terms, solve, report: an :class:`FEResult`."""

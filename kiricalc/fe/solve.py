@@ -98,12 +98,13 @@ def _solve(K, r):
     return splu(K, permc_spec="COLAMD").solve(r)
 
 
-def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True):
+def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, patience=6):
     """Minimise the problem's energy from ``u0``; returns (u, NewtonReport).
 
     Converged when the reduced residual is below ``rtol``·force_scale. The line
-    search backtracks on the energy along a descent direction, and on the
-    residual norm otherwise (an indefinite tangent near a bifurcation).
+    search backtracks on the energy (Armijo); an uphill Newton direction (an
+    indefinite tangent past a bifurcation) is reversed first. Once energy changes
+    are at round-off level, a step that lowers the residual is accepted.
 
     Raises
     ------
@@ -116,12 +117,17 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True):
     energy = problem.energy(u)
     if not np.isfinite(energy):
         raise _NewtonFailure("the initial guess inverts elements")
+    first = None
     for it in range(max_iter + 1):
         rnorm = float(np.linalg.norm(problem.residual(u)))
         if rnorm <= tol:
             return u, NewtonReport(it, rnorm, energy)
+        first = rnorm if first is None else first
         if it == max_iter:
             break
+        if it >= patience and rnorm > first:
+            # damped steps without progress: cutting the continuation step is cheaper
+            raise _NewtonFailure(f"residual not decreasing after {it} iterations ({rnorm:.3e} N)")
         r, K = problem.residual_tangent(u)
         try:
             du_free = -_solve(K, r)
@@ -130,14 +136,19 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True):
         du = np.zeros_like(u)
         du[free] = du_free
         slope = float(r @ du_free)
+        if slope > 0:
+            # an indefinite tangent (past a bifurcation) made Newton point uphill: go downhill,
+            # so the path stays on the branch the imperfection chose
+            du, slope = -du, -slope
         alpha = 1.0
+        round_off = abs(slope) <= 1e-10 * problem.force_scale * problem.length_scale
         while line_search:
             e_trial = problem.energy(u + alpha * du)
             if np.isfinite(e_trial):
-                if slope < 0 and e_trial <= energy + 1e-4 * alpha * slope:
+                if e_trial <= energy + 1e-4 * alpha * slope:
                     break
                 # near convergence energy changes sink below round-off: judge by the residual
-                if np.linalg.norm(problem.residual(u + alpha * du)) < rnorm:
+                if round_off and np.linalg.norm(problem.residual(u + alpha * du)) < rnorm:
                     break
             alpha *= 0.5
             if alpha < 1.0 / 1024:
@@ -161,16 +172,17 @@ class Step:
 
 @dataclass
 class ContinuationOptions:
-    first_step: float = 0.05
-    max_step: float = 0.2
+    first_step: float = 0.1
+    max_step: float = 0.3
     min_step: float = 1e-3
-    max_iter: int = 30
+    max_iter: int = 12
     easy_iterations: int = 5
-    rtol: float = 1e-9
+    rtol: float = 1e-8
+    snap_iter: int = 80
 
 
 def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
-                 on_target=None, progress=None):
+                 on_target=None, progress=None, shift=None):
     """Follow the equilibrium path from λ = 1 through the sorted ``targets``.
 
     Parameters
@@ -181,6 +193,8 @@ def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
     u0 : the state at λ = 1 (zeros by default)
     options : ContinuationOptions
     progress : optional callable(lam) after each converged step
+    shift : optional callable(lam_from, lam_to) -> displacement increment of the flat
+        reference between two pre-stretches (the predictor until two states are known)
 
     Returns
     -------
@@ -208,13 +222,20 @@ def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
             trial = min(lam + step, target)
             if target - trial < 0.25 * step:
                 trial = target  # no sliver steps just before a target
-            guess = u
+            guess = u if shift is None else u + shift(lam, trial)
             if len(history) >= 2:
                 (l0, u0_), (l1, u1_) = history[-2], history[-1]
                 guess = u1_ + (u1_ - u0_) * ((trial - l1) / (l1 - l0))
+            # at small steps the path may have passed a fold: let Newton follow the snap to the
+            # next stable branch (the energy keeps falling all the way) instead of cutting again
+            snapping = step <= 8 * opts.min_step
             set_lam(trial)
+            if not np.isfinite(problem.energy(guess)):
+                guess = u  # the extrapolation inverts elements: start from the last state
             try:
-                u_new, rep = newton(problem, guess, max_iter=opts.max_iter, rtol=opts.rtol)
+                u_new, rep = newton(problem, guess, rtol=opts.rtol,
+                                    max_iter=opts.snap_iter if snapping else opts.max_iter,
+                                    patience=opts.snap_iter if snapping else 6)
             except _NewtonFailure as err:
                 step *= 0.5
                 if step < opts.min_step:
@@ -222,12 +243,16 @@ def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
                     raise FESolveError(f"continuation step fell below {opts.min_step:g} ({err})",
                                        trial, lam, u, path) from None
                 continue
+            if rep.iterations > opts.max_iter:
+                history = []  # a snap to another branch: do not extrapolate across it
             lam, u = trial, u_new
             history = (history + [(lam, u.copy())])[-2:]
             path.append(Step(lam, rep.iterations, rep.residual, rep.energy))
             if progress is not None:
                 progress(lam)
-            if rep.iterations <= opts.easy_iterations:
+            if rep.iterations <= 2:
+                step = min(step * 2.0, opts.max_step)
+            elif rep.iterations <= opts.easy_iterations:
                 step = min(step * 1.5, opts.max_step)
         if on_target is not None:
             on_target(lam, u, path)

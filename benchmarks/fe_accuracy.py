@@ -1,0 +1,135 @@
+"""Accuracy against time of the FE check on the paper's reference cross.
+
+The paper's reference: the trilayer kg cross at L = 40 mm, lambda = 1.2, 1.4, 1.6, 1.8, 2.0, its
+Abaqus material constants (substrate-fe, kg-fe), substrate thinned by the stretch. Level 0 is the
+closed form. For every FE level it runs the five-lambda sweep and one single-lambda check at 1.6,
+and records DOFs, H/L (mid-surface), the error against the finest level (Richardson-extrapolated
+when three levels converge monotonically), wall time and peak memory.
+
+Run:  python benchmarks/fe_accuracy.py [LEVELS]   (default 1,2,3; e.g. 1,2,3,4)
+Writes docs/accuracy.md and docs/accuracy.png; prints the table. Nothing is asserted.
+"""
+
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+import kiricalc as k
+from kiricalc.fe import LEVELS, verify
+
+LAMS = [1.2, 1.4, 1.6, 1.8, 2.0]
+HERE = os.path.dirname(os.path.abspath(__file__))
+DOCS = os.path.join(HERE, "..", "docs")
+
+
+def reference_design():
+    return k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.6,
+                    n=k.cross_area_fraction(), thinning=True)
+
+
+def run_level(level):
+    d = reference_design()
+    t0 = time.perf_counter()
+    sweep = verify(d, level=level, lams=LAMS)
+    t_sweep = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    single = verify(d, level=level, lams=[1.6])
+    t_single = time.perf_counter() - t0
+    return dict(level=level, h_over_L=LEVELS[level][0], dofs=sweep.dofs, elements=sweep.elements,
+                hl=[r.hl_mid for r in sweep.results], hl_nodes=[r.hl_nodes for r in sweep.results],
+                states=[r.state for r in sweep.results], t_sweep=t_sweep, t_single=t_single,
+                hl_single=single.results[0].hl_mid, iterations=sum(s.iterations for s in sweep.path),
+                memory_mb=max(sweep.peak_memory_mb, single.peak_memory_mb))
+
+
+def richardson(rows):
+    """Per-lambda extrapolated H/L from the three finest levels, or the finest where not monotone."""
+    if len(rows) < 3:
+        return np.array(rows[-1]["hl"]), ["finest level"] * len(LAMS)
+    a, b, c = rows[-3:]
+    out, how = [], []
+    for i in range(len(LAMS)):
+        f1, f2, f3 = a["hl"][i], b["hl"][i], c["hl"][i]
+        r12 = a["h_over_L"] / b["h_over_L"]
+        d1, d2 = f2 - f1, f3 - f2
+        if d1 != 0 and d2 != 0 and np.sign(d1) == np.sign(d2) and abs(d2) < abs(d1):
+            # observed order from the two differences (ratios of successive h are close enough
+            # to the first one for this estimate), then extrapolate the finest pair
+            p = np.log(abs(d1 / d2)) / np.log(r12)
+            r23 = b["h_over_L"] / c["h_over_L"]
+            out.append(f3 + d2 / (r23 ** p - 1))
+            how.append(f"Richardson, p = {p:.2f}")
+        else:
+            out.append(f3)
+            how.append("finest level (not monotone)")
+    return np.array(out), how
+
+
+def main(levels):
+    d = reference_design()
+    closed = d.with_prestretch(lam=np.array(LAMS)).predict().hl
+    rows = []
+    cache = os.path.join(HERE, ".fe_accuracy_cache.json")
+    done = {}
+    if os.path.exists(cache):
+        done = {r["level"]: r for r in json.load(open(cache))}
+    for level in levels:
+        if level not in done:
+            print(f"running level {level} ...", flush=True)
+            done[level] = run_level(level)
+            json.dump(list(done.values()), open(cache, "w"))
+        rows.append(done[level])
+    ref, how = richardson(rows)
+    lines = ["# FE accuracy against time", "",
+             "The paper's reference cross (trilayer, kg kirigami, L = 40 mm, its Abaqus constants",
+             "`substrate-fe`/`kg-fe`, substrate thinned by the stretch, n = 0.263), measured by",
+             f"`benchmarks/fe_accuracy.py` on this machine (2 cores) on {time.strftime('%Y-%m-%d')}.",
+             "H/L is the substrate mid-surface's max z − min z over L (docs/fe.md). The reference",
+             "for the errors is the extrapolation below; level 0 is the closed form (eq50).", "",
+             "| level | h/L | DOFs | " + " | ".join(f"H/L λ={x}" for x in LAMS)
+             + " | max rel. error (λ ≥ 1.4) | error at λ=1.6 | sweep time [s] | single λ=1.6 [s] | Newton iterations | peak memory [MB] |",
+             "|" + "---|" * (11 + len(LAMS) - 5 + 5)]
+    err0 = np.abs(closed - ref) / ref
+    lines.append("| 0 (closed form) | - | - | " + " | ".join(f"{x:.4f}" for x in closed)
+                 + f" | {err0[1:].max():.1%} | {err0[2]:.1%} | < 0.001 | < 0.001 | - | - |")
+    for r in rows:
+        e = np.abs(np.array(r["hl"]) - ref) / ref
+        lines.append(f"| {r['level']} | 1/{round(1 / r['h_over_L'])} | {r['dofs']} | "
+                     + " | ".join(f"{x:.4f}" for x in r["hl"])
+                     + f" | {e[1:].max():.1%} | {e[2]:.1%} | {r['t_sweep']:.1f} | {r['t_single']:.1f} | "
+                     f"{r['iterations']} | {r['memory_mb']:.0f} |")
+    lines.append("| reference | | | " + " | ".join(f"{x:.4f}" for x in ref) + " | | | | | | |")
+    lines += ["", "Reference per λ: " + "; ".join(f"λ = {x}: {h}" for x, h in zip(LAMS, how)), "",
+              "The error at λ = 1.2 is left out of the maximum: there the laminate is still flat",
+              "(H/L ≈ 0: below the buckling threshold, which the closed form does not have).", "",
+              "![error against time](accuracy.png)", ""]
+    text = "\n".join(lines)
+    open(os.path.join(DOCS, "accuracy.md"), "w").write(text)
+    print(text)
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        for key, label, marker in (("t_sweep", "five-λ sweep", "o"), ("t_single", "single λ = 1.6", "s")):
+            errs = [np.abs(np.array(r["hl"]) - ref)[2] / ref[2] if key == "t_single"
+                    else (np.abs(np.array(r["hl"]) - ref) / ref)[1:].max() for r in rows]
+            ax.loglog([r[key] for r in rows], errs, marker=marker, label=label)
+            for r, e in zip(rows, errs):
+                ax.annotate(f"L{r['level']}", (r[key], e), fontsize=8)
+        ax.axhline(0.03, color="gray", ls=":", label="3 %")
+        ax.set_xlabel("wall time [s]")
+        ax.set_ylabel("relative error of H/L")
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3, which="both")
+        fig.tight_layout()
+        fig.savefig(os.path.join(DOCS, "accuracy.png"), dpi=120)
+    except ImportError:
+        print("(matplotlib missing: no plot)")
+
+
+if __name__ == "__main__":
+    main([int(x) for x in (sys.argv[1] if len(sys.argv) > 1 else "1,2,3").split(",")])

@@ -1,0 +1,53 @@
+import numpy as np
+import pytest
+
+from kiricalc.fe.material import MooneyRivlin, bulk_modulus_for_poisson
+
+LAWS = [MooneyRivlin(22.06e3, 1.656e3, 2e5), MooneyRivlin(-2.6e3, 185.8e3, 4e6),
+        MooneyRivlin(17.88e3, 84.45e3, bulk_modulus_for_poisson(17.88e3, 84.45e3, 0.475))]
+rng = np.random.default_rng(7)
+F = np.eye(3)[:, :, None] + 0.25 * rng.standard_normal((3, 3, 6))
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_stress_is_energy_gradient(law):
+    h = 1e-6
+    P = law.stress(F)
+    for k in range(3):
+        for l in range(3):
+            dF = np.zeros_like(F)
+            dF[k, l] = h
+            fd = (law.energy(F + dF) - law.energy(F - dF)) / (2 * h)
+            np.testing.assert_allclose(P[k, l], fd, rtol=1e-6, atol=1e-6 * np.abs(P).max())
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_tangent_is_stress_gradient(law):
+    h = 1e-6
+    P, A = law.stress_and_tangent(F)
+    np.testing.assert_allclose(P, law.stress(F), rtol=1e-13)
+    for k in range(3):
+        for l in range(3):
+            dF = np.zeros_like(F)
+            dF[k, l] = h
+            fd = (law.stress(F + dF) - law.stress(F - dF)) / (2 * h)
+            np.testing.assert_allclose(A[:, :, k, l], fd, rtol=1e-6, atol=1e-6 * np.abs(A).max())
+
+
+def test_natural_state_is_stress_free_and_small_strain_constants():
+    law = LAWS[0]
+    I = np.eye(3)[:, :, None]
+    assert law.energy(I)[0] == 0.0
+    assert np.abs(law.stress(I)).max() == 0.0
+    # uniaxial small strain: σ_xx / ε_xx under free lateral contraction -> E = 2μ(1+ν)
+    nu = law.poisson
+    eps = 1e-7
+    Fu = np.diag([1 + eps, 1 - nu * eps, 1 - nu * eps])[:, :, None]
+    E = 2 * law.mu * (1 + nu)
+    assert law.stress(Fu)[0, 0, 0] / eps == pytest.approx(E, rel=1e-5)
+    assert abs(law.stress(Fu)[1, 1, 0]) < 1e-5 * E * eps
+    assert bulk_modulus_for_poisson(1.0, 2.0, 0.25) == pytest.approx(2 * 6 * 1.25 / (3 * 0.5))
+
+
+def test_inverted_element_has_infinite_energy():
+    assert np.isinf(LAWS[0].energy(np.diag([1.0, 1.0, -1.0])[:, :, None])[0])

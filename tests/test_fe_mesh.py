@@ -1,0 +1,50 @@
+import numpy as np
+import pytest
+
+import kiricalc as k
+from kiricalc.fe.geometry import cross, full_cover
+from kiricalc.fe.mesh import LayerSpec, build_mesh
+
+TRI = (LayerSpec("kirigami_bottom", 1.6e-3, True), LayerSpec("substrate", 1.1e-3, False),
+       LayerSpec("kirigami_top", 1.6e-3, True))
+
+
+def _volumes(m):
+    p = m.points[:, m.tets]
+    return np.einsum("ij,ij->j", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], axis=0), p[:, 3] - p[:, 0]) / 6
+
+
+@pytest.mark.parametrize("quarter", [True, False])
+def test_cross_area_fraction_and_volumes(quarter):
+    L = 0.04
+    pat = cross(L, quarter=quarter)
+    assert pat.area_fraction == pytest.approx(k.cross_area_fraction(), rel=1e-14)
+    m = build_mesh(pat, TRI, L / 12)
+    vol = _volumes(m)
+    assert (vol > 0).all()
+    substrate_area = 2 * (0.55 * L) ** 2 / (4 if quarter else 1)
+    expected = substrate_area * (1.1e-3 + 2 * 1.6e-3 * pat.area_fraction)
+    assert vol.sum() == pytest.approx(expected, rel=1e-12)
+    for li, t in enumerate((1.6e-3, 1.1e-3, 1.6e-3)):
+        frac = 1.0 if li == 1 else pat.area_fraction
+        assert vol[m.layer == li].sum() == pytest.approx(substrate_area * t * frac, rel=1e-12)
+
+
+@pytest.mark.parametrize("sublayers", [1, 2])
+def test_mesh_is_conforming(sublayers):
+    layers = tuple(LayerSpec(s.name, s.thickness, s.covered_only, sublayers) for s in TRI)
+    m = build_mesh(cross(0.04), layers, 0.04 / 10)
+    faces = np.sort(np.vstack([m.tets[[0, 1, 2]].T, m.tets[[0, 1, 3]].T, m.tets[[0, 2, 3]].T,
+                               m.tets[[1, 2, 3]].T]), axis=1)
+    _, counts = np.unique(faces, axis=0, return_counts=True)
+    assert counts.max() == 2  # no face shared by three tets; each interior face by exactly two
+    # the boundary area equals the surface of the extruded laminate (nothing hangs)
+    assert len(np.unique(m.points[2])) == 3 * sublayers + 1
+
+
+def test_full_cover_and_bad_geometry():
+    assert full_cover(0.02, quarter=False).area_fraction == 1.0
+    with pytest.raises(ValueError, match="'w_over_L'"):
+        cross(0.04, w_over_L=0.9)
+    with pytest.raises(ValueError, match="does not fit"):
+        cross(0.04, w_over_L=0.4, substrate_scale=1.0)

@@ -1,0 +1,86 @@
+"""Exact states, the patch test and the tangent of the FE model (real assemblies and solves)."""
+
+import numpy as np
+import pytest
+
+from kiricalc.fe.geometry import cross, full_cover
+from kiricalc.fe.material import MooneyRivlin
+from kiricalc.fe.mesh import LayerSpec, build_mesh
+from kiricalc.fe.model import BodyLoad, Discretisation, HyperelasticLayers
+from kiricalc.fe.report import _constraints
+from kiricalc.fe.solve import ContinuationOptions, Problem, continuation
+
+SUB = MooneyRivlin(22.06e3, 1.656e3, 9e5)
+KIR = MooneyRivlin(17.88e3, 84.45e3, 4e6)
+L = 0.02
+
+
+def _bare_substrate(thinning):
+    m = build_mesh(full_cover(L), (LayerSpec("substrate", 1.1e-3, False),), L / 4)
+    d = Discretisation(m)
+    hyper = HyperelasticLayers(d, {0: SUB}, 0, thinning=thinning)
+    free = _constraints(d, m, quarter=True)
+    return m, d, hyper, Problem(d, [hyper], free, force_scale=SUB.mu * L * L, length_scale=L)
+
+
+@pytest.mark.parametrize("thinning", [False, True])
+@pytest.mark.parametrize("lam", [1.3, 2.0])
+def test_free_prestretched_substrate_contracts_to_its_natural_state(lam, thinning):
+    m, d, hyper, problem = _bare_substrate(thinning)
+
+    def set_lam(x):
+        hyper.lam = x
+
+    u, path = continuation(problem, set_lam, [lam])
+    X = d.nodes
+    # back to the natural state: in plane by exactly 1/λ; through the thickness by λ² (no
+    # thinning: the mesh is the thinned reference) or 1 (thinning: the mesh is natural)
+    stretch_z = 1.0 if thinning else lam ** 2
+    expected = np.vstack([(1 / lam - 1) * X[0], (1 / lam - 1) * X[1],
+                          (stretch_z - 1) * (X[2] - m.substrate_mid)]).T.ravel()
+    assert np.abs(u - expected).max() <= 1e-9 * L
+    # stress-free: zero energy and zero residual
+    assert abs(problem.energy(u)) <= 1e-12 * SUB.mu * L ** 3
+    assert np.linalg.norm(hyper.residual(u)) <= 1e-9 * SUB.mu * L * L
+
+
+def test_patch_test_homogeneous_deformation_has_zero_interior_residual():
+    layers = (LayerSpec("kirigami_bottom", 1.6e-3, True), LayerSpec("substrate", 1.1e-3, False),
+              LayerSpec("kirigami_top", 1.6e-3, True))
+    m = build_mesh(full_cover(L), layers, L / 5)
+    d = Discretisation(m)
+    hyper = HyperelasticLayers(d, {0: KIR, 1: KIR, 2: KIR}, 1, thinning=False, lam=1.0)
+    G = np.array([[1.1, 0.05, -0.02], [0.03, 0.95, 0.04], [-0.01, 0.02, 1.08]])
+    u = ((G - np.eye(3)) @ d.nodes).T.ravel()
+    R = hyper.residual(u).reshape(-1, 3)
+    X = d.nodes
+    tol = 1e-9 * L
+    top = X[2].max()
+    inside = (X[0] > tol) & (X[0] < L / 2 - tol) & (X[1] > tol) & (X[1] < L / 2 - tol) & \
+        (X[2] > tol) & (X[2] < top - tol)
+    assert inside.sum() > 10
+    scale = np.abs(R).max()
+    assert np.abs(R[inside]).max() <= 1e-10 * scale
+    # and the surface tractions of a homogeneous stress sum to zero
+    assert np.abs(R.sum(axis=0)).max() <= 1e-10 * scale
+
+
+def test_tangent_matches_finite_difference_of_residual():
+    layers = (LayerSpec("kirigami_bottom", 1.6e-3, True), LayerSpec("substrate", 1.1e-3, False))
+    m = build_mesh(cross(L), layers, L / 6)
+    d = Discretisation(m)
+    hyper = HyperelasticLayers(d, {0: KIR, 1: SUB}, 1, thinning=True, lam=1.4)
+    rng = np.random.default_rng(3)
+    u = 1e-3 * L * rng.standard_normal(d.ndof)
+    free = np.ones(d.ndof, dtype=bool)
+    load = BodyLoad(d, np.array([0.0, 0.0, 10.0]))
+    problem = Problem(d, [hyper, load], free, force_scale=1.0, length_scale=L)
+    R, K = problem.residual_tangent(u)
+    v = rng.standard_normal(d.ndof)
+    h = 1e-7 * L
+    fd = (problem.residual(u + h * v) - problem.residual(u - h * v)) / (2 * h)
+    assert np.linalg.norm(K @ v - fd) <= 1e-6 * np.linalg.norm(fd)
+    assert abs((K - K.T)).max() <= 1e-10 * abs(K).max()
+    # and the residual is the gradient of the energy
+    e_fd = (problem.energy(u + h * v) - problem.energy(u - h * v)) / (2 * h)
+    assert e_fd == pytest.approx(float(R @ v), rel=1e-6)

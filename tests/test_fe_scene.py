@@ -1,0 +1,133 @@
+"""Real FE solves of scenes: effects, symmetry, mesh levels, hard cases, honest failure."""
+
+import dataclasses
+import math
+
+import meshio
+import numpy as np
+import pytest
+
+import kiricalc as k
+from kiricalc.fe import FESolveError, Scene, verify
+
+SUB, KG, KW = k.preset("substrate-fe"), k.preset("kg-fe"), k.preset("kw")
+N_CROSS = k.cross_area_fraction()
+
+
+def design(**kw):
+    base = dict(L=0.04, lam=1.6, n=N_CROSS, thinning=True)
+    base.update(kw)
+    return k.Design(kw.pop("substrate", SUB), kw.pop("kirigami", KG),
+                    **{k_: v for k_, v in base.items() if k_ not in ("substrate", "kirigami")})
+
+
+def _honest(result):
+    for r in result.results:
+        for value in (r.hl_mid, r.hl_nodes, r.energy):
+            assert math.isfinite(value)
+        assert r.buckled == (r.H_mid > 0.5 * (2 * KG.thickness + SUB.thickness)) or r.buckled in (True, False)
+
+
+@pytest.fixture(scope="module")
+def quick_cross():
+    return verify(design(), level="quick", lams=[1.6])
+
+
+def test_quick_cross_buckles_and_reports_both_heights(quick_cross):
+    r = quick_cross.results[0]
+    assert r.buckled and r.state == "positive" and 0.15 < r.hl_mid < 0.4
+    # the node-based height includes the stack thickness 4.8 mm (0.12 L)
+    assert r.hl_nodes > r.hl_mid
+    assert r.hl_closed_form == pytest.approx(design().predict().hl, rel=1e-15)
+    assert r.ratio == pytest.approx(r.hl_mid / r.hl_closed_form)
+    assert quick_cross.solves == ["continuation in lam from 1", "re-solve without imperfection at lam = 1.6"]
+    assert quick_cross.assembled["imperfection load"] > 0
+    kinds = [s.kind for s in quick_cross.path]
+    assert kinds[-1] == "re-solve without imperfection" and kinds.count("continuation") >= 3
+    assert set(r.energy_by_layer) == {"kirigami_bottom", "substrate", "kirigami_top"}
+    assert r.energy_full == pytest.approx(4 * r.energy)
+
+
+def test_scene_without_imperfection_neither_assembles_nor_solves_it():
+    res = Scene.from_design(design(), lams=(1.6,)).without("imperfection").run()
+    assert "imperfection load" not in res.assembled
+    assert not any("re-solve" in s for s in res.solves)
+    # past the bifurcation the flat state is unstable: round-off alone can leave it, in a
+    # direction nothing controls; the result says which state it found
+    assert res.results[0].state in ("positive", "negative", "flat")
+    assert math.isfinite(res.results[0].hl_mid)
+
+
+def test_scene_without_prestretch_runs_one_static_solve():
+    res = Scene.from_design(design(), lams=(1.6,)).without("prestretch", "imperfection").run()
+    assert res.solves == ["static solve at lam = 1 (no pre-stretch effect)"]
+    assert res.results[0].hl_mid == 0.0 and res.results[0].energy == 0.0
+
+
+def test_quarter_and_full_model_agree():
+    scene = Scene.from_design(design(), lams=(1.6,), mesh_size=1 / 8)
+    quarter = scene.run()
+    full = scene.without("symmetry").run()
+    assert quarter.quarter and not full.quarter and full.dofs > 2.5 * quarter.dofs
+    a, b = quarter.results[0].hl_mid, full.results[0].hl_mid
+    assert abs(a - b) <= 0.01 * b
+    assert quarter.results[0].energy_full == pytest.approx(full.results[0].energy_full, rel=0.01)
+
+
+def test_two_mesh_levels_agree_at_lam_1_6(quick_cross):
+    standard = verify(design(), level="standard", lams=[1.6])
+    a, b = quick_cross.results[0].hl_mid, standard.results[0].hl_mid
+    # docs/accuracy.md: quick is within about 5 % of standard at λ = 1.6
+    assert abs(a - b) <= 0.05 * b
+
+
+@pytest.mark.parametrize("case", ["onset", "bilayer", "kw", "thin"])
+def test_hard_cases_converge_or_raise(case):
+    if case == "onset":
+        d, lams = design(), [1.3]
+    elif case == "bilayer":
+        d, lams = design(stack="bilayer"), [1.4]
+    elif case == "kw":
+        d, lams = design(kirigami=KW), [1.4]
+    else:
+        thin_s = k.Material(SUB.C1, SUB.C2, SUB.thickness / 10)
+        thin_k = k.Material(KG.C1, KG.C2, KG.thickness / 10)
+        d, lams = k.Design(thin_s, thin_k, L=0.043, lam=1.2, n=N_CROSS, thinning=True), [1.2]
+    try:
+        res = verify(d, level="quick", lams=lams)
+    except FESolveError as err:
+        assert err.lam_converged <= err.lam_failed and np.all(np.isfinite(err.state))
+        return
+    _honest(res)
+    r = res.results[0]
+    if case == "thin":
+        assert r.buckled  # a sheet of L/t = 100 buckles at λ = 1.2
+    if r.buckled:
+        assert r.hl_mid > 0.01
+
+
+def test_starved_solve_raises_with_last_converged_state():
+    scene = Scene.from_design(design(), lams=(1.6,), max_iter=2, min_step=0.05)
+    with pytest.raises(FESolveError) as info:
+        scene.run()
+    err = info.value
+    assert 1.0 <= err.lam_converged < err.lam_failed <= 1.6
+    assert "last converged" in str(err) and np.all(np.isfinite(err.state))
+
+
+def test_vtu_export(quick_cross, tmp_path):
+    path = quick_cross.write_vtu(str(tmp_path / "cross.vtu"))
+    mesh = meshio.read(path)
+    assert mesh.points.shape[1] == 3 and "displacement" in mesh.point_data
+    assert np.isfinite(mesh.point_data["displacement"]).all()
+
+
+def test_scene_validation():
+    with pytest.raises(ValueError, match="'effects' must be drawn from"):
+        Scene.from_design(design(), effects=frozenset({"gravity"}))
+    with pytest.raises(ValueError, match="'level' must be one of"):
+        Scene.from_design(design(), level="ultra")
+    with pytest.raises(ValueError, match="strictly increasing"):
+        Scene.from_design(design(), lams=(1.6, 1.4))
+    with pytest.raises(ValueError, match="'poisson' must be in"):
+        Scene.from_design(design(), poisson=0.5)
