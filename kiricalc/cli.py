@@ -653,6 +653,33 @@ class PatternName(str, Enum):
     full = "full"
 
 
+def _solve_with_progress(fe_verify, design, lams, options):
+    """Run the FE check with a progress bar on a terminal's stderr (nothing when piped)."""
+    from .fe import FESolveError
+
+    def run(progress):
+        try:
+            return fe_verify(design, lams=lams, progress=progress, **options)
+        except FESolveError as err:
+            raise Fail(str(err), EXIT_FE_FAILED) from None
+
+    if not sys.stderr.isatty():
+        return run(None)
+    steps = 1000
+    with typer.progressbar(length=steps, label="solving", file=sys.stderr) as bar:
+        done = [0]
+
+        def progress(lam_now):
+            target = min(steps, int(steps * (lam_now - 1.0) / max(lams[-1] - 1.0, 1e-12)))
+            if target > done[0]:
+                bar.update(target - done[0])
+                done[0] = target
+
+        result = run(progress)
+        bar.update(steps - done[0])
+    return result
+
+
 @_command
 def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
            c1_s: C1sOpt = None, c2_s: C2sOpt = None, t_s: TsOpt = None,
@@ -682,7 +709,7 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     lams = _lam_range(lam_range) if lam_range else \
         np.array([parse_quantity(x, "dimensionless", "--lam") for x in (lam or ["1.6"])])
     lams = sorted(set(float(x) for x in lams))
-    from .fe import FESolveError, verify as fe_verify
+    from .fe import verify as fe_verify
     from .fe.geometry import cross, full_cover
     area = (cross(1.0) if pattern is PatternName.cross else full_cover(1.0)).area_fraction
     d = _design(substrate=substrate, kirigami=kirigami, c1_s=c1_s, c2_s=c2_s, t_s=t_s, c1_k=c1_k,
@@ -694,21 +721,8 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
         options["poisson"] = parse_quantity(poisson, "dimensionless", "--poisson")
     if d1 is not None:
         options["D1"] = parse_quantity(d1, "dimensionless", "--D1")
-    bar_length = 1000
-    with typer.progressbar(length=bar_length, label="solving", file=sys.stderr) as bar:
-        done = [0]
-
-        def progress(lam_now):
-            target = int(bar_length * (lam_now - 1.0) / max(lams[-1] - 1.0, 1e-12))
-            bar.update(max(0, min(target, bar_length) - done[0]))
-            done[0] = max(done[0], min(target, bar_length))
-
-        try:
-            result = fe_verify(d, level=level.value, lams=lams, pattern=pattern.value, vtu=vtu,
-                               progress=progress, **options)
-        except FESolveError as err:
-            raise Fail(str(err), EXIT_FE_FAILED) from None
-        bar.update(bar_length - done[0])
+    result = _solve_with_progress(fe_verify, d, lams, dict(level=level.value, pattern=pattern.value,
+                                                           vtu=vtu, **options))
     payload = dict(command="verify", **result.as_dict())
     rows = [[r.lam, r.hl_mid, r.hl_nodes, r.hl_closed_form, r.ratio, r.buckled, r.energy_full]
             for r in result.results]

@@ -223,3 +223,38 @@ def test_closed_form_commands_do_not_import_heavy_modules():
             "print('HEAVY:' + ','.join(heavy))")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert res.stdout.strip().splitlines()[-1] == "HEAVY:"
+
+
+def test_verify_reproduces_a_buckled_cross(tmp_path):
+    vtu = tmp_path / "cross.vtu"
+    out = run_json("verify", "--lam", "1.6", "--L", "40mm", "--substrate", "substrate-fe",
+                   "--kirigami", "kg-fe", "--vtu", str(vtu))
+    r = out["results"][0]
+    assert out["command"] == "verify" and out["quarter"] is True and out["level"] == 1
+    assert r["buckled"] and r["state"] == "positive" and 0.15 < r["hl_mid"] < 0.4
+    # the closed form beside it is the design's own prediction, with the cross's coverage
+    d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.6,
+                 n=k.cross_area_fraction(), thinning=True)
+    assert r["hl_closed_form"] == pytest.approx(d.predict().hl, rel=1e-12)
+    assert vtu.stat().st_size > 1000
+    assert "hl_mid" in out["height_definition"]
+
+
+def test_verify_failure_is_one_line_and_status_5(monkeypatch):
+    import kiricalc.fe as fe
+    from kiricalc.cli import EXIT_FE_FAILED
+
+    def starved(*args, **kwargs):
+        raise fe.FESolveError("no convergence in 12 iterations", 1.5, 1.43, np.zeros(3), [])
+    monkeypatch.setattr(fe, "verify", starved)
+    res = runner.invoke(app, ["verify", "--lam", "1.6"])
+    assert res.exit_code == EXIT_FE_FAILED
+    assert res.stderr.strip().startswith("kiricalc: error: FE solve failed at lam = 1.5")
+    assert "last converged lam = 1.43" in res.stderr and len(res.stderr.strip().splitlines()) == 1
+
+
+def test_verify_bad_options():
+    res = runner.invoke(app, ["verify", "--lam", "1.6", "--lam-range", "1:2:0.5"])
+    assert res.exit_code == EXIT_BAD_INPUT and "not both" in res.stderr
+    res = runner.invoke(app, ["verify", "--lam", "0.5"])
+    assert res.exit_code == EXIT_BAD_INPUT and "lam" in res.stderr

@@ -48,14 +48,15 @@ def test_quick_cross_buckles_and_reports_both_heights(quick_cross):
     assert r.energy_full == pytest.approx(4 * r.energy)
 
 
-def test_scene_without_imperfection_neither_assembles_nor_solves_it():
+def test_scene_without_imperfection_neither_assembles_nor_solves_it(quick_cross):
     res = Scene.from_design(design(), lams=(1.6,)).without("imperfection").run()
     assert "imperfection load" not in res.assembled
     assert not any("re-solve" in s for s in res.solves)
-    # past the bifurcation the flat state is unstable: round-off alone can leave it, in a
-    # direction nothing controls; the result says which state it found
-    assert res.results[0].state in ("positive", "negative", "flat")
-    assert math.isfinite(res.results[0].hl_mid)
+    # the flat state is an exact equilibrium of the mirror-symmetric mesh: without the
+    # imperfection nothing leaves it, and it holds more energy than the buckled state
+    flat = res.results[0]
+    assert flat.hl_mid < 1e-9 and flat.state == "flat" and not flat.buckled
+    assert flat.energy > quick_cross.results[0].energy
 
 
 def test_scene_without_prestretch_runs_one_static_solve():
@@ -64,14 +65,28 @@ def test_scene_without_prestretch_runs_one_static_solve():
     assert res.results[0].hl_mid == 0.0 and res.results[0].energy == 0.0
 
 
-def test_quarter_and_full_model_agree():
-    scene = Scene.from_design(design(), lams=(1.6,), mesh_size=1 / 8)
+def _quarter_and_full(scene):
     quarter = scene.run()
     full = scene.without("symmetry").run()
     assert quarter.quarter and not full.quarter and full.dofs > 2.5 * quarter.dofs
-    a, b = quarter.results[0].hl_mid, full.results[0].hl_mid
-    assert abs(a - b) <= 0.01 * b
-    assert quarter.results[0].energy_full == pytest.approx(full.results[0].energy_full, rel=0.01)
+    a, b = quarter.results[0], full.results[0]
+    assert abs(a.hl_mid - b.hl_mid) <= 0.01 * b.hl_mid
+    assert a.energy_full == pytest.approx(b.energy_full, rel=0.01)
+    return a, b
+
+
+def test_quarter_and_full_model_agree():
+    # a fully covered square bilayer: coarse enough to solve the full model in seconds
+    bi = k.Design(SUB, KG, L=0.02, lam=1.3, n=1.0, stack="bilayer", thinning=True)
+    a, b = _quarter_and_full(Scene.from_design(bi, pattern="full", lams=(1.3,), mesh_size=1 / 6))
+    assert a.buckled and a.state == b.state == "positive"
+
+
+@pytest.mark.slow
+def test_quarter_and_full_model_agree_on_the_cross():
+    # the full mesh is the mirrored quarter mesh, so the two agree to solver tolerance
+    a, b = _quarter_and_full(Scene.from_design(design(), lams=(1.6,)))
+    assert abs(a.hl_mid - b.hl_mid) <= 1e-6 * b.hl_mid
 
 
 def test_two_mesh_levels_agree_at_lam_1_6(quick_cross):
@@ -111,8 +126,12 @@ def test_starved_solve_raises_with_last_converged_state():
     with pytest.raises(FESolveError) as info:
         scene.run()
     err = info.value
-    assert 1.0 <= err.lam_converged < err.lam_failed <= 1.6
+    # it fails either on the continuation (then it stopped below 1.6) or on the re-solve
+    # without the imperfection at 1.6 (then the loaded state at 1.6 is the last converged one)
+    assert 1.0 <= err.lam_converged <= err.lam_failed <= 1.6
+    assert err.lam_converged < err.lam_failed or "re-solve" in err.reason
     assert "last converged" in str(err) and np.all(np.isfinite(err.state))
+    assert all(step.lam <= err.lam_converged for step in err.path)
 
 
 def test_vtu_export(quick_cross, tmp_path):

@@ -89,7 +89,11 @@ def triangulate_pattern(pattern: Pattern, h: float):
 
 
 def mirror_quarter(vertices, triangles, covered):
-    """The full 2D mesh from the quarter's by the mirrors x = 0 and y = 0 (shared nodes merged)."""
+    """The full 2D mesh from the quarter's by the mirrors x = 0 and y = 0 (shared nodes merged).
+
+    Also returns, for each vertex, the index of its quarter original: splitting prisms by that
+    order makes the full mesh the exact mirror image of the quarter mesh.
+    """
     tol = 1e-9 * np.abs(vertices).max()
     all_v, all_t = [], []
     for k, (sx, sy) in enumerate(((1, 1), (-1, 1), (-1, -1), (1, -1))):
@@ -98,11 +102,15 @@ def mirror_quarter(vertices, triangles, covered):
     v = np.vstack(all_v)
     key = np.round(v / tol).astype(np.int64)
     _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    return v[first], inverse.ravel()[np.vstack(all_t)], np.tile(covered, 4)
+    origin = np.tile(np.arange(len(vertices)), 4)[first]
+    return v[first], inverse.ravel()[np.vstack(all_t)], np.tile(covered, 4), origin
 
 
-def extrude(vertices, triangles, covered, layers, quarter: bool) -> LaminateMesh:
-    """Extrude the 2D mesh through ``layers`` (bottom to top) into tetrahedra."""
+def extrude(vertices, triangles, covered, layers, quarter: bool, order=None) -> LaminateMesh:
+    """Extrude the 2D mesh through ``layers`` (bottom to top) into tetrahedra.
+
+    ``order`` ranks the 2D vertices for the prism split (default: their index).
+    """
     nv = len(vertices)
     z = [0.0]
     level_layer = []
@@ -128,7 +136,8 @@ def extrude(vertices, triangles, covered, layers, quarter: bool) -> LaminateMesh
     level, vert = np.divmod(prisms, nv)
     prism_mid = 0.5 * (z[level[:, 0]] + z[level[:, 3]])
     upper = prism_mid > mid_z * (1 + 1e-12)
-    keys = np.where(upper[:, None], (len(z) - 1 - level) * nv + vert, prisms)
+    rank = vert if order is None else np.asarray(order)[vert]
+    keys = np.where(upper[:, None], (len(z) - 1 - level) * nv + rank, level * nv + rank)
     first = np.argmin(keys, axis=1)
     order = _ROTATE[first]
     rows = np.arange(len(prisms))[:, None]
@@ -153,6 +162,7 @@ def extrude(vertices, triangles, covered, layers, quarter: bool) -> LaminateMesh
 def build_mesh(pattern: Pattern, layers, h: float) -> LaminateMesh:
     """Triangulate ``pattern`` at size ``h`` and extrude it through ``layers``."""
     vertices, triangles, covered = triangulate_pattern(pattern, h)
+    order = None
     if not pattern.quarter:
-        vertices, triangles, covered = mirror_quarter(vertices, triangles, covered)
-    return extrude(vertices, triangles, covered, layers, pattern.quarter)
+        vertices, triangles, covered, order = mirror_quarter(vertices, triangles, covered)
+    return extrude(vertices, triangles, covered, layers, pattern.quarter, order)

@@ -191,7 +191,9 @@ def run_scene(scene, progress=None) -> FEResult:
         load = BodyLoad(disc, np.array([0.0, 0.0, q]), name="imperfection load")
         terms.append(load)
     free = _constraints(disc, lmesh, quarter)
-    problem = Problem(disc, terms, free, force_scale=sub_law.mu * L * L, length_scale=L)
+    # residual tolerance relative to μ t²: small enough to resolve the imperfection load and
+    # bending forces of thin stacks (which scale with t³), large enough to reach in float64
+    problem = Problem(disc, terms, free, force_scale=sub_law.mu * thickness ** 2, length_scale=L)
     t_setup = time.perf_counter() - t_start
 
     mid = np.abs(disc.nodes[2] - lmesh.substrate_mid) < 1e-9 * L

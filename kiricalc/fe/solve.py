@@ -211,7 +211,8 @@ def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
     lam = 1.0
     set_lam(lam)
     try:
-        u, rep = newton(problem, u, max_iter=opts.max_iter, rtol=opts.rtol)
+        # the state at λ = 1 (only the imperfection acts) is no continuation step: full budget
+        u, rep = newton(problem, u, max_iter=max(opts.max_iter, opts.snap_iter), rtol=opts.rtol)
     except _NewtonFailure as err:
         raise FESolveError(str(err), 1.0, 1.0, u, path) from None
     path.append(Step(1.0, rep.iterations, rep.residual, rep.energy))
