@@ -480,7 +480,6 @@ def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row
     import io
     import itertools
 
-    import numpy as np
 
     from .batch import RESULT_COLUMNS, evaluate, read_csv
     try:

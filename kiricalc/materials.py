@@ -11,7 +11,6 @@ import os
 from dataclasses import dataclass
 from functools import lru_cache
 
-import numpy as np
 
 from . import _validate as v
 

@@ -8,7 +8,7 @@ from kiricalc.fe.material import MooneyRivlin
 from kiricalc.fe.mesh import LayerSpec, build_mesh
 from kiricalc.fe.model import BodyLoad, Discretisation, HyperelasticLayers
 from kiricalc.fe.report import _constraints
-from kiricalc.fe.solve import ContinuationOptions, Problem, continuation
+from kiricalc.fe.solve import Problem, continuation
 
 SUB = MooneyRivlin(22.06e3, 1.656e3, 9e5)
 KIR = MooneyRivlin(17.88e3, 84.45e3, 4e6)

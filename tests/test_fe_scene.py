@@ -1,6 +1,5 @@
 """Real FE solves of scenes: effects, symmetry, mesh levels, hard cases, honest failure."""
 
-import dataclasses
 import math
 
 import meshio
@@ -22,10 +21,15 @@ def design(**kw):
 
 
 def _honest(result):
+    """Finite numbers, and a flat answer is said to be flat."""
+    d = result.scene.design
+    layers = 2 if d.stack == "trilayer" else 1
+    thickness = float(d.substrate.thickness) + layers * float(d.kirigami.thickness)
     for r in result.results:
         for value in (r.hl_mid, r.hl_nodes, r.energy):
             assert math.isfinite(value)
-        assert r.buckled == (r.H_mid > 0.5 * (2 * KG.thickness + SUB.thickness)) or r.buckled in (True, False)
+        assert r.buckled == (r.H_mid > 0.5 * thickness)
+        assert (r.state == "flat") == (not r.buckled)
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .material import MooneyRivlin
 from .mesh import LaminateMesh
 
 __all__ = ["Discretisation", "HyperelasticLayers", "BodyLoad", "prestretch_map"]
@@ -120,7 +119,6 @@ class HyperelasticLayers:
         return F * m[None, :, None, None]
 
     def energy(self, u) -> float:
-        total = 0.0
         return sum(self.energy_by_layer(u).values())
 
     def energy_by_layer(self, u) -> dict:

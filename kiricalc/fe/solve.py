@@ -6,7 +6,7 @@ converged pre-stretch and state: no number it does not trust leaves this module.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
