@@ -59,6 +59,11 @@ def richardson(rows):
             # observed order from the two differences (ratios of successive h are close enough
             # to the first one for this estimate), then extrapolate the finest pair
             p = np.log(abs(d1 / d2)) / np.log(r12)
+            if not 1.0 <= p <= 4.5:
+                # an observed order outside what quadratic elements can show: not asymptotic yet
+                out.append(f3)
+                how.append(f"finest level (observed order {p:.2f}: not asymptotic)")
+                continue
             r23 = b["h_over_L"] / c["h_over_L"]
             out.append(f3 + d2 / (r23 ** p - 1))
             how.append(f"Richardson, p = {p:.2f}")
@@ -91,7 +96,7 @@ def main(levels):
              "for the errors is the extrapolation below; level 0 is the closed form (eq50).", "",
              "| level | h/L | DOFs | " + " | ".join(f"H/L λ={x}" for x in LAMS)
              + " | max rel. error (λ ≥ 1.4) | error at λ=1.6 | sweep time [s] | single λ=1.6 [s] | Newton iterations | peak memory [MB] |",
-             "|" + "---|" * (11 + len(LAMS) - 5 + 5)]
+             "|" + "---|" * (3 + len(LAMS) + 6)]
     err0 = np.abs(closed - ref) / ref
     lines.append("| 0 (closed form) | - | - | " + " | ".join(f"{x:.4f}" for x in closed)
                  + f" | {err0[1:].max():.1%} | {err0[2]:.1%} | < 0.001 | < 0.001 | - | - |")

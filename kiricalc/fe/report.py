@@ -229,7 +229,9 @@ def run_scene(scene, progress=None) -> FEResult:
             return
         load.scale = 0.0
         try:
-            u_clean, rep = newton(problem, u, max_iter=scene.max_iter, rtol=opts.rtol)
+            # may have to fall back a long way (to flat, below the threshold): a generous budget
+            u_clean, rep = newton(problem, u, max_iter=opts.snap_iter, rtol=opts.rtol,
+                                  patience=opts.snap_iter)
         except _NewtonFailure as err:
             raise FESolveError(f"re-solve without the imperfection did not converge ({err})",
                                lam, path[-1].lam, u, path) from None
