@@ -62,6 +62,8 @@ def _command(func):
             _fail_line(str(err), err.code)
         except ValueError as err:
             _fail_line(_option_names(str(err)), EXIT_BAD_INPUT)
+        except ImportError as err:
+            _fail_line(f"this command needs the package '{err.name}': pip install {err.name}", 1)
     run.__signature__ = inspect.signature(func)
     run.__annotations__ = dict(func.__annotations__)
     run.__name__, run.__doc__ = func.__name__, func.__doc__
