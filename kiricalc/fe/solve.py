@@ -229,7 +229,7 @@ def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
                 guess = u1_ + (u1_ - u0_) * ((trial - l1) / (l1 - l0))
             # at small steps the path may have passed a fold: let Newton follow the snap to the
             # next stable branch (the energy keeps falling all the way) instead of cutting again
-            snapping = step <= 8 * opts.min_step
+            snapping = step <= min(8 * opts.min_step, 0.01)
             set_lam(trial)
             if not np.isfinite(problem.energy(guess)):
                 guess = u  # the extrapolation inverts elements: start from the last state
