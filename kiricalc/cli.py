@@ -199,7 +199,7 @@ def predict(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     """D, C_s, kappa, kappa L, H/L and H of a design and of its other-stack counterpart."""
     if lam is None and eps is None:
         raise Fail("give the pre-stretch: --lam (>= 1) or --eps (>= 0)")
-    d = _design(**locals_design(locals()))
+    d = _design(**_design_options(locals()))
     p, payload = _predict_payload(d)
     res = payload["results"]
     rows = [[label, unit, res["trilayer"][k], res["bilayer"][k]] for k, label, unit in PREDICTION_ROWS]
@@ -212,7 +212,8 @@ def predict(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     _emit(json, payload, text)
 
 
-def locals_design(scope: dict) -> dict:
+def _design_options(scope: dict) -> dict:
+    """The design options out of a command's locals()."""
     keys = ("substrate", "kirigami", "c1_s", "c2_s", "t_s", "c1_k", "c2_k", "t_k", "lam", "eps",
             "L", "n", "nu", "shape", "stack", "thinning", "energy")
     return {k: scope[k] for k in keys}
@@ -288,7 +289,7 @@ def rescale(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     if lam is None and eps is None:
         raise Fail("give the bilayer's pre-stretch: --lam (>= 1) or --eps (>= 0)")
     scope = dict(locals(), stack=Stack.bilayer)
-    d = _design(**locals_design(scope))
+    d = _design(**_design_options(scope))
     kwargs = {}
     if to_L is not None:
         kwargs["L"] = parse_quantity(to_L, "length", "--to-L")
@@ -350,7 +351,7 @@ def design(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
         scope["lam"] = "1"
     else:
         scope["L"] = "1"
-    d = _design(**locals_design(scope))
+    d = _design(**_design_options(scope))
     target = {"hl": parse_quantity(hl, "dimensionless", "--hl")} if hl is not None else \
         {"height": parse_quantity(height, "length", "--height")}
     sol = (size_for_height if fixed_strain else prestretch_for_height)(d, **target)
