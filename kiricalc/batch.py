@@ -74,10 +74,10 @@ def _numeric_column(name, cells, dimension):
     option = "--" + name.replace("_", "-")
     try:
         values = cells.astype(float)  # fast path: plain SI numbers, parsed in C
-        if np.isfinite(values).all():
-            return values, {}
     except ValueError:
-        pass
+        values = None                 # some cell has a unit or is bad: parse one by one
+    if values is not None and np.isfinite(values).all():
+        return values, {}
     values = np.empty(len(cells))
     errors = {}
     for i, cell in enumerate(cells.tolist()):

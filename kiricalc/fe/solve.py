@@ -36,7 +36,7 @@ class FESolveError(RuntimeError):
 
 
 class _NewtonFailure(Exception):
-    pass
+    """One Newton solve failed; the continuation cuts its step (never seen by users)."""
 
 
 @dataclass
