@@ -69,7 +69,7 @@ def richardson(rows):
             how.append(f"Richardson, p = {p:.2f}")
         else:
             out.append(f3)
-            how.append("finest level (not monotone)")
+            how.append("finest level (increments not shrinking: not asymptotic)")
     return np.array(out), how
 
 
@@ -107,7 +107,14 @@ def main(levels):
                      + f" | {e[1:].max():.1%} | {e[2]:.1%} | {r['t_sweep']:.1f} | {r['t_single']:.1f} | "
                      f"{r['iterations']} | {r['memory_mb']:.0f} |")
     lines.append("| reference | | | " + " | ".join(f"{x:.4f}" for x in ref) + " | | | | | | |")
-    lines += ["", "Reference per λ: " + "; ".join(f"λ = {x}: {h}" for x, h in zip(LAMS, how)), "",
+    lines += ["", "Reference per λ: " + "; ".join(f"λ = {x}: {h}" for x, h in zip(LAMS, how)), ""]
+    if any(h.startswith("finest") for h in how[1:]):
+        lines += ["Where the reference is the finest level, its errors are measured against a mesh",
+                  "that is itself not converged: the increments between levels do not shrink yet",
+                  "(the narrow arms, L/24 wide in the quarter, and the thin bare substrate between",
+                  "them, t_s/λ² thick, are what the refinement still resolves). The figures in",
+                  "the error columns are then lower bounds on the true discretisation error.", ""]
+    lines += [
               "The error at λ = 1.2 is left out of the maximum: there the laminate is still flat",
               "(H/L ≈ 0: below the buckling threshold, which the closed form does not have).", "",
               "![error against time](accuracy.png)", ""]
@@ -122,10 +129,14 @@ def main(levels):
         for key, label, marker in (("t_sweep", "five-λ sweep", "o"), ("t_single", "single λ = 1.6", "s")):
             errs = [np.abs(np.array(r["hl"]) - ref)[2] / ref[2] if key == "t_single"
                     else (np.abs(np.array(r["hl"]) - ref) / ref)[1:].max() for r in rows]
-            ax.loglog([r[key] for r in rows], errs, marker=marker, label=label)
-            for r, e in zip(rows, errs):
+            keep = [(r, e) for r, e in zip(rows, errs) if e > 0]  # the reference level has none
+            ax.loglog([r[key] for r, _ in keep], [e for _, e in keep], marker=marker, label=label)
+            for r, e in keep:
                 ax.annotate(f"L{r['level']}", (r[key], e), fontsize=8)
         ax.axhline(0.03, color="gray", ls=":", label="3 %")
+        from matplotlib.ticker import NullFormatter
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_title("error against the finest level (a lower bound, docs/accuracy.md)", fontsize=8)
         ax.set_xlabel("wall time [s]")
         ax.set_ylabel("relative error of H/L")
         ax.legend(fontsize=8)
