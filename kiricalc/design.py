@@ -302,7 +302,7 @@ def _first_crossing(kL_of, target):
 
 
 def _prestrain_for_kL(design: Design, stack: str, L, target):
-    """ε that makes κL = target at size L; with feasibility and an explanation."""
+    """ε that makes κL = target at size L; feasibility, an explanation, and sup κL at this L."""
     L = np.asarray(L, dtype=float)
     target = np.asarray(target, dtype=float)
     if design._linear_unthinned:
@@ -312,13 +312,13 @@ def _prestrain_for_kL(design: Design, stack: str, L, target):
         eps = np.where(ok, s / np.where(ok, 1.0 - s, 1.0), 0.0)
         reason = np.where(ok, "", "needs eps/(1+eps) = %s >= 1: no pre-stretch is enough at this L")
         reason = _format_each(reason, s)
-        return eps, ok, reason
+        return eps, ok, reason, design._k0(stack) * L  # s -> 1 as λ -> ∞
     eps, ok, kL_max, eps_max = _first_crossing(
         lambda e: design._curvature(e, stack) * L, target)
     reason = _format_each(np.where(ok, "", "the largest kL reachable at this L is %s "
                                    "(near lam = %s); the target needs more"),
                           kL_max, 1.0 + eps_max)
-    return eps, ok, reason
+    return eps, ok, reason, kL_max
 
 
 def _format_each(template, *values):
@@ -382,7 +382,7 @@ def prestretch_for_height(design: Design, *, hl=None, height=None) -> Solution:
     'H/L must be < 1/2 for the pyramid (its law saturates at 1/2); got 0.5'
     """
     x, ok_h, reason_h = _target_kL(design, hl, height, design.L)
-    eps, ok_e, reason_e = _prestrain_for_kL(design, design.stack, design.L, x)
+    eps, ok_e, reason_e, _ = _prestrain_for_kL(design, design.stack, design.L, x)
     ok = ok_h & ok_e
     reason = np.where(ok_h, reason_e, reason_h)
     return _solution(ok, reason, np.broadcast_to(design.L, np.shape(eps)), eps, x)
@@ -514,10 +514,10 @@ def rescale_to_trilayer(design_bilayer: Design, *, L=None, lam=None, eps=None) -
         same_L = _solution(ok, reason, np.broadcast_to(bi.L, np.shape(eps_tri)), eps_tri, x_bi)
         condition = np.where(ok, 1.0 + eps_tri, np.inf)
     else:
-        eps_tri, ok, _ = _prestrain_for_kL(tri, "trilayer", bi.L, x_bi)
-        _, _, kmax, _ = _first_crossing(lambda t: tri._curvature(t, "trilayer"), 0.0 * x_bi + np.inf)
+        # the scan that looked for λ_tri also found the largest κL at this L: sup κ = that / L
+        eps_tri, ok, _, kL_max = _prestrain_for_kL(tri, "trilayer", bi.L, x_bi)
         lam_bound = None
-        L_min = x_bi / kmax
+        L_min = x_bi * bi.L / kL_max
         reason = _format_each(np.where(ok, "", "same L is infeasible: no pre-stretch reaches "
                                        "kL = %s; use L > %s m (the same-lam route gives "
                                        "L = %s m)"), x_bi, L_min, L_same)
@@ -529,7 +529,7 @@ def rescale_to_trilayer(design_bilayer: Design, *, L=None, lam=None, eps=None) -
                          "size) for the general route, not both")
     if L is not None:
         L_t = v.positive("L", L, "m")
-        eps_g, ok_g, reason_g = _prestrain_for_kL(tri, "trilayer", L_t, x_bi)
+        eps_g, ok_g, reason_g, _ = _prestrain_for_kL(tri, "trilayer", L_t, x_bi)
         general = _solution(ok_g, reason_g, np.broadcast_to(L_t, np.shape(eps_g)), eps_g, x_bi)
     elif lam is not None or eps is not None:
         e_t = v.prestrain(lam, eps)
