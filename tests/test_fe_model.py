@@ -8,30 +8,35 @@ from kiricalc.fe.material import MooneyRivlin
 from kiricalc.fe.mesh import LayerSpec, build_mesh
 from kiricalc.fe.model import BodyLoad, Discretisation, HyperelasticLayers
 from kiricalc.fe.report import _constraints
-from kiricalc.fe.solve import Problem, continuation
+from kiricalc.fe.solve import ContinuationOptions, Problem, continuation
 
 SUB = MooneyRivlin(22.06e3, 1.656e3, 9e5)
 KIR = MooneyRivlin(17.88e3, 84.45e3, 4e6)
 L = 0.02
 
 
-def _bare_substrate(thinning):
+def _bare_substrate(thinning, volumetric):
     m = build_mesh(full_cover(L), (LayerSpec("substrate", 1.1e-3, False),), L / 4)
     d = Discretisation(m)
-    hyper = HyperelasticLayers(d, {0: SUB}, 0, thinning=thinning)
+    hyper = HyperelasticLayers(d, {0: SUB}, 0, thinning=thinning, volumetric=volumetric)
     free = _constraints(d, m, quarter=True)
     return m, d, hyper, Problem(d, [hyper], free, force_scale=SUB.mu * L * L, length_scale=L)
 
 
+VOLUMETRIC = ["mean", "point"]
+
+
+@pytest.mark.parametrize("volumetric", VOLUMETRIC)
 @pytest.mark.parametrize("thinning", [False, True])
 @pytest.mark.parametrize("lam", [1.3, 2.0])
-def test_free_prestretched_substrate_contracts_to_its_natural_state(lam, thinning):
-    m, d, hyper, problem = _bare_substrate(thinning)
+def test_free_prestretched_substrate_contracts_to_its_natural_state(lam, thinning, volumetric):
+    m, d, hyper, problem = _bare_substrate(thinning, volumetric)
 
     def set_lam(x):
         hyper.lam = x
 
-    u, path = continuation(problem, set_lam, [lam])
+    # solved well below the residual bound asserted on below
+    u, path = continuation(problem, set_lam, [lam], options=ContinuationOptions(rtol=1e-11))
     X = d.nodes
     # back to the natural state: in plane by exactly 1/λ; through the thickness by λ² (no
     # thinning: the mesh is the thinned reference) or 1 (thinning: the mesh is natural)
@@ -44,12 +49,14 @@ def test_free_prestretched_substrate_contracts_to_its_natural_state(lam, thinnin
     assert np.linalg.norm(hyper.residual(u)) <= 1e-9 * SUB.mu * L * L
 
 
-def test_patch_test_homogeneous_deformation_has_zero_interior_residual():
+@pytest.mark.parametrize("volumetric", VOLUMETRIC)
+def test_patch_test_homogeneous_deformation_has_zero_interior_residual(volumetric):
     layers = (LayerSpec("kirigami_bottom", 1.6e-3, True), LayerSpec("substrate", 1.1e-3, False),
               LayerSpec("kirigami_top", 1.6e-3, True))
     m = build_mesh(full_cover(L), layers, L / 5)
     d = Discretisation(m)
-    hyper = HyperelasticLayers(d, {0: KIR, 1: KIR, 2: KIR}, 1, thinning=False, lam=1.0)
+    hyper = HyperelasticLayers(d, {0: KIR, 1: KIR, 2: KIR}, 1, thinning=False, lam=1.0,
+                               volumetric=volumetric)
     G = np.array([[1.1, 0.05, -0.02], [0.03, 0.95, 0.04], [-0.01, 0.02, 1.08]])
     u = ((G - np.eye(3)) @ d.nodes).T.ravel()
     R = hyper.residual(u).reshape(-1, 3)
@@ -65,11 +72,12 @@ def test_patch_test_homogeneous_deformation_has_zero_interior_residual():
     assert np.abs(R.sum(axis=0)).max() <= 1e-10 * scale
 
 
-def test_tangent_matches_finite_difference_of_residual():
+@pytest.mark.parametrize("volumetric", VOLUMETRIC)
+def test_tangent_matches_finite_difference_of_residual(volumetric):
     layers = (LayerSpec("kirigami_bottom", 1.6e-3, True), LayerSpec("substrate", 1.1e-3, False))
     m = build_mesh(cross(L), layers, L / 6)
     d = Discretisation(m)
-    hyper = HyperelasticLayers(d, {0: KIR, 1: SUB}, 1, thinning=True, lam=1.4)
+    hyper = HyperelasticLayers(d, {0: KIR, 1: SUB}, 1, thinning=True, lam=1.4, volumetric=volumetric)
     rng = np.random.default_rng(3)
     u = 1e-3 * L * rng.standard_normal(d.ndof)
     free = np.ones(d.ndof, dtype=bool)
@@ -84,3 +92,30 @@ def test_tangent_matches_finite_difference_of_residual():
     # and the residual is the gradient of the energy
     e_fd = (problem.energy(u + h * v) - problem.energy(u - h * v)) / (2 * h)
     assert e_fd == pytest.approx(float(R @ v), rel=1e-6)
+
+
+def test_mean_dilatation_energy_equals_pointwise_for_homogeneous_deformation():
+    # J is then the same at every point, so J̄ = J and the two formulations coincide
+    m = build_mesh(cross(L), (LayerSpec("kirigami_bottom", 1.6e-3, True),
+                              LayerSpec("substrate", 1.1e-3, False)), L / 5)
+    d = Discretisation(m)
+    G = np.array([[1.05, 0.02, 0.0], [0.01, 0.97, 0.03], [0.0, -0.02, 0.9]])
+    u = ((G - np.eye(3)) @ d.nodes).T.ravel()
+    e = [HyperelasticLayers(d, {0: KIR, 1: SUB}, 1, thinning=True, lam=1.3, volumetric=v).energy(u)
+         for v in VOLUMETRIC]
+    assert e[0] == pytest.approx(e[1], rel=1e-13)
+    # a bulk-only law: the energy is exactly V K/2 (J - 1)² summed over the (natural) volumes
+    bulk = MooneyRivlin(0.0, 0.0, 1e5)
+    hyper = HyperelasticLayers(d, {0: bulk, 1: bulk}, 1, thinning=True, lam=1.3)
+    J = np.linalg.det(G)
+    V0 = d.dx[m.layer == 0].sum()
+    V1 = d.dx[m.layer == 1].sum()
+    J1 = np.linalg.det(G @ np.diag([1.3, 1.3, 1.0]))
+    expected = 0.5e5 * ((J - 1) ** 2 * V0 + (J1 - 1) ** 2 * V1 / 1.69)
+    assert hyper.energy(u) == pytest.approx(expected, rel=1e-12)
+
+
+def test_volumetric_option_is_checked():
+    m = build_mesh(full_cover(L), (LayerSpec("substrate", 1.1e-3, False),), L / 2)
+    with pytest.raises(ValueError, match="volumetric"):
+        HyperelasticLayers(Discretisation(m), {0: SUB}, 0, thinning=False, volumetric="reduced")

@@ -10,6 +10,7 @@ computed once per mesh.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,26 +98,48 @@ def prestretch_map(lam: float, thinning: bool) -> np.ndarray:
 
 @dataclass
 class HyperelasticLayers:
-    """Strain energy of every layer; the substrate carries the pre-stretch map M(λ)."""
+    """Strain energy of every layer; the substrate carries the pre-stretch map M(λ).
+
+    ``volumetric="point"`` (the default) integrates the bulk term K/2 (J − 1)² at every
+    quadrature point: the plain displacement formulation. ``volumetric="mean"``
+    evaluates it at each element's mean dilatation J̄ = ∫J dV / ∫dV: one volume
+    constraint per tetrahedron (the P2/P0 displacement-pressure pair) instead of four.
+    It was meant to cure the pointwise form's locking, but on these thin, flat
+    tetrahedra its answers move erratically with the number of element layers
+    (docs/fe.md), so it is offered for comparison only. The isochoric part is always
+    integrated pointwise.
+    """
 
     disc: Discretisation
     materials: dict          # layer index -> MooneyRivlin
     substrate_layer: int
     thinning: bool
     lam: float = 1.0
+    volumetric: str = "point"
 
     name = "hyperelastic layers (pre-stretch in the substrate)"
+
+    def __post_init__(self):
+        if self.volumetric not in ("mean", "point"):
+            raise ValueError(f"argument 'volumetric' must be 'mean' or 'point'; got {self.volumetric!r}")
+        self._volume = self.disc.dx.sum(axis=1)                               # (E,) mesh volumes
 
     def _groups(self):
         for li, law in self.materials.items():
             elements = np.flatnonzero(self.disc.layer == li)
             if len(elements):
                 m = prestretch_map(self.lam, self.thinning) if li == self.substrate_layer else np.ones(3)
-                yield li, elements, law, m, 1.0 / np.prod(m)
+                pointwise = law if self.volumetric == "point" else dataclasses.replace(law, K=0.0)
+                yield li, elements, pointwise, law.K, m, 1.0 / np.prod(m)
 
     def _deformation(self, u, elements, m):
         F = self.disc.gradient(u, elements) + np.eye(3)[:, :, None, None]
         return F * m[None, :, None, None]
+
+    def _mean_dilatation(self, Fe, elements):
+        """J̄ per element (E,) of the elastic deformation Fe, and J at each point (E, Q)."""
+        J = np.linalg.det(np.moveaxis(Fe, (0, 1), (-2, -1)))
+        return (J * self.disc.dx[elements]).sum(axis=1) / self._volume[elements], J
 
     def energy(self, u) -> float:
         return sum(self.energy_by_layer(u).values())
@@ -124,17 +147,38 @@ class HyperelasticLayers:
     def energy_by_layer(self, u) -> dict:
         """Strain energy of each layer [J], by layer name."""
         out = {}
-        for li, elements, law, m, w in self._groups():
-            W = law.energy(self._deformation(u, elements, m))
-            out[self.disc.lmesh.layers[li].name] = w * float(np.sum(W * self.disc.dx[elements]))
+        for li, elements, law, K, m, w in self._groups():
+            Fe = self._deformation(u, elements, m)
+            W = law.energy(Fe)
+            total = float(np.sum(W * self.disc.dx[elements]))
+            if self.volumetric == "mean" and np.isfinite(total):
+                Jbar, _ = self._mean_dilatation(Fe, elements)
+                total += float(np.sum(0.5 * K * (Jbar - 1.0) ** 2 * self._volume[elements]))
+            out[self.disc.lmesh.layers[li].name] = w * total
         return out
 
+    def _volumetric_parts(self, Fe, elements, m, K):
+        """J̄ (E,), U'(J̄) (E,), J (E, Q) and B_aiq = Σ_J (Fe⁻ᵀ)_iJ m_J ∂φ_a/∂X_J (nb, 3, E, Q)."""
+        from .material import _inv_t
+
+        G, J = _inv_t(Fe)
+        Gm = G * m[None, :, None, None]
+        B = np.einsum("iJeq,aJeq->aieq", Gm, self.disc.dphi[:, :, elements])
+        Jbar = (J * self.disc.dx[elements]).sum(axis=1) / self._volume[elements]
+        return Jbar, K * (Jbar - 1.0), J, B
+
     def residual(self, u) -> np.ndarray:
-        R = np.zeros(self.disc.ndof)
-        for _, elements, law, m, w in self._groups():
-            P = law.stress(self._deformation(u, elements, m)) * (w * m)[None, :, None, None]
-            local = np.einsum("iJeq,aJeq,eq->eai", P, self.disc.dphi[:, :, elements], self.disc.dx[elements])
-            R += self.disc.scatter(local.reshape(len(elements), -1), elements)
+        d = self.disc
+        R = np.zeros(d.ndof)
+        for _, elements, law, K, m, w in self._groups():
+            Fe = self._deformation(u, elements, m)
+            P = law.stress(Fe) * (w * m)[None, :, None, None]
+            local = np.einsum("iJeq,aJeq,eq->eai", P, d.dphi[:, :, elements], d.dx[elements])
+            if self.volumetric == "mean":
+                # δ(V U(J̄)) = U'(J̄) ∫ J Fe⁻ᵀ : δFe dV
+                _, dU, J, B = self._volumetric_parts(Fe, elements, m, K)
+                local = local + w * dU[:, None, None] * np.einsum("aieq,eq->eai", B, J * d.dx[elements])
+            R += d.scatter(local.reshape(len(elements), -1), elements)
         return R
 
     def tangent(self, u):
@@ -142,16 +186,31 @@ class HyperelasticLayers:
         d = self.disc
         R = np.zeros(d.ndof)
         Ke = np.empty((d.edofs.shape[1], d.nb * 3, d.nb * 3))
-        for _, elements, law, m, w in self._groups():
-            P, A = law.stress_and_tangent(self._deformation(u, elements, m))
+        n = d.nb * 3
+        for _, elements, law, K, m, w in self._groups():
+            Fe = self._deformation(u, elements, m)
+            P, A = law.stress_and_tangent(Fe)
             P = P * (w * m)[None, :, None, None]
             A = A * (w * np.einsum("j,l->jl", m, m))[None, :, None, :, None, None]
             dphi = d.dphi[:, :, elements]
             wdphi = dphi * d.dx[elements][None, None]
             local = np.einsum("iJeq,aJeq->eai", P, wdphi)
-            R += d.scatter(local.reshape(len(elements), -1), elements)
             T = np.einsum("iJkLeq,bLeq->eqiJkb", A, dphi, optimize=True)
-            Ke[elements] = np.einsum("aJeq,eqiJkb->eaibk", wdphi, T, optimize=True).reshape(len(elements), d.nb * 3, d.nb * 3)
+            ke = np.einsum("aJeq,eqiJkb->eaibk", wdphi, T, optimize=True).reshape(len(elements), n, n)
+            if self.volumetric == "mean":
+                Jbar, dU, J, B = self._volumetric_parts(Fe, elements, m, K)
+                wJ = J * d.dx[elements]
+                g = np.einsum("aieq,eq->eai", B, wJ).reshape(len(elements), n)   # ∫ ∂J/∂u
+                local = local + w * dU[:, None, None] * g.reshape(len(elements), d.nb, 3)
+                # V U''(J̄) (∂J̄/∂u)(∂J̄/∂u)ᵀ + U'(J̄) ∫ ∂²J/∂u², ∂²J/∂F_iJ∂F_kL = J (G_iJ G_kL − G_iL G_kJ)
+                # X_eaibk = Σ_q J B_ai B_bk dx as one batched product; the second term is X with i, k swapped
+                Bt = np.moveaxis(B, (2, 3), (0, 1)).reshape(len(elements), -1, n)          # (E, Q, n)
+                X = np.matmul(np.swapaxes(Bt * wJ[:, :, None], 1, 2), Bt).reshape(len(elements), d.nb, 3, d.nb, 3)
+                second = (X - X.transpose(0, 1, 4, 3, 2)).reshape(len(elements), n, n)
+                ke = ke + w * (K / self._volume[elements])[:, None, None] * g[:, :, None] * g[:, None, :] \
+                    + w * dU[:, None, None] * second
+            R += d.scatter(local.reshape(len(elements), -1), elements)
+            Ke[elements] = ke
         return R, Ke
 
 
