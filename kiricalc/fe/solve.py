@@ -50,8 +50,11 @@ class Problem:
     length_scale: float      # a length [m] that sets the displacement tolerance
 
     def __post_init__(self):
+        from .linear import TangentSolver
+
         self.disc.set_free(self.free)
         self.assembled = {t.name: 0 for t in self.terms}
+        self.linear = TangentSolver()
 
     def energy(self, u) -> float:
         return sum(t.energy(u) for t in self.terms)
@@ -78,24 +81,6 @@ class NewtonReport:
     iterations: int
     residual: float
     energy: float
-
-
-def _solve(K, r):
-    """K⁻¹r by sparse LU.
-
-    The tangent is symmetric: a minimum-degree ordering of Aᵀ + A with the
-    diagonal pivots kept (SymmetricMode) has 2-3x less fill than COLAMD with
-    partial pivoting on these layered meshes. An indefinite tangent near a
-    bifurcation can make diagonal pivots unstable, so the result is checked and
-    redone with partial pivoting when it is not accurate.
-    """
-    from scipy.sparse.linalg import splu
-
-    x = splu(K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-             options={"SymmetricMode": True}).solve(r)
-    if np.all(np.isfinite(x)) and np.linalg.norm(K @ x - r) <= 1e-8 * np.linalg.norm(r):
-        return x
-    return splu(K, permc_spec="COLAMD").solve(r)
 
 
 def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, patience=6):
@@ -130,7 +115,7 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
             raise _NewtonFailure(f"residual not decreasing after {it} iterations ({rnorm:.3e} N)")
         r, K = problem.residual_tangent(u)
         try:
-            du_free = -_solve(K, r)
+            du_free = -problem.linear.solve(K, r)
         except RuntimeError as err:  # exactly singular tangent
             raise _NewtonFailure(f"singular tangent ({err})") from None
         du = np.zeros_like(u)
@@ -178,7 +163,30 @@ class ContinuationOptions:
     max_iter: int = 12
     easy_iterations: int = 5
     rtol: float = 1e-8
+    path_rtol: float = 1e-5
     snap_iter: int = 80
+    tangent_predictor: bool = True
+
+
+def _path_tangent(problem: Problem, set_lam, u, lam):
+    """du/dλ along the equilibrium path at the converged (u, λ): K du/dλ = −∂R/∂λ.
+
+    ∂R/∂λ by a central difference of the residual (it is smooth in λ); K is the
+    factor of the last Newton iteration, which is as close to the converged tangent
+    as the predictor needs. None when there is no factor or the answer is not finite.
+    """
+    d = 1e-6 * lam
+    set_lam(lam + d)
+    r_plus = problem.residual(u)
+    set_lam(lam - d)
+    r_minus = problem.residual(u)
+    set_lam(lam)
+    v = problem.linear.solve_with_last_factor(-(r_plus - r_minus) / (2 * d))
+    if v is None or not np.all(np.isfinite(v)):
+        return None
+    out = np.zeros_like(u)
+    out[problem.free] = v
+    return out
 
 
 def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
@@ -217,6 +225,7 @@ def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
         raise FESolveError(str(err), 1.0, 1.0, u, path) from None
     path.append(Step(1.0, rep.iterations, rep.residual, rep.energy))
     history = [(1.0, u.copy())]
+    tangent = _path_tangent(problem, set_lam, u, lam) if opts.tangent_predictor else None
     step = opts.first_step
     for target in targets:
         while lam < target - 1e-12:
@@ -224,7 +233,9 @@ def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
             if target - trial < 0.25 * step:
                 trial = target  # no sliver steps just before a target
             guess = u if shift is None else u + shift(lam, trial)
-            if len(history) >= 2:
+            if tangent is not None:
+                guess = u + (trial - lam) * tangent
+            elif len(history) >= 2:
                 (l0, u0_), (l1, u1_) = history[-2], history[-1]
                 guess = u1_ + (u1_ - u0_) * ((trial - l1) / (l1 - l0))
             # at small steps the path may have passed a fold: let Newton follow the snap to the
@@ -234,7 +245,9 @@ def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
             if not np.isfinite(problem.energy(guess)):
                 guess = u  # the extrapolation inverts elements: start from the last state
             try:
-                u_new, rep = newton(problem, guess, rtol=opts.rtol,
+                # steps between targets only carry the path: a looser tolerance saves the last,
+                # polishing iterations there; targets are solved to the full tolerance
+                u_new, rep = newton(problem, guess, rtol=opts.rtol if trial == target else opts.path_rtol,
                                     max_iter=opts.snap_iter if snapping else opts.max_iter,
                                     patience=opts.snap_iter if snapping else 6)
             except _NewtonFailure as err:
@@ -249,6 +262,8 @@ def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
             lam, u = trial, u_new
             history = (history + [(lam, u.copy())])[-2:]
             path.append(Step(lam, rep.iterations, rep.residual, rep.energy))
+            if opts.tangent_predictor:
+                tangent = _path_tangent(problem, set_lam, u, lam)
             if progress is not None:
                 progress(lam)
             if rep.iterations <= 2:
