@@ -655,6 +655,11 @@ class PatternName(str, Enum):
     full = "full"
 
 
+class Volumetric(str, Enum):
+    point = "point"
+    mean = "mean"
+
+
 def _solve_with_progress(fe_verify, design, lams, options):
     """Run the FE check with a progress bar on a terminal's stderr (nothing when piped)."""
     from .fe import FESolveError
@@ -698,6 +703,9 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
            pattern: Annotated[PatternName, typer.Option(help="cross (the paper's) or full cover.")] = PatternName.cross,
            poisson: Annotated[Optional[str], typer.Option("--poisson", help="Small-strain Poisson ratio of the layers.")] = None,
            d1: Annotated[Optional[str], typer.Option("--D1", help="Abaqus compressibility D1 [1/Pa] (K = 2/D1).")] = None,
+           volumetric: Annotated[Volumetric, typer.Option(
+               help="Bulk term at every quadrature point, or at each element's mean dilatation "
+                    "(for comparison, docs/fe.md).")] = Volumetric.point,
            vtu: Annotated[Optional[str], typer.Option("--vtu", help="Write the last state to FILE.vtu.")] = None,
            json: JsonOpt = False):
     """FE spot-check (scikit-fem): the buckled shape of a design beside the closed form.
@@ -724,7 +732,7 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     if d1 is not None:
         options["D1"] = parse_quantity(d1, "dimensionless", "--D1")
     result = _solve_with_progress(fe_verify, d, lams, dict(level=level.value, pattern=pattern.value,
-                                                           vtu=vtu, **options))
+                                                           volumetric=volumetric.value, vtu=vtu, **options))
     payload = dict(command="verify", **result.as_dict())
     rows = [[r.lam, r.hl_mid, r.hl_nodes, r.hl_closed_form, r.ratio, r.buckled, r.energy_full]
             for r in result.results]

@@ -96,8 +96,8 @@ def test_quarter_and_full_model_agree_on_the_cross():
 def test_two_mesh_levels_agree_at_lam_1_6(quick_cross):
     standard = verify(design(), level="standard", lams=[1.6])
     a, b = quick_cross.results[0].hl_mid, standard.results[0].hl_mid
-    # docs/accuracy.md: quick is within about 5 % of standard at λ = 1.6
-    assert abs(a - b) <= 0.05 * b
+    # docs/accuracy.md: quick is 2.8 % below standard at λ = 1.6 (both converge from below)
+    assert a < b and abs(a - b) <= 0.05 * b
 
 
 @pytest.mark.parametrize("case", ["onset", "bilayer", "kw", "thin"])
@@ -154,3 +154,6 @@ def test_scene_validation():
         Scene.from_design(design(), lams=(1.6, 1.4))
     with pytest.raises(ValueError, match="'poisson' must be in"):
         Scene.from_design(design(), poisson=0.5)
+    with pytest.raises(ValueError, match="'volumetric' must be one of"):
+        Scene.from_design(design(), volumetric="reduced")
+    assert Scene.from_design(design(), sublayers=3).mesh_spec()[1] == 3

@@ -75,6 +75,7 @@ class FEResult:
                         kirigami=d.kirigami.name, shape=d.shape),
             pattern=self.scene.pattern, level=self.level, dofs=self.dofs, elements=self.elements,
             quarter=self.quarter, effects=sorted(self.scene.effects), area_fraction=self.area_fraction,
+            volumetric=self.scene.volumetric,
             height_definition="hl_mid: substrate mid-surface max z - min z over L (default); "
                               "hl_nodes: all nodes, as the paper's FE",
             results=[dataclasses.asdict(r) for r in self.results],
@@ -173,14 +174,16 @@ def run_scene(scene, progress=None) -> FEResult:
         PATTERNS["cross"](L, w_over_L=scene.w_over_L, quarter=quarter)
     layers = _layers(design)
     h, sublayers = scene.mesh_spec()
-    layers = [dataclasses.replace(s, sublayers=sublayers * (2 if s.name == "substrate" else 1))
+    # the substrate needs an even number of element layers (mesh.extrude's mirrored split)
+    layers = [dataclasses.replace(s, sublayers=2 * sublayers if s.name == "substrate" else sublayers)
               for s in layers]
     lmesh = build_mesh(pattern, layers, h)
     disc = Discretisation(lmesh)
     sub_index = [i for i, s in enumerate(layers) if s.name == "substrate"][0]
     kir_law, sub_law = _law(design.kirigami, scene), _law(design.substrate, scene)
     materials = {i: (sub_law if i == sub_index else kir_law) for i in range(len(layers))}
-    hyper = HyperelasticLayers(disc, materials, sub_index, thinning=thinning)
+    hyper = HyperelasticLayers(disc, materials, sub_index, thinning=thinning,
+                               volumetric=scene.volumetric)
     terms = [hyper]
     load = None
     thickness = sum(s.thickness for s in layers)

@@ -28,12 +28,15 @@ from ..design import Design
 
 __all__ = ["Scene", "LEVELS", "EFFECTS", "DEFAULT_POISSON"]
 
-#: mesh level -> (target edge length / L, element layers through each kirigami layer); the
-#: substrate always gets twice as many, an even number, so that its tetrahedra can be split
-#: mirror-symmetrically about its mid-plane (see mesh.extrude). Level 0 is the closed form.
-LEVELS = {1: (1 / 12, 1), 2: (1 / 20, 1), 3: (1 / 30, 1), 4: (1 / 40, 2)}
+#: mesh level -> (target edge length / L, element layers through each kirigami layer). The
+#: substrate gets twice as many, an even number, so that its tetrahedra split
+#: mirror-symmetrically about its mid-plane (mesh.extrude). Levels 1-3
+#: refine in plane, level 4 through the thickness at level 3's in-plane mesh. Level 0 is the
+#: closed form.
+LEVELS = {1: (1 / 12, 1), 2: (1 / 20, 1), 3: (1 / 30, 1), 4: (1 / 30, 2)}
 LEVEL_NAMES = {"quick": 1, "standard": 2, "fine": 3, "finest": 4}
 EFFECTS = ("prestretch", "thinning", "imperfection", "symmetry")
+VOLUMETRIC = ("point", "mean")
 #: small-strain Poisson ratio of every layer by default: close to the closed form's ½, yet
 #: far enough from it that quadratic tetrahedra do not lock (K ≈ 20 μ)
 DEFAULT_POISSON = 0.475
@@ -82,8 +85,12 @@ class Scene:
     min_step : float
         Smallest continuation step in λ before the solve gives up.
     mesh_size, sublayers : optional
-        Override the level's target edge length (as a fraction of L) and the
-        element layers through each kirigami layer (the substrate gets twice as many).
+        Override the level's target edge length (as a fraction of L) and the element
+        layers through each kirigami layer (the substrate gets twice as many).
+    volumetric : {"point", "mean"}
+        How the bulk term is integrated: at every quadrature point (default: converges
+        from below, slowly in plane, docs/fe.md) or at each element's mean dilatation
+        (for comparison only: its answers move erratically with the element layers).
     """
 
     design: Design
@@ -99,6 +106,7 @@ class Scene:
     min_step: float = 1e-3
     mesh_size: float | None = None
     sublayers: int | None = None
+    volumetric: str = "point"
 
     def __post_init__(self):
         if not isinstance(self.design, Design):
@@ -128,6 +136,8 @@ class Scene:
             raise ValueError(f"argument 'mesh_size' must be in (0, 0.5] (a fraction of L); got {self.mesh_size!r}")
         if self.sublayers is not None and not (int(self.sublayers) == self.sublayers >= 1):
             raise ValueError(f"argument 'sublayers' must be a whole number >= 1; got {self.sublayers!r}")
+        if self.volumetric not in VOLUMETRIC:
+            raise ValueError(f"argument 'volumetric' must be one of {VOLUMETRIC}; got {self.volumetric!r}")
         if not self.imperfection >= 0:
             raise ValueError(f"argument 'imperfection' must be >= 0; got {self.imperfection!r}")
 
