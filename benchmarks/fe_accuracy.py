@@ -7,6 +7,8 @@ and records DOFs, H/L (mid-surface), the error against the finest level (Richard
 when three levels converge monotonically), wall time and peak memory.
 
 Run:  python benchmarks/fe_accuracy.py [LEVELS]   (default 1,2,3; e.g. 1,2,3,4)
+Finished levels are cached in benchmarks/.fe_accuracy_cache.json (delete it after changing the
+model); two processes may run different levels at once.
 Writes docs/accuracy.md and docs/accuracy.png; prints the table. Nothing is asserted.
 """
 
@@ -38,39 +40,56 @@ def run_level(level):
     t0 = time.perf_counter()
     single = verify(d, level=level, lams=[1.6])
     t_single = time.perf_counter() - t0
-    return dict(level=level, h_over_L=LEVELS[level][0], dofs=sweep.dofs, elements=sweep.elements,
+    return dict(level=level, h_over_L=LEVELS[level][0], sublayers=LEVELS[level][1], dofs=sweep.dofs, elements=sweep.elements,
                 hl=[r.hl_mid for r in sweep.results], hl_nodes=[r.hl_nodes for r in sweep.results],
                 states=[r.state for r in sweep.results], t_sweep=t_sweep, t_single=t_single,
                 hl_single=single.results[0].hl_mid, iterations=sum(s.iterations for s in sweep.path),
                 memory_mb=max(sweep.peak_memory_mb, single.peak_memory_mb))
 
 
+def _observed_order(h, f):
+    """p with (f1 − f2)/(f2 − f3) = (h1^p − h2^p)/(h2^p − h3^p), by bisection; None if none in [0.5, 6]."""
+    ratio = (f[0] - f[1]) / (f[1] - f[2])
+    g = lambda p: (h[0] ** p - h[1] ** p) / (h[1] ** p - h[2] ** p) - ratio  # noqa: E731
+    lo, hi = 0.5, 6.0
+    if g(lo) * g(hi) > 0:
+        return None
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if g(lo) * g(mid) > 0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
 def richardson(rows):
-    """Per-lambda extrapolated H/L from the three finest levels, or the finest where not monotone."""
+    """Per-lambda extrapolation h -> 0 of the in-plane series (levels 1-3, same element layers)."""
     if len(rows) < 3:
-        return np.array(rows[-1]["hl"]), ["finest level"] * len(LAMS)
+        return np.array(rows[-1]["hl"]), ["finest in-plane level"] * len(LAMS)
     a, b, c = rows[-3:]
+    h = [a["h_over_L"], b["h_over_L"], c["h_over_L"]]
     out, how = [], []
     for i in range(len(LAMS)):
-        f1, f2, f3 = a["hl"][i], b["hl"][i], c["hl"][i]
-        r12 = a["h_over_L"] / b["h_over_L"]
-        d1, d2 = f2 - f1, f3 - f2
-        if d1 != 0 and d2 != 0 and np.sign(d1) == np.sign(d2) and abs(d2) < abs(d1):
-            # observed order from the two differences (ratios of successive h are close enough
-            # to the first one for this estimate), then extrapolate the finest pair
-            p = np.log(abs(d1 / d2)) / np.log(r12)
-            if not 1.0 <= p <= 4.5:
-                # an observed order outside what quadratic elements can show: not asymptotic yet
-                out.append(f3)
-                how.append(f"finest level (observed order {p:.2f}: not asymptotic)")
-                continue
-            r23 = b["h_over_L"] / c["h_over_L"]
-            out.append(f3 + d2 / (r23 ** p - 1))
-            how.append(f"Richardson, p = {p:.2f}")
-        else:
-            out.append(f3)
-            how.append("finest level (increments not shrinking: not asymptotic)")
+        f = [a["hl"][i], b["hl"][i], c["hl"][i]]
+        d1, d2 = f[1] - f[0], f[2] - f[1]
+        p = _observed_order(h, f) if d1 != 0 and d2 != 0 and np.sign(d1) == np.sign(d2) else None
+        if p is None:
+            out.append(f[2])
+            how.append("finest in-plane level (not in the asymptotic range)")
+            continue
+        # f = f0 + C h^p through the two finest levels
+        out.append(f[2] + d2 / ((h[1] / h[2]) ** p - 1))
+        how.append(f"Richardson, observed order p = {p:.2f}")
     return np.array(out), how
+
+
+def reference(rows):
+    """The in-plane extrapolation plus the through-thickness correction level 4 − level 3."""
+    by = {r["level"]: r for r in rows}
+    ref, how = richardson([by[lv] for lv in (1, 2, 3) if lv in by])
+    if 4 in by and 3 in by:
+        corr = np.array(by[4]["hl"]) - np.array(by[3]["hl"])
+        ref = ref + corr
+        how = [f"{h_}, {c:+.4f} through the thickness (level 4 − level 3)" for h_, c in zip(how, corr)]
+    return ref, how
 
 
 def main(levels):
@@ -85,34 +104,36 @@ def main(levels):
         if level not in done:
             print(f"running level {level} ...", flush=True)
             done[level] = run_level(level)
+            if os.path.exists(cache):  # levels may run in parallel processes: merge
+                done = {r["level"]: r for r in json.load(open(cache))} | done
             json.dump(list(done.values()), open(cache, "w"))
         rows.append(done[level])
-    ref, how = richardson(rows)
+    ref, how = reference(rows)
     lines = ["# FE accuracy against time", "",
              "The paper's reference cross (trilayer, kg kirigami, L = 40 mm, its Abaqus constants",
              "`substrate-fe`/`kg-fe`, substrate thinned by the stretch, n = 0.263), measured by",
              f"`benchmarks/fe_accuracy.py` on this machine (2 cores) on {time.strftime('%Y-%m-%d')}.",
              "H/L is the substrate mid-surface's max z − min z over L (docs/fe.md). The reference",
              "for the errors is the extrapolation below; level 0 is the closed form (eq50).", "",
-             "| level | h/L | DOFs | " + " | ".join(f"H/L λ={x}" for x in LAMS)
+             "| level | h/L | element layers | DOFs | " + " | ".join(f"H/L λ={x}" for x in LAMS)
              + " | max rel. error (λ ≥ 1.4) | error at λ=1.6 | sweep time [s] | single λ=1.6 [s] | Newton iterations | peak memory [MB] |",
-             "|" + "---|" * (3 + len(LAMS) + 6)]
+             "|" + "---|" * (4 + len(LAMS) + 6)]
     err0 = np.abs(closed - ref) / ref
-    lines.append("| 0 (closed form) | - | - | " + " | ".join(f"{x:.4f}" for x in closed)
+    lines.append("| 0 (closed form) | - | - | - | " + " | ".join(f"{x:.4f}" for x in closed)
                  + f" | {err0[1:].max():.1%} | {err0[2]:.1%} | < 0.001 | < 0.001 | - | - |")
     for r in rows:
         e = np.abs(np.array(r["hl"]) - ref) / ref
-        lines.append(f"| {r['level']} | 1/{round(1 / r['h_over_L'])} | {r['dofs']} | "
+        lines.append(f"| {r['level']} | 1/{round(1 / r['h_over_L'])} | {r.get('sublayers', '-')} | {r['dofs']} | "
                      + " | ".join(f"{x:.4f}" for x in r["hl"])
                      + f" | {e[1:].max():.1%} | {e[2]:.1%} | {r['t_sweep']:.1f} | {r['t_single']:.1f} | "
                      f"{r['iterations']} | {r['memory_mb']:.0f} |")
-    lines.append("| reference | | | " + " | ".join(f"{x:.4f}" for x in ref) + " | | | | | | |")
+    lines.append("| reference | | | | " + " | ".join(f"{x:.4f}" for x in ref) + " | | | | | | |")
     lines += ["", "Reference per λ: " + "; ".join(f"λ = {x}: {h}" for x, h in zip(LAMS, how)), ""]
     if any(h.startswith("finest") for h in how[1:]):
         lines += ["Where the reference is the finest level, its errors are measured against a mesh",
-                  "that is itself not converged: the increments between levels do not shrink yet",
-                  "(the narrow arms, L/24 wide in the quarter, and the thin bare substrate between",
-                  "them, t_s/λ² thick, are what the refinement still resolves). The figures in",
+                  "that is itself not converged: the increments between levels do not shrink yet.",
+                  "The pointwise bulk term locks on these thin elements (docs/fe.md, the locking",
+                  "study), so every level is low and converges from below, slowly; the figures in",
                   "the error columns are then lower bounds on the true discretisation error.", ""]
     lines += [
               "The error at λ = 1.2 is left out of the maximum: there the laminate is still flat",
