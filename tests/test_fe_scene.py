@@ -157,3 +157,13 @@ def test_scene_validation():
     with pytest.raises(ValueError, match="'volumetric' must be one of"):
         Scene.from_design(design(), volumetric="reduced")
     assert Scene.from_design(design(), sublayers=3).mesh_spec()[1] == 3
+
+
+def test_volumetric_option_reaches_the_model():
+    # mean dilatation relaxes the bulk constraint: the same coarse bilayer bends further
+    bi = k.Design(SUB, KG, L=0.02, lam=1.3, n=1.0, stack="bilayer", thinning=True)
+    scene = Scene.from_design(bi, pattern="full", lams=(1.3,), mesh_size=1 / 6)
+    point, mean = scene.run(), scene.replace(volumetric="mean").run()
+    _honest(mean)
+    assert point.as_dict()["volumetric"] == "point" and mean.as_dict()["volumetric"] == "mean"
+    assert mean.results[0].hl_mid > point.results[0].hl_mid
