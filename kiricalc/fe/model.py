@@ -17,7 +17,10 @@ import numpy as np
 
 from .mesh import LaminateMesh
 
-__all__ = ["Discretisation", "HyperelasticLayers", "BodyLoad", "prestretch_map"]
+__all__ = ["Discretisation", "HyperelasticLayers", "BodyLoad", "prestretch_map", "VOLUMETRIC"]
+
+#: how HyperelasticLayers integrates the bulk term (see its docstring)
+VOLUMETRIC = ("point", "mean")
 
 
 class Discretisation:
@@ -120,8 +123,8 @@ class HyperelasticLayers:
     name = "hyperelastic layers (pre-stretch in the substrate)"
 
     def __post_init__(self):
-        if self.volumetric not in ("mean", "point"):
-            raise ValueError(f"argument 'volumetric' must be 'mean' or 'point'; got {self.volumetric!r}")
+        if self.volumetric not in VOLUMETRIC:
+            raise ValueError(f"argument 'volumetric' must be one of {VOLUMETRIC}; got {self.volumetric!r}")
         self._volume = self.disc.dx.sum(axis=1)                               # (E,) mesh volumes
 
     def _groups(self):
@@ -136,10 +139,9 @@ class HyperelasticLayers:
         F = self.disc.gradient(u, elements) + np.eye(3)[:, :, None, None]
         return F * m[None, :, None, None]
 
-    def _mean_dilatation(self, Fe, elements):
-        """J̄ per element (E,) of the elastic deformation Fe, and J at each point (E, Q)."""
-        J = np.linalg.det(np.moveaxis(Fe, (0, 1), (-2, -1)))
-        return (J * self.disc.dx[elements]).sum(axis=1) / self._volume[elements], J
+    def _element_mean(self, J, elements):
+        """J̄ = ∫J dV / ∫dV per element (E,) from J at the quadrature points (E, Q)."""
+        return (J * self.disc.dx[elements]).sum(axis=1) / self._volume[elements]
 
     def energy(self, u) -> float:
         return sum(self.energy_by_layer(u).values())
@@ -152,20 +154,19 @@ class HyperelasticLayers:
             W = law.energy(Fe)
             total = float(np.sum(W * self.disc.dx[elements]))
             if self.volumetric == "mean" and np.isfinite(total):
-                Jbar, _ = self._mean_dilatation(Fe, elements)
+                Jbar = self._element_mean(np.linalg.det(np.moveaxis(Fe, (0, 1), (-2, -1))), elements)
                 total += float(np.sum(0.5 * K * (Jbar - 1.0) ** 2 * self._volume[elements]))
             out[self.disc.lmesh.layers[li].name] = w * total
         return out
 
     def _volumetric_parts(self, Fe, elements, m, K):
-        """J̄ (E,), U'(J̄) (E,), J (E, Q) and B_aiq = Σ_J (Fe⁻ᵀ)_iJ m_J ∂φ_a/∂X_J (nb, 3, E, Q)."""
+        """U'(J̄) (E,), J (E, Q) and B_aiq = Σ_J (Fe⁻ᵀ)_iJ m_J ∂φ_a/∂X_J (nb, 3, E, Q)."""
         from .material import _inv_t
 
         G, J = _inv_t(Fe)
         Gm = G * m[None, :, None, None]
         B = np.einsum("iJeq,aJeq->aieq", Gm, self.disc.dphi[:, :, elements])
-        Jbar = (J * self.disc.dx[elements]).sum(axis=1) / self._volume[elements]
-        return Jbar, K * (Jbar - 1.0), J, B
+        return K * (self._element_mean(J, elements) - 1.0), J, B
 
     def residual(self, u) -> np.ndarray:
         d = self.disc
@@ -176,7 +177,7 @@ class HyperelasticLayers:
             local = np.einsum("iJeq,aJeq,eq->eai", P, d.dphi[:, :, elements], d.dx[elements])
             if self.volumetric == "mean":
                 # δ(V U(J̄)) = U'(J̄) ∫ J Fe⁻ᵀ : δFe dV
-                _, dU, J, B = self._volumetric_parts(Fe, elements, m, K)
+                dU, J, B = self._volumetric_parts(Fe, elements, m, K)
                 local = local + w * dU[:, None, None] * np.einsum("aieq,eq->eai", B, J * d.dx[elements])
             R += d.scatter(local.reshape(len(elements), -1), elements)
         return R
@@ -198,7 +199,7 @@ class HyperelasticLayers:
             T = np.einsum("iJkLeq,bLeq->eqiJkb", A, dphi, optimize=True)
             ke = np.einsum("aJeq,eqiJkb->eaibk", wdphi, T, optimize=True).reshape(len(elements), n, n)
             if self.volumetric == "mean":
-                Jbar, dU, J, B = self._volumetric_parts(Fe, elements, m, K)
+                dU, J, B = self._volumetric_parts(Fe, elements, m, K)
                 wJ = J * d.dx[elements]
                 g = np.einsum("aieq,eq->eai", B, wJ).reshape(len(elements), n)   # ∫ ∂J/∂u
                 local = local + w * dU[:, None, None] * g.reshape(len(elements), d.nb, 3)

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..design import Design
+from .model import VOLUMETRIC
 
 __all__ = ["Scene", "LEVELS", "EFFECTS", "DEFAULT_POISSON"]
 
@@ -36,7 +37,6 @@ __all__ = ["Scene", "LEVELS", "EFFECTS", "DEFAULT_POISSON"]
 LEVELS = {1: (1 / 12, 1), 2: (1 / 20, 1), 3: (1 / 30, 1), 4: (1 / 30, 2)}
 LEVEL_NAMES = {"quick": 1, "standard": 2, "fine": 3, "finest": 4}
 EFFECTS = ("prestretch", "thinning", "imperfection", "symmetry")
-VOLUMETRIC = ("point", "mean")
 #: small-strain Poisson ratio of every layer by default: close to the closed form's ½, yet
 #: far enough from it that quadratic tetrahedra do not lock (K ≈ 20 μ)
 DEFAULT_POISSON = 0.475

@@ -232,12 +232,13 @@ def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
             trial = min(lam + step, target)
             if target - trial < 0.25 * step:
                 trial = target  # no sliver steps just before a target
-            guess = u if shift is None else u + shift(lam, trial)
             if tangent is not None:
                 guess = u + (trial - lam) * tangent
             elif len(history) >= 2:
                 (l0, u0_), (l1, u1_) = history[-2], history[-1]
                 guess = u1_ + (u1_ - u0_) * ((trial - l1) / (l1 - l0))
+            else:
+                guess = u if shift is None else u + shift(lam, trial)
             # at small steps the path may have passed a fold: let Newton follow the snap to the
             # next stable branch (the energy keeps falling all the way) instead of cutting again
             snapping = step <= min(8 * opts.min_step, 0.01)
