@@ -3,8 +3,11 @@
 The paper's reference: the trilayer kg cross at L = 40 mm, lambda = 1.2, 1.4, 1.6, 1.8, 2.0, its
 Abaqus material constants (substrate-fe, kg-fe), substrate thinned by the stretch. Level 0 is the
 closed form. For every FE level it runs the five-lambda sweep and one single-lambda check at 1.6,
-and records DOFs, H/L (mid-surface), the error against the finest level (Richardson-extrapolated
-when three levels converge monotonically), wall time and peak memory.
+and records DOFs, H/L (mid-surface), the error against a reference, wall time and peak memory.
+The reference: levels 1-3 halve the element size along the kirigami's edges (where the error
+sits, docs/fe.md), extrapolated by Richardson with the observed order where the three converge
+monotonically; plus the through-thickness correction level 4 − level 2 (level 4 is level 2 with
+twice the element layers).
 
 Run:  python benchmarks/fe_accuracy.py [LEVELS]   (default 1,2,3; e.g. 1,2,3,4)
 Finished levels are cached in benchmarks/.fe_accuracy_cache.json (delete it after changing the
@@ -40,7 +43,9 @@ def run_level(level):
     t0 = time.perf_counter()
     single = verify(d, level=level, lams=[1.6])
     t_single = time.perf_counter() - t0
-    return dict(level=level, h_over_L=LEVELS[level][0], sublayers=LEVELS[level][1], dofs=sweep.dofs, elements=sweep.elements,
+    h_rel, edge_rel, sub = LEVELS[level]
+    return dict(level=level, h_over_L=h_rel, edge_over_L=edge_rel, sublayers=sub, dofs=sweep.dofs,
+                elements=sweep.elements,
                 hl=[r.hl_mid for r in sweep.results], hl_nodes=[r.hl_nodes for r in sweep.results],
                 states=[r.state for r in sweep.results], t_sweep=t_sweep, t_single=t_single,
                 hl_single=single.results[0].hl_mid, iterations=sum(s.iterations for s in sweep.path),
@@ -61,11 +66,11 @@ def _observed_order(h, f):
 
 
 def richardson(rows):
-    """Per-lambda extrapolation h -> 0 of the in-plane series (levels 1-3, same element layers)."""
+    """Per-lambda extrapolation to edge size -> 0 of levels 1-3 (same bulk size and element layers)."""
     if len(rows) < 3:
-        return np.array(rows[-1]["hl"]), ["finest in-plane level"] * len(LAMS)
+        return np.array(rows[-1]["hl"]), ["finest edge level"] * len(LAMS)
     a, b, c = rows[-3:]
-    h = [a["h_over_L"], b["h_over_L"], c["h_over_L"]]
+    h = [a["edge_over_L"], b["edge_over_L"], c["edge_over_L"]]
     out, how = [], []
     for i in range(len(LAMS)):
         f = [a["hl"][i], b["hl"][i], c["hl"][i]]
@@ -73,7 +78,7 @@ def richardson(rows):
         p = _observed_order(h, f) if d1 != 0 and d2 != 0 and np.sign(d1) == np.sign(d2) else None
         if p is None:
             out.append(f[2])
-            how.append("finest in-plane level (not in the asymptotic range)")
+            how.append("finest edge level (not in the asymptotic range)")
             continue
         # f = f0 + C h^p through the two finest levels
         out.append(f[2] + d2 / ((h[1] / h[2]) ** p - 1))
@@ -82,13 +87,13 @@ def richardson(rows):
 
 
 def reference(rows):
-    """The in-plane extrapolation plus the through-thickness correction level 4 − level 3."""
+    """The extrapolation along the edges plus the through-thickness correction level 4 − level 2."""
     by = {r["level"]: r for r in rows}
     ref, how = richardson([by[lv] for lv in (1, 2, 3) if lv in by])
-    if 4 in by and 3 in by:
-        corr = np.array(by[4]["hl"]) - np.array(by[3]["hl"])
+    if 4 in by and 2 in by:
+        corr = np.array(by[4]["hl"]) - np.array(by[2]["hl"])
         ref = ref + corr
-        how = [f"{h_}, {c:+.4f} through the thickness (level 4 − level 3)" for h_, c in zip(how, corr)]
+        how = [f"{h_}, {c:+.4f} through the thickness (level 4 − level 2)" for h_, c in zip(how, corr)]
     return ref, how
 
 
@@ -115,26 +120,25 @@ def main(levels):
              f"`benchmarks/fe_accuracy.py` on this machine (2 cores) on {time.strftime('%Y-%m-%d')}.",
              "H/L is the substrate mid-surface's max z − min z over L (docs/fe.md). The reference",
              "for the errors is the extrapolation below; level 0 is the closed form (eq50).", "",
-             "| level | h/L | element layers | DOFs | " + " | ".join(f"H/L λ={x}" for x in LAMS)
+             "| level | h/L | edge h/L | element layers | DOFs | " + " | ".join(f"H/L λ={x}" for x in LAMS)
              + " | max rel. error (λ ≥ 1.4) | error at λ=1.6 | sweep time [s] | single λ=1.6 [s] | Newton iterations | peak memory [MB] |",
-             "|" + "---|" * (4 + len(LAMS) + 6)]
+             "|" + "---|" * (5 + len(LAMS) + 6)]
     err0 = np.abs(closed - ref) / ref
-    lines.append("| 0 (closed form) | - | - | - | " + " | ".join(f"{x:.4f}" for x in closed)
+    lines.append("| 0 (closed form) | - | - | - | - | " + " | ".join(f"{x:.4f}" for x in closed)
                  + f" | {err0[1:].max():.1%} | {err0[2]:.1%} | < 0.001 | < 0.001 | - | - |")
     for r in rows:
         e = np.abs(np.array(r["hl"]) - ref) / ref
-        lines.append(f"| {r['level']} | 1/{round(1 / r['h_over_L'])} | {r.get('sublayers', '-')} | {r['dofs']} | "
+        lines.append(f"| {r['level']} | 1/{round(1 / r['h_over_L'])} | 1/{round(1 / r['edge_over_L'])} | "
+                     f"{r['sublayers']} | {r['dofs']} | "
                      + " | ".join(f"{x:.4f}" for x in r["hl"])
                      + f" | {e[1:].max():.1%} | {e[2]:.1%} | {r['t_sweep']:.1f} | {r['t_single']:.1f} | "
                      f"{r['iterations']} | {r['memory_mb']:.0f} |")
-    lines.append("| reference | | | | " + " | ".join(f"{x:.4f}" for x in ref) + " | | | | | | |")
+    lines.append("| reference | | | | | " + " | ".join(f"{x:.4f}" for x in ref) + " | | | | | | |")
     lines += ["", "Reference per λ: " + "; ".join(f"λ = {x}: {h}" for x, h in zip(LAMS, how)), ""]
     if any(h.startswith("finest") for h in how[1:]):
-        lines += ["Where the reference is the finest level, its errors are measured against a mesh",
-                  "that is itself not converged: the increments between levels do not shrink yet.",
-                  "The pointwise bulk term locks on these thin elements (docs/fe.md, the locking",
-                  "study), so every level is low and converges from below, slowly; the figures in",
-                  "the error columns are then lower bounds on the true discretisation error.", ""]
+        lines += ["Where the reference is the finest level, the increments between levels do not",
+                  "shrink yet at that λ, and the error columns there are measured against a mesh",
+                  "that is itself not converged. Every level converges from below.", ""]
     lines += [
               "The error at λ = 1.2 is left out of the maximum: there the laminate is still flat",
               "(H/L ≈ 0: below the buckling threshold, which the closed form does not have).", "",
@@ -157,7 +161,7 @@ def main(levels):
         ax.axhline(0.03, color="gray", ls=":", label="3 %")
         from matplotlib.ticker import NullFormatter
         ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.set_title("error against the finest level (a lower bound, docs/accuracy.md)", fontsize=8)
+        ax.set_title("error against the reference (docs/accuracy.md)", fontsize=8)
         ax.set_xlabel("wall time [s]")
         ax.set_ylabel("relative error of H/L")
         ax.legend(fontsize=8)

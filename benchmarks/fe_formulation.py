@@ -1,9 +1,10 @@
-"""How the bulk term's integration and the element layers move H/L: the locking study.
+"""How the bulk term's integration and the element layers move H/L on uniform meshes.
 
 One single-lambda check (lambda = 1.6) of the paper's reference cross (as in fe_accuracy.py) per
 row: the bulk term at every quadrature point ("point") or at each element's mean dilatation
 ("mean"), at in-plane edge lengths L/12, L/20, L/30 and 1, 2 or 4 element layers per layer.
-A converging discretisation moves less with each refinement; a locking one creeps up.
+The uniform series creeps up because the error sits along the kirigami's edges (docs/fe.md,
+"Where the discretisation error sits"); the mesh levels grade towards those edges instead.
 
 Run:  python benchmarks/fe_formulation.py [quick]    ("quick": the L/12 and L/20 rows only)
 Prints a markdown table (docs/fe.md quotes it). Nothing is asserted.

@@ -48,3 +48,25 @@ def test_full_cover_and_bad_geometry():
         cross(0.04, w_over_L=0.9)
     with pytest.raises(ValueError, match="does not fit"):
         cross(0.04, w_over_L=0.4, substrate_scale=1.0)
+
+
+def test_edge_refinement_cuts_the_kirigami_edges_and_keeps_the_geometry():
+    L, edge = 0.04, 0.04 / 48
+    pat = cross(L)
+    coarse, fine = build_mesh(pat, TRI, L / 12), build_mesh(pat, TRI, L / 12, edge)
+    vol = _volumes(fine)
+    assert (vol > 0).all() and vol.sum() == pytest.approx(_volumes(coarse).sum(), rel=1e-12)
+    for li in range(3):
+        assert vol[fine.layer == li].sum() == pytest.approx(_volumes(coarse)[coarse.layer == li].sum(), rel=1e-12)
+    # bottom-face edges of the kirigami lying on the arm's long side y = w/2: none longer than edge
+    w2 = L / 24
+    p = fine.points
+    bottom = np.abs(p[2]) < 1e-12
+    on_side = bottom & (np.abs(p[1] - w2) < 1e-12) & (p[0] > w2 - 1e-12)
+    xs = np.sort(p[0, on_side])
+    assert np.diff(xs).max() <= edge * (1 + 1e-9)
+    # the bare substrate far from the kirigami keeps the coarse size: refinement is local
+    assert fine.n_triangles < 6 * coarse.n_triangles
+    assert np.diff(np.sort(coarse.points[0, (np.abs(coarse.points[2]) < 1e-12)
+                                            & (np.abs(coarse.points[1] - w2) < 1e-12)
+                                            & (coarse.points[0] > w2 - 1e-12)])).max() > 2 * edge

@@ -96,8 +96,9 @@ def test_quarter_and_full_model_agree_on_the_cross():
 def test_two_mesh_levels_agree_at_lam_1_6(quick_cross):
     standard = verify(design(), level="standard", lams=[1.6])
     a, b = quick_cross.results[0].hl_mid, standard.results[0].hl_mid
-    # docs/accuracy.md: quick is 2.8 % below standard at λ = 1.6 (both converge from below)
-    assert a < b and abs(a - b) <= 0.05 * b
+    # docs/fe.md: quick (edges L/24) is 4.6 % below standard (edges L/48) at λ = 1.6, and
+    # both converge from below; 6 % leaves room for solver tolerance, not for a change of state
+    assert a < b and abs(a - b) <= 0.06 * b
 
 
 @pytest.mark.parametrize("case", ["onset", "bilayer", "kw", "thin"])
@@ -156,7 +157,7 @@ def test_scene_validation():
         Scene.from_design(design(), poisson=0.5)
     with pytest.raises(ValueError, match="'volumetric' must be one of"):
         Scene.from_design(design(), volumetric="reduced")
-    assert Scene.from_design(design(), sublayers=3).mesh_spec()[1] == 3
+    assert Scene.from_design(design(), sublayers=3).mesh_spec()[2] == 3
 
 
 def test_volumetric_option_reaches_the_model():

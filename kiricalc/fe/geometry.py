@@ -29,6 +29,8 @@ class Pattern:
     quarter : whether the model is the quarter (mirror planes x = 0 and y = 0) or the full one
     L : the pattern's size (tip to tip) [m]
     area_fraction : kirigami area / substrate area of the full pattern
+    edge_segments : indices into ``segments`` of the kirigami's edges over bare substrate,
+        where the mesh is refined (the kirigami ends there on a thin, soft membrane)
     """
 
     name: str
@@ -39,6 +41,7 @@ class Pattern:
     quarter: bool
     L: float
     area_fraction: float
+    edge_segments: tuple = ()
 
 
 def cross(L=0.04, w_over_L=1.0 / 12.0, substrate_scale=1.1, quarter=True) -> Pattern:
@@ -74,7 +77,7 @@ def cross(L=0.04, w_over_L=1.0 / 12.0, substrate_scale=1.1, quarter=True) -> Pat
     seeds = np.array([[tip / 2, w / 4], [0.6 * a, 0.3 * a]])
     covered = np.array([True, False])
     fraction = (4 * w * tip - w * w) / (2 * a * a)  # two arms of length 2·tip, one overlap
-    return Pattern("cross", v, s, seeds, covered, quarter, float(L), float(fraction))
+    return Pattern("cross", v, s, seeds, covered, quarter, float(L), float(fraction), (5, 6, 7, 8))
 
 
 def full_cover(L=0.04, quarter=True) -> Pattern:

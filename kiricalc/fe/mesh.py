@@ -66,8 +66,33 @@ class LaminateMesh:
         return MeshTet(self.points, self.tets)
 
 
-def triangulate_pattern(pattern: Pattern, h: float):
+def _split_edges(pattern: Pattern, edge: float):
+    """The pattern's vertices and segments with its kirigami edges cut into pieces of about ``edge``."""
+    vertices = [np.asarray(v, float) for v in pattern.vertices]
+    segments = []
+    for k, (a, b) in enumerate(pattern.segments):
+        if k not in pattern.edge_segments:
+            segments.append((a, b))
+            continue
+        pa, pb = vertices[a], vertices[b]
+        pieces = max(1, int(np.ceil(np.linalg.norm(pb - pa) / edge - 1e-9)))
+        chain = [a]
+        for t in np.arange(1, pieces) / pieces:
+            vertices.append(pa + t * (pb - pa))
+            chain.append(len(vertices) - 1)
+        chain.append(b)
+        segments.extend(zip(chain[:-1], chain[1:]))
+    return np.array(vertices), np.array(segments)
+
+
+def triangulate_pattern(pattern: Pattern, h: float, edge: float | None = None):
     """Constrained quality triangulation with maximum edge about ``h``.
+
+    With ``edge``, the kirigami's edges over bare substrate (``pattern.edge_segments``)
+    are cut into pieces of about ``edge`` first; the 30° minimum-angle rule then grades
+    the mesh from there to ``h`` over a few element rows. That is where the solution
+    varies fastest: the soft, thin bare substrate leaves the stiff kirigami there
+    (docs/fe.md, "Mesh levels").
 
     Returns
     -------
@@ -75,10 +100,14 @@ def triangulate_pattern(pattern: Pattern, h: float):
     """
     import triangle
 
+    if edge is not None and not 0 < edge:
+        raise ValueError(f"argument 'edge' must be > 0 m; got {edge!r}")
+    vertices, segments = (pattern.vertices, pattern.segments) if edge is None else \
+        _split_edges(pattern, edge)
     area = np.sqrt(3.0) / 4.0 * h * h
     regions = np.column_stack([pattern.seeds, pattern.covered.astype(float) + 1.0,
                                np.full(len(pattern.seeds), area)])
-    out = triangle.triangulate({"vertices": pattern.vertices, "segments": pattern.segments,
+    out = triangle.triangulate({"vertices": vertices, "segments": segments,
                                 "regions": regions}, f"pq30Aa{area:.20f}")  # no exponent: "e" is a switch
     tri = out["triangles"]
     attr = out["triangle_attributes"].ravel()
@@ -159,9 +188,9 @@ def extrude(vertices, triangles, covered, layers, quarter: bool, order=None) -> 
                         len(triangles), int(covered.sum()), quarter)
 
 
-def build_mesh(pattern: Pattern, layers, h: float) -> LaminateMesh:
-    """Triangulate ``pattern`` at size ``h`` and extrude it through ``layers``."""
-    vertices, triangles, covered = triangulate_pattern(pattern, h)
+def build_mesh(pattern: Pattern, layers, h: float, edge: float | None = None) -> LaminateMesh:
+    """Triangulate ``pattern`` at size ``h`` (``edge`` along the kirigami's edges) and extrude it."""
+    vertices, triangles, covered = triangulate_pattern(pattern, h, edge)
     order = None
     if not pattern.quarter:
         vertices, triangles, covered, order = mirror_quarter(vertices, triangles, covered)

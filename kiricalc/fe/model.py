@@ -107,10 +107,10 @@ class HyperelasticLayers:
     quadrature point: the plain displacement formulation. ``volumetric="mean"``
     evaluates it at each element's mean dilatation J̄ = ∫J dV / ∫dV: one volume
     constraint per tetrahedron (the P2/P0 displacement-pressure pair) instead of four.
-    It was meant to cure the pointwise form's locking, but on these thin, flat
-    tetrahedra its answers move erratically with the number of element layers
-    (docs/fe.md), so it is offered for comparison only. The isochoric part is always
-    integrated pointwise.
+    On the laminate's thin, flat tetrahedra it is softer than the displacement form even
+    where nothing can lock (ν = 0.3) and its answers move erratically with the number of
+    element layers (docs/fe.md), so it is offered for comparison only. The isochoric part
+    is always integrated pointwise.
     """
 
     disc: Discretisation

@@ -76,6 +76,7 @@ class FEResult:
             pattern=self.scene.pattern, level=self.level, dofs=self.dofs, elements=self.elements,
             quarter=self.quarter, effects=sorted(self.scene.effects), area_fraction=self.area_fraction,
             volumetric=self.scene.volumetric,
+            mesh=dict(zip(("edge_length_m", "kirigami_edge_length_m", "sublayers"), self.scene.mesh_spec())),
             height_definition="hl_mid: substrate mid-surface max z - min z over L (default); "
                               "hl_nodes: all nodes, as the paper's FE",
             results=[dataclasses.asdict(r) for r in self.results],
@@ -173,11 +174,11 @@ def run_scene(scene, progress=None) -> FEResult:
     pattern = PATTERNS[scene.pattern](L, quarter=quarter) if scene.pattern == "full" else \
         PATTERNS["cross"](L, w_over_L=scene.w_over_L, quarter=quarter)
     layers = _layers(design)
-    h, sublayers = scene.mesh_spec()
+    h, edge, sublayers = scene.mesh_spec()
     # the substrate needs an even number of element layers (mesh.extrude's mirrored split)
     layers = [dataclasses.replace(s, sublayers=2 * sublayers if s.name == "substrate" else sublayers)
               for s in layers]
-    lmesh = build_mesh(pattern, layers, h)
+    lmesh = build_mesh(pattern, layers, h, edge)
     disc = Discretisation(lmesh)
     sub_index = [i for i, s in enumerate(layers) if s.name == "substrate"][0]
     kir_law, sub_law = _law(design.kirigami, scene), _law(design.substrate, scene)

@@ -29,12 +29,12 @@ from .model import VOLUMETRIC
 
 __all__ = ["Scene", "LEVELS", "EFFECTS", "DEFAULT_POISSON"]
 
-#: mesh level -> (target edge length / L, element layers through each kirigami layer). The
-#: substrate gets twice as many, an even number, so that its tetrahedra split
-#: mirror-symmetrically about its mid-plane (mesh.extrude). Levels 1-3
-#: refine in plane, level 4 through the thickness at level 3's in-plane mesh. Level 0 is the
-#: closed form.
-LEVELS = {1: (1 / 12, 1), 2: (1 / 20, 1), 3: (1 / 30, 1), 4: (1 / 30, 2)}
+#: mesh level -> (target edge length / L, edge length / L along the kirigami's edges over bare
+#: substrate, element layers through each kirigami layer). The substrate gets twice as many
+#: element layers, an even number, so that its tetrahedra split mirror-symmetrically about its
+#: mid-plane (mesh.extrude). Levels 1-3 refine along the kirigami's edges, where the error sits
+#: (docs/fe.md); level 4 is level 2 refined through the thickness. Level 0 is the closed form.
+LEVELS = {1: (1 / 12, 1 / 24, 1), 2: (1 / 12, 1 / 48, 1), 3: (1 / 12, 1 / 96, 1), 4: (1 / 12, 1 / 48, 2)}
 LEVEL_NAMES = {"quick": 1, "standard": 2, "fine": 3, "finest": 4}
 EFFECTS = ("prestretch", "thinning", "imperfection", "symmetry")
 #: small-strain Poisson ratio of every layer by default: close to the closed form's ½, yet
@@ -84,13 +84,14 @@ class Scene:
         Newton iterations allowed per continuation step before the step is cut.
     min_step : float
         Smallest continuation step in λ before the solve gives up.
-    mesh_size, sublayers : optional
-        Override the level's target edge length (as a fraction of L) and the element
-        layers through each kirigami layer (the substrate gets twice as many).
+    mesh_size, edge_size, sublayers : optional
+        Override the level's target edge length and its edge length along the kirigami's
+        edges (both as fractions of L), and the element layers through each kirigami layer
+        (the substrate gets twice as many).
     volumetric : {"point", "mean"}
         How the bulk term is integrated: at every quadrature point (default: converges
-        from below, slowly in plane, docs/fe.md) or at each element's mean dilatation
-        (for comparison only: its answers move erratically with the element layers).
+        from below, docs/fe.md) or at each element's mean dilatation (for comparison
+        only: softer, and its answers move erratically with the element layers).
     """
 
     design: Design
@@ -105,6 +106,7 @@ class Scene:
     max_iter: int = 12
     min_step: float = 1e-3
     mesh_size: float | None = None
+    edge_size: float | None = None
     sublayers: int | None = None
     volumetric: str = "point"
 
@@ -134,6 +136,8 @@ class Scene:
             raise ValueError(f"argument 'D1' must be > 0 1/Pa; got {self.D1!r}")
         if self.mesh_size is not None and not 0 < self.mesh_size <= 0.5:
             raise ValueError(f"argument 'mesh_size' must be in (0, 0.5] (a fraction of L); got {self.mesh_size!r}")
+        if self.edge_size is not None and not 0 < self.edge_size <= 0.5:
+            raise ValueError(f"argument 'edge_size' must be in (0, 0.5] (a fraction of L); got {self.edge_size!r}")
         if self.sublayers is not None and not (int(self.sublayers) == self.sublayers >= 1):
             raise ValueError(f"argument 'sublayers' must be a whole number >= 1; got {self.sublayers!r}")
         if self.volumetric not in VOLUMETRIC:
@@ -164,11 +168,21 @@ class Scene:
     def replace(self, **changes) -> "Scene":
         return dataclasses.replace(self, **changes)
 
-    def mesh_spec(self) -> tuple[float, int]:
-        """(edge length [m], sub-layers per layer) of this scene's mesh."""
-        h_rel, sub = LEVELS[self.level]
+    def mesh_spec(self) -> tuple[float, float, int]:
+        """(edge length [m], edge length along the kirigami's edges [m], sub-layers per layer).
+
+        Examples
+        --------
+        >>> from kiricalc import Design, preset
+        >>> s = Scene.from_design(Design(preset("substrate"), preset("kg"), L=0.048, lam=1.6), level=2)
+        >>> [round(x, 6) for x in s.mesh_spec()]
+        [0.004, 0.001, 1]
+        """
+        h_rel, edge_rel, sub = LEVELS[self.level]
         h_rel = h_rel if self.mesh_size is None else self.mesh_size
-        return h_rel * float(self.design.L), sub if self.sublayers is None else int(self.sublayers)
+        edge_rel = edge_rel if self.edge_size is None else self.edge_size
+        L = float(self.design.L)
+        return h_rel * L, min(edge_rel, h_rel) * L, sub if self.sublayers is None else int(self.sublayers)
 
     def run(self, progress=None):
         """Mesh, assemble the requested terms, solve, report: an :class:`FEResult`."""
