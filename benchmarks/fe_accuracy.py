@@ -92,8 +92,14 @@ def reference(rows):
     ref, how = richardson([by[lv] for lv in (1, 2, 3) if lv in by])
     if 4 in by and 2 in by:
         corr = np.array(by[4]["hl"]) - np.array(by[2]["hl"])
-        ref = ref + corr
-        how = [f"{h_}, {c:+.4f} through the thickness (level 4 − level 2)" for h_, c in zip(how, corr)]
+        for i, c in enumerate(corr):
+            # where levels 1-3 do not converge monotonically, one of them sits on another state
+            # (past λ ≈ 1.8 the path has folds), so level 4 − level 2 may compare two states
+            if how[i].startswith("Richardson"):
+                ref[i] += c
+                how[i] += f", {c:+.4f} through the thickness (level 4 − level 2)"
+            else:
+                how[i] += f"; level 4 − level 2 = {c:+.4f} left out (not the same state for sure)"
     return ref, how
 
 
@@ -117,7 +123,8 @@ def main(levels):
     lines = ["# FE accuracy against time", "",
              "The paper's reference cross (trilayer, kg kirigami, L = 40 mm, its Abaqus constants",
              "`substrate-fe`/`kg-fe`, substrate thinned by the stretch, n = 0.263), measured by",
-             f"`benchmarks/fe_accuracy.py` on this machine (2 cores) on {time.strftime('%Y-%m-%d')}.",
+             f"`benchmarks/fe_accuracy.py` on this machine (2 cores) on {time.strftime('%Y-%m-%d')},",
+             "levels run two at a time, so every wall time is with the other core busy.",
              "H/L is the substrate mid-surface's max z − min z over L (docs/fe.md). The reference",
              "for the errors is the extrapolation below; level 0 is the closed form (eq50).", "",
              "| level | h/L | edge h/L | element layers | DOFs | " + " | ".join(f"H/L λ={x}" for x in LAMS)
@@ -136,9 +143,19 @@ def main(levels):
     lines.append("| reference | | | | | " + " | ".join(f"{x:.4f}" for x in ref) + " | | | | | | |")
     lines += ["", "Reference per λ: " + "; ".join(f"λ = {x}: {h}" for x, h in zip(LAMS, how)), ""]
     if any(h.startswith("finest") for h in how[1:]):
-        lines += ["Where the reference is the finest level, the increments between levels do not",
-                  "shrink yet at that λ, and the error columns there are measured against a mesh",
-                  "that is itself not converged. Every level converges from below.", ""]
+        lines += ["Where the reference is the finest level, the edge series (levels 1-3) does not",
+                  "converge monotonically at that λ, and the error columns there are measured",
+                  "against a mesh that is itself not converged.", ""]
+    by = {r["level"]: r for r in rows}
+    for i, lam in enumerate(LAMS):
+        if i == 0 or not all(lv in by for lv in (1, 2, 3)):
+            continue
+        f = [by[lv]["hl"][i] for lv in (1, 2, 3)]
+        if not (f[0] <= f[1] <= f[2] or f[0] >= f[1] >= f[2]):
+            lines += [f"At λ = {lam} the levels are not monotone (levels 1 / 2 / 3: "
+                      f"{f[0]:.4f} / {f[1]:.4f} / {f[2]:.4f}): one of them sits on another nearby",
+                      "state (past λ ≈ 1.8 the path of the cross has folds, docs/fe.md); compare a",
+                      "spot check there on the same state.", ""]
     lines += [
               "The error at λ = 1.2 is left out of the maximum: there the laminate is still flat",
               "(H/L ≈ 0: below the buckling threshold, which the closed form does not have).", "",

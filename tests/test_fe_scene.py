@@ -158,6 +158,9 @@ def test_scene_validation():
     with pytest.raises(ValueError, match="'volumetric' must be one of"):
         Scene.from_design(design(), volumetric="reduced")
     assert Scene.from_design(design(), sublayers=3).mesh_spec()[2] == 3
+    assert Scene.from_design(design(), mesh_size=1 / 20, edge_size=1 / 20).mesh_spec()[1] is None
+    with pytest.raises(ValueError, match="'edge_size' must be in"):
+        Scene.from_design(design(), edge_size=0.0)
 
 
 def test_volumetric_option_reaches_the_model():

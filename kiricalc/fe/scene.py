@@ -171,6 +171,9 @@ class Scene:
     def mesh_spec(self) -> tuple[float, float, int]:
         """(edge length [m], edge length along the kirigami's edges [m], sub-layers per layer).
 
+        The second is None (no refinement along the edges: a uniform mesh) when it is not
+        shorter than the first.
+
         Examples
         --------
         >>> from kiricalc import Design, preset
@@ -182,7 +185,8 @@ class Scene:
         h_rel = h_rel if self.mesh_size is None else self.mesh_size
         edge_rel = edge_rel if self.edge_size is None else self.edge_size
         L = float(self.design.L)
-        return h_rel * L, min(edge_rel, h_rel) * L, sub if self.sublayers is None else int(self.sublayers)
+        edge = edge_rel * L if edge_rel < h_rel else None
+        return h_rel * L, edge, sub if self.sublayers is None else int(self.sublayers)
 
     def run(self, progress=None):
         """Mesh, assemble the requested terms, solve, report: an :class:`FEResult`."""
