@@ -86,9 +86,11 @@ def richardson(rows):
     return np.array(out), how
 
 
-def reference(rows):
-    """The extrapolation along the edges plus the through-thickness correction level 4 − level 2."""
-    by = {r["level"]: r for r in rows}
+def reference(by):
+    """The extrapolation along the edges plus the through-thickness correction level 4 − level 2.
+
+    ``by`` maps level -> the row run_level made.
+    """
     ref, how = richardson([by[lv] for lv in (1, 2, 3) if lv in by])
     if 4 in by and 2 in by:
         corr = np.array(by[4]["hl"]) - np.array(by[2]["hl"])
@@ -119,7 +121,8 @@ def main(levels):
                 done = {r["level"]: r for r in json.load(open(cache))} | done
             json.dump(list(done.values()), open(cache, "w"))
         rows.append(done[level])
-    ref, how = reference(rows)
+    by = {r["level"]: r for r in rows}
+    ref, how = reference(by)
     lines = ["# FE accuracy against time", "",
              "The paper's reference cross (trilayer, kg kirigami, L = 40 mm, its Abaqus constants",
              "`substrate-fe`/`kg-fe`, substrate thinned by the stretch, n = 0.263), measured by",
@@ -142,20 +145,20 @@ def main(levels):
                      f"{r['iterations']} | {r['memory_mb']:.0f} |")
     lines.append("| reference | | | | | " + " | ".join(f"{x:.4f}" for x in ref) + " | | | | | | |")
     lines += ["", "Reference per λ: " + "; ".join(f"λ = {x}: {h}" for x, h in zip(LAMS, how)), ""]
-    if any(h.startswith("finest") for h in how[1:]):
-        lines += ["Where the reference is the finest level, the edge series (levels 1-3) does not",
-                  "converge monotonically at that λ, and the error columns there are measured",
-                  "against a mesh that is itself not converged.", ""]
-    by = {r["level"]: r for r in rows}
     for i, lam in enumerate(LAMS):
-        if i == 0 or not all(lv in by for lv in (1, 2, 3)):
+        # where the reference fell back to the finest level, its errors are measured against a
+        # mesh that is itself not converged: say why at that λ
+        if i == 0 or not how[i].startswith("finest") or not all(lv in by for lv in (1, 2, 3)):
             continue
         f = [by[lv]["hl"][i] for lv in (1, 2, 3)]
-        if not (f[0] <= f[1] <= f[2] or f[0] >= f[1] >= f[2]):
-            lines += [f"At λ = {lam} the levels are not monotone (levels 1 / 2 / 3: "
-                      f"{f[0]:.4f} / {f[1]:.4f} / {f[2]:.4f}): one of them sits on another nearby",
-                      "state (past λ ≈ 1.8 the path of the cross has folds, docs/fe.md); compare a",
-                      "spot check there on the same state.", ""]
+        if f[0] <= f[1] <= f[2] or f[0] >= f[1] >= f[2]:
+            why = ["the increments do not fit one order of convergence: not in the asymptotic",
+                   "range yet, so its errors are measured against a mesh that is not converged."]
+        else:
+            why = ["one of them sits on another nearby state (past λ ≈ 1.8 the path of the cross",
+                   "has folds, docs/fe.md); compare a spot check there on the same state."]
+        lines += [f"At λ = {lam} the reference is level 3 (levels 1 / 2 / 3: "
+                  f"{f[0]:.4f} / {f[1]:.4f} / {f[2]:.4f}):"] + why + [""]
     lines += [
               "The error at λ = 1.2 is left out of the maximum: there the laminate is still flat",
               "(H/L ≈ 0: below the buckling threshold, which the closed form does not have).", "",

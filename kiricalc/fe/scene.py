@@ -168,7 +168,7 @@ class Scene:
     def replace(self, **changes) -> "Scene":
         return dataclasses.replace(self, **changes)
 
-    def mesh_spec(self) -> tuple[float, float, int]:
+    def mesh_spec(self) -> tuple[float, float | None, int]:
         """(edge length [m], edge length along the kirigami's edges [m], sub-layers per layer).
 
         The second is None (no refinement along the edges: a uniform mesh) when it is not
