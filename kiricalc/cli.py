@@ -740,7 +740,7 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
                   "buckled", "strain energy [J]"], rows,
                  title=f"FE check: {d.stack} {d.substrate.name} + {d.kirigami.name}, {pattern.value} "
                        f"L = {fmt(d.L)} m, level {result.level} ({result.dofs} dofs, "
-                       f"{'quarter' if result.quarter else 'full'} model), "
+                       f"{result.model} model), "
                        f"{sum(s.iterations for s in result.path)} Newton iterations, "
                        f"{result.seconds['total']:.1f} s")
     text += (f"\nclosed form with n = {fmt(d.n)}; H/L mid-surface: max z - min z of the substrate "

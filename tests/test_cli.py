@@ -230,7 +230,7 @@ def test_verify_reproduces_a_buckled_cross(tmp_path):
     out = run_json("verify", "--lam", "1.6", "--L", "40mm", "--substrate", "substrate-fe",
                    "--kirigami", "kg-fe", "--vtu", str(vtu))
     r = out["results"][0]
-    assert out["command"] == "verify" and out["quarter"] is True and out["level"] == 1
+    assert out["command"] == "verify" and out["model"] == "eighth" and out["level"] == 1
     assert out["volumetric"] == "point"
     assert r["buckled"] and r["state"] == "positive" and 0.15 < r["hl_mid"] < 0.4
     # the closed form beside it is the design's own prediction, with the cross's coverage

@@ -14,15 +14,15 @@ def _volumes(m):
     return np.einsum("ij,ij->j", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], axis=0), p[:, 3] - p[:, 0]) / 6
 
 
-@pytest.mark.parametrize("quarter", [True, False])
-def test_cross_area_fraction_and_volumes(quarter):
+@pytest.mark.parametrize("model", ["eighth", "quarter", "full"])
+def test_cross_area_fraction_and_volumes(model):
     L = 0.04
-    pat = cross(L, quarter=quarter)
+    pat = cross(L, model=model)
     assert pat.area_fraction == pytest.approx(k.cross_area_fraction(), rel=1e-14)
     m = build_mesh(pat, TRI, L / 12)
     vol = _volumes(m)
     assert (vol > 0).all()
-    substrate_area = 2 * (0.55 * L) ** 2 / (4 if quarter else 1)
+    substrate_area = 2 * (0.55 * L) ** 2 / pat.copies
     expected = substrate_area * (1.1e-3 + 2 * 1.6e-3 * pat.area_fraction)
     assert vol.sum() == pytest.approx(expected, rel=1e-12)
     for li, t in enumerate((1.6e-3, 1.1e-3, 1.6e-3)):
@@ -43,7 +43,9 @@ def test_mesh_is_conforming(sublayers):
 
 
 def test_full_cover_and_bad_geometry():
-    assert full_cover(0.02, quarter=False).area_fraction == 1.0
+    assert full_cover(0.02, model="full").area_fraction == 1.0
+    with pytest.raises(ValueError, match="'model'"):
+        cross(0.04, model="half")
     with pytest.raises(ValueError, match="'w_over_L'"):
         cross(0.04, w_over_L=0.9)
     with pytest.raises(ValueError, match="does not fit"):
@@ -70,3 +72,24 @@ def test_edge_refinement_cuts_the_kirigami_edges_and_keeps_the_geometry():
     assert np.diff(np.sort(coarse.points[0, (np.abs(coarse.points[2]) < 1e-12)
                                             & (np.abs(coarse.points[1] - w2) < 1e-12)
                                             & (coarse.points[0] > w2 - 1e-12)])).max() > 2 * edge
+
+
+@pytest.mark.parametrize("model", ["quarter", "full"])
+def test_larger_models_are_exact_mirror_images_of_the_eighth(model):
+    # nodes and tetrahedra (each as its set of node positions) map onto themselves under the
+    # mirrors x = y, and x = 0 and y = 0 for the whole: one discretisation for all models
+    L = 0.04
+    m = build_mesh(cross(L, model=model), TRI, L / 12, L / 24)
+    eighth = build_mesh(cross(L), TRI, L / 12, L / 24)
+    assert m.tets.shape[1] == pytest.approx(eighth.tets.shape[1] * (8 if model == "full" else 2))
+    maps = [np.array([[0, 1, 0], [1, 0, 0], [0, 0, 1]])]
+    if model == "full":
+        maps += [np.diag([-1, 1, 1]), np.diag([1, -1, 1])]
+
+    def tet_keys(points):
+        p = np.round(points[:, m.tets] / (1e-9 * L)).astype(np.int64)   # (3, 4, E)
+        return {tuple(sorted(map(tuple, p[:, :, e].T))) for e in range(p.shape[2])}
+
+    keys = tet_keys(m.points)
+    for M in maps:
+        assert tet_keys(M @ m.points) == keys

@@ -19,7 +19,7 @@ def _bare_substrate(thinning, volumetric):
     m = build_mesh(full_cover(L), (LayerSpec("substrate", 1.1e-3, False),), L / 4)
     d = Discretisation(m)
     hyper = HyperelasticLayers(d, {0: SUB}, 0, thinning=thinning, volumetric=volumetric)
-    free = _constraints(d, m, quarter=True)
+    free = _constraints(d, m, "eighth")
     return m, d, hyper, Problem(d, [hyper], free, force_scale=SUB.mu * L * L, length_scale=L)
 
 
@@ -63,7 +63,8 @@ def test_patch_test_homogeneous_deformation_has_zero_interior_residual(volumetri
     X = d.nodes
     tol = 1e-9 * L
     top = X[2].max()
-    inside = (X[0] > tol) & (X[0] < L / 2 - tol) & (X[1] > tol) & (X[1] < L / 2 - tol) & \
+    # off the eighth's outline: y = 0, x = L/2 and the diagonal x = y
+    inside = (X[0] < L / 2 - tol) & (X[1] > tol) & (X[0] - X[1] > tol) & \
         (X[2] > tol) & (X[2] < top - tol)
     assert inside.sum() > 10
     scale = np.abs(R).max()
@@ -91,6 +92,33 @@ def test_tangent_matches_finite_difference_of_residual(volumetric):
     assert abs((K - K.T)).max() <= 1e-10 * abs(K).max()
     # and the residual is the gradient of the energy
     e_fd = (problem.energy(u + h * v) - problem.energy(u - h * v)) / (2 * h)
+    assert e_fd == pytest.approx(float(R @ v), rel=1e-6)
+
+
+def test_eighth_ties_the_diagonal_and_its_reduced_tangent_matches_finite_difference():
+    layers = (LayerSpec("kirigami_bottom", 1.6e-3, True), LayerSpec("substrate", 1.1e-3, False))
+    m = build_mesh(cross(L), layers, L / 6)
+    d = Discretisation(m)
+    hyper = HyperelasticLayers(d, {0: KIR, 1: SUB}, 1, thinning=True, lam=1.4)
+    problem = Problem(d, [hyper], _constraints(d, m, "eighth"), force_scale=1.0, length_scale=L)
+    rng = np.random.default_rng(5)
+    q = 1e-3 * L * rng.standard_normal(problem.unknowns)
+    u = problem.expand(q).reshape(-1, 3)
+    X = d.nodes
+    diagonal = (np.abs(X[0] - X[1]) < 1e-9 * L) & (X[0] > 1e-9 * L)
+    assert diagonal.sum() > 4
+    assert np.array_equal(u[diagonal, 0], u[diagonal, 1]) and np.all(u[diagonal, 0] != 0)
+    assert np.all(u[np.abs(X[1]) < 1e-9 * L, 1] == 0)
+    # one unknown per tied pair: the free dofs less one per diagonal node
+    assert problem.unknowns == int((problem.index >= 0).sum()) - int(diagonal.sum())
+    R, K = problem.residual_tangent(u.ravel())
+    v = rng.standard_normal(problem.unknowns)
+    h = 1e-9 * L   # central differences: truncation ~h², still far above round-off here
+    fd = (problem.residual(u.ravel() + h * problem.expand(v))
+          - problem.residual(u.ravel() - h * problem.expand(v))) / (2 * h)
+    assert np.linalg.norm(K @ v - fd) <= 1e-6 * np.linalg.norm(fd)
+    e_fd = (problem.energy(u.ravel() + h * problem.expand(v))
+            - problem.energy(u.ravel() - h * problem.expand(v))) / (2 * h)
     assert e_fd == pytest.approx(float(R @ v), rel=1e-6)
 
 

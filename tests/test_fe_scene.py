@@ -49,7 +49,9 @@ def test_quick_cross_buckles_and_reports_both_heights(quick_cross):
     kinds = [s.kind for s in quick_cross.path]
     assert kinds[-1] == "re-solve without imperfection" and kinds.count("continuation") >= 3
     assert set(r.energy_by_layer) == {"kirigami_bottom", "substrate", "kirigami_top"}
-    assert r.energy_full == pytest.approx(4 * r.energy)
+    assert r.energy_full == pytest.approx(8 * r.energy) and quick_cross.model == "eighth"
+    # a minimum: the tangent at the reported state has no negative eigenvalue
+    assert r.negative_pivots == 0 and r.stable is True
 
 
 def test_scene_without_imperfection_neither_assembles_nor_solves_it(quick_cross):
@@ -61,6 +63,8 @@ def test_scene_without_imperfection_neither_assembles_nor_solves_it(quick_cross)
     flat = res.results[0]
     assert flat.hl_mid < 1e-9 and flat.state == "flat" and not flat.buckled
     assert flat.energy > quick_cross.results[0].energy
+    # and it is a saddle, which the report says: its tangent has a negative eigenvalue
+    assert flat.negative_pivots >= 1 and flat.stable is False
 
 
 def test_scene_without_prestretch_runs_one_static_solve():
@@ -69,28 +73,30 @@ def test_scene_without_prestretch_runs_one_static_solve():
     assert res.results[0].hl_mid == 0.0 and res.results[0].energy == 0.0
 
 
-def _quarter_and_full(scene):
-    quarter = scene.run()
+def _models_agree(scene, rel):
+    eighth = scene.run()
+    quarter = scene.replace(symmetry_model="quarter").run()
     full = scene.without("symmetry").run()
-    assert quarter.quarter and not full.quarter and full.dofs > 2.5 * quarter.dofs
-    a, b = quarter.results[0], full.results[0]
-    assert abs(a.hl_mid - b.hl_mid) <= 0.01 * b.hl_mid
-    assert a.energy_full == pytest.approx(b.energy_full, rel=0.01)
-    return a, b
+    assert (eighth.model, quarter.model, full.model) == ("eighth", "quarter", "full")
+    assert full.dofs > 3 * quarter.dofs and quarter.dofs > 1.8 * eighth.dofs
+    a, b, c = eighth.results[0], quarter.results[0], full.results[0]
+    for x in (a, b):
+        assert abs(x.hl_mid - c.hl_mid) <= rel * c.hl_mid
+        assert x.energy_full == pytest.approx(c.energy_full, rel=rel)
+    return a, b, c
 
 
-def test_quarter_and_full_model_agree():
-    # a fully covered square bilayer: coarse enough to solve the full model in seconds
+def test_eighth_quarter_and_full_model_agree():
+    # a fully covered square bilayer: coarse enough to solve the full model in seconds;
+    # the larger meshes are the eighth's mirrored, so the three agree to solver tolerance
     bi = k.Design(SUB, KG, L=0.02, lam=1.3, n=1.0, stack="bilayer", thinning=True)
-    a, b = _quarter_and_full(Scene.from_design(bi, pattern="full", lams=(1.3,), mesh_size=1 / 6))
-    assert a.buckled and a.state == b.state == "positive"
+    a, b, c = _models_agree(Scene.from_design(bi, pattern="full", lams=(1.3,), mesh_size=1 / 6), 1e-6)
+    assert a.buckled and a.state == b.state == c.state == "positive"
 
 
 @pytest.mark.slow
-def test_quarter_and_full_model_agree_on_the_cross():
-    # the full mesh is the mirrored quarter mesh, so the two agree to solver tolerance
-    a, b = _quarter_and_full(Scene.from_design(design(), lams=(1.6,)))
-    assert abs(a.hl_mid - b.hl_mid) <= 1e-6 * b.hl_mid
+def test_eighth_quarter_and_full_model_agree_on_the_cross():
+    _models_agree(Scene.from_design(design(), lams=(1.6,)), 1e-6)
 
 
 def test_two_mesh_levels_agree_at_lam_1_6(quick_cross):

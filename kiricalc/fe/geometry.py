@@ -1,9 +1,11 @@
 """Kirigami patterns as planar straight-line graphs: the substrate outline and the kirigami region.
 
 Coordinates are those of the bonded (stretched) reference, in metres. Both
-patterns have the mirror planes x = 0 and y = 0, so a pattern is always given
-by its quarter x, y >= 0; ``quarter=False`` asks for the full model, whose mesh
-is the quarter's mirrored (so quarter and full models share their discretisation).
+patterns have the mirror planes x = 0, y = 0 and x = y, so a pattern is always
+given by its eighth 0 <= y <= x. ``model`` says which part is simulated: the
+eighth, the quarter x, y >= 0 (the eighth and its mirror image in x = y) or the
+whole; the larger meshes are the eighth's mirrored, so all three share one
+discretisation (mesh.build_mesh).
 """
 
 from __future__ import annotations
@@ -12,7 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Pattern", "cross", "full_cover", "PATTERNS"]
+__all__ = ["Pattern", "cross", "full_cover", "PATTERNS", "MODELS"]
+
+#: the simulated part of a pattern: its symmetry reductions, smallest first
+MODELS = ("eighth", "quarter", "full")
 
 
 @dataclass(frozen=True)
@@ -22,11 +27,11 @@ class Pattern:
     Attributes
     ----------
     name : "cross" or "full"
-    vertices : (N, 2) float, of the quarter x, y >= 0
+    vertices : (N, 2) float, of the eighth 0 <= y <= x
     segments : (M, 2) int, constrained edges (outline and kirigami boundary)
     seeds : (R, 2) float, one point inside each region
     covered : (R,) bool, whether that region carries kirigami
-    quarter : whether the model is the quarter (mirror planes x = 0 and y = 0) or the full one
+    model : "eighth" (mirror planes y = 0 and x = y), "quarter" (x = 0 and y = 0) or "full"
     L : the pattern's size (tip to tip) [m]
     area_fraction : kirigami area / substrate area of the full pattern
     edge_segments : indices into ``segments`` of the kirigami's edges over bare substrate,
@@ -38,13 +43,22 @@ class Pattern:
     segments: np.ndarray
     seeds: np.ndarray
     covered: np.ndarray
-    quarter: bool
+    model: str
     L: float
     area_fraction: float
     edge_segments: tuple = ()
 
+    def __post_init__(self):
+        if self.model not in MODELS:
+            raise ValueError(f"argument 'model' must be one of {MODELS}; got {self.model!r}")
 
-def cross(L=0.04, w_over_L=1.0 / 12.0, substrate_scale=1.1, quarter=True) -> Pattern:
+    @property
+    def copies(self) -> int:
+        """How many copies of the simulated part make the whole structure."""
+        return {"eighth": 8, "quarter": 4, "full": 1}[self.model]
+
+
+def cross(L=0.04, w_over_L=1.0 / 12.0, substrate_scale=1.1, model="eighth") -> Pattern:
     """The paper's cross on its diamond substrate (NOTES.md).
 
     Arms of width w along x and y whose tip corners lie on the circle of radius
@@ -54,8 +68,8 @@ def cross(L=0.04, w_over_L=1.0 / 12.0, substrate_scale=1.1, quarter=True) -> Pat
     Examples
     --------
     >>> p = cross(0.04)
-    >>> p.quarter, round(p.area_fraction, 6)
-    (True, 0.263045)
+    >>> p.model, p.copies, round(p.area_fraction, 6)
+    ('eighth', 8, 0.263045)
     """
     if not 0 < w_over_L <= 2 ** -0.5:
         raise ValueError(f"argument 'w_over_L' must be in (0, 0.707107]; got {w_over_L!r}")
@@ -69,18 +83,19 @@ def cross(L=0.04, w_over_L=1.0 / 12.0, substrate_scale=1.1, quarter=True) -> Pat
     if tip + 0.5 * w > a * (1 - 1e-9):
         raise ValueError("the cross does not fit inside its substrate: 'substrate_scale' is too "
                          f"small for w/L = {w_over_L:g}; got {substrate_scale!r}")
-    # quarter: origin, arm along x, corner, arm along y, substrate vertices
-    v = np.array([[0, 0], [tip, 0], [a, 0], [0, a], [0, tip],
-                  [tip, w / 2], [w / 2, w / 2], [w / 2, tip]], dtype=float)
-    s = np.array([[0, 1], [1, 2], [2, 3], [3, 4], [4, 0],      # outline of the quarter
-                  [1, 5], [5, 6], [6, 7], [7, 4]])             # kirigami boundary
-    seeds = np.array([[tip / 2, w / 4], [0.6 * a, 0.3 * a]])
+    # the eighth: origin, arm's tip on the axis, substrate vertex, mid-edge of the substrate on
+    # the diagonal, the cross's inner corner (on the diagonal), arm's tip corner
+    v = np.array([[0, 0], [tip, 0], [a, 0], [a / 2, a / 2], [w / 2, w / 2], [tip, w / 2]],
+                 dtype=float)
+    s = np.array([[0, 1], [1, 2], [2, 3], [3, 4], [4, 0],      # outline of the eighth
+                  [1, 5], [5, 4]])                             # kirigami boundary: tip, long side
+    seeds = np.array([[tip / 2, w / 8], [0.6 * a, 0.2 * a]])
     covered = np.array([True, False])
     fraction = (4 * w * tip - w * w) / (2 * a * a)  # two arms of length 2·tip, one overlap
-    return Pattern("cross", v, s, seeds, covered, quarter, float(L), float(fraction), (5, 6, 7, 8))
+    return Pattern("cross", v, s, seeds, covered, model, float(L), float(fraction), (5, 6))
 
 
-def full_cover(L=0.04, quarter=True) -> Pattern:
+def full_cover(L=0.04, model="eighth") -> Pattern:
     """Kirigami over the whole substrate: a square of side L (for tests).
 
     Examples
@@ -91,11 +106,11 @@ def full_cover(L=0.04, quarter=True) -> Pattern:
     if not L > 0:
         raise ValueError(f"argument 'L' must be > 0 m; got {L!r}")
     h = 0.5 * L
-    v = np.array([[0, 0], [h, 0], [h, h], [0, h]], dtype=float)
-    s = np.array([[0, 1], [1, 2], [2, 3], [3, 0]])
-    seeds = np.array([[h / 2, h / 2]])
+    v = np.array([[0, 0], [h, 0], [h, h]], dtype=float)
+    s = np.array([[0, 1], [1, 2], [2, 0]])
+    seeds = np.array([[0.6 * h, 0.3 * h]])
     covered = np.array([True])
-    return Pattern("full", v, s, seeds, covered, quarter, float(L), 1.0)
+    return Pattern("full", v, s, seeds, covered, model, float(L), 1.0)
 
 
 PATTERNS = {"cross": cross, "full": full_cover}

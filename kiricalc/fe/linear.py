@@ -38,6 +38,29 @@ class TangentSolver:
         """The last factor applied to r (an approximate solve, e.g. for a predictor), or None."""
         return None if self._lu is None else self._lu.solve(r)
 
+    def negative_pivots(self, K) -> int | None:
+        """How many eigenvalues of the symmetric K are negative, or None when unknown.
+
+        By Sylvester's law of inertia K = P L D Lᵀ Pᵀ has as many negative eigenvalues
+        as D has negative entries; SuperLU in symmetric mode with diagonal pivots gives
+        D as the diagonal of U. If it had to pivot off the diagonal (perm_r ≠ perm_c),
+        the count is not available.
+        """
+        from scipy.sparse.linalg import splu
+
+        self.factorizations += 1
+        try:
+            lu = splu(K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                      options={"SymmetricMode": True})
+        except RuntimeError:  # exactly singular
+            return None
+        if not np.array_equal(lu.perm_r, lu.perm_c):
+            return None
+        d = lu.U.diagonal()
+        if not np.all(np.isfinite(d)):
+            return None
+        return int(np.sum(d < 0))
+
     def solve(self, K, r) -> np.ndarray:
         """x with ‖K x − r‖ ≤ rtol·‖r‖ (or SuperLU's best with partial pivoting).
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from .geometry import Pattern
 
-__all__ = ["LayerSpec", "LaminateMesh", "triangulate_pattern", "extrude", "build_mesh"]
+__all__ = ["LayerSpec", "LaminateMesh", "triangulate_pattern", "mirror", "extrude", "build_mesh"]
 
 # Prism vertex orderings that bring each of the six vertices to position 0
 # (bottom 0, 1, 2; top 3, 4, 5 above them).
@@ -48,7 +48,7 @@ class LaminateMesh:
     z_levels : (K,) heights of the sub-layer interfaces [m]
     substrate_mid : height of the substrate's mid-plane [m]
     n_triangles, n_covered : 2D triangles in all and under kirigami
-    quarter : whether the mirror planes x = 0 and y = 0 bound it
+    model : the part of the pattern it covers, "eighth", "quarter" or "full" (geometry.MODELS)
     """
 
     points: np.ndarray
@@ -59,7 +59,7 @@ class LaminateMesh:
     substrate_mid: float
     n_triangles: int
     n_covered: int
-    quarter: bool
+    model: str
 
     def skfem(self):
         from skfem import MeshTet
@@ -117,25 +117,37 @@ def triangulate_pattern(pattern: Pattern, h: float, edge: float | None = None):
     return out["vertices"], tri, attr > 1.5
 
 
-def mirror_quarter(vertices, triangles, covered):
-    """The full 2D mesh from the quarter's by the mirrors x = 0 and y = 0 (shared nodes merged).
+#: the mirror images that grow the eighth 0 <= y <= x into the quarter (x = y), and the
+#: quarter into the whole (x = 0, y = 0), as 2x2 maps of (x, y)
+_DIAGONAL = (np.eye(2), np.array([[0.0, 1.0], [1.0, 0.0]]))
+_AXES = (np.eye(2), np.diag([-1.0, 1.0]), np.diag([-1.0, -1.0]), np.diag([1.0, -1.0]))
 
-    Also returns, for each vertex, the index of its quarter original: splitting prisms by that
-    order makes the full mesh the exact mirror image of the quarter mesh.
+
+def snap_to_mirrors(vertices, tol):
+    """Put vertices within ``tol`` of y = 0 or x = y exactly on it, so their images coincide."""
+    v = np.array(vertices, dtype=float)
+    v[np.abs(v[:, 1]) < tol, 1] = 0.0
+    on_diagonal = np.abs(v[:, 0] - v[:, 1]) < tol
+    v[on_diagonal] = v[on_diagonal].mean(axis=1)[:, None]
+    return v
+
+
+def mirror(vertices, triangles, covered, origin, maps):
+    """The 2D mesh and its images under ``maps`` (shared nodes merged).
+
+    ``origin`` gives each vertex's original in the eighth; it is carried to the images, so
+    that splitting prisms by it makes every image the exact mirror of the original mesh.
     """
     tol = 1e-9 * np.abs(vertices).max()
-    all_v, all_t = [], []
-    for k, (sx, sy) in enumerate(((1, 1), (-1, 1), (-1, -1), (1, -1))):
-        all_v.append(vertices * np.array([sx, sy]))
-        all_t.append(triangles + k * len(vertices))
-    v = np.vstack(all_v)
+    v = np.vstack([vertices @ m.T for m in maps])
+    t = np.vstack([triangles + k * len(vertices) for k in range(len(maps))])
     key = np.round(v / tol).astype(np.int64)
     _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    origin = np.tile(np.arange(len(vertices)), 4)[first]
-    return v[first], inverse.ravel()[np.vstack(all_t)], np.tile(covered, 4), origin
+    origin = np.tile(origin, len(maps))[first]
+    return v[first], inverse.ravel()[t], np.tile(covered, len(maps)), origin
 
 
-def extrude(vertices, triangles, covered, layers, quarter: bool, order=None) -> LaminateMesh:
+def extrude(vertices, triangles, covered, layers, model: str, order=None) -> LaminateMesh:
     """Extrude the 2D mesh through ``layers`` (bottom to top) into tetrahedra.
 
     ``order`` ranks the 2D vertices for the prism split (default: their index).
@@ -185,13 +197,17 @@ def extrude(vertices, triangles, covered, layers, quarter: bool, order=None) -> 
     flip = vol < 0
     tets[flip, 1], tets[flip, 2] = tets[flip, 2].copy(), tets[flip, 1].copy()
     return LaminateMesh(points, tets.T.copy(), tet_layer, tuple(layers), z, float(mid_z),
-                        len(triangles), int(covered.sum()), quarter)
+                        len(triangles), int(covered.sum()), model)
 
 
 def build_mesh(pattern: Pattern, layers, h: float, edge: float | None = None) -> LaminateMesh:
-    """Triangulate ``pattern`` at size ``h`` (``edge`` along the kirigami's edges) and extrude it."""
+    """Triangulate ``pattern``'s eighth at size ``h`` (``edge`` along the kirigami's edges),
+    mirror it to the pattern's model and extrude it."""
     vertices, triangles, covered = triangulate_pattern(pattern, h, edge)
-    order = None
-    if not pattern.quarter:
-        vertices, triangles, covered, order = mirror_quarter(vertices, triangles, covered)
-    return extrude(vertices, triangles, covered, layers, pattern.quarter, order)
+    vertices = snap_to_mirrors(vertices, 1e-9 * pattern.L)
+    origin = np.arange(len(vertices))
+    if pattern.model in ("quarter", "full"):
+        vertices, triangles, covered, origin = mirror(vertices, triangles, covered, origin, _DIAGONAL)
+    if pattern.model == "full":
+        vertices, triangles, covered, origin = mirror(vertices, triangles, covered, origin, _AXES)
+    return extrude(vertices, triangles, covered, layers, pattern.model, origin)

@@ -57,11 +57,14 @@ class Discretisation:
         return np.bincount(self.vdofs[:, elements].T.ravel(), weights=local.ravel(),
                            minlength=self.ndof)
 
-    def set_free(self, free: np.ndarray):
-        """Prepare the reduced sparse pattern for the free dofs (boolean mask)."""
-        self.free = free
-        index = np.full(self.ndof, -1)
-        index[free] = np.arange(int(free.sum()))
+    def set_dofs(self, index: np.ndarray):
+        """Prepare the reduced sparse pattern for a map of dofs to unknowns.
+
+        ``index[d]`` is the unknown of dof ``d``, or −1 where the dof is held at 0. Dofs
+        that share an unknown are tied (equal), e.g. u_x = u_y on a mirror plane x = y:
+        their rows and columns add up, the reduced tangent is Tᵀ K T for u = T q.
+        """
+        index = np.asarray(index)
         self.index = index
         nloc = self.vdofs.shape[0]
         rows = np.repeat(index[self.vdofs], nloc, axis=0)                     # (nloc·nloc, E)
@@ -69,7 +72,7 @@ class Discretisation:
         # element-major order to match the (E, a, i, b, k) layout of the element matrices
         rows, cols = rows.T.ravel(), cols.T.ravel()
         keep = (rows >= 0) & (cols >= 0)
-        nfree = int(free.sum())
+        nfree = int(index.max()) + 1
         key = rows[keep].astype(np.int64) * nfree + cols[keep]
         uniq, inverse = np.unique(key, return_inverse=True)
         r, c = np.divmod(uniq, nfree)
@@ -78,7 +81,7 @@ class Discretisation:
         self._pattern = (keep, inverse, len(uniq), c.astype(np.int32), np.cumsum(indptr), nfree)
 
     def sparse(self, element_matrices):
-        """The reduced tangent (free x free) as a scipy CSC matrix (symmetric, so CSR = CSC)."""
+        """The reduced tangent (unknowns x unknowns) as a scipy CSC matrix (symmetric, so CSR = CSC)."""
         from scipy.sparse import csc_matrix
 
         keep, inverse, nnz, indices, indptr, nfree = self._pattern

@@ -34,7 +34,7 @@ class LamResult:
     hl_nodes: float
     H_mid: float
     H_nodes: float
-    energy: float                 # total strain energy [J] of the model (quarter: of the quarter)
+    energy: float                 # total strain energy [J] of the simulated part (eighth, quarter, full)
     energy_full: float            # of the whole structure [J]
     energy_by_layer: dict
     hl_closed_form: float         # the design's closed-form H/L at this λ
@@ -42,6 +42,9 @@ class LamResult:
     resolve_iterations: int       # Newton iterations of the re-solve without imperfection
     buckled: bool                 # the mid-surface rose by more than half the stack's thickness
     state: str                    # "positive" (arm ends above the centre), "negative" or "flat"
+    negative_pivots: int | None   # negative eigenvalues of the tangent there (None: unknown)
+    stable: bool | None           # no negative eigenvalue: a local minimum of the energy among the
+                                  # states the simulated part admits (None: not known)
 
 
 @dataclass
@@ -50,9 +53,9 @@ class FEResult:
 
     scene: object
     level: int
-    dofs: int
+    dofs: int                     # unknowns after the mirror planes' constraints
     elements: int
-    quarter: bool
+    model: str                    # the part simulated: "eighth", "quarter" or "full"
     results: list
     path: list
     assembled: dict
@@ -74,7 +77,7 @@ class FEResult:
             design=dict(L=d.L, n=d.n, stack=d.stack, substrate=d.substrate.name,
                         kirigami=d.kirigami.name, shape=d.shape),
             pattern=self.scene.pattern, level=self.level, dofs=self.dofs, elements=self.elements,
-            quarter=self.quarter, effects=sorted(self.scene.effects), area_fraction=self.area_fraction,
+            model=self.model, effects=sorted(self.scene.effects), area_fraction=self.area_fraction,
             volumetric=self.scene.volumetric,
             mesh=dict(zip(("edge_length_m", "kirigami_edge_length_m", "sublayers"), self.scene.mesh_spec())),
             height_definition="hl_mid: substrate mid-surface max z - min z over L (default); "
@@ -114,18 +117,31 @@ def _law(material, scene):
     return MooneyRivlin(C1, C2, K)
 
 
-def _constraints(disc, lmesh, quarter: bool):
-    """Mirror planes (quarter) or the centre line and one axis node (full): no rigid motion left."""
+def _constraints(disc, lmesh, model: str):
+    """The dof -> unknown map of the model's mirror planes, with no rigid motion left.
+
+    Eighth: u_y = 0 on y = 0 and u_x = u_y (a tie) on x = y. Quarter: u_x = 0 on x = 0 and
+    u_y = 0 on y = 0. Full: the centre line held in plane and one axis node held in y. In
+    all three the centre of the substrate's mid-plane is held in z.
+    """
+    from .solve import dof_index
+
     X = disc.nodes
     L = np.ptp(X[0]) + np.ptp(X[1])
     tol = 1e-9 * L
     fixed = np.zeros((disc.n_nodes, 3), dtype=bool)
     on_x0 = np.abs(X[0]) < tol
     on_y0 = np.abs(X[1]) < tol
+    on_diagonal = np.abs(X[0] - X[1]) < tol
     centre = np.flatnonzero(on_x0 & on_y0 & (np.abs(X[2] - lmesh.substrate_mid) < tol))
     if len(centre) != 1:
         raise RuntimeError("the mesh has no node at the centre of the substrate's mid-plane")
-    if quarter:
+    tie = np.zeros(disc.n_nodes, dtype=bool)
+    if model == "eighth":
+        fixed[on_y0, 1] = True
+        fixed[on_x0 & on_y0, 0] = True      # on both planes: u_x = u_y = 0
+        tie = on_diagonal & ~on_y0
+    elif model == "quarter":
         fixed[on_x0, 0] = True
         fixed[on_y0, 1] = True
     else:
@@ -135,7 +151,10 @@ def _constraints(disc, lmesh, quarter: bool):
         axis = np.flatnonzero(on_y0 & (X[0] > tol) & (np.abs(X[2] - lmesh.substrate_mid) < tol))
         fixed[axis[np.argmax(X[0, axis])], 1] = True  # no spin about z
     fixed[centre, 2] = True
-    return ~fixed.ravel()
+    fixed[tie, 1] = True                    # numbered below as its node's u_x
+    index = dof_index(~fixed.ravel()).reshape(-1, 3)
+    index[tie, 1] = index[tie, 0]
+    return index.ravel()
 
 
 def _thinning_shift(disc, lmesh, layers, sub_index):
@@ -169,10 +188,10 @@ def run_scene(scene, progress=None) -> FEResult:
     design = scene.design
     L = float(design.L)
     effects = scene.effects
-    quarter = "symmetry" in effects
+    model = scene.symmetry_model if "symmetry" in effects else "full"
     thinning = "thinning" in effects
-    pattern = PATTERNS[scene.pattern](L, quarter=quarter) if scene.pattern == "full" else \
-        PATTERNS["cross"](L, w_over_L=scene.w_over_L, quarter=quarter)
+    pattern = PATTERNS[scene.pattern](L, model=model) if scene.pattern == "full" else \
+        PATTERNS["cross"](L, w_over_L=scene.w_over_L, model=model)
     layers = _layers(design)
     h, edge, sublayers = scene.mesh_spec()
     # the substrate needs an even number of element layers (mesh.extrude's mirrored split)
@@ -194,7 +213,7 @@ def run_scene(scene, progress=None) -> FEResult:
         q = scene.imperfection * sub_law.mu * (thickness / L) ** 3 / L
         load = BodyLoad(disc, np.array([0.0, 0.0, q]), name="imperfection load")
         terms.append(load)
-    free = _constraints(disc, lmesh, quarter)
+    free = _constraints(disc, lmesh, model)
     # residual tolerance relative to μ t²: small enough to resolve the imperfection load and
     # bending forces of thin stacks (which scale with t³), large enough to reach in float64
     problem = Problem(disc, terms, free, force_scale=sub_law.mu * thickness ** 2, length_scale=L)
@@ -221,10 +240,15 @@ def run_scene(scene, progress=None) -> FEResult:
         total = sum(by_layer.values())
         k = scene.lams.index(lam)
         ref = float(closed_hl[k])
+        # an equilibrium may be a saddle (e.g. past a symmetry-breaking bifurcation): the
+        # tangent's inertia says whether it is a minimum, at the cost of one factorisation
+        _, K = problem.residual_tangent(u)
+        negative = problem.linear.negative_pivots(K)
         results.append(LamResult(lam, H_mid / L, H_nodes / L, H_mid, H_nodes, total,
-                                 total * (4.0 if quarter else 1.0), by_layer, ref,
+                                 total * pattern.copies, by_layer, ref,
                                  (H_mid / L) / ref if ref > 0 else None, iterations,
-                                 bool(H_mid > 0.5 * thickness), state))
+                                 bool(H_mid > 0.5 * thickness), state, negative,
+                                 None if negative is None else negative == 0))
         states[lam] = u
 
     def on_target(lam, u, path):
@@ -266,6 +290,6 @@ def run_scene(scene, progress=None) -> FEResult:
                    total=time.perf_counter() - t_start)
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
-    return FEResult(scene, scene.level, int(free.sum()), lmesh.tets.shape[1], quarter, results,
+    return FEResult(scene, scene.level, problem.unknowns, lmesh.tets.shape[1], model, results,
                     path, dict(problem.assembled), solves, seconds, peak, pattern.area_fraction,
                     states, disc)

@@ -12,7 +12,9 @@ assembled and which solves ran. Known effects:
 - ``imperfection``: a small upward body load during the continuation that picks
   the "positive" state (arms up); it is removed and the state re-solved before
   anything is measured.
-- ``symmetry``: a quarter model with mirror planes x = 0 and y = 0.
+- ``symmetry``: simulate one part of the pattern bounded by its mirror planes: an eighth
+  (x = 0, y = 0 and x = y; the default) or a quarter (x = 0 and y = 0), by
+  ``symmetry_model``. The state must then share those symmetries.
 
 New effects (gravity, the negative state, snap-through) register in ``EFFECTS``.
 """
@@ -88,6 +90,9 @@ class Scene:
         Override the level's target edge length and its edge length along the kirigami's
         edges (both as fractions of L), and the element layers through each kirigami layer
         (the substrate gets twice as many).
+    symmetry_model : {"eighth", "quarter"}
+        The part simulated under the symmetry effect. An eighth has half the unknowns of
+        a quarter; a quarter also admits states with x- and y-arms that differ.
     volumetric : {"point", "mean"}
         How the bulk term is integrated: at every quadrature point (default: converges
         from below, docs/fe.md) or at each element's mean dilatation (for comparison
@@ -109,6 +114,7 @@ class Scene:
     edge_size: float | None = None
     sublayers: int | None = None
     volumetric: str = "point"
+    symmetry_model: str = "eighth"
 
     def __post_init__(self):
         if not isinstance(self.design, Design):
@@ -142,6 +148,8 @@ class Scene:
             raise ValueError(f"argument 'sublayers' must be a whole number >= 1; got {self.sublayers!r}")
         if self.volumetric not in VOLUMETRIC:
             raise ValueError(f"argument 'volumetric' must be one of {VOLUMETRIC}; got {self.volumetric!r}")
+        if self.symmetry_model not in ("eighth", "quarter"):
+            raise ValueError(f"argument 'symmetry_model' must be 'eighth' or 'quarter'; got {self.symmetry_model!r}")
         if not self.imperfection >= 0:
             raise ValueError(f"argument 'imperfection' must be >= 0; got {self.imperfection!r}")
 

@@ -39,9 +39,23 @@ class _NewtonFailure(Exception):
     """One Newton solve failed; the continuation cuts its step (never seen by users)."""
 
 
+def dof_index(free) -> np.ndarray:
+    """The map dof -> unknown (−1: held at 0) from a boolean mask of free dofs, or the map itself."""
+    free = np.asarray(free)
+    if free.dtype == bool:
+        index = np.full(free.shape, -1, dtype=np.int64)
+        index[free] = np.arange(int(free.sum()))
+        return index
+    return free.astype(np.int64)
+
+
 @dataclass
 class Problem:
-    """The sum of the energy terms a scene asked for, with homogeneous Dirichlet dofs fixed."""
+    """The sum of the energy terms a scene asked for, on the unknowns the constraints leave.
+
+    ``free`` is a boolean mask of the free dofs (the others held at 0) or a map dof ->
+    unknown (−1: held at 0; dofs sharing an unknown are tied equal), see :func:`dof_index`.
+    """
 
     disc: object
     terms: list
@@ -52,9 +66,22 @@ class Problem:
     def __post_init__(self):
         from .linear import TangentSolver
 
-        self.disc.set_free(self.free)
+        self.index = dof_index(self.free)
+        self._kept = np.flatnonzero(self.index >= 0)
+        self.unknowns = int(self.index.max()) + 1
+        self.disc.set_dofs(self.index)
         self.assembled = {t.name: 0 for t in self.terms}
         self.linear = TangentSolver()
+
+    def reduce(self, R) -> np.ndarray:
+        """Tᵀ R: a dof vector (residual) on the unknowns."""
+        return np.bincount(self.index[self._kept], weights=R[self._kept], minlength=self.unknowns)
+
+    def expand(self, q) -> np.ndarray:
+        """T q: the unknowns as a dof vector (displacement)."""
+        u = np.zeros(len(self.index))
+        u[self._kept] = q[self.index[self._kept]]
+        return u
 
     def energy(self, u) -> float:
         return sum(t.energy(u) for t in self.terms)
@@ -70,10 +97,10 @@ class Problem:
                 Ke = k if Ke is None else Ke + k
             else:
                 R += t.residual(u)
-        return R[self.free], self.disc.sparse(Ke)
+        return self.reduce(R), self.disc.sparse(Ke)
 
     def residual(self, u):
-        return sum(t.residual(u) for t in self.terms)[self.free]
+        return self.reduce(sum(t.residual(u) for t in self.terms))
 
 
 @dataclass
@@ -97,7 +124,6 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
         when it does not converge in ``max_iter`` iterations or the line search stalls.
     """
     u = np.array(u0, dtype=float)
-    free = problem.free
     tol = rtol * problem.force_scale
     energy = problem.energy(u)
     if not np.isfinite(energy):
@@ -118,8 +144,7 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
             du_free = -problem.linear.solve(K, r)
         except RuntimeError as err:  # exactly singular tangent
             raise _NewtonFailure(f"singular tangent ({err})") from None
-        du = np.zeros_like(u)
-        du[free] = du_free
+        du = problem.expand(du_free)
         slope = float(r @ du_free)
         if slope > 0:
             # an indefinite tangent (past a bifurcation) made Newton point uphill: go downhill,
@@ -184,9 +209,7 @@ def _path_tangent(problem: Problem, set_lam, u, lam):
     v = problem.linear.solve_with_last_factor(-(r_plus - r_minus) / (2 * d))
     if v is None or not np.all(np.isfinite(v)):
         return None
-    out = np.zeros_like(u)
-    out[problem.free] = v
-    return out
+    return problem.expand(v)
 
 
 def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
