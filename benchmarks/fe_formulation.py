@@ -29,8 +29,9 @@ def main(quick):
         if quick and h < 1 / 20:
             continue
         t0 = time.perf_counter()
-        # edge_size = mesh_size: a uniform mesh, no refinement along the kirigami's edges
-        r = verify(d, lams=[1.6], volumetric=volumetric, mesh_size=h, edge_size=h, sublayers=sub)
+        # a graded mesh with edge_size = mesh_size: uniform, no refinement along the kirigami's edges
+        r = verify(d, lams=[1.6], volumetric=volumetric, mesh_kind="graded", mesh_size=h, edge_size=h,
+                   sublayers=sub)
         print(f"| {volumetric} | 1/{round(1 / h)} | {sub} | {r.dofs} | {r.results[0].hl_mid:.4f} | "
               f"{time.perf_counter() - t0:.1f} |", flush=True)
 

@@ -660,6 +660,11 @@ class Volumetric(str, Enum):
     mean = "mean"
 
 
+class ElementName(str, Enum):
+    hex = "hex"
+    tet = "tet"
+
+
 def _solve_with_progress(fe_verify, design, lams, options):
     """Run the FE check with a progress bar on a terminal's stderr (nothing when piped)."""
     from .fe import FESolveError
@@ -703,9 +708,12 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
            pattern: Annotated[PatternName, typer.Option(help="cross (the paper's) or full cover.")] = PatternName.cross,
            poisson: Annotated[Optional[str], typer.Option("--poisson", help="Small-strain Poisson ratio of the layers.")] = None,
            d1: Annotated[Optional[str], typer.Option("--D1", help="Abaqus compressibility D1 [1/Pa] (K = 2/D1).")] = None,
+           element: Annotated[ElementName, typer.Option(
+               help="Quadratic hexahedra (27 nodes) or tetrahedra (10 nodes; cheaper, "
+                    "converge slowly in the thin layers, docs/fe.md).")] = ElementName.hex,
            volumetric: Annotated[Volumetric, typer.Option(
                help="Bulk term at every quadrature point, or at each element's mean dilatation "
-                    "(for comparison, docs/fe.md).")] = Volumetric.point,
+                    "(tetrahedra only, for comparison, docs/fe.md).")] = Volumetric.point,
            vtu: Annotated[Optional[str], typer.Option("--vtu", help="Write the last state to FILE.vtu.")] = None,
            json: JsonOpt = False):
     """FE spot-check (scikit-fem): the buckled shape of a design beside the closed form.
@@ -732,7 +740,8 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     if d1 is not None:
         options["D1"] = parse_quantity(d1, "dimensionless", "--D1")
     result = _solve_with_progress(fe_verify, d, lams, dict(level=level.value, pattern=pattern.value,
-                                                           volumetric=volumetric.value, vtu=vtu, **options))
+                                                           element=element.value, volumetric=volumetric.value,
+                                                           vtu=vtu, **options))
     payload = dict(command="verify", **result.as_dict())
     rows = [[r.lam, r.hl_mid, r.hl_nodes, r.hl_closed_form, r.ratio, r.buckled, r.energy_full]
             for r in result.results]
@@ -740,7 +749,7 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
                   "buckled", "strain energy [J]"], rows,
                  title=f"FE check: {d.stack} {d.substrate.name} + {d.kirigami.name}, {pattern.value} "
                        f"L = {fmt(d.L)} m, level {result.level} ({result.dofs} dofs, "
-                       f"{result.model} model), "
+                       f"{result.model} model, {result.scene.element}), "
                        f"{sum(s.iterations for s in result.path)} Newton iterations, "
                        f"{result.seconds['total']:.1f} s")
     text += (f"\nclosed form with n = {fmt(d.n)}; H/L mid-surface: max z - min z of the substrate "

@@ -231,7 +231,7 @@ def test_verify_reproduces_a_buckled_cross(tmp_path):
                    "--kirigami", "kg-fe", "--vtu", str(vtu))
     r = out["results"][0]
     assert out["command"] == "verify" and out["model"] == "eighth" and out["level"] == 1
-    assert out["volumetric"] == "point"
+    assert out["volumetric"] == "point" and out["element"] == "hex"
     assert r["buckled"] and r["state"] == "positive" and 0.15 < r["hl_mid"] < 0.4
     # the closed form beside it is the design's own prediction, with the cross's coverage
     d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.6,
@@ -261,3 +261,7 @@ def test_verify_bad_options():
     assert res.exit_code == EXIT_BAD_INPUT and "lam" in res.stderr
     res = runner.invoke(app, ["verify", "--lam", "1.6", "--volumetric", "reduced"])
     assert res.exit_code == EXIT_BAD_INPUT and "--volumetric" in res.stderr
+    # mean dilatation is for tetrahedra; the default element is the hexahedron
+    res = runner.invoke(app, ["verify", "--lam", "1.6", "--volumetric", "mean"])
+    assert res.exit_code == EXIT_BAD_INPUT and "'volumetric'" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1

@@ -3,23 +3,32 @@ import pytest
 
 import kiricalc as k
 from kiricalc.fe.geometry import cross, full_cover
-from kiricalc.fe.mesh import LayerSpec, build_mesh
+from kiricalc.fe.mesh import LayerSpec, build_mesh, split_into_quads, triangulate_pattern
 
 TRI = (LayerSpec("kirigami_bottom", 1.6e-3, True), LayerSpec("substrate", 1.1e-3, False),
        LayerSpec("kirigami_top", 1.6e-3, True))
 
 
 def _volumes(m):
-    p = m.points[:, m.tets]
-    return np.einsum("ij,ij->j", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], axis=0), p[:, 3] - p[:, 0]) / 6
+    p = m.points[:, m.cells]
+    if m.element == "tet":
+        return np.einsum("ij,ij->j", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], axis=0),
+                         p[:, 3] - p[:, 0]) / 6
+    # extruded hexahedra: right prisms over a planar quadrilateral, corners a, b, c, d of the
+    # bottom face at scikit-fem's positions 0, 2, 4, 1, and 3 right above 0
+    x, y = p[0][[0, 2, 4, 1]], p[1][[0, 2, 4, 1]]
+    area = 0.5 * np.sum(x * np.roll(y, -1, axis=0) - np.roll(x, -1, axis=0) * y, axis=0)
+    return area * (p[2, 3] - p[2, 0])
 
 
+@pytest.mark.parametrize("element", ["hex", "tet"])
 @pytest.mark.parametrize("model", ["eighth", "quarter", "full"])
-def test_cross_area_fraction_and_volumes(model):
+def test_cross_area_fraction_and_volumes(model, element):
     L = 0.04
     pat = cross(L, model=model)
     assert pat.area_fraction == pytest.approx(k.cross_area_fraction(), rel=1e-14)
-    m = build_mesh(pat, TRI, L / 12)
+    m = build_mesh(pat, TRI, L / 12, element=element)
+    assert m.element == element
     vol = _volumes(m)
     assert (vol > 0).all()
     substrate_area = 2 * (0.55 * L) ** 2 / pat.copies
@@ -30,14 +39,20 @@ def test_cross_area_fraction_and_volumes(model):
         assert vol[m.layer == li].sum() == pytest.approx(substrate_area * t * frac, rel=1e-12)
 
 
+#: the faces of each cell, as corner positions (scikit-fem's hexahedron order)
+FACES = {"tet": [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]],
+         "hex": [[0, 2, 4, 1], [3, 6, 7, 5], [0, 2, 6, 3], [1, 4, 7, 5], [0, 1, 5, 3], [2, 4, 7, 6]]}
+
+
+@pytest.mark.parametrize("element", ["hex", "tet"])
 @pytest.mark.parametrize("sublayers", [1, 2])
-def test_mesh_is_conforming(sublayers):
+def test_mesh_is_conforming(sublayers, element):
     layers = tuple(LayerSpec(s.name, s.thickness, s.covered_only, sublayers) for s in TRI)
-    m = build_mesh(cross(0.04), layers, 0.04 / 10)
-    faces = np.sort(np.vstack([m.tets[[0, 1, 2]].T, m.tets[[0, 1, 3]].T, m.tets[[0, 2, 3]].T,
-                               m.tets[[1, 2, 3]].T]), axis=1)
+    m = build_mesh(cross(0.04), layers, 0.04 / 10, element=element)
+    assert (_volumes(m) > 0).all()
+    faces = np.sort(np.vstack([m.cells[f].T for f in FACES[element]]), axis=1)
     _, counts = np.unique(faces, axis=0, return_counts=True)
-    assert counts.max() == 2  # no face shared by three tets; each interior face by exactly two
+    assert counts.max() == 2  # no face shared by three cells; each interior face by exactly two
     # the boundary area equals the surface of the extruded laminate (nothing hangs)
     assert len(np.unique(m.points[2])) == 3 * sublayers + 1
 
@@ -55,7 +70,7 @@ def test_full_cover_and_bad_geometry():
 def test_edge_refinement_cuts_the_kirigami_edges_and_keeps_the_geometry():
     L, edge = 0.04, 0.04 / 48
     pat = cross(L)
-    coarse, fine = build_mesh(pat, TRI, L / 12), build_mesh(pat, TRI, L / 12, edge)
+    coarse, fine = build_mesh(pat, TRI, L / 12, element="tet"), build_mesh(pat, TRI, L / 12, edge, element="tet")
     vol = _volumes(fine)
     assert (vol > 0).all() and vol.sum() == pytest.approx(_volumes(coarse).sum(), rel=1e-12)
     for li in range(3):
@@ -74,22 +89,38 @@ def test_edge_refinement_cuts_the_kirigami_edges_and_keeps_the_geometry():
                                             & (coarse.points[0] > w2 - 1e-12)])).max() > 2 * edge
 
 
+@pytest.mark.parametrize("element", ["hex", "tet"])
 @pytest.mark.parametrize("model", ["quarter", "full"])
-def test_larger_models_are_exact_mirror_images_of_the_eighth(model):
-    # nodes and tetrahedra (each as its set of node positions) map onto themselves under the
+def test_larger_models_are_exact_mirror_images_of_the_eighth(model, element):
+    # nodes and cells (each as its set of node positions) map onto themselves under the
     # mirrors x = y, and x = 0 and y = 0 for the whole: one discretisation for all models
     L = 0.04
-    m = build_mesh(cross(L, model=model), TRI, L / 12, L / 24)
-    eighth = build_mesh(cross(L), TRI, L / 12, L / 24)
-    assert m.tets.shape[1] == pytest.approx(eighth.tets.shape[1] * (8 if model == "full" else 2))
+    m = build_mesh(cross(L, model=model), TRI, L / 12, L / 24, element=element)
+    eighth = build_mesh(cross(L), TRI, L / 12, L / 24, element=element)
+    assert m.cells.shape[1] == eighth.cells.shape[1] * (8 if model == "full" else 2)
     maps = [np.array([[0, 1, 0], [1, 0, 0], [0, 0, 1]])]
     if model == "full":
         maps += [np.diag([-1, 1, 1]), np.diag([1, -1, 1])]
 
     def tet_keys(points):
-        p = np.round(points[:, m.tets] / (1e-9 * L)).astype(np.int64)   # (3, 4, E)
+        p = np.round(points[:, m.cells] / (1e-9 * L)).astype(np.int64)   # (3, corners, E)
         return {tuple(sorted(map(tuple, p[:, :, e].T))) for e in range(p.shape[2])}
 
     keys = tet_keys(m.points)
     for M in maps:
         assert tet_keys(M @ m.points) == keys
+
+
+def test_split_into_quads_keeps_the_area_and_conforms():
+    L = 0.04
+    v, t, c = triangulate_pattern(cross(L), L / 12)
+    qv, q, qc = split_into_quads(v, t, c)
+    assert len(q) == 3 * len(t) and qc.sum() == 3 * c.sum()
+    p = qv[q]
+    area = 0.5 * np.sum(p[:, :, 0] * np.roll(p[:, :, 1], -1, axis=1) - np.roll(p[:, :, 0], -1, axis=1) * p[:, :, 1], axis=1)
+    assert (area > 0).all()   # counter-clockwise
+    a = 0.55 * L
+    assert area.sum() == pytest.approx(a * a / 4, rel=1e-13)
+    e = np.sort(np.column_stack([q, np.roll(q, -1, axis=1)]).reshape(-1, 2), axis=1)
+    _, count = np.unique(e, axis=0, return_counts=True)
+    assert count.max() == 2

@@ -15,8 +15,8 @@ KIR = MooneyRivlin(17.88e3, 84.45e3, 4e6)
 L = 0.02
 
 
-def _bare_substrate(thinning, volumetric):
-    m = build_mesh(full_cover(L), (LayerSpec("substrate", 1.1e-3, False),), L / 4)
+def _bare_substrate(thinning, volumetric, element="hex"):
+    m = build_mesh(full_cover(L), (LayerSpec("substrate", 1.1e-3, False),), L / 4, element=element)
     d = Discretisation(m)
     hyper = HyperelasticLayers(d, {0: SUB}, 0, thinning=thinning, volumetric=volumetric)
     free = _constraints(d, m, "eighth")
@@ -24,13 +24,23 @@ def _bare_substrate(thinning, volumetric):
 
 
 VOLUMETRIC = ["mean", "point"]
+#: mean dilatation is offered on tetrahedra only (HyperelasticLayers)
+FORMULATIONS = [("point", "hex"), ("point", "tet"), ("mean", "tet")]
 
 
-@pytest.mark.parametrize("volumetric", VOLUMETRIC)
+def _large_smooth_deformation(d, rng):
+    """A bent, stretched and sheared state (strains of 5-20 %) with a small random part, which
+    inverts no element even where they are small."""
+    X, Y, Z = d.nodes
+    u = np.vstack([0.1 * X + 0.05 * Y + 0.02 * Z, -0.05 * Y + 0.03 * X, 2.0 * (X ** 2 + Y ** 2) / L])
+    return u.T.ravel() + 1e-6 * L * rng.standard_normal(d.ndof)
+
+
+@pytest.mark.parametrize("volumetric, element", FORMULATIONS)
 @pytest.mark.parametrize("thinning", [False, True])
 @pytest.mark.parametrize("lam", [1.3, 2.0])
-def test_free_prestretched_substrate_contracts_to_its_natural_state(lam, thinning, volumetric):
-    m, d, hyper, problem = _bare_substrate(thinning, volumetric)
+def test_free_prestretched_substrate_contracts_to_its_natural_state(lam, thinning, volumetric, element):
+    m, d, hyper, problem = _bare_substrate(thinning, volumetric, element)
 
     def set_lam(x):
         hyper.lam = x
@@ -49,11 +59,11 @@ def test_free_prestretched_substrate_contracts_to_its_natural_state(lam, thinnin
     assert np.linalg.norm(hyper.residual(u)) <= 1e-9 * SUB.mu * L * L
 
 
-@pytest.mark.parametrize("volumetric", VOLUMETRIC)
-def test_patch_test_homogeneous_deformation_has_zero_interior_residual(volumetric):
+@pytest.mark.parametrize("volumetric, element", FORMULATIONS)
+def test_patch_test_homogeneous_deformation_has_zero_interior_residual(volumetric, element):
     layers = (LayerSpec("kirigami_bottom", 1.6e-3, True), LayerSpec("substrate", 1.1e-3, False),
               LayerSpec("kirigami_top", 1.6e-3, True))
-    m = build_mesh(full_cover(L), layers, L / 5)
+    m = build_mesh(full_cover(L), layers, L / 5, element=element)
     d = Discretisation(m)
     hyper = HyperelasticLayers(d, {0: KIR, 1: KIR, 2: KIR}, 1, thinning=False, lam=1.0,
                                volumetric=volumetric)
@@ -73,14 +83,14 @@ def test_patch_test_homogeneous_deformation_has_zero_interior_residual(volumetri
     assert np.abs(R.sum(axis=0)).max() <= 1e-10 * scale
 
 
-@pytest.mark.parametrize("volumetric", VOLUMETRIC)
-def test_tangent_matches_finite_difference_of_residual(volumetric):
+@pytest.mark.parametrize("volumetric, element", FORMULATIONS)
+def test_tangent_matches_finite_difference_of_residual(volumetric, element):
     layers = (LayerSpec("kirigami_bottom", 1.6e-3, True), LayerSpec("substrate", 1.1e-3, False))
-    m = build_mesh(cross(L), layers, L / 6)
+    m = build_mesh(cross(L), layers, L / 6, element=element)
     d = Discretisation(m)
     hyper = HyperelasticLayers(d, {0: KIR, 1: SUB}, 1, thinning=True, lam=1.4, volumetric=volumetric)
     rng = np.random.default_rng(3)
-    u = 1e-3 * L * rng.standard_normal(d.ndof)
+    u = _large_smooth_deformation(d, rng)
     free = np.ones(d.ndof, dtype=bool)
     load = BodyLoad(d, np.array([0.0, 0.0, 10.0]))
     problem = Problem(d, [hyper, load], free, force_scale=1.0, length_scale=L)
@@ -102,7 +112,13 @@ def test_eighth_ties_the_diagonal_and_its_reduced_tangent_matches_finite_differe
     hyper = HyperelasticLayers(d, {0: KIR, 1: SUB}, 1, thinning=True, lam=1.4)
     problem = Problem(d, [hyper], _constraints(d, m, "eighth"), force_scale=1.0, length_scale=L)
     rng = np.random.default_rng(5)
-    q = 1e-3 * L * rng.standard_normal(problem.unknowns)
+    # a large state with the eighth's symmetries (u_y = 0 on y = 0, u_x = u_y on x = y)
+    X, Y, _ = d.nodes
+    u_full = np.vstack([0.1 * X + 0.05 * X * Y ** 2 / L ** 2, 0.1 * Y + 0.05 * Y * X ** 2 / L ** 2,
+                        2.0 * (X ** 2 + Y ** 2) / L]).T.ravel() + 1e-6 * L * rng.standard_normal(d.ndof)
+    q = np.zeros(problem.unknowns)
+    kept = problem.index >= 0
+    q[problem.index[kept]] = u_full[kept]
     u = problem.expand(q).reshape(-1, 3)
     X = d.nodes
     diagonal = (np.abs(X[0] - X[1]) < 1e-9 * L) & (X[0] > 1e-9 * L)
@@ -113,7 +129,7 @@ def test_eighth_ties_the_diagonal_and_its_reduced_tangent_matches_finite_differe
     assert problem.unknowns == int((problem.index >= 0).sum()) - int(diagonal.sum())
     R, K = problem.residual_tangent(u.ravel())
     v = rng.standard_normal(problem.unknowns)
-    h = 1e-9 * L   # central differences: truncation ~h², still far above round-off here
+    h = 1e-8 * L
     fd = (problem.residual(u.ravel() + h * problem.expand(v))
           - problem.residual(u.ravel() - h * problem.expand(v))) / (2 * h)
     assert np.linalg.norm(K @ v - fd) <= 1e-6 * np.linalg.norm(fd)
@@ -125,7 +141,7 @@ def test_eighth_ties_the_diagonal_and_its_reduced_tangent_matches_finite_differe
 def test_mean_dilatation_energy_equals_pointwise_for_homogeneous_deformation():
     # J is then the same at every point, so J̄ = J and the two formulations coincide
     m = build_mesh(cross(L), (LayerSpec("kirigami_bottom", 1.6e-3, True),
-                              LayerSpec("substrate", 1.1e-3, False)), L / 5)
+                              LayerSpec("substrate", 1.1e-3, False)), L / 5, element="tet")
     d = Discretisation(m)
     G = np.array([[1.05, 0.02, 0.0], [0.01, 0.97, 0.03], [0.0, -0.02, 0.9]])
     u = ((G - np.eye(3)) @ d.nodes).T.ravel()

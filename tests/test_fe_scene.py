@@ -58,10 +58,11 @@ def test_scene_without_imperfection_neither_assembles_nor_solves_it(quick_cross)
     res = Scene.from_design(design(), lams=(1.6,)).without("imperfection").run()
     assert "imperfection load" not in res.assembled
     assert not any("re-solve" in s for s in res.solves)
-    # the flat state is an exact equilibrium of the mirror-symmetric mesh: without the
-    # imperfection nothing leaves it, and it holds more energy than the buckled state
+    # the flat state is an equilibrium of the mirror-symmetric mesh: without the imperfection
+    # only round-off leaves it (by 0.08 mm on the hexahedra, whose assembly order is not
+    # mirrored), and it holds more energy than the buckled state
     flat = res.results[0]
-    assert flat.hl_mid < 1e-9 and flat.state == "flat" and not flat.buckled
+    assert flat.hl_mid < 0.01 and flat.state == "flat" and not flat.buckled
     assert flat.energy > quick_cross.results[0].energy
     # and it is a saddle, which the report says: its tangent has a negative eigenvalue
     assert flat.negative_pivots >= 1 and flat.stable is False
@@ -86,11 +87,14 @@ def _models_agree(scene, rel):
     return a, b, c
 
 
-def test_eighth_quarter_and_full_model_agree():
-    # a fully covered square bilayer: coarse enough to solve the full model in seconds;
-    # the larger meshes are the eighth's mirrored, so the three agree to solver tolerance
+@pytest.mark.parametrize("element, size", [("tet", 1 / 6), ("hex", 1 / 3)])
+def test_eighth_quarter_and_full_model_agree(element, size):
+    # a fully covered square bilayer: coarse enough to solve the full model in seconds (the
+    # hexahedra halve the planar cells); the larger meshes are the eighth's mirrored, so the
+    # three agree to solver tolerance
     bi = k.Design(SUB, KG, L=0.02, lam=1.3, n=1.0, stack="bilayer", thinning=True)
-    a, b, c = _models_agree(Scene.from_design(bi, pattern="full", lams=(1.3,), mesh_size=1 / 6), 1e-6)
+    a, b, c = _models_agree(Scene.from_design(bi, pattern="full", lams=(1.3,), mesh_size=size,
+                                              element=element), 1e-6)
     assert a.buckled and a.state == b.state == c.state == "positive"
 
 
@@ -102,8 +106,8 @@ def test_eighth_quarter_and_full_model_agree_on_the_cross():
 def test_two_mesh_levels_agree_at_lam_1_6(quick_cross):
     standard = verify(design(), level="standard", lams=[1.6])
     a, b = quick_cross.results[0].hl_mid, standard.results[0].hl_mid
-    # docs/fe.md: quick (edges L/24) is 4.6 % below standard (edges L/48) at λ = 1.6, and
-    # both converge from below; 6 % leaves room for solver tolerance, not for a change of state
+    # docs/accuracy.md: quick (planar L/8) is 2.7 % below standard (L/12) at λ = 1.6, and both
+    # converge from below; 6 % leaves room for solver tolerance, not for a change of state
     assert a < b and abs(a - b) <= 0.06 * b
 
 
@@ -163,16 +167,31 @@ def test_scene_validation():
         Scene.from_design(design(), poisson=0.5)
     with pytest.raises(ValueError, match="'volumetric' must be one of"):
         Scene.from_design(design(), volumetric="reduced")
-    assert Scene.from_design(design(), sublayers=3).mesh_spec()[2] == 3
-    assert Scene.from_design(design(), mesh_size=1 / 20, edge_size=1 / 20).mesh_spec()[1] is None
+    with pytest.raises(ValueError, match="'volumetric' must be 'point' with element='hex'"):
+        Scene.from_design(design(), volumetric="mean")
+    with pytest.raises(ValueError, match="'element' must be one of"):
+        Scene.from_design(design(), element="wedge")
+    assert Scene.from_design(design(), sublayers=3).mesh_plan().sublayers == 3
+    plan = Scene.from_design(design(), across=2, rows=(0.1, 0.2)).mesh_plan()
+    assert plan.kind == "strips" and plan.across == 2
+    assert plan.rows == pytest.approx((0.1 * 1.1e-3, 0.2 * 1.1e-3), rel=1e-15)
+    graded = Scene.from_design(design(), mesh_kind="graded", mesh_size=1 / 20, edge_size=1 / 20)
+    assert graded.mesh_plan().kind == "graded" and graded.mesh_plan().edge is None
+    assert Scene.from_design(design(), pattern="full").mesh_plan().kind == "graded"
     with pytest.raises(ValueError, match="'edge_size' must be in"):
         Scene.from_design(design(), edge_size=0.0)
+    with pytest.raises(ValueError, match="'across' must be a whole number"):
+        Scene.from_design(design(), across=1.5)
+    with pytest.raises(ValueError, match="'rows' must be increasing depths in"):
+        Scene.from_design(design(), rows=(0.3, 0.1))
+    with pytest.raises(ValueError, match="'mesh_kind' must be one of"):
+        Scene.from_design(design(), mesh_kind="hex")
 
 
 def test_volumetric_option_reaches_the_model():
     # mean dilatation relaxes the bulk constraint: the same coarse bilayer bends further
     bi = k.Design(SUB, KG, L=0.02, lam=1.3, n=1.0, stack="bilayer", thinning=True)
-    scene = Scene.from_design(bi, pattern="full", lams=(1.3,), mesh_size=1 / 6)
+    scene = Scene.from_design(bi, pattern="full", lams=(1.3,), mesh_size=1 / 6, element="tet")
     point, mean = scene.run(), scene.replace(volumetric="mean").run()
     _honest(mean)
     assert point.as_dict()["volumetric"] == "point" and mean.as_dict()["volumetric"] == "mean"

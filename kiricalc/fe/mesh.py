@@ -1,10 +1,13 @@
-"""Planar triangulation of a pattern with its kirigami region marked, extruded into a layered tet mesh.
+"""Planar mesh of a pattern with its kirigami region marked, extruded into a layered 3D mesh.
 
-Each triangle of the 2D mesh becomes a prism per sub-layer, and each prism
-three tetrahedra. The split follows the smallest-global-index rule of
-Dompierre et al. (1999), which makes neighbouring prisms agree on their shared
-quadrilateral faces, so the mesh is conforming and the layers are perfectly
-bonded (shared nodes). Kirigami layers exist only above kirigami triangles.
+Hexahedra (the default): every planar cell is cut into quadrilaterals at its edge
+midpoints and centre (a triangle into three, a quadrilateral into four), so that
+neighbours still share their edges, and each quadrilateral becomes a hexahedron per
+sub-layer. Tetrahedra: each triangle becomes a prism per sub-layer, and each prism
+three tetrahedra. The split follows the smallest-global-index rule of Dompierre et
+al. (1999), which makes neighbouring prisms agree on their shared quadrilateral
+faces. Either way the mesh is conforming and the layers are perfectly bonded (shared
+nodes). Kirigami layers exist only above kirigami cells.
 """
 
 from __future__ import annotations
@@ -15,7 +18,11 @@ import numpy as np
 
 from .geometry import Pattern
 
-__all__ = ["LayerSpec", "LaminateMesh", "triangulate_pattern", "mirror", "extrude", "build_mesh"]
+__all__ = ["LayerSpec", "LaminateMesh", "triangulate_pattern", "mirror", "split_into_quads", "extrude",
+           "extrude_hex", "build_mesh", "ELEMENTS"]
+
+#: the 3D elements on offer: quadratic hexahedra (27 nodes) or quadratic tetrahedra (10 nodes)
+ELEMENTS = ("hex", "tet")
 
 # Prism vertex orderings that bring each of the six vertices to position 0
 # (bottom 0, 1, 2; top 3, 4, 5 above them).
@@ -42,17 +49,18 @@ class LaminateMesh:
     Attributes
     ----------
     points : (3, N) node coordinates of the reference configuration [m]
-    tets : (4, E) vertex indices
-    layer : (E,) index into ``layers`` of each tet
+    cells : (4, E) tetrahedra or (8, E) hexahedra, vertex indices (hexahedra in scikit-fem's
+        order: corners (0,0,0), (0,1,0), (1,0,0), (0,0,1), (1,1,0), (0,1,1), (1,0,1), (1,1,1))
+    layer : (E,) index into ``layers`` of each cell
     layers : the stack
     z_levels : (K,) heights of the sub-layer interfaces [m]
     substrate_mid : height of the substrate's mid-plane [m]
-    n_triangles, n_covered : 2D triangles in all and under kirigami
+    n_triangles, n_covered : planar cells in all and under kirigami
     model : the part of the pattern it covers, "eighth", "quarter" or "full" (geometry.MODELS)
     """
 
     points: np.ndarray
-    tets: np.ndarray
+    cells: np.ndarray
     layer: np.ndarray
     layers: tuple
     z_levels: np.ndarray
@@ -61,9 +69,15 @@ class LaminateMesh:
     n_covered: int
     model: str
 
+    @property
+    def element(self) -> str:
+        return "hex" if self.cells.shape[0] == 8 else "tet"
+
     def skfem(self):
-        from skfem import MeshTet
-        return MeshTet(self.points, self.tets)
+        from skfem import MeshHex, MeshTet
+        if self.element == "hex":
+            return MeshHex(self.points, self.cells, sort_t=False)
+        return MeshTet(self.points, self.cells)
 
 
 def _split_edges(pattern: Pattern, edge: float):
@@ -200,14 +214,110 @@ def extrude(vertices, triangles, covered, layers, model: str, order=None) -> Lam
                         len(triangles), int(covered.sum()), model)
 
 
-def build_mesh(pattern: Pattern, layers, h: float, edge: float | None = None) -> LaminateMesh:
-    """Triangulate ``pattern``'s eighth at size ``h`` (``edge`` along the kirigami's edges),
-    mirror it to the pattern's model and extrude it."""
-    vertices, triangles, covered = triangulate_pattern(pattern, h, edge)
+def split_into_quads(vertices, triangles, triangle_covered, quads=None, quad_covered=None):
+    """Cut each triangle into three and each quadrilateral into four at edge midpoints and centre.
+
+    Every edge is cut at its midpoint whichever cell it belongs to, so a conforming mesh stays
+    conforming. Returns vertices (N, 2), quadrilaterals (Q, 4) counter-clockwise, covered (Q,).
+    """
+    vertices = np.asarray(vertices, dtype=float)
+    cells = [np.asarray(triangles, dtype=np.int64).reshape(-1, 3)]
+    covered = [np.asarray(triangle_covered, dtype=bool)]
+    if quads is not None and len(quads):
+        cells.append(np.asarray(quads, dtype=np.int64))
+        covered.append(np.asarray(quad_covered, dtype=bool))
+    nv = len(vertices)
+    # edge midpoints numbered after the vertices, once per edge
+    all_edges = np.vstack([np.sort(np.column_stack([c, np.roll(c, -1, axis=1)]).reshape(-1, 2), axis=1)
+                           for c in cells])
+    edges, edge_id = np.unique(all_edges, axis=0, return_inverse=True)
+    edge_id = edge_id.ravel()
+    points = [vertices, 0.5 * (vertices[edges[:, 0]] + vertices[edges[:, 1]])]
+    quads_out, cov_out = [], []
+    start, offset = 0, nv + len(edges)
+    for c, cov in zip(cells, covered):
+        k = c.shape[1]
+        # orient counter-clockwise (signed area of the polygon)
+        p = vertices[c]
+        area = 0.5 * np.sum(p[:, :, 0] * np.roll(p[:, :, 1], -1, axis=1)
+                            - np.roll(p[:, :, 0], -1, axis=1) * p[:, :, 1], axis=1)
+        mids = nv + edge_id[start:start + k * len(c)].reshape(-1, k)   # mid of edge (i, i+1)
+        start += k * len(c)
+        centre = offset + np.arange(len(c))
+        offset += len(c)
+        points.append(p.mean(axis=1))
+        for i in range(k):
+            q = np.column_stack([c[:, i], mids[:, i], centre, mids[:, i - 1]])
+            q[area < 0] = q[area < 0][:, ::-1]
+            quads_out.append(q)
+            cov_out.append(cov)
+    return np.vstack(points), np.vstack(quads_out), np.concatenate(cov_out)
+
+
+def extrude_hex(vertices, quads, covered, layers, model: str) -> LaminateMesh:
+    """Extrude counter-clockwise quadrilaterals through ``layers`` (bottom to top) into hexahedra."""
+    nv = len(vertices)
+    z = [0.0]
+    level_layer = []
+    for li, spec in enumerate(layers):
+        for _ in range(spec.sublayers):
+            z.append(z[-1] + spec.thickness / spec.sublayers)
+            level_layer.append(li)
+    z = np.array(z)
+    p = vertices[quads]
+    area = 0.5 * np.sum(p[:, :, 0] * np.roll(p[:, :, 1], -1, axis=1)
+                        - np.roll(p[:, :, 0], -1, axis=1) * p[:, :, 1], axis=1)
+    quads = np.where((area < 0)[:, None], quads[:, ::-1], quads)
+    hexes, hex_layer = [], []
+    for k, li in enumerate(level_layer):
+        q = (quads[covered] if layers[li].covered_only else quads) + k * nv
+        a, b, c, d = q.T
+        # scikit-fem's corner order for the local axes a->b, a->d and up
+        hexes.append(np.column_stack([a, d, b, a + nv, c, d + nv, b + nv, c + nv]))
+        hex_layer.append(np.full(len(q), li))
+    hexes = np.vstack(hexes)
+    used, cells = np.unique(hexes, return_inverse=True)
+    cells = cells.reshape(-1, 8)
+    level, vert = np.divmod(used, nv)
+    points = np.vstack([vertices[vert, 0], vertices[vert, 1], z[level]])
+    sub = [i for i, s in enumerate(layers) if s.name == "substrate"][0]
+    mid_z = sum(s.thickness for s in layers[:sub]) + 0.5 * layers[sub].thickness
+    return LaminateMesh(points, cells.T.copy(), np.concatenate(hex_layer), tuple(layers), z,
+                        float(mid_z), len(quads), int(covered.sum()), model)
+
+
+def build_mesh(pattern: Pattern, layers, h: float, edge: float | None = None,
+               strips: tuple | None = None, element: str = "hex") -> LaminateMesh:
+    """Mesh ``pattern``'s eighth at size ``h`` (``edge`` along the kirigami's edges), mirror it
+    to the pattern's model and extrude it into ``element`` cells ("hex" or "tet").
+
+    With ``strips = (across, rows)`` the cross's eighth is meshed by
+    :func:`kiricalc.fe.strips.strip_cells` instead: a structured arm of cells ``edge`` long
+    and ``across`` across its half width, and rows of bare substrate beside it whose outer
+    edges lie ``rows`` [m] from the arm. For hexahedra every planar cell is then cut into
+    quadrilaterals (:func:`split_into_quads`), which halves all these lengths.
+    """
+    if element not in ELEMENTS:
+        raise ValueError(f"argument 'element' must be one of {ELEMENTS}; got {element!r}")
+    quads = quad_covered = None
+    if strips is None:
+        vertices, triangles, covered = triangulate_pattern(pattern, h, edge)
+    else:
+        from .strips import strip_cells, strip_triangulation
+        if edge is None:
+            raise ValueError("argument 'edge' must be given (> 0 m) for a strip mesh; got None")
+        if element == "tet":
+            vertices, triangles, covered = strip_triangulation(pattern, h, edge, *strips)
+        else:
+            vertices, triangles, covered, quads, quad_covered = strip_cells(pattern, h, edge, *strips)
+    if element == "hex":
+        vertices, triangles, covered = split_into_quads(vertices, triangles, covered, quads, quad_covered)
     vertices = snap_to_mirrors(vertices, 1e-9 * pattern.L)
     origin = np.arange(len(vertices))
     if pattern.model in ("quarter", "full"):
         vertices, triangles, covered, origin = mirror(vertices, triangles, covered, origin, _DIAGONAL)
     if pattern.model == "full":
         vertices, triangles, covered, origin = mirror(vertices, triangles, covered, origin, _AXES)
+    if element == "hex":
+        return extrude_hex(vertices, triangles, covered, layers, pattern.model)
     return extrude(vertices, triangles, covered, layers, pattern.model, origin)

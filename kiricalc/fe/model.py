@@ -1,6 +1,6 @@
-"""Energy terms of the laminate and their vectorised assembly on quadratic tetrahedra.
+"""Energy terms of the laminate and their vectorised assembly on quadratic elements.
 
-The unknown is the displacement u of the P2 nodes (interleaved: node·3 + component)
+The unknown is the displacement u of the quadratic nodes (interleaved: node·3 + component)
 from the mesh (bonded reference) configuration. Each term gives its energy,
 residual (gradient) and tangent (Hessian); a scene assembles only the terms it
 asks for. The element loops are numpy contractions over all elements at once;
@@ -24,13 +24,21 @@ VOLUMETRIC = ("point", "mean")
 
 
 class Discretisation:
-    """P2 tetrahedra on a :class:`LaminateMesh`: gradients, weights and the sparse pattern."""
+    """Quadratic elements on a :class:`LaminateMesh`: gradients, weights and the sparse pattern.
 
-    def __init__(self, lmesh: LaminateMesh, intorder: int = 2):
-        from skfem import CellBasis, ElementTetP2
+    Hexahedra get the 27-node triquadratic element with 3x3x3 Gauss points (intorder 4:
+    exact for the stiffness of an affine cell); tetrahedra the 10-node element with the
+    4-point rule (intorder 2).
+    """
+
+    def __init__(self, lmesh: LaminateMesh, intorder: int | None = None):
+        from skfem import CellBasis, ElementHex2, ElementTetP2
 
         self.lmesh = lmesh
-        self.basis = CellBasis(lmesh.skfem(), ElementTetP2(), intorder=intorder)
+        hex_ = lmesh.element == "hex"
+        element = ElementHex2() if hex_ else ElementTetP2()
+        intorder = (4 if hex_ else 2) if intorder is None else intorder
+        self.basis = CellBasis(lmesh.skfem(), element, intorder=intorder)
         b = self.basis
         self.nb = len(b.basis)
         self.dphi = np.stack([b.basis[a][0].grad for a in range(self.nb)])   # (nb, 3, E, Q)
@@ -128,6 +136,11 @@ class HyperelasticLayers:
     def __post_init__(self):
         if self.volumetric not in VOLUMETRIC:
             raise ValueError(f"argument 'volumetric' must be one of {VOLUMETRIC}; got {self.volumetric!r}")
+        if self.volumetric == "mean" and self.disc.lmesh.element != "tet":
+            # one volume constraint per 27-node hexahedron leaves it deformation modes the
+            # bulk term does not see: a free substrate then misses its natural state
+            raise ValueError("argument 'volumetric' must be 'point' on hexahedra ('mean' is for "
+                             "tetrahedra); got 'mean'")
         self._volume = self.disc.dx.sum(axis=1)                               # (E,) mesh volumes
 
     def _groups(self):
@@ -199,8 +212,7 @@ class HyperelasticLayers:
             dphi = d.dphi[:, :, elements]
             wdphi = dphi * d.dx[elements][None, None]
             local = np.einsum("iJeq,aJeq->eai", P, wdphi)
-            T = np.einsum("iJkLeq,bLeq->eqiJkb", A, dphi, optimize=True)
-            ke = np.einsum("aJeq,eqiJkb->eaibk", wdphi, T, optimize=True).reshape(len(elements), n, n)
+            ke = _element_stiffness(A, dphi, wdphi)
             if self.volumetric == "mean":
                 dU, J, B = self._volumetric_parts(Fe, elements, m, K)
                 wJ = J * d.dx[elements]
@@ -216,6 +228,22 @@ class HyperelasticLayers:
             R += d.scatter(local.reshape(len(elements), -1), elements)
             Ke[elements] = ke
         return R, Ke
+
+
+def _element_stiffness(A, dphi, wdphi):
+    """K_e[a i, b k] = Σ_q Σ_JL w ∂φ_a/∂X_J A_iJkL ∂φ_b/∂X_L, shape (E, nb·3, nb·3).
+
+    Two batched matrix products over (element, point) instead of one einsum: numpy's
+    einsum spends most of its time transposing the large intermediate here.
+    """
+    nb, _, E, Q = dphi.shape
+    G = np.ascontiguousarray(dphi.transpose(2, 3, 1, 0))                       # (E, Q, L, b)
+    Am = np.ascontiguousarray(A.transpose(4, 5, 0, 1, 2, 3)).reshape(E, Q, 27, 3)  # (E, Q, iJk, L)
+    T = np.matmul(Am, G).reshape(E, Q, 3, 3, 3, nb)                           # (E, Q, i, J, k, b)
+    T = T.transpose(0, 1, 3, 2, 4, 5).reshape(E, Q * 3, 9 * nb)                # (E, qJ, ikb)
+    W = wdphi.transpose(2, 3, 1, 0).reshape(E, Q * 3, nb)                       # (E, qJ, a)
+    ke = np.matmul(W.transpose(0, 2, 1), T).reshape(E, nb, 3, 3, nb)          # (E, a, i, k, b)
+    return ke.transpose(0, 1, 2, 4, 3).reshape(E, nb * 3, nb * 3)
 
 
 @dataclass

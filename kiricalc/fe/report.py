@@ -63,6 +63,7 @@ class FEResult:
     seconds: dict
     peak_memory_mb: float
     area_fraction: float
+    mesh: object = None           # the MeshPlan used (rows that did not fit beside the tip dropped)
     states: dict = field(default_factory=dict, repr=False)
     _disc: object = field(default=None, repr=False)
 
@@ -78,8 +79,8 @@ class FEResult:
                         kirigami=d.kirigami.name, shape=d.shape),
             pattern=self.scene.pattern, level=self.level, dofs=self.dofs, elements=self.elements,
             model=self.model, effects=sorted(self.scene.effects), area_fraction=self.area_fraction,
-            volumetric=self.scene.volumetric,
-            mesh=dict(zip(("edge_length_m", "kirigami_edge_length_m", "sublayers"), self.scene.mesh_spec())),
+            volumetric=self.scene.volumetric, element=self.scene.element,
+            mesh=dataclasses.asdict(self.mesh),
             height_definition="hl_mid: substrate mid-surface max z - min z over L (default); "
                               "hl_nodes: all nodes, as the paper's FE",
             results=[dataclasses.asdict(r) for r in self.results],
@@ -94,9 +95,13 @@ class FEResult:
         lam = self.results[-1].lam if lam is None else lam
         u = self.states[lam]
         disc = self._disc
-        nv = disc.lmesh.points.shape[1]
-        disp = u.reshape(-1, 3)[:nv]  # P2 numbering puts the vertices first
-        meshio.write(path, meshio.Mesh(disc.lmesh.points.T, [("tetra", disc.lmesh.tets.T)],
+        lmesh = disc.lmesh
+        nv = lmesh.points.shape[1]
+        disp = u.reshape(-1, 3)[:nv]  # scikit-fem numbers the vertices first
+        # VTK's hexahedron: the bottom face counter-clockwise, then the top face
+        cells = ("hexahedron", lmesh.cells[[0, 2, 4, 1, 3, 6, 7, 5]].T) if lmesh.element == "hex" \
+            else ("tetra", lmesh.cells.T)
+        meshio.write(path, meshio.Mesh(lmesh.points.T, [cells],
                                        point_data={"displacement": disp},
                                        cell_data={"layer": [disc.lmesh.layer.astype(np.int32)]}))
         return path
@@ -181,28 +186,45 @@ def _thinning_shift(disc, lmesh, layers, sub_index):
     return shift
 
 
-def run_scene(scene, progress=None) -> FEResult:
-    """Build and solve ``scene``; see :class:`kiricalc.fe.Scene`."""
-    tracemalloc.start()
-    t_start = time.perf_counter()
+@dataclass
+class _Model:
+    """One discretisation of a scene: mesh, terms and the problem they make."""
+
+    pattern: object
+    plan: object
+    layers: list
+    lmesh: object
+    disc: object
+    hyper: object
+    load: object
+    problem: object
+    thickness: float
+    substrate_law: object
+
+
+def _build(scene, element: str) -> _Model:
     design = scene.design
     L = float(design.L)
     effects = scene.effects
     model = scene.symmetry_model if "symmetry" in effects else "full"
-    thinning = "thinning" in effects
     pattern = PATTERNS[scene.pattern](L, model=model) if scene.pattern == "full" else \
         PATTERNS["cross"](L, w_over_L=scene.w_over_L, model=model)
-    layers = _layers(design)
-    h, edge, sublayers = scene.mesh_spec()
+    plan = scene.mesh_plan()
     # the substrate needs an even number of element layers (mesh.extrude's mirrored split)
-    layers = [dataclasses.replace(s, sublayers=2 * sublayers if s.name == "substrate" else sublayers)
-              for s in layers]
-    lmesh = build_mesh(pattern, layers, h, edge)
+    layers = [dataclasses.replace(s, sublayers=2 * plan.sublayers if s.name == "substrate" else plan.sublayers)
+              for s in _layers(design)]
+    strips = None
+    if plan.kind == "strips":
+        from .strips import room_beside_the_tip
+        # the rows run to the arm's tip, where the substrate's edge passes close by
+        plan = dataclasses.replace(plan, rows=tuple(r for r in plan.rows if r < 0.8 * room_beside_the_tip(pattern)))
+        strips = (plan.across, plan.rows)
+    lmesh = build_mesh(pattern, layers, plan.h, plan.edge, strips, element=element)
     disc = Discretisation(lmesh)
     sub_index = [i for i, s in enumerate(layers) if s.name == "substrate"][0]
     kir_law, sub_law = _law(design.kirigami, scene), _law(design.substrate, scene)
     materials = {i: (sub_law if i == sub_index else kir_law) for i in range(len(layers))}
-    hyper = HyperelasticLayers(disc, materials, sub_index, thinning=thinning,
+    hyper = HyperelasticLayers(disc, materials, sub_index, thinning="thinning" in effects,
                                volumetric=scene.volumetric)
     terms = [hyper]
     load = None
@@ -217,6 +239,19 @@ def run_scene(scene, progress=None) -> FEResult:
     # residual tolerance relative to μ t²: small enough to resolve the imperfection load and
     # bending forces of thin stacks (which scale with t³), large enough to reach in float64
     problem = Problem(disc, terms, free, force_scale=sub_law.mu * thickness ** 2, length_scale=L)
+    return _Model(pattern, plan, layers, lmesh, disc, hyper, load, problem, thickness, sub_law)
+
+
+def run_scene(scene, progress=None) -> FEResult:
+    """Build and solve ``scene``; see :class:`kiricalc.fe.Scene`."""
+    tracemalloc.start()
+    t_start = time.perf_counter()
+    design = scene.design
+    L = float(design.L)
+    effects = scene.effects
+    built = _build(scene, scene.element)
+    pattern, lmesh, disc, hyper, problem, thickness, load = (
+        built.pattern, built.lmesh, built.disc, built.hyper, built.problem, built.thickness, built.load)
     t_setup = time.perf_counter() - t_start
 
     mid = np.abs(disc.nodes[2] - lmesh.substrate_mid) < 1e-9 * L
@@ -272,7 +307,8 @@ def run_scene(scene, progress=None) -> FEResult:
     def set_lam(lam):
         hyper.lam = lam
 
-    shift = _thinning_shift(disc, lmesh, layers, sub_index) if thinning else None
+    sub_index = [i for i, s in enumerate(built.layers) if s.name == "substrate"][0]
+    shift = _thinning_shift(disc, lmesh, built.layers, sub_index) if "thinning" in effects else None
 
     if "prestretch" in effects:
         solves.insert(0, "continuation in lam from 1")
@@ -290,6 +326,6 @@ def run_scene(scene, progress=None) -> FEResult:
                    total=time.perf_counter() - t_start)
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
-    return FEResult(scene, scene.level, problem.unknowns, lmesh.tets.shape[1], model, results,
+    return FEResult(scene, scene.level, problem.unknowns, lmesh.cells.shape[1], pattern.model, results,
                     path, dict(problem.assembled), solves, seconds, peak, pattern.area_fraction,
-                    states, disc)
+                    built.plan, states, disc)

@@ -27,17 +27,66 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..design import Design
+from .mesh import ELEMENTS
 from .model import VOLUMETRIC
 
-__all__ = ["Scene", "LEVELS", "EFFECTS", "DEFAULT_POISSON"]
+__all__ = ["Scene", "LEVELS", "MeshLevel", "MeshPlan", "EFFECTS", "DEFAULT_POISSON"]
 
-#: mesh level -> (target edge length / L, edge length / L along the kirigami's edges over bare
-#: substrate, element layers through each kirigami layer). The substrate gets twice as many
-#: element layers, an even number, so that its tetrahedra split mirror-symmetrically about its
-#: mid-plane (mesh.extrude). Levels 1-3 refine along the kirigami's edges, where the error sits
-#: (docs/fe.md); level 4 is level 2 refined through the thickness. Level 0 is the closed form.
-LEVELS = {1: (1 / 12, 1 / 24, 1), 2: (1 / 12, 1 / 48, 1), 3: (1 / 12, 1 / 96, 1), 4: (1 / 12, 1 / 48, 2)}
+@dataclass(frozen=True)
+class MeshLevel:
+    """One mesh level, in units of the design: lengths over L, row depths over t_s.
+
+    h : target edge length of the bare substrate away from the kirigami, over L
+    edge : element length along the kirigami's edges over bare substrate, over L
+    across : elements across the arm's half width (strip meshes)
+    rows : depths of the thin rows of bare substrate beside the arm, over the substrate's
+        natural thickness t_s (strip meshes)
+    sublayers : element layers through each kirigami layer; the substrate gets twice as
+        many, an even number, so that its tetrahedra split mirror-symmetrically about its
+        mid-plane (mesh.extrude)
+    """
+
+    h: float
+    edge: float
+    across: int
+    rows: tuple
+    sublayers: int
+
+
+#: rows beside the arm: the bare substrate bends over about its own thickness there (docs/fe.md);
+#: their depths over t_s, 0.2 and 0.32 mm for the paper's substrate (the deepest must stay clear
+#: of the substrate's edge beside the arm's tip, 0.4 mm away there)
+ROWS = (0.18, 0.29)
+#: mesh level -> MeshLevel; level 0 is the closed form. The cross is meshed with a structured arm
+#: and thin rows beside it ("strips", mesh_kind), where the error sits, and every planar cell is
+#: cut into quadrilaterals for the hexahedra (so the element lengths are half of these).
+#: Levels 2 and 3 halve the length along the arm; level 4 is level 2 with twice the layers.
+LEVELS = {1: MeshLevel(1 / 8, 1 / 8, 1, ROWS[-1:], 1), 2: MeshLevel(1 / 12, 1 / 12, 1, ROWS, 1),
+          3: MeshLevel(1 / 12, 1 / 24, 1, ROWS, 1), 4: MeshLevel(1 / 12, 1 / 12, 1, ROWS, 2)}
+MESH_KINDS = ("strips", "graded")
 LEVEL_NAMES = {"quick": 1, "standard": 2, "fine": 3, "finest": 4}
+
+
+@dataclass(frozen=True)
+class MeshPlan:
+    """The mesh a scene asks for, in metres (Scene.mesh_plan).
+
+    kind : "strips" (the cross: structured arm, thin rows beside it; strips.py) or "graded"
+        (quality triangulation refined along the kirigami's edges; mesh.triangulate_pattern)
+    h, edge : bulk edge length and length along the kirigami's edges [m]; for "graded",
+        edge is None when it is not shorter than h (a uniform mesh)
+    across, rows : elements across the arm's half width and the rows' depths [m] ("strips")
+    sublayers : element layers through each kirigami layer
+    """
+
+    kind: str
+    h: float
+    edge: float | None
+    across: int
+    rows: tuple
+    sublayers: int
+
+
 EFFECTS = ("prestretch", "thinning", "imperfection", "symmetry")
 #: small-strain Poisson ratio of every layer by default: close to the closed form's ½, yet
 #: far enough from it that quadratic tetrahedra do not lock (K ≈ 20 μ)
@@ -86,13 +135,18 @@ class Scene:
         Newton iterations allowed per continuation step before the step is cut.
     min_step : float
         Smallest continuation step in λ before the solve gives up.
-    mesh_size, edge_size, sublayers : optional
-        Override the level's target edge length and its edge length along the kirigami's
-        edges (both as fractions of L), and the element layers through each kirigami layer
-        (the substrate gets twice as many).
-    symmetry_model : {"eighth", "quarter"}
-        The part simulated under the symmetry effect. An eighth has half the unknowns of
-        a quarter; a quarter also admits states with x- and y-arms that differ.
+    mesh_size, edge_size, across, rows, sublayers : optional
+        Override the level's :class:`MeshLevel` fields: target edge length and element
+        length along the kirigami's edges (fractions of L), elements across the arm's half
+        width, depths of the rows beside the arm (fractions of t_s), element layers through
+        each kirigami layer (the substrate gets twice as many).
+    mesh_kind : {"strips", "graded"}
+        How the cross is meshed (:class:`MeshPlan`); the full cover is always "graded".
+    element : {"hex", "tet"}
+        Quadratic hexahedra (27 nodes; the default: the planar cells are cut into
+        quadrilaterals, halving every length of the level) or quadratic tetrahedra (10
+        nodes, on the planar mesh as it is). Tetrahedra are cheaper per cell but converge
+        slowly in the thin layers (docs/fe.md).
     volumetric : {"point", "mean"}
         How the bulk term is integrated: at every quadrature point (default: converges
         from below, docs/fe.md) or at each element's mean dilatation (for comparison
@@ -108,11 +162,15 @@ class Scene:
     poisson: float = DEFAULT_POISSON
     D1: float | None = None
     imperfection: float = 3.0
-    max_iter: int = 12
+    max_iter: int = 25
     min_step: float = 1e-3
     mesh_size: float | None = None
     edge_size: float | None = None
     sublayers: int | None = None
+    across: int | None = None
+    rows: tuple | None = None
+    mesh_kind: str = "strips"
+    element: str = "hex"
     volumetric: str = "point"
     symmetry_model: str = "eighth"
 
@@ -146,8 +204,23 @@ class Scene:
             raise ValueError(f"argument 'edge_size' must be in (0, 0.5] (a fraction of L); got {self.edge_size!r}")
         if self.sublayers is not None and not (int(self.sublayers) == self.sublayers >= 1):
             raise ValueError(f"argument 'sublayers' must be a whole number >= 1; got {self.sublayers!r}")
+        if self.across is not None and not (int(self.across) == self.across >= 1):
+            raise ValueError(f"argument 'across' must be a whole number >= 1; got {self.across!r}")
+        if self.rows is not None:
+            rows = tuple(float(r) for r in self.rows)
+            if any(not 0 < r < 1 for r in rows) or any(b <= a for a, b in zip(rows, rows[1:])):
+                raise ValueError(f"argument 'rows' must be increasing depths in (0, 1) (fractions of "
+                                 f"the substrate's thickness); got {self.rows!r}")
+            object.__setattr__(self, "rows", rows)
+        if self.mesh_kind not in MESH_KINDS:
+            raise ValueError(f"argument 'mesh_kind' must be one of {MESH_KINDS}; got {self.mesh_kind!r}")
+        if self.element not in ELEMENTS:
+            raise ValueError(f"argument 'element' must be one of {ELEMENTS}; got {self.element!r}")
         if self.volumetric not in VOLUMETRIC:
             raise ValueError(f"argument 'volumetric' must be one of {VOLUMETRIC}; got {self.volumetric!r}")
+        if self.volumetric == "mean" and self.element != "tet":
+            raise ValueError("argument 'volumetric' must be 'point' with element='hex' ('mean' is "
+                             "for tetrahedra); got 'mean'")
         if self.symmetry_model not in ("eighth", "quarter"):
             raise ValueError(f"argument 'symmetry_model' must be 'eighth' or 'quarter'; got {self.symmetry_model!r}")
         if not self.imperfection >= 0:
@@ -176,25 +249,29 @@ class Scene:
     def replace(self, **changes) -> "Scene":
         return dataclasses.replace(self, **changes)
 
-    def mesh_spec(self) -> tuple[float, float | None, int]:
-        """(edge length [m], edge length along the kirigami's edges [m], sub-layers per layer).
-
-        The second is None (no refinement along the edges: a uniform mesh) when it is not
-        shorter than the first.
+    def mesh_plan(self) -> MeshPlan:
+        """The mesh this scene asks for, in metres: its level with the overrides applied.
 
         Examples
         --------
         >>> from kiricalc import Design, preset
         >>> s = Scene.from_design(Design(preset("substrate"), preset("kg"), L=0.048, lam=1.6), level=2)
-        >>> [round(x, 6) for x in s.mesh_spec()]
-        [0.004, 0.001, 1]
+        >>> p = s.mesh_plan()
+        >>> p.kind, round(p.h, 6), round(p.edge, 6), p.across, [round(r, 6) for r in p.rows], p.sublayers
+        ('strips', 0.004, 0.004, 1, [0.000198, 0.000319], 1)
         """
-        h_rel, edge_rel, sub = LEVELS[self.level]
-        h_rel = h_rel if self.mesh_size is None else self.mesh_size
-        edge_rel = edge_rel if self.edge_size is None else self.edge_size
+        level = LEVELS[self.level]
+        pick = lambda override, default: default if override is None else override  # noqa: E731
         L = float(self.design.L)
-        edge = edge_rel * L if edge_rel < h_rel else None
-        return h_rel * L, edge, sub if self.sublayers is None else int(self.sublayers)
+        h = pick(self.mesh_size, level.h) * L
+        edge = pick(self.edge_size, level.edge) * L
+        t_s = float(self.design.substrate.thickness)
+        rows = tuple(r * t_s for r in pick(self.rows, level.rows))
+        kind = self.mesh_kind if self.pattern == "cross" else "graded"
+        if kind == "graded" and edge >= h:
+            edge = None
+        return MeshPlan(kind, h, edge, int(pick(self.across, level.across)), rows,
+                        int(pick(self.sublayers, level.sublayers)))
 
     def run(self, progress=None):
         """Mesh, assemble the requested terms, solve, report: an :class:`FEResult`."""
