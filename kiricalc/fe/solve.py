@@ -110,8 +110,7 @@ class NewtonReport:
     energy: float
 
 
-def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, patience=6,
-           stall=None):
+def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, patience=6):
     """Minimise the problem's energy from ``u0``; returns (u, NewtonReport).
 
     Converged when the reduced residual is below ``rtol``·force_scale. The line
@@ -120,9 +119,8 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
     are at round-off level, a step that lowers the residual is accepted.
 
     It gives up early when, after ``patience`` iterations, the residual is above its
-    first value, or (with ``stall``) when the best residual has not fallen tenfold in
-    the last ``stall`` iterations: a continuation then cuts its step at once, and a
-    solve that is still converging may use all of ``max_iter``.
+    first value: a continuation then cuts its step at once, and a solve that is still
+    converging may use all of ``max_iter``.
 
     Raises
     ------
@@ -135,21 +133,16 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
     if not np.isfinite(energy):
         raise _NewtonFailure("the initial guess inverts elements")
     first = None
-    best = []          # the best residual so far, after each iteration
     for it in range(max_iter + 1):
         rnorm = float(np.linalg.norm(problem.residual(u)))
         if rnorm <= tol:
             return u, NewtonReport(it, rnorm, energy)
         first = rnorm if first is None else first
-        best.append(min(rnorm, best[-1]) if best else rnorm)
         if it == max_iter:
             break
         if it >= patience and rnorm > first:
             # damped steps without progress: cutting the continuation step is cheaper
             raise _NewtonFailure(f"residual not decreasing after {it} iterations ({rnorm:.3e} N)")
-        if stall is not None and it >= stall and best[-1] > 0.1 * best[-1 - stall]:
-            raise _NewtonFailure(f"residual stalled: down less than tenfold in the last {stall} "
-                                 f"iterations ({rnorm:.3e} N)")
         r, K = problem.residual_tangent(u)
         try:
             du_free = -problem.linear.solve(K, r)
@@ -196,8 +189,7 @@ class ContinuationOptions:
     first_step: float = 0.1
     max_step: float = 0.3
     min_step: float = 1e-3
-    max_iter: int = 12
-    stall: int | None = None
+    max_iter: int = 25
     easy_iterations: int = 5
     rtol: float = 1e-8
     path_rtol: float = 1e-5
@@ -285,8 +277,7 @@ def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
                 # polishing iterations there; targets are solved to the full tolerance
                 u_new, rep = newton(problem, guess, rtol=opts.rtol if trial == target else opts.path_rtol,
                                     max_iter=opts.snap_iter if snapping else opts.max_iter,
-                                    patience=opts.snap_iter if snapping else 6,
-                                    stall=None if snapping else opts.stall)
+                                    patience=opts.snap_iter if snapping else 6)
             except _NewtonFailure as err:
                 step *= 0.5
                 if step < opts.min_step:
