@@ -10,7 +10,7 @@ correction level 4 − level 2 (level 4 is level 2 with twice the element layers
 
 Run:  python benchmarks/fe_accuracy.py [LEVELS]   (default 1,2,3,4)
 Finished levels are cached in benchmarks/.fe_accuracy_cache.json (delete it after changing the
-model); two processes may run different levels at once.
+model); two processes may run different levels at once (each then slows the other).
 Writes docs/accuracy.md and docs/accuracy.png; prints the table. Nothing is asserted.
 """
 
@@ -100,7 +100,8 @@ def main(levels):
              "The paper's reference cross (trilayer, kg kirigami, L = 40 mm, its Abaqus constants",
              "`substrate-fe`/`kg-fe`, substrate thinned by the stretch, n = 0.263), measured by",
              f"`benchmarks/fe_accuracy.py` on this machine (2 cores) on {time.strftime('%Y-%m-%d')},",
-             "levels run two at a time, so every wall time is with the other core busy. Lengths",
+             "with other work (tests, a second benchmark) on the other core, so every wall time is",
+             "that of a loaded machine. Lengths",
              "are those of the planar mesh before it is cut into quadrilaterals (halved); rows: thin",
              "rows of bare substrate beside the arm (docs/fe.md).",
              "H/L is the substrate mid-surface's max z − min z over L (docs/fe.md). The reference",
@@ -122,8 +123,11 @@ def main(levels):
     lines.append("| reference | | | | | | | " + " | ".join(f"{x:.4f}" for x in ref) + " | | | | | | |")
     lines += ["", "Reference per λ: " + "; ".join(f"λ = {x}: {h}" for x, h in zip(LAMS, how)), ""]
     lines += [
-              "The error at λ = 1.2 is left out of the maximum: there the laminate is still flat",
-              "(H/L ≈ 0: below the buckling threshold, which the closed form does not have).", "",
+              "The error at λ = 1.2 is left out of the maximum: that is the buckling onset, where the",
+              "coarse levels are still flat (H/L ≈ 0) and the finer ones have just buckled, so a",
+              "relative error there measures the discretised threshold, not the shape (the closed",
+              "form has no threshold at all). Near the onset H/L also converges slowest: at λ = 1.4",
+              "the corrections in the reference are 4 % of it, at λ = 1.6 1 %.", "",
               "![error against time](accuracy.png)", ""]
     text = "\n".join(lines)
     open(os.path.join(DOCS, "accuracy.md"), "w").write(text)
