@@ -106,9 +106,10 @@ def test_eighth_quarter_and_full_model_agree_on_the_cross():
 def test_two_mesh_levels_agree_at_lam_1_6(quick_cross):
     standard = verify(design(), level="standard", lams=[1.6])
     a, b = quick_cross.results[0].hl_mid, standard.results[0].hl_mid
-    # docs/accuracy.md: quick (planar L/8) is 2.7 % below standard (L/12) at λ = 1.6, and both
-    # converge from below; 6 % leaves room for solver tolerance, not for a change of state
-    assert a < b and abs(a - b) <= 0.06 * b
+    # docs/accuracy.md: quick (bulk L/5, one row) and standard (bulk L/12, two rows) share the
+    # length along the arm and differ by 0.2 % at λ = 1.6, both about 2 % below the reference;
+    # 3 % leaves room for solver tolerance, not for a change of state
+    assert abs(a - b) <= 0.03 * b
 
 
 @pytest.mark.parametrize("case", ["onset", "bilayer", "kw", "thin"])

@@ -60,8 +60,9 @@ ROWS = (0.18, 0.29)
 #: mesh level -> MeshLevel; level 0 is the closed form. The cross is meshed with a structured arm
 #: and thin rows beside it ("strips", mesh_kind), where the error sits, and every planar cell is
 #: cut into quadrilaterals for the hexahedra (so the element lengths are half of these).
-#: Levels 2 and 3 halve the length along the arm; level 4 is level 2 with twice the layers.
-LEVELS = {1: MeshLevel(1 / 8, 1 / 8, 1, ROWS[-1:], 1), 2: MeshLevel(1 / 12, 1 / 12, 1, ROWS, 1),
+#: Level 1 spends its cells along the arm and few in the bulk, whose size barely matters (docs/fe.md);
+#: levels 2 and 3 halve the length along the arm; level 4 is level 2 with twice the layers.
+LEVELS = {1: MeshLevel(1 / 5, 1 / 12, 1, ROWS[-1:], 1), 2: MeshLevel(1 / 12, 1 / 12, 1, ROWS, 1),
           3: MeshLevel(1 / 12, 1 / 24, 1, ROWS, 1), 4: MeshLevel(1 / 12, 1 / 12, 1, ROWS, 2)}
 MESH_KINDS = ("strips", "graded")
 LEVEL_NAMES = {"quick": 1, "standard": 2, "fine": 3, "finest": 4}
