@@ -1,10 +1,13 @@
-"""How the bulk term's integration and the element layers move H/L on uniform meshes.
+"""How the bulk term's integration and the element layers move H/L on uniform tetrahedral meshes.
 
 One single-lambda check (lambda = 1.6) of the paper's reference cross (as in fe_accuracy.py) per
 row: the bulk term at every quadrature point ("point") or at each element's mean dilatation
 ("mean"), at in-plane edge lengths L/12, L/20, L/30 and 1, 2 or 4 element layers per layer.
-The uniform series creeps up because the error sits along the kirigami's edges (docs/fe.md,
-"Where the discretisation error sits"); the mesh levels grade towards those edges instead.
+The uniform series creeps up, as every tetrahedral series does (docs/fe.md, "Where the
+discretisation error sits, and why hexahedra"); mean dilatation exists on tetrahedra only.
+The model is now the eighth on a mesh symmetric about x = y, while docs/fe.md's table was
+measured on a quarter mesh that was not: DOFs halve, and H/L moves by up to 3 % (point, L/12,
+one layer: 0.2517 against 0.2525; mean, L/12, two layers: 0.2874 against 0.2796).
 
 Run:  python benchmarks/fe_formulation.py [quick]    ("quick": the L/12 and L/20 rows only)
 Prints a markdown table (docs/fe.md quotes it). Nothing is asserted.
@@ -30,8 +33,8 @@ def main(quick):
             continue
         t0 = time.perf_counter()
         # a graded mesh with edge_size = mesh_size: uniform, no refinement along the kirigami's edges
-        r = verify(d, lams=[1.6], volumetric=volumetric, mesh_kind="graded", mesh_size=h, edge_size=h,
-                   sublayers=sub)
+        r = verify(d, lams=[1.6], volumetric=volumetric, element="tet", mesh_kind="graded",
+                   mesh_size=h, edge_size=h, sublayers=sub)
         print(f"| {volumetric} | 1/{round(1 / h)} | {sub} | {r.dofs} | {r.results[0].hl_mid:.4f} | "
               f"{time.perf_counter() - t0:.1f} |", flush=True)
 
