@@ -161,19 +161,35 @@ def mirror(vertices, triangles, covered, origin, maps):
     return v[first], inverse.ravel()[t], np.tile(covered, len(maps)), origin
 
 
+def _levels(layers):
+    """Heights of the sub-layer interfaces, bottom up, and the layer index of each sub-layer."""
+    z, level_layer = [0.0], []
+    for li, spec in enumerate(layers):
+        for _ in range(spec.sublayers):
+            z.append(z[-1] + spec.thickness / spec.sublayers)
+            level_layer.append(li)
+    return np.array(z), level_layer
+
+
+def _substrate_mid(layers) -> float:
+    """Height of the substrate's mid-plane in the stack."""
+    sub = [i for i, s in enumerate(layers) if s.name == "substrate"][0]
+    return sum(s.thickness for s in layers[:sub]) + 0.5 * layers[sub].thickness
+
+
+def _signed_area(p):
+    """Signed areas (positive counter-clockwise) of polygons p (cells, corners, 2)."""
+    return 0.5 * np.sum(p[:, :, 0] * np.roll(p[:, :, 1], -1, axis=1)
+                        - np.roll(p[:, :, 0], -1, axis=1) * p[:, :, 1], axis=1)
+
+
 def extrude(vertices, triangles, covered, layers, model: str, order=None) -> LaminateMesh:
     """Extrude the 2D mesh through ``layers`` (bottom to top) into tetrahedra.
 
     ``order`` ranks the 2D vertices for the prism split (default: their index).
     """
     nv = len(vertices)
-    z = [0.0]
-    level_layer = []
-    for li, spec in enumerate(layers):
-        for _ in range(spec.sublayers):
-            z.append(z[-1] + spec.thickness / spec.sublayers)
-            level_layer.append(li)
-    z = np.array(z)
+    z, level_layer = _levels(layers)
     prisms, prism_layer = [], []
     for k, li in enumerate(level_layer):
         tris = triangles[covered] if layers[li].covered_only else triangles
@@ -186,8 +202,7 @@ def extrude(vertices, triangles, covered, layers, model: str, order=None) -> Lam
     # ordering every level bottom-up would split all prisms the same way up, a systematic
     # top/bottom asymmetry that acts like a bending imperfection on coarse meshes. Any order
     # works as long as all prisms of one level share it (their quad faces must agree).
-    sub = [i for i, s in enumerate(layers) if s.name == "substrate"][0]
-    mid_z = sum(s.thickness for s in layers[:sub]) + 0.5 * layers[sub].thickness
+    mid_z = _substrate_mid(layers)
     level, vert = np.divmod(prisms, nv)
     prism_mid = 0.5 * (z[level[:, 0]] + z[level[:, 3]])
     upper = prism_mid > mid_z * (1 + 1e-12)
@@ -239,8 +254,7 @@ def split_into_quads(vertices, triangles, triangle_covered, quads=None, quad_cov
         k = c.shape[1]
         # orient counter-clockwise (signed area of the polygon)
         p = vertices[c]
-        area = 0.5 * np.sum(p[:, :, 0] * np.roll(p[:, :, 1], -1, axis=1)
-                            - np.roll(p[:, :, 0], -1, axis=1) * p[:, :, 1], axis=1)
+        area = _signed_area(p)
         mids = nv + edge_id[start:start + k * len(c)].reshape(-1, k)   # mid of edge (i, i+1)
         start += k * len(c)
         centre = offset + np.arange(len(c))
@@ -257,16 +271,9 @@ def split_into_quads(vertices, triangles, triangle_covered, quads=None, quad_cov
 def extrude_hex(vertices, quads, covered, layers, model: str) -> LaminateMesh:
     """Extrude counter-clockwise quadrilaterals through ``layers`` (bottom to top) into hexahedra."""
     nv = len(vertices)
-    z = [0.0]
-    level_layer = []
-    for li, spec in enumerate(layers):
-        for _ in range(spec.sublayers):
-            z.append(z[-1] + spec.thickness / spec.sublayers)
-            level_layer.append(li)
-    z = np.array(z)
+    z, level_layer = _levels(layers)
     p = vertices[quads]
-    area = 0.5 * np.sum(p[:, :, 0] * np.roll(p[:, :, 1], -1, axis=1)
-                        - np.roll(p[:, :, 0], -1, axis=1) * p[:, :, 1], axis=1)
+    area = _signed_area(p)
     quads = np.where((area < 0)[:, None], quads[:, ::-1], quads)
     hexes, hex_layer = [], []
     for k, li in enumerate(level_layer):
@@ -280,8 +287,7 @@ def extrude_hex(vertices, quads, covered, layers, model: str) -> LaminateMesh:
     cells = cells.reshape(-1, 8)
     level, vert = np.divmod(used, nv)
     points = np.vstack([vertices[vert, 0], vertices[vert, 1], z[level]])
-    sub = [i for i, s in enumerate(layers) if s.name == "substrate"][0]
-    mid_z = sum(s.thickness for s in layers[:sub]) + 0.5 * layers[sub].thickness
+    mid_z = _substrate_mid(layers)
     return LaminateMesh(points, cells.T.copy(), np.concatenate(hex_layer), tuple(layers), z,
                         float(mid_z), len(quads), int(covered.sum()), model)
 

@@ -193,16 +193,16 @@ class _Model:
     pattern: object
     plan: object
     layers: list
+    sub_index: int
     lmesh: object
     disc: object
     hyper: object
     load: object
     problem: object
     thickness: float
-    substrate_law: object
 
 
-def _build(scene, element: str) -> _Model:
+def _build(scene) -> _Model:
     design = scene.design
     L = float(design.L)
     effects = scene.effects
@@ -219,7 +219,7 @@ def _build(scene, element: str) -> _Model:
         # the rows run to the arm's tip, where the substrate's edge passes close by
         plan = dataclasses.replace(plan, rows=tuple(r for r in plan.rows if r < 0.8 * room_beside_the_tip(pattern)))
         strips = (plan.across, plan.rows)
-    lmesh = build_mesh(pattern, layers, plan.h, plan.edge, strips, element=element)
+    lmesh = build_mesh(pattern, layers, plan.h, plan.edge, strips, element=scene.element)
     disc = Discretisation(lmesh)
     sub_index = [i for i, s in enumerate(layers) if s.name == "substrate"][0]
     kir_law, sub_law = _law(design.kirigami, scene), _law(design.substrate, scene)
@@ -239,7 +239,7 @@ def _build(scene, element: str) -> _Model:
     # residual tolerance relative to μ t²: small enough to resolve the imperfection load and
     # bending forces of thin stacks (which scale with t³), large enough to reach in float64
     problem = Problem(disc, terms, free, force_scale=sub_law.mu * thickness ** 2, length_scale=L)
-    return _Model(pattern, plan, layers, lmesh, disc, hyper, load, problem, thickness, sub_law)
+    return _Model(pattern, plan, layers, sub_index, lmesh, disc, hyper, load, problem, thickness)
 
 
 def run_scene(scene, progress=None) -> FEResult:
@@ -249,7 +249,7 @@ def run_scene(scene, progress=None) -> FEResult:
     design = scene.design
     L = float(design.L)
     effects = scene.effects
-    built = _build(scene, scene.element)
+    built = _build(scene)
     pattern, lmesh, disc, hyper, problem, thickness, load = (
         built.pattern, built.lmesh, built.disc, built.hyper, built.problem, built.thickness, built.load)
     t_setup = time.perf_counter() - t_start
@@ -307,8 +307,7 @@ def run_scene(scene, progress=None) -> FEResult:
     def set_lam(lam):
         hyper.lam = lam
 
-    sub_index = [i for i, s in enumerate(built.layers) if s.name == "substrate"][0]
-    shift = _thinning_shift(disc, lmesh, built.layers, sub_index) if "thinning" in effects else None
+    shift = _thinning_shift(disc, lmesh, built.layers, built.sub_index) if "thinning" in effects else None
 
     if "prestretch" in effects:
         solves.insert(0, "continuation in lam from 1")
