@@ -121,6 +121,34 @@ def test_split_into_quads_keeps_the_area_and_conforms():
     assert (area > 0).all()   # counter-clockwise
     a = 0.55 * L
     assert area.sum() == pytest.approx(a * a / 4, rel=1e-13)
-    e = np.sort(np.column_stack([q, np.roll(q, -1, axis=1)]).reshape(-1, 2), axis=1)
-    _, count = np.unique(e, axis=0, return_counts=True)
+    assert_a_partition_of_convex_cells(qv, q)
+
+
+def assert_a_partition_of_convex_cells(points, cells):
+    """Every cell strictly convex and counter-clockwise; every edge used once each way at most.
+
+    With the total area right, that makes the cells a partition of the domain: no overlaps.
+    """
+    p = points[cells]                                        # (C, k, 2)
+    d_in, d_out = p - np.roll(p, 1, axis=1), np.roll(p, -1, axis=1) - p
+    turn = d_in[:, :, 0] * d_out[:, :, 1] - d_in[:, :, 1] * d_out[:, :, 0]
+    scale = np.linalg.norm(d_in, axis=2) * np.linalg.norm(d_out, axis=2)
+    assert (turn > 1e-6 * scale).all()                       # no straight or reflex corner
+    directed = np.stack([cells, np.roll(cells, -1, axis=1)], axis=2).reshape(-1, 2)
+    _, count = np.unique(directed, axis=0, return_counts=True)
+    assert count.max() == 1                                  # neighbours traverse an edge oppositely
+    _, count = np.unique(np.sort(directed, axis=1), axis=0, return_counts=True)
     assert count.max() == 2
+
+
+def test_split_into_quads_cuts_a_quadrilateral_into_its_four_quarters():
+    # a regression test: the corners of edge (i, i+1) were once paired as (0,1), (2,3), (1,2), (3,0),
+    # which cut quadrilaterals into overlapping cells of the right total area
+    square = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]])
+    qv, q, _ = split_into_quads(square, np.zeros((0, 3), dtype=int), np.zeros(0, bool),
+                                np.array([[0, 1, 2, 3]]), np.array([True]))
+    quarters = {tuple(sorted(map(tuple, qv[c].tolist()))) for c in q}
+    expected = {tuple(sorted(map(tuple, (np.array([[0, 0], [1, 0], [1, 1], [0, 1]]) + [x, y]).astype(float).tolist())))
+                for x in (0, 1) for y in (0, 1)}
+    assert quarters == expected
+    assert_a_partition_of_convex_cells(qv, q)

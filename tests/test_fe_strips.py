@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from kiricalc.fe.geometry import cross, full_cover
-from kiricalc.fe.strips import room_beside_the_tip, strip_triangulation
+from kiricalc.fe.strips import room_beside_the_tip, strip_cells, strip_triangulation
 
 L = 0.04
 
@@ -60,3 +60,20 @@ def test_strip_mesh_arguments_are_checked():
     assert room == pytest.approx(0.55 * L - np.sqrt((L / 2) ** 2 - (L / 24) ** 2) - L / 24, rel=1e-12)
     with pytest.raises(ValueError, match="must end inside the substrate"):
         strip_triangulation(pat, L / 12, L / 24, 1, (1e-4, room))
+
+
+@pytest.mark.parametrize("across", [1, 3])
+def test_strip_cells_cut_into_quadrilaterals_partition_the_eighth(across):
+    # the hexahedral path: the structured arm and rows are cut into quarters, the triangles into
+    # thirds; the cells must tile the eighth, convex and without overlaps
+    from kiricalc.fe.mesh import split_into_quads
+    from test_fe_mesh import assert_a_partition_of_convex_cells
+
+    pat = cross(L)
+    a = pat.vertices[2, 0]
+    qv, q, _ = split_into_quads(*strip_cells(pat, L / 12, L / 24, across, (1e-4, 3e-4)))
+    p = qv[q]
+    area = 0.5 * np.sum(p[:, :, 0] * np.roll(p[:, :, 1], -1, axis=1) - np.roll(p[:, :, 0], -1, axis=1) * p[:, :, 1],
+                        axis=1)
+    assert area.sum() == pytest.approx(a * a / 4, rel=1e-13)
+    assert_a_partition_of_convex_cells(qv, q)

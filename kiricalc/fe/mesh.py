@@ -242,8 +242,9 @@ def split_into_quads(vertices, triangles, triangle_covered, quads=None, quad_cov
         cells.append(np.asarray(quads, dtype=np.int64))
         covered.append(np.asarray(quad_covered, dtype=bool))
     nv = len(vertices)
-    # edge midpoints numbered after the vertices, once per edge
-    all_edges = np.vstack([np.sort(np.column_stack([c, np.roll(c, -1, axis=1)]).reshape(-1, 2), axis=1)
+    # edge midpoints numbered after the vertices, once per edge; row-major, edge (i, i+1) of
+    # each cell in turn (stacking the two corner lists side by side would pair them wrongly)
+    all_edges = np.vstack([np.sort(np.stack([c, np.roll(c, -1, axis=1)], axis=2).reshape(-1, 2), axis=1)
                            for c in cells])
     edges, edge_id = np.unique(all_edges, axis=0, return_inverse=True)
     edge_id = edge_id.ravel()
