@@ -126,9 +126,16 @@ def main(levels):
               "The error at λ = 1.2 is left out of the maximum: that is the buckling onset, where the",
               "coarse levels are still flat (H/L ≈ 0) and the finer ones have just buckled, so a",
               "relative error there measures the discretised threshold, not the shape (the closed",
-              "form has no threshold at all). Near the onset H/L also converges slowest: at λ = 1.4",
-              "the corrections in the reference are 4 % of it, at λ = 1.6 1 %.", "",
-              "![error against time](accuracy.png)", ""]
+              "form has no threshold at all).", ""]
+    if all(lv in by for lv in (2, 3, 4)):
+        share = (ref - np.array(by[3]["hl"])) / ref
+        lines += ["The reference's corrections to level 3 are "
+                  + ", ".join(f"{c:+.1%} at λ = {x}" for x, c in zip(LAMS[1:], share[1:]))
+                  + " of it. The through-thickness correction is one step (level 4 − level 2),",
+                  "not an extrapolation, and docs/fe.md shows that refining the substrate's element",
+                  "layers does not yet converge: its increments grow. So the reference is a lower",
+                  "bound and the errors against it are lower bounds too.", ""]
+    lines += ["![error against time](accuracy.png)", ""]
     text = "\n".join(lines)
     open(os.path.join(DOCS, "accuracy.md"), "w").write(text)
     print(text)
