@@ -133,8 +133,9 @@ def main(levels):
                   + ", ".join(f"{c:+.1%} at λ = {x}" for x, c in zip(LAMS[1:], share[1:]))
                   + " of it. The through-thickness correction is one step (level 4 − level 2),",
                   "not an extrapolation, and docs/fe.md shows that refining the substrate's element",
-                  "layers does not yet converge: its increments grow. So the reference is a lower",
-                  "bound and the errors against it are lower bounds too.", ""]
+                  "layers does not yet converge: its increments grow. So the reference itself is",
+                  "uncertain by at least that correction, and the errors against it say how far the",
+                  "levels are from the finest one, not from a converged answer.", ""]
     lines += ["![error against time](accuracy.png)", ""]
     text = "\n".join(lines)
     open(os.path.join(DOCS, "accuracy.md"), "w").write(text)
@@ -154,7 +155,7 @@ def main(levels):
         ax.axhline(0.03, color="gray", ls=":", label="3 %")
         from matplotlib.ticker import NullFormatter
         ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.set_title("error against the reference (docs/accuracy.md)", fontsize=8)
+        ax.set_title("difference from the reference, which is not converged (docs/accuracy.md)", fontsize=8)
         ax.set_xlabel("wall time [s]")
         ax.set_ylabel("relative error of H/L")
         ax.legend(fontsize=8)
