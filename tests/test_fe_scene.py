@@ -172,7 +172,13 @@ def test_scene_validation():
         Scene.from_design(design(), volumetric="mean")
     with pytest.raises(ValueError, match="'element' must be one of"):
         Scene.from_design(design(), element="wedge")
-    assert Scene.from_design(design(), sublayers=3).mesh_plan().sublayers == 3
+    plan = Scene.from_design(design(), sublayers=3).mesh_plan()
+    assert (plan.sublayers, plan.substrate_sublayers) == (3, 6)
+    assert Scene.from_design(design(), substrate_sublayers=3).mesh_plan().substrate_sublayers == 3
+    with pytest.raises(ValueError, match="'substrate_sublayers' must be a whole number >= 1; got 0"):
+        Scene.from_design(design(), substrate_sublayers=0)
+    with pytest.raises(ValueError, match="'substrate_sublayers' must be even with element='tet'"):
+        Scene.from_design(design(), substrate_sublayers=3, element="tet")
     plan = Scene.from_design(design(), across=2, rows=(0.1, 0.2)).mesh_plan()
     assert plan.kind == "strips" and plan.across == 2
     assert plan.rows == pytest.approx((0.1 * 1.1e-3, 0.2 * 1.1e-3), rel=1e-15)
@@ -197,3 +203,15 @@ def test_volumetric_option_reaches_the_model():
     _honest(mean)
     assert point.as_dict()["volumetric"] == "point" and mean.as_dict()["volumetric"] == "mean"
     assert mean.results[0].hl_mid > point.results[0].hl_mid
+
+
+@pytest.mark.parametrize("n", [1, 3])
+def test_substrate_sublayers_reach_the_mesh(n):
+    from kiricalc.fe.report import _build
+
+    built = _build(Scene.from_design(design(), substrate_sublayers=n))
+    z = np.unique(np.round(built.lmesh.points[2], 12))          # vertex heights [m], to 1 pm
+    t_k, t_s = float(KG.thickness), float(SUB.thickness)
+    in_substrate = z[(z >= t_k - 1e-12) & (z <= t_k + t_s + 1e-12)]
+    assert len(in_substrate) == n + 1               # its element interfaces, both faces included
+    assert np.diff(in_substrate) == pytest.approx(np.full(n, t_s / n), abs=2e-12)

@@ -210,8 +210,7 @@ def _build(scene) -> _Model:
     pattern = PATTERNS[scene.pattern](L, model=model) if scene.pattern == "full" else \
         PATTERNS["cross"](L, w_over_L=scene.w_over_L, model=model)
     plan = scene.mesh_plan()
-    # the substrate needs an even number of element layers (mesh.extrude's mirrored split)
-    layers = [dataclasses.replace(s, sublayers=2 * plan.sublayers if s.name == "substrate" else plan.sublayers)
+    layers = [dataclasses.replace(s, sublayers=plan.substrate_sublayers if s.name == "substrate" else plan.sublayers)
               for s in _layers(design)]
     strips = None
     if plan.kind == "strips":

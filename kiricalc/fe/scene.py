@@ -78,6 +78,7 @@ class MeshPlan:
         edge is None when it is not shorter than h (a uniform mesh)
     across, rows : elements across the arm's half width and the rows' depths [m] ("strips")
     sublayers : element layers through each kirigami layer
+    substrate_sublayers : element layers through the substrate
     """
 
     kind: str
@@ -86,6 +87,7 @@ class MeshPlan:
     across: int
     rows: tuple
     sublayers: int
+    substrate_sublayers: int
 
 
 EFFECTS = ("prestretch", "thinning", "imperfection", "symmetry")
@@ -141,6 +143,10 @@ class Scene:
         length along the kirigami's edges (fractions of L), elements across the arm's half
         width, depths of the rows beside the arm (fractions of t_s), element layers through
         each kirigami layer (the substrate gets twice as many).
+    substrate_sublayers : int, optional
+        Element layers through the substrate (default: twice ``sublayers``). Any whole
+        number on hexahedra; an even one on tetrahedra, whose split is mirrored about the
+        substrate's mid-plane. For refinement studies through the substrate (docs/fe.md).
     mesh_kind : {"strips", "graded"}
         How the cross is meshed (:class:`MeshPlan`); the full cover is always "graded".
     element : {"hex", "tet"}
@@ -168,6 +174,7 @@ class Scene:
     mesh_size: float | None = None
     edge_size: float | None = None
     sublayers: int | None = None
+    substrate_sublayers: int | None = None
     across: int | None = None
     rows: tuple | None = None
     mesh_kind: str = "strips"
@@ -205,6 +212,13 @@ class Scene:
             raise ValueError(f"argument 'edge_size' must be in (0, 0.5] (a fraction of L); got {self.edge_size!r}")
         if self.sublayers is not None and not (int(self.sublayers) == self.sublayers >= 1):
             raise ValueError(f"argument 'sublayers' must be a whole number >= 1; got {self.sublayers!r}")
+        if self.substrate_sublayers is not None:
+            n = self.substrate_sublayers
+            if not (int(n) == n >= 1):
+                raise ValueError(f"argument 'substrate_sublayers' must be a whole number >= 1; got {n!r}")
+            if self.element == "tet" and int(n) % 2:
+                raise ValueError(f"argument 'substrate_sublayers' must be even with element='tet' (the "
+                                 f"tetrahedra split mirrored about the substrate's mid-plane); got {n!r}")
         if self.across is not None and not (int(self.across) == self.across >= 1):
             raise ValueError(f"argument 'across' must be a whole number >= 1; got {self.across!r}")
         if self.rows is not None:
@@ -271,8 +285,9 @@ class Scene:
         kind = self.mesh_kind if self.pattern == "cross" else "graded"
         if kind == "graded" and edge >= h:
             edge = None
-        return MeshPlan(kind, h, edge, int(pick(self.across, level.across)), rows,
-                        int(pick(self.sublayers, level.sublayers)))
+        sublayers = int(pick(self.sublayers, level.sublayers))
+        return MeshPlan(kind, h, edge, int(pick(self.across, level.across)), rows, sublayers,
+                        int(pick(self.substrate_sublayers, 2 * sublayers)))
 
     def run(self, progress=None):
         """Mesh, assemble the requested terms, solve, report: an :class:`FEResult`."""
