@@ -709,8 +709,8 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
            poisson: Annotated[Optional[str], typer.Option("--poisson", help="Small-strain Poisson ratio of the layers.")] = None,
            d1: Annotated[Optional[str], typer.Option("--D1", help="Abaqus compressibility D1 [1/Pa] (K = 2/D1).")] = None,
            element: Annotated[ElementName, typer.Option(
-               help="Quadratic hexahedra (27 nodes) or tetrahedra (10 nodes; cheaper, "
-                    "converge slowly in the thin layers, docs/fe.md).")] = ElementName.hex,
+               help="Quadratic hexahedra (27 nodes) or tetrahedra (10 nodes; cheaper per cell, "
+                    "docs/fe.md).")] = ElementName.hex,
            volumetric: Annotated[Volumetric, typer.Option(
                help="Bulk term at every quadrature point, or at each element's mean dilatation "
                     "(tetrahedra only, for comparison, docs/fe.md).")] = Volumetric.point,

@@ -246,9 +246,9 @@ def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
     lam = 1.0
     set_lam(lam)
     try:
-        # the state at λ = 1 (only the imperfection acts) is no continuation step: full budget
+        # the state at λ = 1 (only the imperfection acts) has no smaller step to fall back to:
+        # the full budget, and no early exit
         budget = max(opts.max_iter, opts.snap_iter)
-        # no smaller step to fall back to, so no early exit either (patience = the budget)
         u, rep = newton(problem, u, max_iter=budget, rtol=opts.rtol, patience=budget)
     except _NewtonFailure as err:
         raise FESolveError(str(err), 1.0, 1.0, u, path) from None
