@@ -714,6 +714,10 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
            volumetric: Annotated[Volumetric, typer.Option(
                help="Bulk term at every quadrature point, or at each element's mean dilatation "
                     "(tetrahedra only, for comparison, docs/fe.md).")] = Volumetric.point,
+           contact: Annotated[bool, typer.Option(
+               "--contact/--no-contact",
+               help="Keep the bare substrate's surface from folding through itself and the kirigami's "
+                    "edge (a penalty; converges on level 1 only so far, docs/fe.md).")] = False,
            vtu: Annotated[Optional[str], typer.Option("--vtu", help="Write the last state to FILE.vtu.")] = None,
            json: JsonOpt = False):
     """FE spot-check (scikit-fem): the buckled shape of a design beside the closed form.
@@ -739,6 +743,9 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
         options["poisson"] = parse_quantity(poisson, "dimensionless", "--poisson")
     if d1 is not None:
         options["D1"] = parse_quantity(d1, "dimensionless", "--D1")
+    if contact:
+        from .fe.scene import DEFAULT_EFFECTS
+        options["effects"] = (DEFAULT_EFFECTS | {"contact"}) - (set() if thinning else {"thinning"})
     result = _solve_with_progress(fe_verify, d, lams, dict(level=level.value, pattern=pattern.value,
                                                            element=element.value, volumetric=volumetric.value,
                                                            vtu=vtu, **options))
@@ -756,6 +763,12 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
              f"mid-surface over L (all nodes includes the stack thickness)")
     if vtu:
         text += f"\nwrote {vtu}"
+    overlapping = [r for r in result.results if r.surface_overlap]
+    if overlapping:
+        typer.echo("kiricalc: warning: at lambda = " + ", ".join(fmt(r.lam) for r in overlapping)
+                   + " the bare substrate's surface folds through itself or the kirigami's edge"
+                   + ("" if "contact" in result.scene.effects else " (the model has no contact: --contact)")
+                   + ": those H/L are not trusted", err=True)
     _emit(json, payload, text)
 
 

@@ -239,6 +239,8 @@ def test_verify_reproduces_a_buckled_cross(tmp_path):
     assert r["hl_closed_form"] == pytest.approx(d.predict().hl, rel=1e-12)
     assert vtu.stat().st_size > 1000
     assert "hl_mid" in out["height_definition"]
+    # without contact the crease beside the arm passes through the kirigami: flagged
+    assert r["surface_overlap"] is True and out["trusted"] is False
 
 
 def test_verify_failure_is_one_line_and_status_5(monkeypatch):

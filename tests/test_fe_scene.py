@@ -52,6 +52,22 @@ def test_quick_cross_buckles_and_reports_both_heights(quick_cross):
     assert r.energy_full == pytest.approx(8 * r.energy) and quick_cross.model == "eighth"
     # a minimum: the tangent at the reported state has no negative eigenvalue
     assert r.negative_pivots == 0 and r.stable is True
+    # but without contact the crease beside the arm folds through the kirigami's edge
+    # (docs/fe.md), which the result says: such a state is not trusted
+    assert r.surface_overlap is True and r.fold_depth > 0 and quick_cross.trusted is False
+    assert "edge contact" not in quick_cross.assembled
+
+
+def test_contact_keeps_the_crease_out_of_the_kirigami(quick_cross):
+    res = verify(design(), level="quick", lams=[1.6], effects=quick_cross.scene.effects | {"contact"})
+    r, free = res.results[0], quick_cross.results[0]
+    assert res.assembled["edge contact"] > 0
+    assert r.surface_overlap is False and res.trusted
+    # the crease still forms (it folds under the arm's edge), but no longer through it; the
+    # contact stiffens the laminate a little: H/L falls by about 1 %, the energy rises
+    assert r.fold_depth > 0
+    assert 0.97 * free.hl_mid < r.hl_mid < free.hl_mid
+    assert r.energy > free.energy and r.state == "positive" and r.stable
 
 
 def test_scene_without_imperfection_neither_assembles_nor_solves_it(quick_cross):

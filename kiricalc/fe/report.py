@@ -22,6 +22,7 @@ from .geometry import PATTERNS
 from .material import MooneyRivlin, bulk_modulus_for_poisson
 from .mesh import LayerSpec, build_mesh
 from .model import BodyLoad, Discretisation, HyperelasticLayers
+from .overlap import check_edges
 from .solve import ContinuationOptions, FESolveError, Problem, Step, continuation, newton, _NewtonFailure
 
 __all__ = ["FEResult", "LamResult", "run_scene"]
@@ -45,6 +46,11 @@ class LamResult:
     negative_pivots: int | None   # negative eigenvalues of the tangent there (None: unknown)
     stable: bool | None           # no negative eigenvalue: a local minimum of the energy among the
                                   # states the simulated part admits (None: not known)
+    surface_overlap: bool | None = None   # the bare substrate's surface passes through itself or
+                                  # the kirigami's edge (the model has no contact): such a state
+                                  # is not a possible deformation, so H/L and the energy are not
+                                  # trusted (None: the pattern has no such edge)
+    fold_depth: float | None = None       # how far that surface folds back under the arm [m]
 
 
 @dataclass
@@ -68,6 +74,11 @@ class FEResult:
     _disc: object = field(default=None, repr=False)
 
     @property
+    def trusted(self) -> bool:
+        """False when some reported state passes through itself at a kirigami edge."""
+        return not any(r.surface_overlap for r in self.results)
+
+    @property
     def hl(self):
         """H/L at the mid-surface per reported λ (the default definition)."""
         return [r.hl_mid for r in self.results]
@@ -79,6 +90,7 @@ class FEResult:
                         kirigami=d.kirigami.name, shape=d.shape),
             pattern=self.scene.pattern, level=self.level, dofs=self.dofs, elements=self.elements,
             model=self.model, effects=sorted(self.scene.effects), area_fraction=self.area_fraction,
+            trusted=self.trusted,
             volumetric=self.scene.volumetric, element=self.scene.element,
             mesh=dataclasses.asdict(self.mesh),
             height_definition="hl_mid: substrate mid-surface max z - min z over L (default); "
@@ -234,6 +246,9 @@ def _build(scene) -> _Model:
         q = scene.imperfection * sub_law.mu * (thickness / L) ** 3 / L
         load = BodyLoad(disc, np.array([0.0, 0.0, q]), name="imperfection load")
         terms.append(load)
+    if "contact" in effects and pattern.edge_segments:
+        from .contact import EdgeContact
+        terms.append(EdgeContact(disc, pattern, layers, modulus=sub_law.mu))
     free = _constraints(disc, lmesh, model)
     # residual tolerance relative to μ t²: small enough to resolve the imperfection load and
     # bending forces of thin stacks (which scale with t³), large enough to reach in float64
@@ -278,11 +293,14 @@ def run_scene(scene, progress=None) -> FEResult:
         # tangent's inertia says whether it is a minimum, at the cost of one factorisation
         _, K = problem.residual_tangent(u)
         negative = problem.linear.negative_pivots(K)
+        edges = check_edges(disc, u, pattern, built.layers)
         results.append(LamResult(lam, H_mid / L, H_nodes / L, H_mid, H_nodes, total,
                                  total * pattern.copies, by_layer, ref,
                                  (H_mid / L) / ref if ref > 0 else None, iterations,
                                  bool(H_mid > 0.5 * thickness), state, negative,
-                                 None if negative is None else negative == 0))
+                                 None if negative is None else negative == 0,
+                                 None if edges is None else edges.overlap,
+                                 None if edges is None else edges.fold_depth))
         states[lam] = u
 
     def on_target(lam, u, path):

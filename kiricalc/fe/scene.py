@@ -12,6 +12,10 @@ assembled and which solves ran. Known effects:
 - ``imperfection``: a small upward body load during the continuation that picks
   the "positive" state (arms up); it is removed and the state re-solved before
   anything is measured.
+- ``contact``: the bare substrate's surface beside the kirigami's long edges may not pass
+  through itself or through the kirigami's side face (a penalty, :mod:`kiricalc.fe.contact`).
+  Without it the crease that forms there passes through the kirigami (the results say so:
+  ``surface_overlap``). Off by default: it converges on level 1 but not yet on finer meshes.
 - ``symmetry``: simulate one part of the pattern bounded by its mirror planes: an eighth
   (x = 0, y = 0 and x = y; the default) or a quarter (x = 0 and y = 0), by
   ``symmetry_model``. The state must then share those symmetries.
@@ -90,7 +94,9 @@ class MeshPlan:
     substrate_sublayers: int
 
 
-EFFECTS = ("prestretch", "thinning", "imperfection", "symmetry")
+EFFECTS = ("prestretch", "thinning", "imperfection", "symmetry", "contact")
+#: the effects a scene simulates unless told otherwise (contact is not yet robust: docs/fe.md)
+DEFAULT_EFFECTS = frozenset(EFFECTS) - {"contact"}
 #: small-strain Poisson ratio of every layer by default: close to the closed form's ½, yet
 #: far enough from it that quadratic tetrahedra do not lock (K ≈ 20 μ)
 DEFAULT_POISSON = 0.475
@@ -165,7 +171,7 @@ class Scene:
     pattern: str = "cross"
     w_over_L: float = 1.0 / 12.0
     level: object = "quick"
-    effects: frozenset = frozenset(EFFECTS)
+    effects: frozenset = DEFAULT_EFFECTS
     poisson: float = DEFAULT_POISSON
     D1: float | None = None
     imperfection: float = 3.0
@@ -252,7 +258,7 @@ class Scene:
         >>> s.lams, s.level, sorted(s.effects)
         ((1.6,), 1, ['imperfection', 'prestretch', 'symmetry'])
         """
-        effects = set(EFFECTS)
+        effects = set(DEFAULT_EFFECTS)
         if not design.thinning:
             effects.discard("thinning")
         options.setdefault("effects", frozenset(effects))

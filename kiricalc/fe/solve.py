@@ -73,6 +73,11 @@ class Problem:
         self.assembled = {t.name: 0 for t in self.terms}
         self.linear = TangentSolver()
 
+    @property
+    def energy_jumps(self) -> bool:
+        """Whether a term's energy may jump (a contact's pairing), see :func:`newton`."""
+        return any(getattr(t, "energy_jumps", False) for t in self.terms)
+
     def reduce(self, R) -> np.ndarray:
         """Tᵀ R: a dof vector (residual) on the unknowns."""
         return np.bincount(self.index[self._kept], weights=R[self._kept], minlength=self.unknowns)
@@ -88,16 +93,36 @@ class Problem:
 
     def residual_tangent(self, u):
         R = np.zeros(self.disc.ndof)
-        Ke = None
+        Ke, extra = None, []
         for t in self.terms:
             self.assembled[t.name] += 1
             if hasattr(t, "tangent"):
                 r, k = t.tangent(u)
                 R += r
                 Ke = k if Ke is None else Ke + k
+            elif hasattr(t, "sparse_tangent"):
+                # a term that couples dofs of different elements (contact): a dof-level matrix
+                r, k = t.sparse_tangent(u)
+                R += r
+                if k is not None:
+                    extra.append(k)
             else:
                 R += t.residual(u)
-        return self.reduce(R), self.disc.sparse(Ke)
+        K = self.disc.sparse(Ke)
+        for k in extra:
+            K = K + (self.reduction.T @ k @ self.reduction).tocsc()
+        return self.reduce(R), K
+
+    @property
+    def reduction(self):
+        """T, the sparse map of the unknowns to the dofs (u = T q), for dof-level matrices."""
+        if getattr(self, "_T", None) is None:
+            from scipy.sparse import csr_matrix
+
+            kept = self._kept
+            self._T = csr_matrix((np.ones(len(kept)), (kept, self.index[kept])),
+                                 shape=(len(self.index), self.unknowns))
+        return self._T
 
     def residual(self, u):
         return self.reduce(sum(t.residual(u) for t in self.terms))
@@ -110,7 +135,8 @@ class NewtonReport:
     energy: float
 
 
-def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, patience=6):
+def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, patience=6,
+           jump_tolerance=1e-5, max_jumps=5):
     """Minimise the problem's energy from ``u0``; returns (u, NewtonReport).
 
     Converged when the reduced residual is below ``rtol``·force_scale. The line
@@ -121,6 +147,12 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
     It gives up early when, after ``patience`` iterations, the residual is above its
     first value: a continuation then cuts its step at once, and a solve that is still
     converging may use all of ``max_iter``.
+
+    A contact penalty's energy jumps a little where a slave's pairing changes, and no step
+    along the Newton direction may then lower it. For a problem with such a term
+    (``energy_jumps``), when the line search fails, the step that lowers the residual most
+    is taken if it raises the energy by at most ``jump_tolerance``·|energy|, at most
+    ``max_jumps`` times per solve. Problems with a continuous energy never take such a step.
 
     Raises
     ------
@@ -133,6 +165,7 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
     if not np.isfinite(energy):
         raise _NewtonFailure("the initial guess inverts elements")
     first = None
+    jumps = 0
     for it in range(max_iter + 1):
         rnorm = float(np.linalg.norm(problem.residual(u)))
         if rnorm <= tol:
@@ -166,13 +199,32 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
                     break
             alpha *= 0.5
             if alpha < 1.0 / 1024:
-                raise _NewtonFailure(f"line search stalled at iteration {it + 1} "
-                                     f"(residual {rnorm:.3e} N)")
+                alpha = _across_a_jump(problem, u, du, energy, rnorm, jump_tolerance) \
+                    if problem.energy_jumps and jumps < max_jumps else None
+                if alpha is None:
+                    raise _NewtonFailure(f"line search stalled at iteration {it + 1} "
+                                         f"(residual {rnorm:.3e} N)")
+                jumps += 1
+                break
         u = u + alpha * du
         energy = problem.energy(u)
         if not np.isfinite(energy):
             raise _NewtonFailure("a Newton step inverted elements")
     raise _NewtonFailure(f"no convergence in {max_iter} iterations (residual {rnorm:.3e} N)")
+
+
+def _across_a_jump(problem, u, du, energy, rnorm, tolerance):
+    """The step length along du that lowers the residual most, if the energy rises by at most
+    tolerance·|energy| there (else None)."""
+    best, best_r = None, rnorm
+    for alpha in 0.5 ** np.arange(11):
+        v = u + alpha * du
+        e = problem.energy(v)
+        if np.isfinite(e) and e - energy <= tolerance * abs(energy):
+            r = float(np.linalg.norm(problem.residual(v)))
+            if r < best_r:
+                best, best_r = alpha, r
+    return best
 
 
 @dataclass

@@ -1,0 +1,302 @@
+"""Contact of the bare substrate's surface with itself and with the kirigami's edge.
+
+Beside a kirigami arm's long side the bare substrate's surface folds into a crease under
+the arm's edge (docs/fe.md); without contact a fine mesh lets the fold's lip pass through
+the kirigami's side face and through the surface beside it (:mod:`kiricalc.fe.overlap`).
+This term forbids that with a penalty on the surfaces themselves, sampled with the elements'
+own shape functions.
+
+Per kirigami corner (top and bottom of a trilayer) the contact surface is a grid: rows
+across the +x arm's long side, each following the outline from the kirigami's far face
+down its side to the corner and out along the bare surface, cut into triangles between
+neighbouring rows. Every grid point is a slave, every triangle a master; a slave behind a
+triangle (on the material's side of it, its foot inside the triangle) is pushed out with
+the energy ½ k A g², g < 0 its gap and A the area it stands for. Points fewer than
+``exclusion`` samples apart along the outline do not touch each other: the fold's tip, where
+the surface turns sharply and meets itself continuously, is left to the elements. The sampled surface is piecewise flat
+between grid points, so its spacing is the contact's resolution.
+
+The gap's derivative is exact for a fixed pairing (the foot's sliding and the normal's
+turning drop out at the foot), so the energy and the residual agree; the tangent leaves
+out the term k A g ∂²g, which vanishes with the penetration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .overlap import _corners
+
+__all__ = ["EdgeContact"]
+
+
+def _graded(length, first, ratio):
+    """0, then points to ``length`` spaced ``first``, ``first``·ratio, ..., the last stretched to fit.
+
+    >>> _graded(1.0, 0.25, 2.0)
+    array([0.  , 0.25, 1.  ])
+    """
+    steps = [first]
+    while sum(steps) + steps[-1] * ratio < length * (1 - 1e-9):
+        steps.append(steps[-1] * ratio)
+    x = np.r_[0.0, np.cumsum(steps)]
+    x[-1] = length
+    return x
+
+
+@dataclass
+class EdgeContact:
+    """The penalty contact term (see the module's text); an energy term of a Problem.
+
+    Parameters
+    ----------
+    disc : the Discretisation
+    pattern : the cross (another pattern has no such edges: the term is then empty)
+    layers : the stack's LayerSpecs bottom up, with their mesh thicknesses
+    modulus : a shear modulus [Pa] that scales the penalty (the substrate's)
+    stiffness : penalty k = stiffness · modulus / spacing, the outline's finest sample spacing
+        (a contact pressure p leaves a penetration of about p·spacing/(stiffness·modulus))
+    along : grid rows along the arm
+    spacing : the outline's sample spacing at the corner, as a fraction of the substrate's
+        thickness; it grows by ``ratio`` per sample away from the corner, up the side face
+        and out along the bare surface, since the crease is finest at the corner
+    exclusion : how many samples along the outline from a slave its foot must lie
+    """
+
+    disc: object
+    pattern: object
+    layers: list
+    modulus: float
+    stiffness: float = 10.0
+    along: int = 25
+    spacing: float = 0.01
+    ratio: float = 1.25
+    exclusion: float = 3.0
+    name: str = "edge contact"
+    energy_jumps = True           # where a slave's pairing changes (kiricalc.fe.solve.newton)
+    active: int = field(default=0, init=False)
+    _last: object = field(default=None, init=False, repr=False)
+
+    def __post_init__(self):
+        from skfem import CellBasis
+
+        self._grids = []
+        if self.pattern.name != "cross":
+            return
+        v = self.pattern.vertices
+        half_w, tip, a = float(v[4, 0]), float(v[1, 0]), float(v[2, 0])
+        t_s = next(s.thickness for s in self.layers if s.name == "substrate")
+        eps = 1e-7 * self.pattern.L
+        out = min(2.0 * t_s, 0.4 * (tip - half_w))
+        # along the arm from where the bare band beside it clears the mirror plane x = y to
+        # where it still clears the substrate's edge x + y = a
+        x0, x1 = half_w + out, min(tip, a - half_w - 1.25 * out)
+        xs = np.linspace(x0, x1, self.along)
+        sides = [1.0, -1.0] if self.pattern.model == "full" else [1.0]
+        points, spacing = [], self.spacing * t_s
+        for sy in sides:
+            for near, far in _corners(self.layers):
+                inward = np.sign(far - near)
+                t_k = abs(far - near)
+                # the outline's arc length: −t_k at the far face, 0 at the corner, out at the end
+                s_side = -_graded(t_k, spacing, self.ratio)[::-1]
+                s_bare = _graded(out, spacing, self.ratio)[1:]
+                s = np.r_[s_side, s_bare]
+                y = np.r_[np.full(s_side.size, half_w - eps), half_w + s_bare]
+                z = np.r_[near - inward * s_side, np.full(s_bare.size, near - inward * eps)]
+                z[0] -= inward * eps                       # the far face itself, just inside
+                ns = len(s)
+                X = np.empty((3, self.along, ns))
+                X[0] = xs[:, None]
+                X[1] = sy * y[None, :]
+                X[2] = z[None, :]
+                # sample areas: trapezoid weights along the arm times along the outline
+                wx = np.gradient(xs) if self.along > 1 else np.ones(1)
+                ws = np.gradient(s)
+                grid = dict(offset=sum(g["X"].shape[1] * g["X"].shape[2] for g in self._grids),
+                            X=X, s=s, area=wx[:, None] * ws[None, :], void=np.array([0.0, 0.0, inward]))
+                self._grids.append(grid)
+                points.append(X.reshape(3, -1))
+        P = np.hstack(points)
+        basis = CellBasis(self.disc.lmesh.skfem(), self.disc.basis.elem, intorder=1)
+        self._P = P
+        self._M = basis.probes(P).tocsr()            # (points, nodes): x = P + M U
+        self.k = self.stiffness * self.modulus / spacing
+        self._gmax = 0.5 * t_s
+        self._excl = self.exclusion
+        self._triangles()
+
+    def _triangles(self):
+        """Master triangles of every grid (point indices) and their outline positions."""
+        tris, base, sign = [], [], []
+        for g in self._grids:
+            na, ns = g["X"].shape[1:]
+            idx = g["offset"] + np.arange(na * ns).reshape(na, ns)
+            a, b = idx[:-1, :-1], idx[:-1, 1:]        # row j: outline points i, i+1
+            c, d = idx[1:, 1:], idx[1:, :-1]          # row j+1
+            t = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3),
+                                np.stack([a, c, d], -1).reshape(-1, 3)])
+            tris.append(t)
+            rows = np.repeat(np.arange(na - 1), ns - 1)
+            base.append(np.tile(g["offset"] + rows * ns, 2))
+            # the void's side of a triangle from its orientation in the flat reference state
+            X = g["X"].reshape(3, -1)
+            loc = t - g["offset"]
+            n = np.cross(X[:, loc[:, 1]] - X[:, loc[:, 0]], X[:, loc[:, 2]] - X[:, loc[:, 0]], axis=0)
+            bare = np.flatnonzero(g["s"][loc[:, 0] % ns] > 0)[0]
+            sign.append(np.full(len(t), np.sign(n[:, bare] @ g["void"])))
+        self._tri = np.vstack(tris)
+        self._sign = np.concatenate(sign)
+        self._slave_s = np.concatenate([np.tile(g["s"], g["X"].shape[1]) for g in self._grids])
+        # each point's index along its outline: neighbourhoods are counted in samples
+        self._slave_i = np.concatenate([np.tile(np.arange(g["X"].shape[2], dtype=float), g["X"].shape[1])
+                                        for g in self._grids])
+        self._base = np.concatenate(base)          # a triangle's row's first point
+        # the interior edges, each with its two triangles and the second one's far corner
+        T = self._tri
+        pairs = np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]])
+        owner = np.tile(np.arange(len(T)), 3)
+        key = np.sort(pairs, axis=1)
+        order = np.lexsort((key[:, 1], key[:, 0]))
+        key, owner = key[order], owner[order]
+        same = np.all(key[1:] == key[:-1], axis=1)
+        i = np.flatnonzero(same)
+        self._edges = key[i]
+        self._edge_tris = np.c_[owner[i], owner[i + 1]]
+        # each triangle's corner off the edge
+        self._edge_far = T[self._edge_tris].sum(axis=2) - self._edges.sum(axis=1)[:, None]
+        self._ns = self._grids[0]["X"].shape[2]
+        self._area = np.concatenate([g["area"].ravel() for g in self._grids])
+
+    # -- the active pairs of a state -------------------------------------------------------
+
+    def _pairs(self, u):
+        """Active contacts: slave, its foot's master points (n, 3) and weights (n, 3), the unit
+        vector from the slave to its foot (n, 3), and the gap (< 0)."""
+        if not self._grids:
+            return None
+        # the energy and the tangent of one state are asked for in turn
+        if self._last is not None and np.array_equal(self._last[0], u):
+            return self._last[1]
+        pairs = self._find_pairs(u)
+        self._last = (np.array(u, copy=True), pairs)
+        return pairs
+
+    def _find_pairs(self, u):
+        x = self._P + (self._M @ u.reshape(-1, 3)).T          # (3, points)
+        T = self._tri
+        A, B, C = x[:, T[:, 0]], x[:, T[:, 1]], x[:, T[:, 2]]
+        n = np.cross(B - A, C - A, axis=0)
+        area2 = np.linalg.norm(n, axis=0)
+        n = n / np.where(area2 > 0, area2, 1.0) * self._sign     # toward the void
+        ns = self._ns
+
+        def candidates(base):
+            # the slaves of a strip's two rows
+            sl = (base[:, None] + np.arange(2 * ns)[None, :]).ravel()
+            return sl, np.repeat(np.arange(len(base)), 2 * ns)
+
+        # faces: the slave's foot on the triangle's plane lies in the triangle
+        sl, tr = candidates(self._base)
+        p = x[:, sl]
+        g = np.einsum("ij,ij->j", n[:, tr], p - A[:, tr])
+        near = (g < 0) & (g > -self._gmax)
+        sl, tr, g, p = sl[near], tr[near], g[near], p[:, near]
+        a, e1, e2 = A[:, tr], B[:, tr] - A[:, tr], C[:, tr] - A[:, tr]
+        q = p - a - g * n[:, tr]
+        d11, d12, d22 = (e1 * e1).sum(0), (e1 * e2).sum(0), (e2 * e2).sum(0)
+        q1, q2 = (q * e1).sum(0), (q * e2).sum(0)
+        det = d11 * d22 - d12 ** 2
+        w1 = (d22 * q1 - d12 * q2) / det
+        w2 = (d11 * q2 - d12 * q1) / det
+        W = np.stack([1.0 - w1 - w2, w1, w2], 1)
+        ok = W.min(axis=1) >= -1e-9
+        face = (sl[ok], T[tr[ok]], W[ok], n[:, tr[ok]].T, g[ok])
+
+        # edges where the surface bends toward the void: behind both planes a slave's nearest
+        # surface point is on the edge itself, which no face's foot reaches
+        E, ET = self._edges, self._edge_tris
+        t1, t2 = ET[:, 0], ET[:, 1]
+        reflex = np.einsum("ij,ij->j", n[:, t1], x[:, self._edge_far[:, 1]] - A[:, t1]) > 0
+        E, t1, t2, F = E[reflex], t1[reflex], t2[reflex], self._edge_far[reflex]
+        sl_e, ed = candidates(self._base[t1])
+        p = x[:, sl_e]
+        g1 = np.einsum("ij,ij->j", n[:, t1[ed]], p - A[:, t1[ed]])
+        g2 = np.einsum("ij,ij->j", n[:, t2[ed]], p - A[:, t2[ed]])
+        behind = (g1 < 0) & (g2 < 0)
+        sl_e, ed, p = sl_e[behind], ed[behind], p[:, behind]
+        xa, xb = x[:, E[ed, 0]], x[:, E[ed, 1]]
+        d = xb - xa
+        tau = np.einsum("ij,ij->j", p - xa, d) / np.einsum("ij,ij->j", d, d)
+        c = xa + tau * d
+        dist = np.linalg.norm(p - c, axis=0)
+        # and the foot on neither face: from the edge the slave lies off both faces' sides
+        off = np.ones(len(ed), dtype=bool)
+        for k in (0, 1):
+            f = x[:, F[ed, k]] - xa
+            m = f - np.einsum("ij,ij->j", f, d) / np.einsum("ij,ij->j", d, d) * d
+            off &= np.einsum("ij,ij->j", p - c, m) <= 0
+        ok = (tau >= 0) & (tau <= 1) & (dist < self._gmax) & (dist > 0) & off
+        sl_e, ed, tau, c, p, dist = sl_e[ok], ed[ok], tau[ok], c[:, ok], p[:, ok], dist[ok]
+        edge = (sl_e, np.c_[E[ed], E[ed, 0]], np.c_[1.0 - tau, tau, np.zeros_like(tau)],
+                ((c - p) / dist).T, -dist)
+
+        sl, M, W, nn, g = (np.concatenate([f, e]) for f, e in zip(face, edge))
+        # a surface may turn sharply within a few samples (the fold's tip) without touching
+        # itself: the foot must lie more than ``exclusion`` samples from the slave along the
+        # outline, and never on the slave's own triangles
+        i_foot = np.einsum("ij,ij->i", W, self._slave_i[M])
+        far = ~np.any(M == sl[:, None], axis=1) & (np.abs(i_foot - self._slave_i[sl]) > self._excl)
+        sl, M, W, nn, g = sl[far], M[far], W[far], nn[far], g[far]
+        # one contact per slave: its nearest surface point
+        keep = np.lexsort((-g, sl))
+        sl, M, W, nn, g = sl[keep], M[keep], W[keep], nn[keep], g[keep]
+        first = np.r_[True, sl[1:] != sl[:-1]] if len(sl) else np.zeros(0, dtype=bool)
+        return sl[first], M[first], W[first], nn[first], g[first]
+
+    def _gap_gradient(self, pairs):
+        """B: the gaps' derivatives with respect to the dofs, (active, ndof), sparse."""
+        from scipy.sparse import coo_matrix, csr_matrix
+
+        sl, T, W, n, g = pairs
+        m = len(sl)
+        rows = np.arange(m)
+        # x_slave − Σ w_k x_k, as combinations of the probe rows
+        comb = coo_matrix((np.concatenate([np.ones(m), -W[:, 0], -W[:, 1], -W[:, 2]]),
+                           (np.tile(rows, 4), np.concatenate([sl, T[:, 0], T[:, 1], T[:, 2]]))),
+                          shape=(m, self._P.shape[1])).tocsr()
+        C = (comb @ self._M).tocoo()                                   # (active, nodes)
+        r = np.repeat(C.row, 3)
+        c = 3 * np.repeat(C.col, 3) + np.tile(np.arange(3), C.nnz)
+        val = (C.data[:, None] * n[C.row]).ravel()
+        return csr_matrix((val, (r, c)), shape=(m, self.disc.ndof))
+
+    # -- the term's interface ---------------------------------------------------------------
+
+    def energy(self, u) -> float:
+        pairs = self._pairs(u)
+        if pairs is None or len(pairs[0]) == 0:
+            return 0.0
+        sl, g = pairs[0], pairs[4]
+        return float(0.5 * self.k * np.sum(self._area[sl] * g ** 2))
+
+    def residual(self, u) -> np.ndarray:
+        pairs = self._pairs(u)
+        if pairs is None or len(pairs[0]) == 0:
+            return np.zeros(self.disc.ndof)
+        B = self._gap_gradient(pairs)
+        return B.T @ (self.k * self._area[pairs[0]] * pairs[4])
+
+    def sparse_tangent(self, u):
+        """(residual over the dofs, tangent over the dofs as a sparse matrix or None)."""
+        pairs = self._pairs(u)
+        self.active = 0 if pairs is None else len(pairs[0])
+        if not self.active:
+            return np.zeros(self.disc.ndof), None
+        from scipy.sparse import diags
+
+        B = self._gap_gradient(pairs)
+        D = diags(self.k * self._area[pairs[0]])
+        return B.T @ (self.k * self._area[pairs[0]] * pairs[4]), (B.T @ D @ B).tocsr()

@@ -1,0 +1,83 @@
+"""The penalty contact at the kirigami's edges: its energy, residual and tangent."""
+
+import numpy as np
+import pytest
+
+from kiricalc.fe.contact import EdgeContact
+from kiricalc.fe.geometry import full_cover
+from kiricalc.fe.mesh import build_mesh
+from kiricalc.fe.model import Discretisation
+
+from test_fe_overlap import TRI, _disc, _fold
+
+MU = 47.4e3
+
+
+@pytest.fixture(scope="module")
+def term():
+    pattern, disc = _disc()
+    return EdgeContact(disc, pattern, TRI, modulus=MU), disc
+
+
+def test_the_flat_reference_state_touches_nothing(term):
+    c, disc = term
+    u = np.zeros(disc.ndof)
+    assert c.energy(u) == 0.0 and not np.any(c.residual(u))
+    r, K = c.sparse_tangent(u)
+    assert K is None and c.active == 0
+
+
+def test_a_full_cover_has_no_contact_surface():
+    pattern = full_cover(0.04)
+    disc = Discretisation(build_mesh(pattern, TRI, 0.04 / 5, element="hex"))
+    c = EdgeContact(disc, pattern, TRI, modulus=MU)
+    assert c.energy(np.zeros(disc.ndof)) == 0.0
+
+
+def test_a_surface_carried_into_the_kirigami_is_pushed_back(term):
+    c, disc = term
+    u = _fold(disc, 3e-4, 2e-4)
+    E = c.energy(u)
+    assert E > 0 and c._pairs(u)[4].min() < -1e-4
+    # the contact force points the fold back out: undoing a little of it lowers the energy,
+    # at the rate the residual says
+    r = c.residual(u)
+    assert c.energy(0.99 * u) < E and r @ u > 0
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_residual_is_the_energy_s_gradient(term, seed):
+    c, disc = term
+    rng = np.random.default_rng(seed)
+    # off the flat grid, so that no slave sits exactly on a triangle's edge
+    u = _fold(disc, 3e-4, 2e-4) + 1e-6 * rng.standard_normal(disc.ndof)
+    # picometre steps: the pairing (which slave touches which surface point) stays the same
+    # (the energy has jumps where a slave's foot leaves the part of the surface it may touch)
+    du = 1e-9 * rng.standard_normal(disc.ndof)
+    h = 1e-3
+    pairs = [c._find_pairs(v) for v in (u - h * du, u, u + h * du)]
+    for p in pairs[::2]:
+        assert np.array_equal(p[0], pairs[1][0]) and np.array_equal(p[1], pairs[1][1])
+    slope = (c.energy(u + h * du) - c.energy(u - h * du)) / (2 * h)
+    assert c.residual(u) @ du == pytest.approx(slope, rel=1e-4)
+
+
+def test_the_tangent_is_symmetric_and_positive_semidefinite(term):
+    # a Gauss-Newton tangent (k A ∇g ∇gᵀ): the term k A g ∇²g is left out
+    c, disc = term
+    r, K = c.sparse_tangent(_fold(disc, 3e-4, 2e-4))
+    assert abs(K - K.T).max() <= 1e-12 * abs(K).max()
+    x = np.random.default_rng(2).standard_normal((disc.ndof, 5))
+    assert np.all(np.einsum("ij,ij->j", x, K @ x) >= -1e-12 * abs(K).max())
+    assert c.active > 0
+
+
+def test_a_rigid_motion_does_not_change_the_contact_energy(term):
+    c, disc = term
+    u = _fold(disc, 3e-4, 2e-4)
+    a, b = 0.6, 0.3
+    Ry = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+    Rz = np.array([[np.cos(b), -np.sin(b), 0], [np.sin(b), np.cos(b), 0], [0, 0, 1]])
+    X = disc.nodes.T
+    x = (X + u.reshape(-1, 3)) @ (Rz @ Ry).T + 0.01
+    assert c.energy((x - X).ravel()) == pytest.approx(c.energy(u), rel=1e-9)
