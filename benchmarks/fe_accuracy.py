@@ -135,7 +135,13 @@ def main(levels):
                   "not an extrapolation, and docs/fe.md shows that refining the substrate's element",
                   "layers does not yet converge: its increments grow. So the reference itself is",
                   "uncertain by at least that correction, and the errors against it say how far the",
-                  "levels are from the finest one, not from a converged answer.", ""]
+                  "levels are from the finest one, not from a converged answer.", "",
+                  "These levels run without the contact effect (the default). docs/fe.md shows why",
+                  "their H/L grows with the substrate's element layers: the crease beside the arm",
+                  "folds through the kirigami's edge once the substrate has two or more layers (at",
+                  "λ = 1.6 `surface_overlap` is True on level 1, and on level 1's planar mesh with",
+                  "four substrate layers; levels 2-4 were not checked), so those states are not",
+                  "possible deformations and none of these figures is a converged answer.", ""]
     lines += ["![error against time](accuracy.png)", ""]
     text = "\n".join(lines)
     open(os.path.join(DOCS, "accuracy.md"), "w").write(text)
