@@ -129,7 +129,7 @@ class EdgeContact:
         self._triangles()
 
     def _triangles(self):
-        """Master triangles of every grid (point indices) and their outline positions."""
+        """Master triangles of every grid (point indices), their void sides and interior edges."""
         tris, base, sign = [], [], []
         for g in self._grids:
             na, ns = g["X"].shape[1:]
@@ -154,7 +154,7 @@ class EdgeContact:
         self._slave_i = np.concatenate([np.tile(np.arange(g["X"].shape[2], dtype=float), g["X"].shape[1])
                                         for g in self._grids])
         self._base = np.concatenate(base)          # a triangle's row's first point
-        # the interior edges, each with its two triangles and the second one's far corner
+        # the interior edges, each with its two triangles
         T = self._tri
         pairs = np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]])
         owner = np.tile(np.arange(len(T)), 3)
