@@ -1,9 +1,10 @@
 """Does the free surface beside the kirigami's edge pass through itself?
 
-The model has no contact. Where a kirigami arm ends on the bare substrate, the substrate's
-surface folds into a crease under the arm's edge, and on fine meshes the crease's lip goes
-through the surface beside it. Such a state is not a possible deformation, and its energy
-and H/L cannot be trusted. This module looks for that overlap in cross-sections across the
+Where a kirigami arm ends on the bare substrate, the substrate's surface folds into a crease
+under the arm's edge. Without contact (the ``contact`` effect is off by default) the crease's
+lip goes through the kirigami's side face once the substrate has two element layers, and
+through the surface beside it with four. Such a state is not a possible deformation, and its
+energy and H/L cannot be trusted. This module looks for that overlap in cross-sections across the
 arm's long sides: in each one the deformed outline, from the kirigami's far face down its
 side to the corner and out along the bare substrate's surface, must be a simple curve.
 
