@@ -73,7 +73,7 @@ class EdgeContact:
     along: int = 25
     spacing: float = 0.01
     ratio: float = 1.25
-    exclusion: float = 3.0
+    exclusion: float = 6.0
     name: str = "edge contact"
     energy_jumps = True           # where a slave's pairing changes (kiricalc.fe.solve.newton)
     active: int = field(default=0, init=False)
