@@ -139,9 +139,10 @@ def main(levels):
                   "These levels run without the contact effect (the default). docs/fe.md shows why",
                   "their H/L grows with the substrate's element layers: the crease beside the arm",
                   "folds through the kirigami's edge once the substrate has two or more layers (at",
-                  "λ = 1.6 `surface_overlap` is True on level 1, and on level 1's planar mesh with",
-                  "four substrate layers; levels 2-4 were not checked), so those states are not",
-                  "possible deformations and none of these figures is a converged answer.", ""]
+                  "λ = 1.6 `surface_overlap` is True on every level, 1 to 4), so those states are not",
+                  "possible deformations and none of these figures is a converged answer. With the",
+                  "contact effect H/L does converge through the substrate (docs/fe.md); these levels",
+                  "are to be re-measured with it.", ""]
     lines += ["![error against time](accuracy.png)", ""]
     text = "\n".join(lines)
     open(os.path.join(DOCS, "accuracy.md"), "w").write(text)

@@ -717,7 +717,7 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
            contact: Annotated[bool, typer.Option(
                "--contact/--no-contact",
                help="Keep the bare substrate's surface from folding through itself and the kirigami's "
-                    "edge (a penalty; converges on level 1 only so far, docs/fe.md).")] = False,
+                    "edge (a penalty; not yet the default, docs/fe.md).")] = False,
            vtu: Annotated[Optional[str], typer.Option("--vtu", help="Write the last state to FILE.vtu.")] = None,
            json: JsonOpt = False):
     """FE spot-check (scikit-fem): the buckled shape of a design beside the closed form.

@@ -15,7 +15,7 @@ assembled and which solves ran. Known effects:
 - ``contact``: the bare substrate's surface beside the kirigami's long edges may not pass
   through itself or through the kirigami's side face (a penalty, :mod:`kiricalc.fe.contact`).
   Without it the crease that forms there passes through the kirigami (the results say so:
-  ``surface_overlap``). Off by default: it converges on level 1 but not yet on finer meshes.
+  ``surface_overlap``). Off by default until it has been run on every level (docs/fe.md).
 - ``symmetry``: simulate one part of the pattern bounded by its mirror planes: an eighth
   (x = 0, y = 0 and x = y; the default) or a quarter (x = 0 and y = 0), by
   ``symmetry_model``. The state must then share those symmetries.
@@ -95,7 +95,7 @@ class MeshPlan:
 
 
 EFFECTS = ("prestretch", "thinning", "imperfection", "symmetry", "contact")
-#: the effects a scene simulates unless told otherwise (contact is not yet robust: docs/fe.md)
+#: the effects a scene simulates unless told otherwise (contact: not yet, docs/fe.md)
 DEFAULT_EFFECTS = frozenset(EFFECTS) - {"contact"}
 #: small-strain Poisson ratio of every layer by default: close to the closed form's ½, yet
 #: far enough from it that quadratic tetrahedra do not lock (K ≈ 20 μ)
