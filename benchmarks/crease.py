@@ -78,8 +78,6 @@ def plot(states):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from skfem import CellBasis
-
     from kiricalc.fe.overlap import section_outline
     from kiricalc.fe.report import _build
     from kiricalc.fe.scene import Scene
@@ -87,8 +85,7 @@ def plot(states):
     fig, axes = plt.subplots(1, len(states), figsize=(3.2 * len(states), 4.0), sharey=True)
     for ax, ((contact, layers), u) in zip(np.atleast_1d(axes), states.items()):
         built = _build(Scene.from_design(design(), lams=(1.6,), **options(contact, layers)))
-        basis = CellBasis(built.disc.lmesh.skfem(), built.disc.basis.elem, intorder=1)
-        plane, n_out, n_side = section_outline(basis, u, built.pattern, built.layers, 0.013, 1)
+        plane, n_out, n_side = section_outline(built.disc.basis, u, built.pattern, built.layers, 0.013, 1)
         p = plane * 1e3
         ax.plot(p[:n_side, 0], p[:n_side, 1], "r-", lw=1.2, label="kirigami's side face")
         ax.plot(p[n_side:n_out, 0], p[n_side:n_out, 1], "b.-", ms=2, lw=0.8,

@@ -744,8 +744,8 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     if d1 is not None:
         options["D1"] = parse_quantity(d1, "dimensionless", "--D1")
     if contact:
-        from .fe.scene import DEFAULT_EFFECTS
-        options["effects"] = (DEFAULT_EFFECTS | {"contact"}) - (set() if thinning else {"thinning"})
+        from .fe import Scene
+        options["effects"] = Scene.from_design(d).effects | {"contact"}
     result = _solve_with_progress(fe_verify, d, lams, dict(level=level.value, pattern=pattern.value,
                                                            element=element.value, volumetric=volumetric.value,
                                                            vtu=vtu, **options))

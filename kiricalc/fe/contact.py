@@ -80,10 +80,9 @@ class EdgeContact:
     _last: object = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
-        from skfem import CellBasis
-
         self._grids = []
         if self.pattern.name != "cross":
+            self.k, self._area = 0.0, np.zeros(0)     # no surface: an empty term
             return
         v = self.pattern.vertices
         half_w, tip, a = float(v[4, 0]), float(v[1, 0]), float(v[2, 0])
@@ -120,12 +119,10 @@ class EdgeContact:
                 self._grids.append(grid)
                 points.append(X.reshape(3, -1))
         P = np.hstack(points)
-        basis = CellBasis(self.disc.lmesh.skfem(), self.disc.basis.elem, intorder=1)
         self._P = P
-        self._M = basis.probes(P).tocsr()            # (points, nodes): x = P + M U
+        self._M = self.disc.basis.probes(P).tocsr()   # (points, nodes): x = P + M U
         self.k = self.stiffness * self.modulus / spacing
         self._gmax = 0.5 * t_s
-        self._excl = self.exclusion
         self._triangles()
 
     def _triangles(self):
@@ -149,7 +146,6 @@ class EdgeContact:
             sign.append(np.full(len(t), np.sign(n[:, bare] @ g["void"])))
         self._tri = np.vstack(tris)
         self._sign = np.concatenate(sign)
-        self._slave_s = np.concatenate([np.tile(g["s"], g["X"].shape[1]) for g in self._grids])
         # each point's index along its outline: neighbourhoods are counted in samples
         self._slave_i = np.concatenate([np.tile(np.arange(g["X"].shape[2], dtype=float), g["X"].shape[1])
                                         for g in self._grids])
@@ -176,7 +172,8 @@ class EdgeContact:
         """Active contacts: slave, its foot's master points (n, 3) and weights (n, 3), the unit
         vector from the slave to its foot (n, 3), and the gap (< 0)."""
         if not self._grids:
-            return None
+            return (np.zeros(0, dtype=int), np.zeros((0, 3), dtype=int), np.zeros((0, 3)),
+                    np.zeros((0, 3)), np.zeros(0))
         # the energy and the tangent of one state are asked for in turn
         if self._last is not None and np.array_equal(self._last[0], u):
             return self._last[1]
@@ -248,7 +245,7 @@ class EdgeContact:
         # itself: the foot must lie more than ``exclusion`` samples from the slave along the
         # outline, and never on the slave's own triangles
         i_foot = np.einsum("ij,ij->i", W, self._slave_i[M])
-        far = ~np.any(M == sl[:, None], axis=1) & (np.abs(i_foot - self._slave_i[sl]) > self._excl)
+        far = ~np.any(M == sl[:, None], axis=1) & (np.abs(i_foot - self._slave_i[sl]) > self.exclusion)
         sl, M, W, nn, g = sl[far], M[far], W[far], nn[far], g[far]
         # one contact per slave: its nearest surface point
         keep = np.lexsort((-g, sl))
@@ -277,26 +274,24 @@ class EdgeContact:
 
     def energy(self, u) -> float:
         pairs = self._pairs(u)
-        if pairs is None or len(pairs[0]) == 0:
-            return 0.0
-        sl, g = pairs[0], pairs[4]
-        return float(0.5 * self.k * np.sum(self._area[sl] * g ** 2))
+        return float(0.5 * self.k * np.sum(self._area[pairs[0]] * pairs[4] ** 2))
+
+    def _force(self, pairs):
+        """(B, the gaps' gradients; the residual Bᵀ k A g over the dofs)."""
+        B = self._gap_gradient(pairs)
+        return B, B.T @ (self.k * self._area[pairs[0]] * pairs[4])
 
     def residual(self, u) -> np.ndarray:
         pairs = self._pairs(u)
-        if pairs is None or len(pairs[0]) == 0:
-            return np.zeros(self.disc.ndof)
-        B = self._gap_gradient(pairs)
-        return B.T @ (self.k * self._area[pairs[0]] * pairs[4])
+        return self._force(pairs)[1] if len(pairs[0]) else np.zeros(self.disc.ndof)
 
     def sparse_tangent(self, u):
         """(residual over the dofs, tangent over the dofs as a sparse matrix or None)."""
         pairs = self._pairs(u)
-        self.active = 0 if pairs is None else len(pairs[0])
+        self.active = len(pairs[0])
         if not self.active:
             return np.zeros(self.disc.ndof), None
         from scipy.sparse import diags
 
-        B = self._gap_gradient(pairs)
-        D = diags(self.k * self._area[pairs[0]])
-        return B.T @ (self.k * self._area[pairs[0]] * pairs[4]), (B.T @ D @ B).tocsr()
+        B, r = self._force(pairs)
+        return r, (B.T @ diags(self.k * self._area[pairs[0]]) @ B).tocsr()

@@ -184,8 +184,6 @@ def check_edges(disc, u, pattern, layers, sections: int = 8, samples: int = 120,
     """
     if pattern.name != "cross":
         return None
-    from skfem import CellBasis
-
     v = pattern.vertices
     half_w, tip = float(v[4, 0]), float(v[1, 0])
     t_s = next(s.thickness for s in layers if s.name == "substrate")
@@ -194,12 +192,11 @@ def check_edges(disc, u, pattern, layers, sections: int = 8, samples: int = 120,
     xs = np.linspace(half_w + 0.25 * (tip - half_w), tip - 0.15 * (tip - half_w), sections)
     # the eighth and the quarter hold the +x arm's side y > 0 only (y = 0 is a mirror plane)
     sides = [1.0, -1.0] if pattern.model == "full" else [1.0]
-    basis = CellBasis(disc.lmesh.skfem(), disc.basis.elem, intorder=1)
     overlapping, checked, depth, worst = 0, 0, 0.0, 0.0
     for x in xs:
         for sy in sides:
             for corner in range(len(_corners(layers))):
-                plane, n_out, n_side = section_outline(basis, u, pattern, layers, x, corner, sy, samples)
+                plane, n_out, n_side = section_outline(disc.basis, u, pattern, layers, x, corner, sy, samples)
                 outline = plane[:n_out]
                 checked += 1
                 hits = _crossing_pairs(outline)

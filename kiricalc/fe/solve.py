@@ -72,6 +72,11 @@ class Problem:
         self.disc.set_dofs(self.index)
         self.assembled = {t.name: 0 for t in self.terms}
         self.linear = TangentSolver()
+        from scipy.sparse import csr_matrix
+
+        # T, the sparse map of the unknowns to the dofs (u = T q), for dof-level matrices
+        self.reduction = csr_matrix((np.ones(len(self._kept)), (self._kept, self.index[self._kept])),
+                                    shape=(len(self.index), self.unknowns))
 
     @property
     def energy_jumps(self) -> bool:
@@ -112,17 +117,6 @@ class Problem:
         for k in extra:
             K = K + (self.reduction.T @ k @ self.reduction).tocsc()
         return self.reduce(R), K
-
-    @property
-    def reduction(self):
-        """T, the sparse map of the unknowns to the dofs (u = T q), for dof-level matrices."""
-        if getattr(self, "_T", None) is None:
-            from scipy.sparse import csr_matrix
-
-            kept = self._kept
-            self._T = csr_matrix((np.ones(len(kept)), (kept, self.index[kept])),
-                                 shape=(len(self.index), self.unknowns))
-        return self._T
 
     def residual(self, u):
         return self.reduce(sum(t.residual(u) for t in self.terms))
@@ -189,8 +183,9 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
             du, slope = -du, -slope
         alpha = 1.0
         round_off = abs(slope) <= 1e-10 * problem.force_scale * problem.length_scale
+        trials = {}
         while line_search:
-            e_trial = problem.energy(u + alpha * du)
+            e_trial = trials[alpha] = problem.energy(u + alpha * du)
             if np.isfinite(e_trial):
                 if e_trial <= energy + 1e-4 * alpha * slope:
                     break
@@ -199,7 +194,7 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
                     break
             alpha *= 0.5
             if alpha < 1.0 / 1024:
-                alpha = _across_a_jump(problem, u, du, energy, rnorm, jump_tolerance) \
+                alpha = _across_a_jump(problem, u, du, energy, rnorm, jump_tolerance, trials) \
                     if problem.energy_jumps and jumps < max_jumps else None
                 if alpha is None:
                     raise _NewtonFailure(f"line search stalled at iteration {it + 1} "
@@ -213,13 +208,14 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
     raise _NewtonFailure(f"no convergence in {max_iter} iterations (residual {rnorm:.3e} N)")
 
 
-def _across_a_jump(problem, u, du, energy, rnorm, tolerance):
+def _across_a_jump(problem, u, du, energy, rnorm, tolerance, energies=None):
     """The step length along du that lowers the residual most, if the energy rises by at most
-    tolerance·|energy| there (else None)."""
+    tolerance·|energy| there (else None). ``energies``: those the line search already has."""
+    energies = {} if energies is None else energies
     best, best_r = None, rnorm
     for alpha in 0.5 ** np.arange(11):
         v = u + alpha * du
-        e = problem.energy(v)
+        e = energies[alpha] if alpha in energies else problem.energy(v)
         if np.isfinite(e) and e - energy <= tolerance * abs(energy):
             r = float(np.linalg.norm(problem.residual(v)))
             if r < best_r:
