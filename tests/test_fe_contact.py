@@ -81,3 +81,49 @@ def test_a_rigid_motion_does_not_change_the_contact_energy(term):
     X = disc.nodes.T
     x = (X + u.reshape(-1, 3)) @ (Rz @ Ry).T + 0.01
     assert c.energy((x - X).ravel()) == pytest.approx(c.energy(u), rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_frozen_pairing_is_smooth_and_its_residual_is_its_gradient(term, seed):
+    # Newton works on the pairing frozen at its start (kiricalc.fe.solve.newton): each slave
+    # keeps its triangle's plane, so micrometre steps, which change the free pairing, leave
+    # the frozen energy smooth
+    c, disc = term
+    rng = np.random.default_rng(seed)
+    u = _fold(disc, 3e-4, 2e-4) + 1e-6 * rng.standard_normal(disc.ndof)
+    c.freeze(u)
+    try:
+        assert c.energy(u) > 0 and len(c._frozen[0]) >= len(c._pairs(u)[0]) > 0
+        du = 1e-6 * rng.standard_normal(disc.ndof)
+        h = 1e-2
+        slope = (c.energy(u + h * du) - c.energy(u - h * du)) / (2 * h)
+        assert c.residual(u) @ du == pytest.approx(slope, rel=1e-5)
+        # the energy along the step is a smooth curve: its second differences are tiny against
+        # its change, where a pairing switch would leave a step
+        e = np.array([c.energy(u + t * du) for t in np.linspace(-1, 1, 41)])
+        assert np.abs(np.diff(e, 2)).max() < 1e-2 * np.abs(np.diff(e)).max()
+    finally:
+        c._frozen, c._last = None, None
+
+
+def test_a_frozen_pairing_s_tangent_is_its_residual_s_derivative(term):
+    # with the pairing frozen the tangent is exact: the Gauss-Newton part and k A g ∂²g of the
+    # gaps to the triangles' planes
+    c, disc = term
+    rng = np.random.default_rng(5)
+    u = _fold(disc, 3e-4, 2e-4) + 1e-6 * rng.standard_normal(disc.ndof)
+    c.freeze(u)
+    try:
+        r, K = c.sparse_tangent(u)
+        assert c.active > 0
+        du = 1e-7 * rng.standard_normal(disc.ndof)
+        h = 1e-2
+        fd = (c.residual(u + h * du) - c.residual(u - h * du)) / (2 * h)
+        assert np.linalg.norm(K @ du - fd) <= 1e-5 * np.linalg.norm(fd)
+        assert abs(K - K.T).max() <= 1e-12 * abs(K).max()
+        # Gauss-Newton alone misses a part as large as itself on these thin triangles
+        c_gn = (c._gap_gradient(c._pairs(u)))
+        gn = c_gn.T @ (c.k * c._area[c._pairs(u)[0]] * (c_gn @ du))
+        assert np.linalg.norm(gn - fd) > 0.1 * np.linalg.norm(fd)
+    finally:
+        c._frozen, c._last = None, None

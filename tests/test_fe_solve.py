@@ -1,36 +1,63 @@
-"""Newton's safeguard for small jumps of the energy (a contact penalty's pairing changes)."""
+"""Newton on a frozen pairing (a contact's), re-paired at convergence."""
+
+from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
-from kiricalc.fe.solve import _across_a_jump
-
-
-class Bowl:
-    """E = ½|v|² plus ``jump`` wherever v₀ < ``at``: the minimum sits past the jump."""
-
-    def __init__(self, jump, at=0.3):
-        self.jump, self.at = jump, at
-
-    def energy(self, v):
-        return 0.5 * float(v @ v) + (self.jump if v[0] < self.at else 0.0)
-
-    def residual(self, v):
-        return np.array(v, dtype=float)
+from kiricalc.fe.solve import _NewtonFailure, newton
 
 
-def test_a_small_jump_is_crossed_where_the_residual_is_smallest():
-    u = np.array([1.0, 0.0])
-    bowl = Bowl(jump=1e-6)
-    # the full Newton step reaches the minimum, past the jump: energy 1e-6 above 0.5
-    alpha = _across_a_jump(bowl, u, -u, bowl.energy(u), 1.0, tolerance=1e-5)
-    assert alpha == 1.0
+class Wall:
+    """A point pulled toward (3, 0) by ½|u − (3, 0)|², and a wall filling x > 1 that pushes it
+    out by ½ k g² (g = 1 − x < 0), but only while it is paired with the point. ``freeze`` pairs
+    it when the point is behind the wall (or, with ``toggle``, flips the pairing every call)."""
+
+    pairs = True
+    force_scale = 1.0
+    length_scale = 1.0
+
+    def __init__(self, k=100.0, toggle=False):
+        self.k, self.toggle, self.paired, self.freezes = k, toggle, False, 0
+        self.linear = SimpleNamespace(solve=lambda K, r: np.linalg.solve(K, r))
+
+    def freeze(self, u):
+        self.freezes += 1
+        self.paired = (not self.paired) if self.toggle else bool(u[0] > 1.0)
+
+    def _push(self, u):
+        return self.paired and u[0] > 1.0
+
+    def energy(self, u):
+        g = 1.0 - u[0]
+        return 0.5 * float((u - [3.0, 0.0]) @ (u - [3.0, 0.0])) + (0.5 * self.k * g * g if self._push(u) else 0.0)
+
+    def residual(self, u):
+        r = u - np.array([3.0, 0.0])
+        if self._push(u):
+            r[0] -= self.k * (1.0 - u[0])
+        return r
+
+    def residual_tangent(self, u):
+        K = np.eye(2)
+        if self._push(u):
+            K[0, 0] += self.k
+        return self.residual(u), K
+
+    def expand(self, q):
+        return q
 
 
-def test_a_large_jump_is_not_crossed():
-    u = np.array([1.0, 0.0])
-    bowl = Bowl(jump=1.0)
-    # past the jump the energy rises by 0.5 of 0.5: far above the tolerance, and short of it
-    # (v₀ >= 0.3) the residual falls, so the best admissible step stops before the jump
-    alpha = _across_a_jump(bowl, u, -u, bowl.energy(u), 1.0, tolerance=1e-5)
-    assert alpha is not None and 1 - alpha >= 0.3
-    assert _across_a_jump(bowl, u, -u, bowl.energy(u), 1e-3, tolerance=1e-5) is None
+def test_a_pairing_found_at_convergence_is_solved_for_too():
+    # frozen at the start (in front of the wall) nothing pushes: Newton reaches (3, 0), inside
+    # the wall. Re-paired there, the residual is large, so it goes on with the wall, to
+    # x = (3 + k)/(1 + k), where the pairing found afresh is the one it solved with
+    wall = Wall(k=100.0)
+    u, rep = newton(wall, np.zeros(2), rtol=1e-12)
+    assert u[0] == pytest.approx(103.0 / 101.0, rel=1e-12) and abs(u[1]) < 1e-12
+    assert wall.freezes == 3 and wall.paired and rep.residual <= 1e-12
+
+
+def test_a_pairing_that_never_settles_fails():
+    with pytest.raises(_NewtonFailure, match="pairing did not settle in 4 re-pairings"):
+        newton(Wall(toggle=True), np.zeros(2), rtol=1e-12, max_rounds=4)

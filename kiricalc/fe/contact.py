@@ -17,8 +17,17 @@ the surface turns sharply and meets itself continuously, is left to the elements
 between grid points, so its spacing is the contact's resolution.
 
 The gap's derivative is exact for a fixed pairing (the foot's sliding and the normal's
-turning drop out at the foot), so the energy and the residual agree; the tangent leaves
-out the term k A g ∂²g, which vanishes with the penetration.
+turning drop out at the foot), so the energy and the residual agree. The tangent of a frozen
+pairing (below) is exact too, k A (∇g ∇gᵀ + g ∂²g); a pairing found afresh gets only the
+Gauss-Newton part.
+
+Where a slave's pairing changes the energy jumps, and near the fold's tip such a change can
+pair a point with a surface it is already far behind: no step along a Newton direction then
+lowers the energy (docs/fe.md). So Newton works on a frozen pairing (:meth:`EdgeContact.freeze`):
+each slave keeps its triangle, or for an edge the nearer of its two faces, and its gap to that
+triangle's plane, which is smooth in the state. Once Newton converges the pairing is found
+afresh at the converged state, and the state counts only if the residual is still below
+tolerance with it (:func:`kiricalc.fe.solve.newton`).
 """
 
 from __future__ import annotations
@@ -63,6 +72,10 @@ class EdgeContact:
         thickness; it grows by ``ratio`` per sample away from the corner, up the side face
         and out along the bare surface, since the crease is finest at the corner
     exclusion : how many samples along the outline from a slave its foot must lie
+    reach : a frozen pairing also holds the slaves up to ``reach`` finest spacings in front of
+        the surface, so that a contact about to close during a solve is already paired
+    hysteresis : how far (in a triangle's barycentric coordinates) a slave's foot may leave its
+        frozen triangle before a new pairing hands the slave to another (:meth:`freeze`)
     """
 
     disc: object
@@ -74,10 +87,12 @@ class EdgeContact:
     spacing: float = 0.01
     ratio: float = 1.25
     exclusion: float = 6.0
+    reach: float = 1.0
+    hysteresis: float = 0.5
     name: str = "edge contact"
-    energy_jumps = True           # where a slave's pairing changes (kiricalc.fe.solve.newton)
     active: int = field(default=0, init=False)
     _last: object = field(default=None, init=False, repr=False)
+    _frozen: object = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
         self._grids = []
@@ -123,6 +138,7 @@ class EdgeContact:
         self._M = self.disc.basis.probes(P).tocsr()   # (points, nodes): x = P + M U
         self.k = self.stiffness * self.modulus / spacing
         self._gmax = 0.5 * t_s
+        self._t_s = t_s
         self._triangles()
 
     def _triangles(self):
@@ -168,6 +184,34 @@ class EdgeContact:
 
     # -- the active pairs of a state -------------------------------------------------------
 
+    def freeze(self, u):
+        """Pair every slave that is behind the surface at ``u``, or within ``reach`` of it, with
+        its triangle, until the next call; energy, residual and tangent then use that pairing.
+
+        A slave keeps the triangle it had while its foot on that triangle's plane stays within
+        ``hysteresis`` (in the triangle's own coordinates) of it: where the surface bends
+        between two triangles a slave converged against one would otherwise be handed to the
+        other and back, and the pairing would never settle.
+        """
+        self._last = None
+        if not self._grids:
+            self._frozen = None
+            return
+        reach = self.reach * self.spacing * self._t_s
+        sl, _, _, _, g, tri = self._find_pairs(u, reach=reach)
+        if self._frozen is not None:
+            old_sl, old_tri = self._frozen
+            gap, W, _ = self._plane_gaps(u, old_sl, old_tri)
+            kept = (gap < reach) & (W.min(axis=1) >= -self.hysteresis)
+            fresh = ~np.isin(sl, old_sl[kept])
+            sl = np.concatenate([old_sl[kept], sl[fresh]])
+            tri = np.concatenate([old_tri[kept], tri[fresh]])
+        self._frozen = (sl, tri)
+
+    def thaw(self):
+        """Forget the frozen pairing: the pairing is found afresh at every state."""
+        self._frozen, self._last = None, None
+
     def _pairs(self, u):
         """Active contacts: slave, its foot's master points (n, 3) and weights (n, 3), the unit
         vector from the slave to its foot (n, 3), and the gap (< 0)."""
@@ -177,17 +221,48 @@ class EdgeContact:
         # the energy and the tangent of one state are asked for in turn
         if self._last is not None and np.array_equal(self._last[0], u):
             return self._last[1]
-        pairs = self._find_pairs(u)
+        pairs = self._find_pairs(u)[:5] if self._frozen is None else self._frozen_pairs(u)
         self._last = (np.array(u, copy=True), pairs)
         return pairs
 
-    def _find_pairs(self, u):
+    def _positions(self, u):
         x = self._P + (self._M @ u.reshape(-1, 3)).T          # (3, points)
         T = self._tri
         A, B, C = x[:, T[:, 0]], x[:, T[:, 1]], x[:, T[:, 2]]
         n = np.cross(B - A, C - A, axis=0)
         area2 = np.linalg.norm(n, axis=0)
         n = n / np.where(area2 > 0, area2, 1.0) * self._sign     # toward the void
+        return x, A, B, C, n
+
+    def _plane_gaps(self, u, sl, tri):
+        """Each slave's gap to its triangle's plane, its foot's weights there (unclamped) and
+        the plane's unit normal toward the void (3, n)."""
+        x, A, B, C, n = self._positions(u)
+        a, e1, e2, n = A[:, tri], B[:, tri] - A[:, tri], C[:, tri] - A[:, tri], n[:, tri]
+        p = x[:, sl]
+        g = np.einsum("ij,ij->j", n, p - a)
+        q = p - a - g * n
+        d11, d12, d22 = (e1 * e1).sum(0), (e1 * e2).sum(0), (e2 * e2).sum(0)
+        q1, q2 = (q * e1).sum(0), (q * e2).sum(0)
+        det = d11 * d22 - d12 ** 2
+        w1 = (d22 * q1 - d12 * q2) / det
+        w2 = (d11 * q2 - d12 * q1) / det
+        return g, np.stack([1.0 - w1 - w2, w1, w2], 1), n
+
+    def _frozen_pairs(self, u):
+        """The frozen pairs that are in contact at ``u``: the gap to the triangle's plane, the
+        foot's weights on it (unclamped: the foot may slide past its edges within a solve)."""
+        sl, tri = self._frozen
+        g, W, n = self._plane_gaps(u, sl, tri)
+        on = g < 0
+        return sl[on], self._tri[tri[on]], W[on], n[:, on].T, g[on]
+
+    def _find_pairs(self, u, reach=0.0):
+        """The pairing at ``u``: each slave behind the surface (or within ``reach`` in front of
+        it, when no part of the surface has it behind) with its nearest foot; the pairs as
+        :meth:`_pairs` has them plus each one's triangle (an edge's: its nearer face)."""
+        x, A, B, C, n = self._positions(u)
+        T = self._tri
         ns = self._ns
 
         def candidates(base):
@@ -199,7 +274,7 @@ class EdgeContact:
         sl, tr = candidates(self._base)
         p = x[:, sl]
         g = np.einsum("ij,ij->j", n[:, tr], p - A[:, tr])
-        near = (g < 0) & (g > -self._gmax)
+        near = (g < reach) & (g > -self._gmax)
         sl, tr, g, p = sl[near], tr[near], g[near], p[:, near]
         a, e1, e2 = A[:, tr], B[:, tr] - A[:, tr], C[:, tr] - A[:, tr]
         q = p - a - g * n[:, tr]
@@ -210,7 +285,7 @@ class EdgeContact:
         w2 = (d11 * q2 - d12 * q1) / det
         W = np.stack([1.0 - w1 - w2, w1, w2], 1)
         ok = W.min(axis=1) >= -1e-9
-        face = (sl[ok], T[tr[ok]], W[ok], n[:, tr[ok]].T, g[ok])
+        face = (sl[ok], T[tr[ok]], W[ok], n[:, tr[ok]].T, g[ok], tr[ok])
 
         # edges where the surface bends toward the void: behind both planes a slave's nearest
         # surface point is on the edge itself, which no face's foot reaches
@@ -223,7 +298,9 @@ class EdgeContact:
         g1 = np.einsum("ij,ij->j", n[:, t1[ed]], p - A[:, t1[ed]])
         g2 = np.einsum("ij,ij->j", n[:, t2[ed]], p - A[:, t2[ed]])
         behind = (g1 < 0) & (g2 < 0)
-        sl_e, ed, p = sl_e[behind], ed[behind], p[:, behind]
+        # a frozen edge pair keeps the face whose plane is nearer
+        nearer = np.where(g1 >= g2, t1[ed], t2[ed])
+        sl_e, ed, p, nearer = sl_e[behind], ed[behind], p[:, behind], nearer[behind]
         xa, xb = x[:, E[ed, 0]], x[:, E[ed, 1]]
         d = xb - xa
         tau = np.einsum("ij,ij->j", p - xa, d) / np.einsum("ij,ij->j", d, d)
@@ -238,20 +315,22 @@ class EdgeContact:
         ok = (tau >= 0) & (tau <= 1) & (dist < self._gmax) & (dist > 0) & off
         sl_e, ed, tau, c, p, dist = sl_e[ok], ed[ok], tau[ok], c[:, ok], p[:, ok], dist[ok]
         edge = (sl_e, np.c_[E[ed], E[ed, 0]], np.c_[1.0 - tau, tau, np.zeros_like(tau)],
-                ((c - p) / dist).T, -dist)
+                ((c - p) / dist).T, -dist, nearer[ok])
 
-        sl, M, W, nn, g = (np.concatenate([f, e]) for f, e in zip(face, edge))
+        sl, M, W, nn, g, tri = (np.concatenate([f, e]) for f, e in zip(face, edge))
         # a surface may turn sharply within a few samples (the fold's tip) without touching
         # itself: the foot must lie more than ``exclusion`` samples from the slave along the
         # outline, and never on the slave's own triangles
         i_foot = np.einsum("ij,ij->i", W, self._slave_i[M])
         far = ~np.any(M == sl[:, None], axis=1) & (np.abs(i_foot - self._slave_i[sl]) > self.exclusion)
-        sl, M, W, nn, g = sl[far], M[far], W[far], nn[far], g[far]
-        # one contact per slave: its nearest surface point
-        keep = np.lexsort((-g, sl))
-        sl, M, W, nn, g = sl[keep], M[keep], W[keep], nn[keep], g[keep]
+        sl, M, W, nn, g, tri = sl[far], M[far], W[far], nn[far], g[far], tri[far]
+        # one contact per slave: its nearest surface point among those it is behind, else
+        # (within reach) the nearest in front of it
+        keep = np.lexsort((np.where(g < 0, -g, 1.0 + g), sl))
+        sl, M, W, nn, g, tri = sl[keep], M[keep], W[keep], nn[keep], g[keep], tri[keep]
         first = np.r_[True, sl[1:] != sl[:-1]] if len(sl) else np.zeros(0, dtype=bool)
-        return sl[first], M[first], W[first], nn[first], g[first]
+        sl, M, W, nn, g, tri = sl[first], M[first], W[first], nn[first], g[first], tri[first]
+        return sl, M, W, nn, g, tri
 
     def _gap_gradient(self, pairs):
         """B: the gaps' derivatives with respect to the dofs, (active, ndof), sparse."""
@@ -285,13 +364,76 @@ class EdgeContact:
         pairs = self._pairs(u)
         return self._force(pairs)[1] if len(pairs[0]) else np.zeros(self.disc.ndof)
 
+    def _plane_gap_hessians(self, u, pairs):
+        """∂²g of each face pair's gap g = n·(p − A) to its triangle's plane, over the positions
+        of its four points (slave, A, B, C): (m, 12, 12).
+
+        The normal turns with the triangle (∂n = P ∂N/|N|, P = I − n nᵀ) and the foot slides on it
+        (∂w from w = G⁻¹ Eᵀ(p − A), E = [B − A, C − A], G = EᵀE). On the grid's thin triangles
+        (0.011 mm across at the corner) k A g ∂²g is as large as the Gauss-Newton part, and
+        without it Newton converges only linearly.
+        """
+        sl, T, W, n, g = pairs
+        x = self._P + (self._M @ u.reshape(-1, 3)).T
+        p, A, B, C = x[:, sl].T, x[:, T[:, 0]].T, x[:, T[:, 1]].T, x[:, T[:, 2]].T
+        e1, e2 = B - A, C - A
+        N = np.cross(e1, e2)
+        size = np.linalg.norm(N, axis=1)
+        sign = np.sign(np.einsum("ij,ij->i", N, n))
+        m = len(sl)
+        eye = np.broadcast_to(np.eye(3), (m, 3, 3))
+
+        def cross_matrix(v):
+            z = np.zeros(len(v))
+            return np.stack([np.stack([z, -v[:, 2], v[:, 1]], 1), np.stack([v[:, 2], z, -v[:, 0]], 1),
+                             np.stack([-v[:, 1], v[:, 0], z], 1)], 1)
+
+        Pn = (eye - n[:, :, None] * n[:, None, :]) * (sign / size)[:, None, None]
+        Mb, Mc = -Pn @ cross_matrix(e2), Pn @ cross_matrix(e1)
+        Mn = np.concatenate([np.zeros((m, 3, 3)), -(Mb + Mc), Mb, Mc], axis=2)       # ∂n
+        D = np.concatenate([eye, -W[:, 0, None, None] * eye, -W[:, 1, None, None] * eye,
+                            -W[:, 2, None, None] * eye], axis=2)                     # ∂g = D ᵀn
+        G = np.stack([np.stack([(e1 * e1).sum(1), (e1 * e2).sum(1)], 1),
+                      np.stack([(e1 * e2).sum(1), (e2 * e2).sum(1)], 1)], 1)
+        beta = np.linalg.inv(G)                                   # columns: β for w1, w2
+        omega = []
+        for j in (0, 1):
+            b1, b2 = beta[:, 0, j], beta[:, 1, j]
+            v = b1[:, None] * e1 + b2[:, None] * e2
+            gn = g[:, None] * n
+            omega.append(np.concatenate([v, -(b1 + b2)[:, None] * gn - W[:, 0, None] * v,
+                                         b1[:, None] * gn - W[:, 1, None] * v,
+                                         b2[:, None] * gn - W[:, 2, None] * v], axis=1))
+        omega = [-omega[0] - omega[1], omega[0], omega[1]]       # ∂W_A, ∂W_B, ∂W_C
+        H = np.einsum("mai,maj->mij", D, Mn)
+        for k in range(3):
+            H[:, 3 * (k + 1):3 * (k + 2), :] -= n[:, :, None] * omega[k][:, None, :]
+        return 0.5 * (H + H.transpose(0, 2, 1))
+
     def sparse_tangent(self, u):
-        """(residual over the dofs, tangent over the dofs as a sparse matrix or None)."""
+        """(residual over the dofs, tangent over the dofs as a sparse matrix or None).
+
+        Gauss-Newton (k A ∇g ∇gᵀ) for a pairing found afresh; with a frozen pairing (all pairs
+        are then faces) also k A g ∂²g, the exact tangent of the frozen energy.
+        """
         pairs = self._pairs(u)
         self.active = len(pairs[0])
         if not self.active:
             return np.zeros(self.disc.ndof), None
-        from scipy.sparse import diags
+        from scipy.sparse import coo_matrix, diags, eye, kron
 
         B, r = self._force(pairs)
-        return r, (B.T @ diags(self.k * self._area[pairs[0]]) @ B).tocsr()
+        ka = self.k * self._area[pairs[0]]
+        K = B.T @ diags(ka) @ B
+        if self._frozen is not None:
+            H = self._plane_gap_hessians(u, pairs) * (ka * pairs[4])[:, None, None]
+            points = np.c_[pairs[0], pairs[1]]                                  # (m, 4)
+            idx = (3 * points[:, :, None] + np.arange(3)).reshape(len(points), 12)
+            rows = np.broadcast_to(idx[:, :, None], H.shape).ravel()
+            cols = np.broadcast_to(idx[:, None, :], H.shape).ravel()
+            npts = self._P.shape[1]
+            Hp = coo_matrix((H.ravel(), (rows, cols)), shape=(3 * npts, 3 * npts)).tocsr()
+            if getattr(self, "_Mx", None) is None:
+                self._Mx = kron(self._M, eye(3), format="csr")
+            K = K + self._Mx.T @ Hp @ self._Mx
+        return r, K.tocsr()

@@ -79,9 +79,15 @@ class Problem:
                                     shape=(len(self.index), self.unknowns))
 
     @property
-    def energy_jumps(self) -> bool:
-        """Whether a term's energy may jump (a contact's pairing), see :func:`newton`."""
-        return any(getattr(t, "energy_jumps", False) for t in self.terms)
+    def pairs(self) -> bool:
+        """Whether a term has a pairing that Newton freezes (a contact), see :func:`newton`."""
+        return any(hasattr(t, "freeze") for t in self.terms)
+
+    def freeze(self, u):
+        """Fix every term's pairing at the state ``u`` (terms without one: nothing)."""
+        for t in self.terms:
+            if hasattr(t, "freeze"):
+                t.freeze(u)
 
     def reduce(self, R) -> np.ndarray:
         """Tᵀ R: a dof vector (residual) on the unknowns."""
@@ -130,7 +136,7 @@ class NewtonReport:
 
 
 def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, patience=6,
-           jump_tolerance=1e-5, max_jumps=5):
+           max_rounds=10):
     """Minimise the problem's energy from ``u0``; returns (u, NewtonReport).
 
     Converged when the reduced residual is below ``rtol``·force_scale. The line
@@ -142,11 +148,12 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
     first value: a continuation then cuts its step at once, and a solve that is still
     converging may use all of ``max_iter``.
 
-    A contact penalty's energy jumps a little where a slave's pairing changes, and no step
-    along the Newton direction may then lower it. For a problem with such a term
-    (``energy_jumps``), when the line search fails, the step that lowers the residual most
-    is taken if it raises the energy by at most ``jump_tolerance``·|energy|, at most
-    ``max_jumps`` times per solve. Problems with a continuous energy never take such a step.
+    A contact penalty's energy jumps where a slave's pairing changes, and no step along the
+    Newton direction may then lower it. For a problem with a pairing (``problem.pairs``) Newton
+    therefore works on the pairing frozen at its start, a smooth energy. Once that converges,
+    the pairing is found afresh at the converged state, and the state is returned only if the
+    residual is below tolerance with that pairing too; otherwise Newton goes on with it, for at
+    most ``max_rounds`` new pairings.
 
     Raises
     ------
@@ -155,19 +162,32 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
     """
     u = np.array(u0, dtype=float)
     tol = rtol * problem.force_scale
+    pairs = problem.pairs
+    if pairs:
+        problem.freeze(u)
     energy = problem.energy(u)
     if not np.isfinite(energy):
         raise _NewtonFailure("the initial guess inverts elements")
-    first = None
-    jumps = 0
+    first, since, rounds = None, 0, 0
     for it in range(max_iter + 1):
         rnorm = float(np.linalg.norm(problem.residual(u)))
+        if rnorm <= tol and pairs:
+            # converged on the frozen pairing: is it the state's own?
+            problem.freeze(u)
+            energy = problem.energy(u)
+            rnorm = float(np.linalg.norm(problem.residual(u)))
+            if rnorm > tol:
+                rounds += 1
+                if rounds > max_rounds:
+                    raise _NewtonFailure(f"the contact pairing did not settle in {max_rounds} "
+                                         f"re-pairings (residual {rnorm:.3e} N)")
+                first, since = rnorm, it   # a new smooth problem: patience starts again
         if rnorm <= tol:
             return u, NewtonReport(it, rnorm, energy)
         first = rnorm if first is None else first
         if it == max_iter:
             break
-        if it >= patience and rnorm > first:
+        if it - since >= patience and rnorm > first:
             # damped steps without progress: cutting the continuation step is cheaper
             raise _NewtonFailure(f"residual not decreasing after {it} iterations ({rnorm:.3e} N)")
         r, K = problem.residual_tangent(u)
@@ -183,9 +203,8 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
             du, slope = -du, -slope
         alpha = 1.0
         round_off = abs(slope) <= 1e-10 * problem.force_scale * problem.length_scale
-        trials = {}
         while line_search:
-            e_trial = trials[alpha] = problem.energy(u + alpha * du)
+            e_trial = problem.energy(u + alpha * du)
             if np.isfinite(e_trial):
                 if e_trial <= energy + 1e-4 * alpha * slope:
                     break
@@ -194,33 +213,13 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
                     break
             alpha *= 0.5
             if alpha < 1.0 / 1024:
-                alpha = _across_a_jump(problem, u, du, energy, rnorm, jump_tolerance, trials) \
-                    if problem.energy_jumps and jumps < max_jumps else None
-                if alpha is None:
-                    raise _NewtonFailure(f"line search stalled at iteration {it + 1} "
-                                         f"(residual {rnorm:.3e} N)")
-                jumps += 1
-                break
+                raise _NewtonFailure(f"line search stalled at iteration {it + 1} "
+                                     f"(residual {rnorm:.3e} N)")
         u = u + alpha * du
         energy = problem.energy(u)
         if not np.isfinite(energy):
             raise _NewtonFailure("a Newton step inverted elements")
     raise _NewtonFailure(f"no convergence in {max_iter} iterations (residual {rnorm:.3e} N)")
-
-
-def _across_a_jump(problem, u, du, energy, rnorm, tolerance, energies=None):
-    """The step length along du that lowers the residual most, if the energy rises by at most
-    tolerance·|energy| there (else None). ``energies``: those the line search already has."""
-    energies = {} if energies is None else energies
-    best, best_r = None, rnorm
-    for alpha in 0.5 ** np.arange(11):
-        v = u + alpha * du
-        e = energies[alpha] if alpha in energies else problem.energy(v)
-        if np.isfinite(e) and e - energy <= tolerance * abs(energy):
-            r = float(np.linalg.norm(problem.residual(v)))
-            if r < best_r:
-                best, best_r = alpha, r
-    return best
 
 
 @dataclass
