@@ -717,7 +717,7 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
            contact: Annotated[bool, typer.Option(
                "--contact/--no-contact",
                help="Keep the bare substrate's surface from folding through itself and the kirigami's "
-                    "edge (a penalty; not yet the default, docs/fe.md).")] = False,
+                    "edge (a penalty, docs/fe.md); --no-contact for comparison only.")] = True,
            vtu: Annotated[Optional[str], typer.Option("--vtu", help="Write the last state to FILE.vtu.")] = None,
            json: JsonOpt = False):
     """FE spot-check (scikit-fem): the buckled shape of a design beside the closed form.
@@ -743,9 +743,9 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
         options["poisson"] = parse_quantity(poisson, "dimensionless", "--poisson")
     if d1 is not None:
         options["D1"] = parse_quantity(d1, "dimensionless", "--D1")
-    if contact:
+    if not contact:
         from .fe import Scene
-        options["effects"] = Scene.from_design(d).effects | {"contact"}
+        options["effects"] = Scene.from_design(d).effects - {"contact"}
     result = _solve_with_progress(fe_verify, d, lams, dict(level=level.value, pattern=pattern.value,
                                                            element=element.value, volumetric=volumetric.value,
                                                            vtu=vtu, **options))
@@ -767,7 +767,7 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     if overlapping:
         typer.echo("kiricalc: warning: at lambda = " + ", ".join(fmt(r.lam) for r in overlapping)
                    + " the bare substrate's surface folds through itself or the kirigami's edge"
-                   + ("" if "contact" in result.scene.effects else " (the model has no contact: --contact)")
+                   + ("" if "contact" in result.scene.effects else " (the model has no contact: drop --no-contact)")
                    + ": those H/L are not trusted", err=True)
     _emit(json, payload, text)
 

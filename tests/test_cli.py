@@ -239,8 +239,33 @@ def test_verify_reproduces_a_buckled_cross(tmp_path):
     assert r["hl_closed_form"] == pytest.approx(d.predict().hl, rel=1e-12)
     assert vtu.stat().st_size > 1000
     assert "hl_mid" in out["height_definition"]
-    # without contact the crease beside the arm passes through the kirigami: flagged
-    assert r["surface_overlap"] is True and out["trusted"] is False
+    # contact is on by default: the crease beside the arm stays out of the kirigami
+    assert r["surface_overlap"] is False and out["trusted"] is True
+    assert "contact" in out["effects"]
+
+
+def test_verify_no_contact_and_the_overlap_warning(monkeypatch):
+    # the solve itself is a coarse full cover (seconds); its states are then marked as
+    # overlapping, to see the CLI pass --no-contact on and warn on stderr
+    import kiricalc.fe as fe
+    real, seen = fe.verify, {}
+
+    def flagged(design, **kwargs):
+        seen.update(kwargs)
+        kwargs.update(pattern="full", mesh_size=1 / 3)
+        res = real(design, **kwargs)
+        for r in res.results:
+            r.surface_overlap = True
+        return res
+    monkeypatch.setattr(fe, "verify", flagged)
+    res = runner.invoke(app, ["verify", "--lam", "1.3", "--L", "20mm", "--stack", "bilayer", "--no-contact",
+                              "--json"])
+    assert res.exit_code == 0, res.output
+    assert "contact" not in seen["effects"] and "imperfection" in seen["effects"]
+    assert json.loads(res.stdout)["trusted"] is False
+    warning = res.stderr.strip()
+    assert warning.startswith("kiricalc: warning: at lambda = 1.3") and "drop --no-contact" in warning
+    assert len(warning.splitlines()) == 1
 
 
 def test_verify_failure_is_one_line_and_status_5(monkeypatch):

@@ -37,6 +37,8 @@ def quick_cross():
     return verify(design(), level="quick", lams=[1.6])
 
 
+
+
 def test_quick_cross_buckles_and_reports_both_heights(quick_cross):
     r = quick_cross.results[0]
     assert r.buckled and r.state == "positive" and 0.15 < r.hl_mid < 0.4
@@ -52,22 +54,25 @@ def test_quick_cross_buckles_and_reports_both_heights(quick_cross):
     assert r.energy_full == pytest.approx(8 * r.energy) and quick_cross.model == "eighth"
     # a minimum: the tangent at the reported state has no negative eigenvalue
     assert r.negative_pivots == 0 and r.stable is True
-    # but without contact the crease beside the arm folds through the kirigami's edge
-    # (docs/fe.md), which the result says: such a state is not trusted
-    assert r.surface_overlap is True and r.fold_depth > 0 and quick_cross.trusted is False
-    assert "edge contact" not in quick_cross.assembled
+    # contact is a default effect, and the checked state does not overlap
+    assert quick_cross.assembled["edge contact"] > 0
+    assert r.surface_overlap is False and quick_cross.trusted is True
 
 
-def test_contact_keeps_the_crease_out_of_the_kirigami(quick_cross):
-    res = verify(design(), level="quick", lams=[1.6], effects=quick_cross.scene.effects | {"contact"})
-    r, free = res.results[0], quick_cross.results[0]
-    assert res.assembled["edge contact"] > 0
-    assert r.surface_overlap is False and res.trusted
-    # the crease still forms (it folds under the arm's edge), but no longer through it; the
-    # contact stiffens the laminate a little: H/L falls by about 1 %, the energy rises
-    assert r.fold_depth > 0
-    assert 0.97 * free.hl_mid < r.hl_mid < free.hl_mid
-    assert r.energy > free.energy and r.state == "positive" and r.stable
+def test_without_contact_the_crease_folds_through_the_kirigami(quick_cross):
+    free = verify(design(), level="quick", lams=[1.6], effects=quick_cross.scene.effects - {"contact"})
+    r, held = free.results[0], quick_cross.results[0]
+    assert "edge contact" not in free.assembled
+    # with two element layers through the substrate the crease beside the arm passes through
+    # the kirigami's edge (docs/fe.md), which the result says: such a state is not trusted
+    assert r.surface_overlap is True and r.fold_depth > 0 and free.trusted is False
+    # with contact the crease still forms (it folds under the arm's edge), but no longer
+    # through it; the contact stiffens the laminate a little: H/L falls by about 1 %, the
+    # energy rises
+    assert held.surface_overlap is False and quick_cross.trusted
+    assert held.fold_depth > 0
+    assert 0.97 * r.hl_mid < held.hl_mid < r.hl_mid
+    assert held.energy > r.energy and held.state == "positive" and held.stable
 
 
 def test_scene_without_imperfection_neither_assembles_nor_solves_it(quick_cross):
@@ -119,13 +124,14 @@ def test_eighth_quarter_and_full_model_agree_on_the_cross():
     _models_agree(Scene.from_design(design(), lams=(1.6,)), 1e-6)
 
 
-def test_two_mesh_levels_agree_at_lam_1_6(quick_cross):
-    standard = verify(design(), level="standard", lams=[1.6])
-    a, b = quick_cross.results[0].hl_mid, standard.results[0].hl_mid
-    # docs/accuracy.md: quick (bulk L/5, one row) and standard (bulk L/12, two rows) share the
-    # length along the arm and differ by 0.2 % at λ = 1.6, both about 2 % below the reference;
-    # 3 % leaves room for solver tolerance, not for a change of state
-    assert abs(a - b) <= 0.03 * b
+def test_two_meshes_agree_at_lam_1_6(quick_cross):
+    # the quick level with one element layer through the substrate instead of two: with
+    # contact H/L converges through the thickness (docs/fe.md), the single layer about 2 %
+    # below; 3 % leaves room for solver tolerance, not for a change of state
+    thin = verify(design(), level="quick", lams=[1.6], substrate_sublayers=1)
+    a, b = thin.results[0].hl_mid, quick_cross.results[0].hl_mid
+    assert thin.dofs < quick_cross.dofs and thin.trusted
+    assert a < b and abs(a - b) <= 0.03 * b
 
 
 @pytest.mark.parametrize("case", ["onset", "bilayer", "kw", "thin"])

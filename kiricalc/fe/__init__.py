@@ -30,7 +30,7 @@ def verify(design, level="quick", lams=None, *, vtu=None, progress=None, **scene
     design : kiricalc.Design
         One design (scalar fields). Its ``thinning`` flag sets the thinning effect.
     level : int or str
-        Mesh level: 1-4 or "quick", "standard", "fine", "finest".
+        Mesh level: 1-4 or "quick", "standard", "fine", "finest" (docs/fe.md, "Mesh levels").
     lams : sequence of float, optional
         Pre-stretches to report (default: the design's own).
     vtu : str, optional

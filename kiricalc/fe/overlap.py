@@ -1,7 +1,7 @@
 """Does the free surface beside the kirigami's edge pass through itself?
 
 Where a kirigami arm ends on the bare substrate, the substrate's surface folds into a crease
-under the arm's edge. Without contact (the ``contact`` effect is off by default) the crease's
+under the arm's edge. Without contact (the ``contact`` effect, on by default) the crease's
 lip goes through the kirigami's side face once the substrate has two element layers, and
 through the surface beside it with four. Such a state is not a possible deformation, and its
 energy and H/L cannot be trusted. This module looks for that overlap in cross-sections across the
@@ -169,7 +169,7 @@ def section_outline(basis, u, pattern, layers, x, corner, side=1.0, samples=120)
 
 
 def check_edges(disc, u, pattern, layers, sections: int = 8, samples: int = 120,
-                tolerance: float = 0.02) -> EdgeCheck | None:
+                tolerance: float = 0.03) -> EdgeCheck | None:
     """Check the outline across the +x arm's long side(s) in ``sections`` cross-sections.
 
     ``layers`` are the stack's layers bottom up with their mesh thicknesses (the substrate at
@@ -179,8 +179,9 @@ def check_edges(disc, u, pattern, layers, sections: int = 8, samples: int = 120,
     functions, and is compared in the plane normal to the arm's deformed direction there
     (:func:`section_outline`). Where it crosses itself, the outline is closed through the
     material and the area it covers twice is measured; an outline overlaps when that area
-    exceeds (tolerance·t_s)², which leaves out the few micrometres a contact penalty lets
-    through. Returns None for a pattern without kirigami edges over bare substrate.
+    exceeds (tolerance·t_s)². That leaves out what the contact penalty lets through: at λ = 2.0
+    on level 2 its gaps reach 10 µm and √area 0.021 t_s, where the folds of a model without
+    contact measure 0.086 t_s and more (docs/fe.md). Returns None for a pattern without kirigami edges over bare substrate.
     """
     if pattern.name != "cross":
         return None

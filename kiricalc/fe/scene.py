@@ -14,8 +14,8 @@ assembled and which solves ran. Known effects:
   anything is measured.
 - ``contact``: the bare substrate's surface beside the kirigami's long edges may not pass
   through itself or through the kirigami's side face (a penalty, :mod:`kiricalc.fe.contact`).
-  Without it the crease that forms there passes through the kirigami (the results say so:
-  ``surface_overlap``). Off by default until it has been run on every level (docs/fe.md).
+  Without it the crease that forms there passes through the kirigami once the substrate has
+  two or more element layers (the results say so: ``surface_overlap``; docs/fe.md).
 - ``symmetry``: simulate one part of the pattern bounded by its mirror planes: an eighth
   (x = 0, y = 0 and x = y; the default) or a quarter (x = 0 and y = 0), by
   ``symmetry_model``. The state must then share those symmetries.
@@ -45,9 +45,10 @@ class MeshLevel:
     across : elements across the arm's half width (strip meshes)
     rows : depths of the thin rows of bare substrate beside the arm, over the substrate's
         natural thickness t_s (strip meshes)
-    sublayers : element layers through each kirigami layer; the substrate gets twice as
-        many, an even number, so that its tetrahedra split mirror-symmetrically about its
-        mid-plane (mesh.extrude)
+    sublayers : element layers through each kirigami layer
+    substrate : element layers through the substrate; None: twice ``sublayers``. Tetrahedra
+        need an even number, so that they split mirror-symmetrically about the substrate's
+        mid-plane (mesh.extrude): an odd one is rounded up for them
     """
 
     h: float
@@ -55,6 +56,7 @@ class MeshLevel:
     across: int
     rows: tuple
     sublayers: int
+    substrate: int | None = None
 
 
 #: rows beside the arm: the bare substrate bends over about its own thickness there (docs/fe.md);
@@ -65,9 +67,11 @@ ROWS = (0.18, 0.29)
 #: and thin rows beside it ("strips", mesh_kind), where the error sits, and every planar cell is
 #: cut into quadrilaterals for the hexahedra (so the element lengths are half of these).
 #: Level 1 spends its cells along the arm and few in the bulk, whose size barely matters (docs/fe.md);
-#: levels 2 and 3 halve the length along the arm; level 4 is level 2 with twice the layers.
+#: level 2 refines the bulk and adds a row, level 3 halves its length along the arm, and level 4 is
+#: level 1 with four element layers through the substrate instead of two: 3 and 4 make the
+#: reference of docs/accuracy.md.
 LEVELS = {1: MeshLevel(1 / 5, 1 / 12, 1, ROWS[-1:], 1), 2: MeshLevel(1 / 12, 1 / 12, 1, ROWS, 1),
-          3: MeshLevel(1 / 12, 1 / 24, 1, ROWS, 1), 4: MeshLevel(1 / 12, 1 / 12, 1, ROWS, 2)}
+          3: MeshLevel(1 / 12, 1 / 24, 1, ROWS, 1), 4: MeshLevel(1 / 5, 1 / 12, 1, ROWS[-1:], 1, 4)}
 MESH_KINDS = ("strips", "graded")
 LEVEL_NAMES = {"quick": 1, "standard": 2, "fine": 3, "finest": 4}
 
@@ -95,8 +99,8 @@ class MeshPlan:
 
 
 EFFECTS = ("prestretch", "thinning", "imperfection", "symmetry", "contact")
-#: the effects a scene simulates unless told otherwise (contact: not yet, docs/fe.md)
-DEFAULT_EFFECTS = frozenset(EFFECTS) - {"contact"}
+#: the effects a scene simulates unless told otherwise: all of them
+DEFAULT_EFFECTS = frozenset(EFFECTS)
 #: small-strain Poisson ratio of every layer by default: close to the closed form's ½, yet
 #: far enough from it that quadratic tetrahedra do not lock (K ≈ 20 μ)
 DEFAULT_POISSON = 0.475
@@ -256,7 +260,7 @@ class Scene:
         >>> from kiricalc import Design, preset
         >>> s = Scene.from_design(Design(preset("substrate"), preset("kg"), lam=1.6))
         >>> s.lams, s.level, sorted(s.effects)
-        ((1.6,), 1, ['imperfection', 'prestretch', 'symmetry'])
+        ((1.6,), 1, ['contact', 'imperfection', 'prestretch', 'symmetry'])
         """
         effects = set(DEFAULT_EFFECTS)
         if not design.thinning:
@@ -280,6 +284,8 @@ class Scene:
         >>> p = s.mesh_plan()
         >>> p.kind, round(p.h, 6), round(p.edge, 6), p.across, [round(r, 6) for r in p.rows], p.sublayers
         ('strips', 0.004, 0.004, 1, [0.000198, 0.000319], 1)
+        >>> p.substrate_sublayers, s.replace(level=4).mesh_plan().substrate_sublayers
+        (2, 4)
         """
         level = LEVELS[self.level]
         pick = lambda override, default: default if override is None else override  # noqa: E731
@@ -292,8 +298,15 @@ class Scene:
         if kind == "graded" and edge >= h:
             edge = None
         sublayers = int(pick(self.sublayers, level.sublayers))
-        return MeshPlan(kind, h, edge, int(pick(self.across, level.across)), rows, sublayers,
-                        int(pick(self.substrate_sublayers, 2 * sublayers)))
+        if self.substrate_sublayers is not None:
+            substrate = int(self.substrate_sublayers)
+        elif self.sublayers is not None or level.substrate is None:
+            substrate = 2 * sublayers
+        else:
+            substrate = level.substrate
+        if self.element == "tet":
+            substrate += substrate % 2
+        return MeshPlan(kind, h, edge, int(pick(self.across, level.across)), rows, sublayers, substrate)
 
     def run(self, progress=None):
         """Mesh, assemble the requested terms, solve, report: an :class:`FEResult`."""
