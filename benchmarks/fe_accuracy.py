@@ -2,13 +2,17 @@
 
 The paper's reference: the trilayer kg cross at L = 40 mm, lambda = 1.2, 1.4, 1.6, 1.8, 2.0, its
 Abaqus material constants (substrate-fe, kg-fe), substrate thinned by the stretch. Level 0 is the
-closed form. For every FE level it runs the five-lambda sweep and one single-lambda check at 1.6,
-and records DOFs, H/L (mid-surface), the error against a reference, wall time and peak memory.
-The reference: level 3 halves level 2's element length along the arm (where the error sits,
-docs/fe.md), extrapolated with the order 2 of quadratic elements; plus the through-thickness
-correction level 4 − level 2 (level 4 is level 2 with twice the element layers).
+closed form. Every FE level runs with the default effects (contact included). For every level
+it runs the five-lambda sweep, and on the levels meant for checks (1-3) one single-lambda check at
+1.6; it records DOFs, H/L (mid-surface), whether a state overlaps, the error against a reference,
+wall time and peak memory. The reference: level 3 halves level 2's element length along the arm
+(where the error sits, docs/fe.md), extrapolated with the order 2 of quadratic elements; plus the
+through-thickness correction level 4 − level 1 (level 4 is level 1 with four element layers
+through the substrate instead of two).
 
-Run:  python benchmarks/fe_accuracy.py [LEVELS]   (default 1,2,3,4)
+Beside the levels it runs "1s", level 1 with one element layer through the substrate.
+
+Run:  python benchmarks/fe_accuracy.py [LEVELS]   (default 1,1s,2,3,4)
 Finished levels are cached in benchmarks/.fe_accuracy_cache.json (delete it after changing the
 model); two processes may run different levels at once (each then slows the other).
 Writes docs/accuracy.md and docs/accuracy.png; prints the table. Nothing is asserted.
@@ -34,22 +38,43 @@ def reference_design():
                     n=k.cross_area_fraction(), thinning=True)
 
 
-def run_level(level):
+#: the levels meant for a check get a single-λ run too; 3 and 4 only make the reference
+CHECK_LEVELS = (1, 2)
+#: configurations beside the levels: label -> (level, scene options). "1s": level 1 with one
+#: element layer through the substrate, the cheapest mesh that is still within a few per cent
+VARIANTS = {"1s": (1, {"substrate_sublayers": 1})}
+
+
+def run_level(label):
+    """One level's (or variant's) sweep and single check: a row of the table. A sweep that
+    fails is recorded with its error; the single check then still runs."""
+    from kiricalc.fe import FESolveError, Scene
+    level, options = VARIANTS.get(label, (label, {}))
     d = reference_design()
-    t0 = time.perf_counter()
-    sweep = verify(d, level=level, lams=LAMS)
-    t_sweep = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    single = verify(d, level=level, lams=[1.6])
-    t_single = time.perf_counter() - t0
     m = LEVELS[level]
-    return dict(level=level, h_over_L=m.h, edge_over_L=m.edge, sublayers=m.sublayers, rows=len(m.rows),
-                element=sweep.scene.element, dofs=sweep.dofs,
-                elements=sweep.elements,
-                hl=[r.hl_mid for r in sweep.results], hl_nodes=[r.hl_nodes for r in sweep.results],
-                states=[r.state for r in sweep.results], t_sweep=t_sweep, t_single=t_single,
-                hl_single=single.results[0].hl_mid, iterations=sum(s.iterations for s in sweep.path),
-                memory_mb=max(sweep.peak_memory_mb, single.peak_memory_mb))
+    plan = Scene.from_design(d, level=level, **options).mesh_plan()
+    row = dict(level=label, h_over_L=m.h, edge_over_L=m.edge, sublayers=plan.sublayers,
+               substrate_layers=plan.substrate_sublayers, rows=len(m.rows), element="hex")
+    t0 = time.perf_counter()
+    try:
+        sweep = verify(d, level=level, lams=LAMS, **options)
+        row.update(dofs=sweep.dofs, elements=sweep.elements, effects=sorted(sweep.scene.effects),
+                   element=sweep.scene.element,
+                   hl=[r.hl_mid for r in sweep.results], hl_nodes=[r.hl_nodes for r in sweep.results],
+                   overlap=[r.surface_overlap for r in sweep.results],
+                   states=[r.state for r in sweep.results],
+                   iterations=sum(s.iterations for s in sweep.path), memory_mb=sweep.peak_memory_mb)
+    except FESolveError as err:
+        row.update(failed=str(err), lam_converged=err.lam_converged, memory_mb=0.0)
+    row["t_sweep"] = time.perf_counter() - t0
+    row.update(t_single=None, hl_single=None, overlap_single=None)
+    if level in CHECK_LEVELS:
+        t0 = time.perf_counter()
+        single = verify(d, level=level, lams=[1.6], **options)
+        row.update(t_single=time.perf_counter() - t0, hl_single=single.results[0].hl_mid,
+                   overlap_single=single.results[0].surface_overlap, dofs=single.dofs,
+                   memory_mb=max(row["memory_mb"], single.peak_memory_mb))
+    return row
 
 
 #: the order of convergence assumed for the extrapolation along the arm (quadratic elements)
@@ -57,25 +82,38 @@ ORDER = 2
 
 
 def reference(by):
-    """Level 3 extrapolated along the arm from level 2, plus the thickness correction level 4 − 2.
+    """Level 3 extrapolated along the arm from level 2, plus the thickness correction level 4 − 1.
 
-    ``by`` maps level -> the row run_level made. Returns the reference per λ and how it was made.
+    ``by`` maps level -> a solved row of run_level. Returns the reference per λ and how it was
+    made; with level 3 missing (or failed), level 2 stands in for the planar limit.
     """
-    if not all(lv in by for lv in (2, 3)):
+    if 2 not in by:
         finest = by[max(by)]
-        return np.array(finest["hl"]), [f"level {finest['level']} (levels 2 and 3 not both run)"] * len(LAMS)
-    f2, f3 = np.array(by[2]["hl"]), np.array(by[3]["hl"])
-    ratio = by[2]["edge_over_L"] / by[3]["edge_over_L"]
-    along = (f3 - f2) / (ratio ** ORDER - 1)
-    ref, how = f3 + along, [f"level 3 {a:+.4f} (along the arm, order {ORDER})" for a in along]
-    if 4 in by:
-        corr = np.array(by[4]["hl"]) - f2
+        return np.array(finest["hl"]), [f"level {finest['level']} (level 2 not solved)"] * len(LAMS)
+    f2 = np.array(by[2]["hl"])
+    if 3 in by:
+        f3 = np.array(by[3]["hl"])
+        ratio = by[2]["edge_over_L"] / by[3]["edge_over_L"]
+        along = (f3 - f2) / (ratio ** ORDER - 1)
+        ref, how = f3 + along, [f"level 3 {a:+.4f} (along the arm, order {ORDER})" for a in along]
+    else:
+        ref, how = f2.copy(), ["level 2 (level 3's sweep not solved)"] * len(LAMS)
+    if all(lv in by for lv in (1, 4)):
+        corr = np.array(by[4]["hl"]) - np.array(by[1]["hl"])
         ref = ref + corr
-        how = [h + f" {c:+.4f} (through the thickness, level 4 − level 2)" for h, c in zip(how, corr)]
+        how = [h + f" {c:+.4f} (through the substrate, level 4 − level 1)" for h, c in zip(how, corr)]
     states = {by[lv]["states"][i] for lv in by for i in range(len(LAMS))} - {"flat"}
     if len(states) > 1:
         how = [h + " (levels on different states: see the table)" for h in how]
     return ref, how
+
+
+def _name(label):
+    return f"level {label}" if label in LEVELS else f"{label} (level {VARIANTS[label][0]}, {VARIANTS[label][1]})"
+
+
+def _fmt(x, spec):
+    return "-" if x is None else format(x, spec)
 
 
 def main(levels):
@@ -94,55 +132,80 @@ def main(levels):
                 done = {r["level"]: r for r in json.load(open(cache))} | done
             json.dump(list(done.values()), open(cache, "w"))
         rows.append(done[level])
-    by = {r["level"]: r for r in rows}
+    solved = [r for r in rows if "failed" not in r]
+    by = {r["level"]: r for r in solved if r["level"] in LEVELS}
     ref, how = reference(by)
+    ncol = 8 + len(LAMS) + 7
     lines = ["# FE accuracy against time", "",
              "The paper's reference cross (trilayer, kg kirigami, L = 40 mm, its Abaqus constants",
              "`substrate-fe`/`kg-fe`, substrate thinned by the stretch, n = 0.263), measured by",
-             f"`benchmarks/fe_accuracy.py` on this machine (2 cores) on {time.strftime('%Y-%m-%d')},",
-             "with other work (tests, a second benchmark) on the other core, so every wall time is",
-             "that of a loaded machine. Lengths",
-             "are those of the planar mesh before it is cut into quadrilaterals (halved); rows: thin",
-             "rows of bare substrate beside the arm (docs/fe.md).",
-             "H/L is the substrate mid-surface's max z − min z over L (docs/fe.md). The reference",
-             "for the errors is the extrapolation below; level 0 is the closed form (eq50).", "",
+             f"`benchmarks/fe_accuracy.py` on this machine (2 cores) on {time.strftime('%Y-%m-%d')}",
+             "with the default effects, contact included. Other work (tests, a second benchmark) ran",
+             "on the other core, so every wall time is that of a loaded machine. Lengths are those of",
+             "the planar mesh before it is cut into quadrilaterals (halved); rows: thin rows of bare",
+             "substrate beside the arm; element layers: kirigami / substrate (docs/fe.md, \"Mesh",
+             "levels\"). H/L is the substrate mid-surface's max z − min z over L (docs/fe.md). The",
+             "reference for the errors is the extrapolation below; level 0 is the closed form (eq50).",
+             "Levels 3 and 4 make the reference and get no single check; 1s is level 1 with one",
+             "element layer through the substrate instead of two.", "",
              "| level | element | h/L | along the arm | rows | element layers | DOFs | "
              + " | ".join(f"H/L λ={x}" for x in LAMS)
-             + " | max rel. error (λ ≥ 1.4) | error at λ=1.6 | sweep time [s] | single λ=1.6 [s] | Newton iterations | peak memory [MB] |",
-             "|" + "---|" * (7 + len(LAMS) + 6)]
+             + " | overlapping | max rel. error (λ ≥ 1.4) | error at λ=1.6 | sweep time [s] "
+               "| single λ=1.6: H/L | single λ=1.6 [s] | Newton iterations | peak memory [MB] |",
+             "|" + "---|" * ncol]
     err0 = np.abs(closed - ref) / ref
     lines.append("| 0 (closed form) | - | - | - | - | - | - | " + " | ".join(f"{x:.4f}" for x in closed)
-                 + f" | {err0[1:].max():.1%} | {err0[2]:.1%} | < 0.001 | < 0.001 | - | - |")
+                 + f" | - | {err0[1:].max():.1%} | {err0[2]:.1%} | < 0.001 | {closed[2]:.4f} | < 0.001 | - | - |")
+    failures = []
     for r in rows:
+        e_single = None if r["hl_single"] is None else abs(r["hl_single"] - ref[2]) / ref[2]
+        head = (f"| {r['level']} | {r['element']} | 1/{round(1 / r['h_over_L'])} | "
+                f"1/{round(1 / r['edge_over_L'])} | {r['rows']} | {r['sublayers']} / {r['substrate_layers']} | "
+                f"{r.get('dofs', '-')} | ")
+        single = (f"{_fmt(r['hl_single'], '.4f')}" + ("" if e_single is None else f" ({e_single:.1%})")
+                  + f" | {_fmt(r['t_single'], '.1f')}")
+        if "failed" in r:
+            failures.append(f"- {r['level']}: the sweep failed after {r['t_sweep']:.0f} s: {r['failed']}")
+            lines.append(head + " | ".join(["failed"] * len(LAMS)) + f" | - | - | - | {r['t_sweep']:.1f} | "
+                         + single + f" | - | {r['memory_mb']:.0f} |")
+            continue
         e = np.abs(np.array(r["hl"]) - ref) / ref
-        lines.append(f"| {r['level']} | {r['element']} | 1/{round(1 / r['h_over_L'])} | "
-                     f"1/{round(1 / r['edge_over_L'])} | {r['rows']} | {r['sublayers']} | {r['dofs']} | "
-                     + " | ".join(f"{x:.4f}" for x in r["hl"])
-                     + f" | {e[1:].max():.1%} | {e[2]:.1%} | {r['t_sweep']:.1f} | {r['t_single']:.1f} | "
-                     f"{r['iterations']} | {r['memory_mb']:.0f} |")
-    lines.append("| reference | | | | | | | " + " | ".join(f"{x:.4f}" for x in ref) + " | | | | | | |")
-    lines += ["", "Reference per λ: " + "; ".join(f"λ = {x}: {h}" for x, h in zip(LAMS, how)), ""]
-    lines += [
-              "The error at λ = 1.2 is left out of the maximum: that is the buckling onset, where the",
+        over = [x for x, o in zip(LAMS, r["overlap"]) if o]
+        lines.append(head + " | ".join(f"{x:.4f}" for x in r["hl"])
+                     + f" | {', '.join(map(str, over)) if over else 'none'} | {e[1:].max():.1%} | {e[2]:.1%} | "
+                     f"{r['t_sweep']:.1f} | " + single + f" | {r['iterations']} | {r['memory_mb']:.0f} |")
+    lines.append("| reference | | | | | | | " + " | ".join(f"{x:.4f}" for x in ref) + " |" * (ncol - 7 - len(LAMS) + 1))
+    lines += [""] + failures + ([""] if failures else [])
+    lines += ["Reference per λ: " + "; ".join(f"λ = {x}: {h}" for x, h in zip(LAMS, how)), ""]
+    lines += ["The error at λ = 1.2 is left out of the maximum: that is the buckling onset, where the",
               "coarse levels are still flat (H/L ≈ 0) and the finer ones have just buckled, so a",
               "relative error there measures the discretised threshold, not the shape (the closed",
-              "form has no threshold at all).", ""]
-    if all(lv in by for lv in (2, 3, 4)):
-        share = (ref - np.array(by[3]["hl"])) / ref
-        lines += ["The reference's corrections to level 3 are "
-                  + ", ".join(f"{c:+.1%} at λ = {x}" for x, c in zip(LAMS[1:], share[1:]))
-                  + " of it. The through-thickness correction is one step (level 4 − level 2),",
-                  "not an extrapolation, and docs/fe.md shows that refining the substrate's element",
-                  "layers does not yet converge: its increments grow. So the reference itself is",
-                  "uncertain by at least that correction, and the errors against it say how far the",
-                  "levels are from the finest one, not from a converged answer.", "",
-                  "These levels run without the contact effect (the default). docs/fe.md shows why",
-                  "their H/L grows with the substrate's element layers: the crease beside the arm",
-                  "folds through the kirigami's edge once the substrate has two or more layers (at",
-                  "λ = 1.6 `surface_overlap` is True on every level, 1 to 4), so those states are not",
-                  "possible deformations and none of these figures is a converged answer. With the",
-                  "contact effect H/L does converge through the substrate (docs/fe.md); these levels",
-                  "are to be re-measured with it.", ""]
+              "form has no threshold at all). The single check at λ = 1.6 runs its own path (1, 1.1,",
+              "1.25, 1.475, 1.6 at most), so its H/L differs from the sweep's in the last digits.", ""]
+    if all(lv in by for lv in (1, 4)):
+        corr = (np.array(by[4]["hl"]) - np.array(by[1]["hl"])) / ref
+        lines += ["The through-thickness correction (level 4 − level 1) is "
+                  + ", ".join(f"{c:+.1%} at λ = {x}" for x, c in zip(LAMS[1:], corr[1:]))
+                  + " of the reference. It is one step, not an extrapolation: where it is large the",
+                  "reference is uncertain by about as much, and near the onset it is largest, because",
+                  "thinner element layers let the sheet buckle a little earlier. docs/fe.md says how to",
+                  "read the table.", ""]
+    aims = []
+    for r in rows:
+        if r["hl_single"] is not None:
+            e_single = abs(r["hl_single"] - ref[2]) / ref[2]
+            ok = e_single <= 0.03 and r["t_single"] <= 20
+            aims.append(f"- single λ, {_name(r['level'])}: {e_single:.1%} from the reference in "
+                        f"{r['t_single']:.1f} s: {'meets' if ok else 'misses'} the aim (3 % in ≤ 20 s)")
+        if "failed" in r:
+            aims.append(f"- five-λ sweep, {_name(r['level'])}: failed (above)")
+        elif r["hl_single"] is not None:
+            e = (np.abs(np.array(r["hl"]) - ref) / ref)[1:].max()
+            ok = e <= 0.03 and r["t_sweep"] <= 90
+            aims.append(f"- five-λ sweep, {_name(r['level'])}: worst {e:.1%} from the reference in "
+                        f"{r['t_sweep']:.1f} s: {'meets' if ok else 'misses'} the aim (3 % in ≤ 90 s)")
+    if aims:
+        lines += ["Against the aims (wall times of the loaded machine):", ""] + aims + [""]
     lines += ["![error against time](accuracy.png)", ""]
     text = "\n".join(lines)
     open(os.path.join(DOCS, "accuracy.md"), "w").write(text)
@@ -152,17 +215,28 @@ def main(levels):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         fig, ax = plt.subplots(figsize=(5.5, 4))
-        for key, label, marker in (("t_sweep", "five-λ sweep", "o"), ("t_single", "single λ = 1.6", "s")):
-            errs = [np.abs(np.array(r["hl"]) - ref)[2] / ref[2] if key == "t_single"
-                    else (np.abs(np.array(r["hl"]) - ref) / ref)[1:].max() for r in rows]
-            keep = [(r, e) for r, e in zip(rows, errs) if e > 0]  # the reference level has none
-            ax.loglog([r[key] for r, _ in keep], [e for _, e in keep], marker=marker, label=label)
-            for r, e in keep:
-                ax.annotate(f"L{r['level']}", (r[key], e), fontsize=8)
+        for key, label, marker in (("t_sweep", "five-λ sweep (worst λ ≥ 1.4)", "o"),
+                                   ("t_single", "single λ = 1.6", "s")):
+            pts = []
+            for r in rows:
+                if r[key] is None or (key == "t_sweep" and "failed" in r):
+                    continue
+                if key == "t_single":
+                    err = abs(r["hl_single"] - ref[2]) / ref[2]
+                else:
+                    err = (np.abs(np.array(r["hl"]) - ref) / ref)[1:].max()
+                if err > 0:
+                    pts.append((r[key], err, r["level"]))
+            if pts:
+                ax.loglog([p[0] for p in pts], [p[1] for p in pts], marker=marker, ls="", label=label)
+                for t, err, lv in pts:
+                    ax.annotate(f"L{lv}", (t, err), fontsize=8)
         ax.axhline(0.03, color="gray", ls=":", label="3 %")
+        ax.axvline(20, color="tab:orange", ls=":", lw=0.8, label="20 s, 90 s")
+        ax.axvline(90, color="tab:blue", ls=":", lw=0.8)
         from matplotlib.ticker import NullFormatter
         ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.set_title("difference from the reference, which is not converged (docs/accuracy.md)", fontsize=8)
+        ax.set_title("difference from the reference (docs/accuracy.md)", fontsize=8)
         ax.set_xlabel("wall time [s]")
         ax.set_ylabel("relative error of H/L")
         ax.legend(fontsize=8)
@@ -174,4 +248,5 @@ def main(levels):
 
 
 if __name__ == "__main__":
-    main([int(x) for x in (sys.argv[1] if len(sys.argv) > 1 else "1,2,3,4").split(",")])
+    wanted = (sys.argv[1] if len(sys.argv) > 1 else "1,1s,2,3,4").split(",")
+    main([x if x in VARIANTS else int(x) for x in wanted])
