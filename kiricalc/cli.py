@@ -714,6 +714,10 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
            volumetric: Annotated[Volumetric, typer.Option(
                help="Bulk term at every quadrature point, or at each element's mean dilatation "
                     "(tetrahedra only, for comparison, docs/fe.md).")] = Volumetric.point,
+           substrate_layers: Annotated[Optional[int], typer.Option(
+               "--substrate-layers",
+               help="Element layers through the substrate instead of the level's (1: a single-lambda "
+                    "check in about 15 s, 2 % low at lambda = 1.6; docs/accuracy.md).")] = None,
            contact: Annotated[bool, typer.Option(
                "--contact/--no-contact",
                help="Keep the bare substrate's surface from folding through itself and the kirigami's "
@@ -743,6 +747,8 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
         options["poisson"] = parse_quantity(poisson, "dimensionless", "--poisson")
     if d1 is not None:
         options["D1"] = parse_quantity(d1, "dimensionless", "--D1")
+    if substrate_layers is not None:
+        options["substrate_sublayers"] = substrate_layers
     if not contact:
         from .fe import Scene
         options["effects"] = Scene.from_design(d).effects - {"contact"}

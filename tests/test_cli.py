@@ -259,9 +259,10 @@ def test_verify_no_contact_and_the_overlap_warning(monkeypatch):
         return res
     monkeypatch.setattr(fe, "verify", flagged)
     res = runner.invoke(app, ["verify", "--lam", "1.3", "--L", "20mm", "--stack", "bilayer", "--no-contact",
-                              "--json"])
+                              "--substrate-layers", "4", "--json"])
     assert res.exit_code == 0, res.output
     assert "contact" not in seen["effects"] and "imperfection" in seen["effects"]
+    assert seen["substrate_sublayers"] == 4
     assert json.loads(res.stdout)["trusted"] is False
     warning = res.stderr.strip()
     assert warning.startswith("kiricalc: warning: at lambda = 1.3") and "drop --no-contact" in warning
@@ -289,6 +290,9 @@ def test_verify_bad_options():
     res = runner.invoke(app, ["verify", "--lam", "1.6", "--volumetric", "reduced"])
     assert res.exit_code == EXIT_BAD_INPUT and "--volumetric" in res.stderr
     # mean dilatation is for tetrahedra; the default element is the hexahedron
+    res = runner.invoke(app, ["verify", "--lam", "1.6", "--substrate-layers", "0"])
+    assert res.exit_code == EXIT_BAD_INPUT and "'substrate_sublayers' must be a whole number >= 1; got 0" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
     res = runner.invoke(app, ["verify", "--lam", "1.6", "--volumetric", "mean"])
     assert res.exit_code == EXIT_BAD_INPUT and "'volumetric'" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
