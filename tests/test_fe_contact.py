@@ -103,7 +103,7 @@ def test_a_frozen_pairing_is_smooth_and_its_residual_is_its_gradient(term, seed)
         e = np.array([c.energy(u + t * du) for t in np.linspace(-1, 1, 41)])
         assert np.abs(np.diff(e, 2)).max() < 1e-2 * np.abs(np.diff(e)).max()
     finally:
-        c._frozen, c._last = None, None
+        c.thaw()
 
 
 def test_a_frozen_pairing_s_tangent_is_its_residual_s_derivative(term):
@@ -126,4 +126,4 @@ def test_a_frozen_pairing_s_tangent_is_its_residual_s_derivative(term):
         gn = c_gn.T @ (c.k * c._area[c._pairs(u)[0]] * (c_gn @ du))
         assert np.linalg.norm(gn - fd) > 0.1 * np.linalg.norm(fd)
     finally:
-        c._frozen, c._last = None, None
+        c.thaw()
