@@ -47,7 +47,8 @@ class LamResult:
     stable: bool | None           # no negative eigenvalue: a local minimum of the energy among the
                                   # states the simulated part admits (None: not known)
     surface_overlap: bool | None = None   # the bare substrate's surface passes through itself or
-                                  # the kirigami's edge (the model has no contact): such a state
+                                  # the kirigami's edge (without contact, or past what its
+                                  # penalty holds, beyond (0.03 t_s)² in a section): such a state
                                   # is not a possible deformation, so H/L and the energy are not
                                   # trusted (None: the pattern has no such edge)
     fold_depth: float | None = None       # how far that surface folds back under the arm [m]

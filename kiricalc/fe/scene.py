@@ -162,8 +162,9 @@ class Scene:
     element : {"hex", "tet"}
         Quadratic hexahedra (27 nodes; the default: the planar cells are cut into
         quadrilaterals, halving every length of the level) or quadratic tetrahedra (10
-        nodes, on the planar mesh as it is). Tetrahedra are cheaper per cell; on neither
-        element does H/L converge yet through the substrate's layers (docs/fe.md).
+        nodes, on the planar mesh as it is). Tetrahedra are cheaper per cell. The levels of
+        docs/accuracy.md are measured on hexahedra, where with contact H/L converges through
+        the substrate's layers (docs/fe.md); tetrahedra with contact are not measured yet.
     volumetric : {"point", "mean"}
         How the bulk term is integrated: at every quadrature point (the default,
         docs/fe.md) or at each element's mean dilatation (for comparison
