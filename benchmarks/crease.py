@@ -27,7 +27,6 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 CACHE = os.path.join(HERE, ".crease_cache")
 DOCS = os.path.join(HERE, "..", "docs")
 RUNS = [("off", 1), ("off", 2), ("off", 4), ("on", 1), ("on", 2), ("on", 4)]
-T_S = 1.1e-3
 
 
 def design():
@@ -36,7 +35,7 @@ def design():
 
 
 def options(contact, layers):
-    effects = DEFAULT_EFFECTS | {"contact"} if contact == "on" else DEFAULT_EFFECTS - {"contact"}
+    effects = DEFAULT_EFFECTS if contact == "on" else DEFAULT_EFFECTS - {"contact"}
     return dict(level=1, substrate_sublayers=layers, effects=effects)
 
 
@@ -63,8 +62,9 @@ def run(contact, layers):
     from kiricalc.fe.scene import Scene
     built = _build(Scene.from_design(design(), lams=(1.4, 1.6), **options(contact, layers)))
     check = check_edges(built.disc, r.states[1.6], built.pattern, built.layers)
+    t_s = float(design().substrate.thickness)
     row = dict(contact=contact, layers=layers, dofs=r.dofs, hl=x.hl_mid, energy=x.energy_full,
-               overlap=bool(check.overlap), overlap_side=float(np.sqrt(check.overlap_area) / T_S),
+               overlap=bool(check.overlap), overlap_side=float(np.sqrt(check.overlap_area) / t_s),
                fold_depth=check.fold_depth, iterations=sum(s.iterations for s in r.path),
                seconds=time.perf_counter() - t0, negative_pivots=x.negative_pivots)
     os.makedirs(CACHE, exist_ok=True)

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .overlap import _corners
+from .overlap import _arm, _corners
 
 __all__ = ["EdgeContact"]
 
@@ -53,6 +53,19 @@ def _graded(length, first, ratio):
     x = np.r_[0.0, np.cumsum(steps)]
     x[-1] = length
     return x
+
+
+def _foot(p, a, e1, e2, n):
+    """Points p over the planes through a spanned by e1, e2 with unit normals n (all (3, m)):
+    their gaps n·(p − a) and their feet's barycentric weights (m, 3), unclamped."""
+    g = np.einsum("ij,ij->j", n, p - a)
+    q = p - a - g * n
+    d11, d12, d22 = (e1 * e1).sum(0), (e1 * e2).sum(0), (e2 * e2).sum(0)
+    q1, q2 = (q * e1).sum(0), (q * e2).sum(0)
+    det = d11 * d22 - d12 ** 2
+    w1 = (d22 * q1 - d12 * q2) / det
+    w2 = (d11 * q2 - d12 * q1) / det
+    return g, np.stack([1.0 - w1 - w2, w1, w2], 1)
 
 
 @dataclass
@@ -99,9 +112,7 @@ class EdgeContact:
         if self.pattern.name != "cross":
             self.k, self._area = 0.0, np.zeros(0)     # no surface: an empty term
             return
-        v = self.pattern.vertices
-        half_w, tip, a = float(v[4, 0]), float(v[1, 0]), float(v[2, 0])
-        t_s = next(s.thickness for s in self.layers if s.name == "substrate")
+        half_w, tip, a, t_s = _arm(self.pattern, self.layers)
         eps = 1e-7 * self.pattern.L
         out = min(2.0 * t_s, 0.4 * (tip - half_w))
         # along the arm from where the bare band beside it clears the mirror plane x = y to
@@ -136,6 +147,8 @@ class EdgeContact:
         P = np.hstack(points)
         self._P = P
         self._M = self.disc.basis.probes(P).tocsr()   # (points, nodes): x = P + M U
+        from scipy.sparse import eye, kron
+        self._Mx = kron(self._M, eye(3), format="csr")  # the same per component: x = P + Mx u
         self.k = self.stiffness * self.modulus / spacing
         self._gmax = 0.5 * t_s
         self._t_s = t_s
@@ -198,7 +211,7 @@ class EdgeContact:
             self._frozen = None
             return
         reach = self.reach * self.spacing * self._t_s
-        sl, _, _, _, g, tri = self._find_pairs(u, reach=reach)
+        sl, _, _, _, _, tri = self._find_pairs(u, reach=reach)
         if self._frozen is not None:
             old_sl, old_tri = self._frozen
             gap, W, _ = self._plane_gaps(u, old_sl, old_tri)
@@ -238,16 +251,9 @@ class EdgeContact:
         """Each slave's gap to its triangle's plane, its foot's weights there (unclamped) and
         the plane's unit normal toward the void (3, n)."""
         x, A, B, C, n = self._positions(u)
-        a, e1, e2, n = A[:, tri], B[:, tri] - A[:, tri], C[:, tri] - A[:, tri], n[:, tri]
-        p = x[:, sl]
-        g = np.einsum("ij,ij->j", n, p - a)
-        q = p - a - g * n
-        d11, d12, d22 = (e1 * e1).sum(0), (e1 * e2).sum(0), (e2 * e2).sum(0)
-        q1, q2 = (q * e1).sum(0), (q * e2).sum(0)
-        det = d11 * d22 - d12 ** 2
-        w1 = (d22 * q1 - d12 * q2) / det
-        w2 = (d11 * q2 - d12 * q1) / det
-        return g, np.stack([1.0 - w1 - w2, w1, w2], 1), n
+        n = n[:, tri]
+        g, W = _foot(x[:, sl], A[:, tri], B[:, tri] - A[:, tri], C[:, tri] - A[:, tri], n)
+        return g, W, n
 
     def _frozen_pairs(self, u):
         """The frozen pairs that are in contact at ``u``: the gap to the triangle's plane, the
@@ -275,15 +281,8 @@ class EdgeContact:
         p = x[:, sl]
         g = np.einsum("ij,ij->j", n[:, tr], p - A[:, tr])
         near = (g < reach) & (g > -self._gmax)
-        sl, tr, g, p = sl[near], tr[near], g[near], p[:, near]
-        a, e1, e2 = A[:, tr], B[:, tr] - A[:, tr], C[:, tr] - A[:, tr]
-        q = p - a - g * n[:, tr]
-        d11, d12, d22 = (e1 * e1).sum(0), (e1 * e2).sum(0), (e2 * e2).sum(0)
-        q1, q2 = (q * e1).sum(0), (q * e2).sum(0)
-        det = d11 * d22 - d12 ** 2
-        w1 = (d22 * q1 - d12 * q2) / det
-        w2 = (d11 * q2 - d12 * q1) / det
-        W = np.stack([1.0 - w1 - w2, w1, w2], 1)
+        sl, tr, p = sl[near], tr[near], p[:, near]
+        g, W = _foot(p, A[:, tr], B[:, tr] - A[:, tr], C[:, tr] - A[:, tr], n[:, tr])
         ok = W.min(axis=1) >= -1e-9
         face = (sl[ok], T[tr[ok]], W[ok], n[:, tr[ok]].T, g[ok], tr[ok])
 
@@ -420,7 +419,7 @@ class EdgeContact:
         self.active = len(pairs[0])
         if not self.active:
             return np.zeros(self.disc.ndof), None
-        from scipy.sparse import coo_matrix, diags, eye, kron
+        from scipy.sparse import coo_matrix, diags
 
         B, r = self._force(pairs)
         ka = self.k * self._area[pairs[0]]
@@ -433,7 +432,5 @@ class EdgeContact:
             cols = np.broadcast_to(idx[:, None, :], H.shape).ravel()
             npts = self._P.shape[1]
             Hp = coo_matrix((H.ravel(), (rows, cols)), shape=(3 * npts, 3 * npts)).tocsr()
-            if getattr(self, "_Mx", None) is None:
-                self._Mx = kron(self._M, eye(3), format="csr")
             K = K + self._Mx.T @ Hp @ self._Mx
         return r, K.tocsr()

@@ -118,6 +118,15 @@ def _overlap_area(polygon, near, pixel):
     return float(np.count_nonzero((w != 0) & (w != o)) * step[0] * step[1])
 
 
+def _arm(pattern, layers):
+    """The +x arm of a cross and the substrate beside it: its half width, its tip's x, the
+    substrate's vertex on the x axis (its edge is x + y = a) [m], and the substrate's thickness
+    as the layers hold it (geometry.cross lists the eighth's vertices)."""
+    v = pattern.vertices
+    t_s = next(s.thickness for s in layers if s.name == "substrate")
+    return float(v[4, 0]), float(v[1, 0]), float(v[2, 0]), t_s
+
+
 def section_outline(basis, u, pattern, layers, x, corner, side=1.0, samples=120):
     """The deformed outline across the +x arm's long side at reference ``x``, in the plane
     normal to the arm's deformed direction, relative to the corner [m].
@@ -127,9 +136,7 @@ def section_outline(basis, u, pattern, layers, x, corner, side=1.0, samples=120)
     n_side): the points (k, 2), the first ``n_out`` of them the outline (``n_side`` down the
     side face, then out along the bare surface), the rest its closure through the material.
     """
-    v = pattern.vertices
-    half_w, a = float(v[4, 0]), float(v[2, 0])
-    t_s = next(s.thickness for s in layers if s.name == "substrate")
+    half_w, _, a, t_s = _arm(pattern, layers)
     eps = 1e-7 * pattern.L
     out = min(2.0 * t_s, 0.8 * (a - x - half_w))
     near, far = _corners(layers)[corner]
@@ -180,14 +187,13 @@ def check_edges(disc, u, pattern, layers, sections: int = 8, samples: int = 120,
     (:func:`section_outline`). Where it crosses itself, the outline is closed through the
     material and the area it covers twice is measured; an outline overlaps when that area
     exceeds (tolerance·t_s)². That leaves out what the contact penalty lets through: at λ = 2.0
-    on level 2 its gaps reach 10 µm and √area 0.021 t_s, where the folds of a model without
-    contact measure 0.086 t_s and more (docs/fe.md). Returns None for a pattern without kirigami edges over bare substrate.
+    on level 1 its gaps reach 10.6 µm and √area 0.021 t_s, where the folds of a model without
+    contact measure 0.086 t_s and more (docs/fe.md). Returns None for a pattern without kirigami
+    edges over bare substrate.
     """
     if pattern.name != "cross":
         return None
-    v = pattern.vertices
-    half_w, tip = float(v[4, 0]), float(v[1, 0])
-    t_s = next(s.thickness for s in layers if s.name == "substrate")
+    half_w, tip, _, t_s = _arm(pattern, layers)
     # sections along the arm: clear of the centre's corner and of the tip, where the
     # substrate's own edge passes close by
     xs = np.linspace(half_w + 0.25 * (tip - half_w), tip - 0.15 * (tip - half_w), sections)
