@@ -70,7 +70,8 @@ def _command(func):
     return app.command(func.__name__)(run)
 
 
-_ARGUMENT_TO_OPTION = {"'L'": "--L", "'n'": "--n", "'nu'": "--nu", "'lam'": "--lam",
+_ARGUMENT_TO_OPTION = {"'L'": "--L", "'n'": "--n", "'nu'": "--nu", "'lam'": "--lam", "'lam_max'": "--lam-max",
+                       "'solver'": "--solver",
                        "'eps'": "--eps", "'hl'": "--hl", "'height'": "--height"}
 
 
@@ -665,6 +666,31 @@ class ElementName(str, Enum):
     tet = "tet"
 
 
+class SolverName(str, Enum):
+    auto = "auto"
+    pardiso = "pardiso"
+    superlu = "superlu"
+
+
+SolverOpt = Annotated[Optional[SolverName], typer.Option(
+    "--solver", help="Sparse factorisation: pardiso (MKL, x86-64), superlu, or auto (pardiso where "
+                     "it installs); default $KIRICALC_SOLVER or auto.")]
+
+
+def _fe_options(*, poisson, d1, substrate_layers, solver) -> dict:
+    """Scene options shared by the FE commands, from their CLI values."""
+    options = {}
+    if poisson is not None:
+        options["poisson"] = parse_quantity(poisson, "dimensionless", "--poisson")
+    if d1 is not None:
+        options["D1"] = parse_quantity(d1, "dimensionless", "--D1")
+    if substrate_layers is not None:
+        options["substrate_sublayers"] = substrate_layers
+    if solver is not None:
+        options["solver"] = solver.value
+    return options
+
+
 def _solve_with_progress(fe_verify, design, lams, options):
     """Run the FE check with a progress bar on a terminal's stderr (nothing when piped)."""
     from .fe import FESolveError
@@ -716,12 +742,13 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
                     "(tetrahedra only, for comparison, docs/fe.md).")] = Volumetric.point,
            substrate_layers: Annotated[Optional[int], typer.Option(
                "--substrate-layers",
-               help="Element layers through the substrate instead of the level's (1: a single-lambda "
-                    "check in about 15 s, 2 % low at lambda = 1.6; docs/accuracy.md).")] = None,
+               help="Element layers through the substrate instead of the level's (1: cheaper, "
+                    "about 2 % low at lambda = 1.6; docs/accuracy.md).")] = None,
            contact: Annotated[bool, typer.Option(
                "--contact/--no-contact",
                help="Keep the bare substrate's surface from folding through itself and the kirigami's "
                     "edge (a penalty, docs/fe.md); --no-contact for comparison only.")] = True,
+           solver: SolverOpt = None,
            vtu: Annotated[Optional[str], typer.Option("--vtu", help="Write the last state to FILE.vtu.")] = None,
            json: JsonOpt = False):
     """FE spot-check (scikit-fem): the buckled shape of a design beside the closed form.
@@ -742,13 +769,7 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
                 c2_k=c2_k, t_k=t_k, lam=str(lams[-1]), eps=None, L=L,
                 n=n if n is not None else repr(area), nu=nu, shape=shape, stack=stack,
                 thinning=thinning, energy=Energy.linear)
-    options = {}
-    if poisson is not None:
-        options["poisson"] = parse_quantity(poisson, "dimensionless", "--poisson")
-    if d1 is not None:
-        options["D1"] = parse_quantity(d1, "dimensionless", "--D1")
-    if substrate_layers is not None:
-        options["substrate_sublayers"] = substrate_layers
+    options = _fe_options(poisson=poisson, d1=d1, substrate_layers=substrate_layers, solver=solver)
     if not contact:
         from .fe import Scene
         options["effects"] = Scene.from_design(d).effects - {"contact"}
@@ -767,6 +788,7 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
                        f"{result.seconds['total']:.1f} s")
     text += (f"\nclosed form with n = {fmt(d.n)}; H/L mid-surface: max z - min z of the substrate "
              f"mid-surface over L (all nodes includes the stack thickness)")
+    text += "\n" + _threshold_line(result.branch, result.lam_c, result.threshold)
     if vtu:
         text += f"\nwrote {vtu}"
     overlapping = [r for r in result.results if r.surface_overlap]
@@ -775,6 +797,75 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
                    + " the bare substrate's surface folds through itself or the kirigami's edge"
                    + ("" if "contact" in result.scene.effects else " (the model has no contact: drop --no-contact)")
                    + ": those H/L are not trusted", err=True)
+    _emit(json, payload, text)
+
+
+def _threshold_line(branch, lam_c, th) -> str:
+    if branch == "imperfection":
+        return "no buckling threshold: the stack is not symmetric, it bends at once (imperfection path)"
+    if branch == "static":
+        return "no pre-stretch: no threshold"
+    if lam_c is None:
+        return f"buckling threshold: none up to lambda = {fmt(th.lam_max)} (the sheet stays flat)"
+    return f"buckling threshold lambda_c = {lam_c:.5f}: flat below it (bifurcation path)"
+
+
+@_command
+def threshold(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
+              c1_s: C1sOpt = None, c2_s: C2sOpt = None, t_s: TsOpt = None,
+              c1_k: C1kOpt = None, c2_k: C2kOpt = None, t_k: TkOpt = None,
+              L: LOpt = "40mm", stack: StackOpt = Stack.trilayer,
+              thinning: Annotated[bool, typer.Option("--thinning/--no-thinning",
+                                                     help="Substrate of natural thickness t_s, thinned by the "
+                                                          "stretch (the paper's FE).")] = True,
+              level: Annotated[Level, typer.Option(help="Mesh level (docs/accuracy.md).")] = Level.quick,
+              pattern: Annotated[PatternName, typer.Option(help="cross (the paper's) or full cover.")] = PatternName.cross,
+              poisson: Annotated[Optional[str], typer.Option("--poisson", help="Small-strain Poisson ratio of the layers.")] = None,
+              d1: Annotated[Optional[str], typer.Option("--D1", help="Abaqus compressibility D1 [1/Pa] (K = 2/D1).")] = None,
+              element: Annotated[ElementName, typer.Option(help="Quadratic hexahedra or tetrahedra.")] = ElementName.hex,
+              substrate_layers: Annotated[Optional[int], typer.Option(
+                  "--substrate-layers", help="Element layers through the substrate instead of the level's.")] = None,
+              lam_max: Annotated[str, typer.Option("--lam-max", help="Follow the flat branch up to this lambda.")] = "3",
+              solver: SolverOpt = None,
+              vtu: Annotated[Optional[str], typer.Option(
+                  "--vtu", help="Write the flat state at lambda_c and the critical mode to FILE.vtu.")] = None,
+              json: JsonOpt = False):
+    """FE buckling threshold: the pre-stretch lambda_c below which the sheet stays flat.
+
+    A trilayer's flat state is an equilibrium at every lambda; it buckles where the smallest
+    eigenvalue of the tangent on that flat branch crosses zero. A bilayer has no threshold
+    (it bends at once): said so, exit 0. Exit status 5 when a flat state does not converge.
+    """
+    from .fe import FESolveError
+    from .fe import threshold as fe_threshold
+    from .fe.geometry import cross, full_cover
+    area = (cross(1.0) if pattern is PatternName.cross else full_cover(1.0)).area_fraction
+    top = parse_quantity(lam_max, "dimensionless", "--lam-max")
+    d = _design(substrate=substrate, kirigami=kirigami, c1_s=c1_s, c2_s=c2_s, t_s=t_s, c1_k=c1_k,
+                c2_k=c2_k, t_k=t_k, lam="1.0", eps=None, L=L, n=repr(area), nu="0.5",
+                shape=Shape.pyramid, stack=stack, thinning=thinning, energy=Energy.linear)
+    options = _fe_options(poisson=poisson, d1=d1, substrate_layers=substrate_layers, solver=solver)
+    if not top > 1:
+        raise ValueError(f"argument 'lam_max' must be > 1; got {top!r}")
+    try:
+        result = fe_threshold(d, level=level.value, lam_max=top, pattern=pattern.value,
+                              element=element.value, vtu=vtu, **options)
+    except FESolveError as err:
+        raise Fail(str(err), EXIT_FE_FAILED) from None
+    payload = dict(command="threshold", **result.as_dict())
+    title = (f"FE threshold: {d.stack} {d.substrate.name} + {d.kirigami.name}, {pattern.value} "
+             f"L = {fmt(d.L)} m, level {result.scene.level} ({result.dofs} dofs, {result.solver}), "
+             f"{result.factorizations} factorisations, {result.seconds['total']:.1f} s")
+    if not result.symmetric:
+        text = (f"FE threshold: {d.stack} {d.substrate.name} + {d.kirigami.name}, L = {fmt(d.L)} m\n"
+                f"no buckling threshold: a {d.stack} is not symmetric about the substrate's "
+                f"mid-plane, so it bends at once as the pre-stretch is released")
+    else:
+        rows = [[q.lam, q.eigenvalue, q.negative] for q in result.points]
+        text = table(["lambda", "smallest eigenvalue [N/m]", "negative eigenvalues"], rows, title=title)
+        text += "\n" + _threshold_line("bifurcation", result.lam_c, result.threshold)
+    if vtu:
+        text += f"\nwrote {vtu}"
     _emit(json, payload, text)
 
 

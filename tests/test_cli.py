@@ -232,7 +232,12 @@ def test_verify_reproduces_a_buckled_cross(tmp_path):
     r = out["results"][0]
     assert out["command"] == "verify" and out["model"] == "eighth" and out["level"] == 1
     assert out["volumetric"] == "point" and out["element"] == "hex"
-    assert r["buckled"] and r["state"] == "positive" and 0.15 < r["hl_mid"] < 0.4
+    assert r["buckled"] and r["state"] == "positive" and r["stable"] is True
+    # the quick level's documented H/L (docs/accuracy.md), to 0.5 %
+    assert r["hl_mid"] == pytest.approx(0.2813, rel=5e-3)
+    # a trilayer leaves the flat state by bifurcation, at its threshold
+    assert out["branch"] == "bifurcation" and out["lam_c"] == pytest.approx(1.3149, abs=1e-3)
+    assert out["solver"] in ("pardiso", "superlu") and out["factorizations"] > 0
     # the closed form beside it is the design's own prediction, with the cross's coverage
     d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.6,
                  n=k.cross_area_fraction(), thinning=True)
@@ -242,6 +247,16 @@ def test_verify_reproduces_a_buckled_cross(tmp_path):
     # contact is on by default: the crease beside the arm stays out of the kirigami
     assert r["surface_overlap"] is False and out["trusted"] is True
     assert "contact" in out["effects"]
+
+
+def test_threshold_command():
+    # a bilayer needs no solve; tests/test_fe_stability.py solves the cross
+    out = run_json("threshold", "--stack", "bilayer", "--substrate", "substrate-fe", "--kirigami", "kg-fe")
+    assert out["command"] == "threshold" and out["symmetric"] is False and out["lam_c"] is None
+    assert "no buckling threshold" in run("threshold", "--stack", "bilayer").output
+    bad = run("threshold", "--lam-max", "0.5", code=2)
+    assert "kiricalc: error: option --lam-max must be > 1; got 0.5" in bad.output
+    run("threshold", "--solver", "mumps", code=2)
 
 
 def test_verify_no_contact_and_the_overlap_warning(monkeypatch):

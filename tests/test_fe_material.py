@@ -51,3 +51,22 @@ def test_natural_state_is_stress_free_and_small_strain_constants():
 
 def test_inverted_element_has_infinite_energy():
     assert np.isinf(LAWS[0].energy(np.diag([1.0, 1.0, -1.0])[:, :, None])[0])
+
+
+@pytest.mark.parametrize("name", ["substrate-fe", "kg-fe", "kw"])
+@pytest.mark.parametrize("lam", [1.05, 1.4, 2.0, 3.0])
+def test_isochoric_equibiaxial_state_matches_the_closed_form(name, lam):
+    # at J = 1 the bulk term vanishes, so the FE's energy and its Cauchy stress difference
+    # σ_xx − σ_zz are those of the incompressible closed form (σ_zz = 0 there by the pressure);
+    # a C1 <-> C2 swap keeps μ = 2(C1 + C2) and every finite-difference test, but not these
+    from kiricalc.materials import mr_energy, mr_stress, preset
+
+    m = preset(name)
+    law = MooneyRivlin(float(m.C1), float(m.C2), 1e7)
+    F = np.diag([lam, lam, lam ** -2])[:, :, None]
+    W = float(law.energy(F)[0])
+    P = law.stress(F)[:, :, 0]
+    sigma = P @ F[:, :, 0].T                       # J = 1: Cauchy = P Fᵀ
+    assert W == pytest.approx(float(mr_energy(m.C1, m.C2, lam=lam)), rel=1e-13)
+    assert sigma[0, 0] - sigma[2, 2] == pytest.approx(float(mr_stress(m.C1, m.C2, lam=lam)), rel=1e-12)
+    assert sigma[0, 0] == pytest.approx(sigma[1, 1], rel=1e-14)

@@ -41,15 +41,22 @@ def quick_cross():
 
 def test_quick_cross_buckles_and_reports_both_heights(quick_cross):
     r = quick_cross.results[0]
-    assert r.buckled and r.state == "positive" and 0.15 < r.hl_mid < 0.4
+    assert r.buckled and r.state == "positive"
+    # the quick level's documented H/L (docs/accuracy.md), to 0.5 %
+    assert r.hl_mid == pytest.approx(0.2813, rel=5e-3)
     # the node-based height includes the stack thickness 4.8 mm (0.12 L)
     assert r.hl_nodes > r.hl_mid
     assert r.hl_closed_form == pytest.approx(design().predict().hl, rel=1e-15)
     assert r.ratio == pytest.approx(r.hl_mid / r.hl_closed_form)
-    assert quick_cross.solves == ["continuation in lam from 1", "re-solve without imperfection at lam = 1.6"]
-    assert quick_cross.assembled["imperfection load"] > 0
+    # a trilayer: the flat branch to the threshold, then the buckled branch; no imperfection
+    assert quick_cross.branch == "bifurcation"
+    assert quick_cross.lam_c == pytest.approx(1.3149, abs=1e-3)
+    assert quick_cross.solves[0] == "flat branch from lam = 1 to the threshold"
+    assert quick_cross.solves[1].startswith("switch onto the buckled branch at lam_c = 1.31")
+    assert "imperfection load" not in quick_cross.assembled
     kinds = [s.kind for s in quick_cross.path]
-    assert kinds[-1] == "re-solve without imperfection" and kinds.count("continuation") >= 3
+    assert kinds.count("flat branch") >= 3 and kinds.count("branch switch") == 1
+    assert kinds[-1] == "buckled branch"
     assert set(r.energy_by_layer) == {"kirigami_bottom", "substrate", "kirigami_top"}
     assert r.energy_full == pytest.approx(8 * r.energy) and quick_cross.model == "eighth"
     # a minimum: the tangent at the reported state has no negative eigenvalue
@@ -76,17 +83,21 @@ def test_without_contact_the_crease_folds_through_the_kirigami(quick_cross):
 
 
 def test_scene_without_imperfection_neither_assembles_nor_solves_it(quick_cross):
-    res = Scene.from_design(design(), lams=(1.6,)).without("imperfection").run()
+    res = Scene.from_design(design(), lams=(1.6,), path="imperfection").without("imperfection").run()
     assert "imperfection load" not in res.assembled
     assert not any("re-solve" in s for s in res.solves)
     # the flat state is an equilibrium of the mirror-symmetric mesh: without the imperfection
-    # only round-off leaves it (by 0.08 mm on the hexahedra, whose assembly order is not
-    # mirrored), and it holds more energy than the buckled state
-    flat = res.results[0]
-    assert flat.hl_mid < 0.01 and flat.state == "flat" and not flat.buckled
-    assert flat.energy > quick_cross.results[0].energy
-    # and it is a saddle, which the report says: its tangent has a negative eigenvalue
-    assert flat.negative_pivots >= 1 and flat.stable is False
+    # only round-off leaves it past λ_c (how far depends on the factorisation's order), and
+    # the report must say which state it found: the flat saddle (one negative eigenvalue,
+    # more energy than the buckled state) or the buckled minimum
+    r = res.results[0]
+    if r.state == "flat":
+        assert r.hl_mid < 0.01 and not r.buckled
+        assert r.energy > quick_cross.results[0].energy
+        assert r.negative_pivots >= 1 and r.stable is False
+    else:
+        assert r.state == "positive" and r.stable is True
+        assert r.hl_mid == pytest.approx(quick_cross.results[0].hl_mid, rel=1e-3)
 
 
 def test_scene_without_prestretch_runs_one_static_solve():
@@ -169,7 +180,8 @@ def test_starved_solve_raises_with_last_converged_state():
     assert 1.0 <= err.lam_converged <= err.lam_failed <= 1.6
     assert err.lam_converged < err.lam_failed or "re-solve" in err.reason
     assert "last converged" in str(err) and np.all(np.isfinite(err.state))
-    assert all(step.lam <= err.lam_converged for step in err.path)
+    # (the flat branch brackets λ_c from both sides, within 1e-3)
+    assert all(step.lam <= err.lam_converged + 1e-3 for step in err.path)
 
 
 def test_vtu_export(quick_cross, tmp_path):

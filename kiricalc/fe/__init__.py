@@ -14,11 +14,11 @@ Examples
 """
 
 from .geometry import Pattern, cross, full_cover
-from .report import FEResult, LamResult
+from .report import FEResult, LamResult, ThresholdResult
 from .scene import DEFAULT_POISSON, EFFECTS, LEVELS, Scene
 from .solve import FESolveError
 
-__all__ = ["verify", "Scene", "FEResult", "LamResult", "FESolveError", "EFFECTS", "LEVELS",
+__all__ = ["verify", "threshold", "ThresholdResult", "Scene", "FEResult", "LamResult", "FESolveError", "EFFECTS", "LEVELS",
            "DEFAULT_POISSON", "Pattern", "cross", "full_cover"]
 
 
@@ -53,6 +53,57 @@ def verify(design, level="quick", lams=None, *, vtu=None, progress=None, **scene
         scene_options["lams"] = tuple(lams)
     scene = Scene.from_design(design, level=level, **scene_options)
     result = scene.run(progress=progress)
+    if vtu:
+        result.write_vtu(vtu)
+    return result
+
+
+def threshold(design, level="quick", *, lam_max: float = 3.0, vtu=None, progress=None,
+              **scene_options) -> ThresholdResult:
+    """The critical pre-stretch λ_c below which ``design``'s sheet stays flat (FE).
+
+    A trilayer's flat state is an equilibrium at every λ; it buckles where the smallest
+    eigenvalue of the tangent on that flat branch crosses zero (:mod:`kiricalc.fe.stability`).
+    A bilayer has no such threshold: it bends at once (``lam_c`` is None, ``symmetric`` False).
+
+    Parameters
+    ----------
+    design : kiricalc.Design
+        One design (scalar fields); its pre-stretch is not used.
+    level : int or str
+        Mesh level, as for :func:`verify`.
+    lam_max : float
+        Follow the flat branch up to this pre-stretch at most.
+    vtu : str, optional
+        Write the flat state at λ_c and the critical mode (point data "mode") to this file.
+    progress : callable(lam), optional
+        Called after each converged flat state.
+    **scene_options
+        Any other :class:`Scene` field.
+
+    Returns
+    -------
+    ThresholdResult
+
+    Raises
+    ------
+    FESolveError
+        if a flat state does not converge.
+
+    Examples
+    --------
+    >>> from kiricalc import Design, preset
+    >>> d = Design(preset("substrate-fe"), preset("kg-fe"), L=0.04, lam=1.6, thinning=True)
+    >>> r = threshold(d)                      # doctest: +SKIP
+    >>> round(r.lam_c, 3)                     # doctest: +SKIP
+    1.315
+    """
+    from .report import run_threshold
+
+    if not lam_max > 1:
+        raise ValueError(f"argument 'lam_max' must be > 1; got {lam_max!r}")
+    scene = Scene.from_design(design, level=level, **scene_options)
+    result = run_threshold(scene, lam_max=lam_max, progress=progress)
     if vtu:
         result.write_vtu(vtu)
     return result

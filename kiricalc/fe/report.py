@@ -25,7 +25,7 @@ from .model import BodyLoad, Discretisation, HyperelasticLayers
 from .overlap import check_edges
 from .solve import ContinuationOptions, FESolveError, Problem, Step, continuation, newton, _NewtonFailure
 
-__all__ = ["FEResult", "LamResult", "run_scene"]
+__all__ = ["FEResult", "LamResult", "ThresholdResult", "run_scene", "run_threshold"]
 
 
 @dataclass
@@ -71,6 +71,11 @@ class FEResult:
     peak_memory_mb: float
     area_fraction: float
     mesh: object = None           # the MeshPlan used (rows that did not fit beside the tip dropped)
+    branch: str = "imperfection"  # how the path left the flat state: "bifurcation" or "imperfection"
+    lam_c: float | None = None    # the buckling threshold (bifurcation path; None: none found or a bilayer)
+    threshold: object = None      # the stability.Threshold of the bifurcation path (None otherwise)
+    solver: str = ""              # the factorisation's back end
+    factorizations: int = 0       # tangent factorisations of the whole run
     states: dict = field(default_factory=dict, repr=False)
     _disc: object = field(default=None, repr=False)
 
@@ -91,7 +96,9 @@ class FEResult:
                         kirigami=d.kirigami.name, shape=d.shape),
             pattern=self.scene.pattern, level=self.level, dofs=self.dofs, elements=self.elements,
             model=self.model, effects=sorted(self.scene.effects), area_fraction=self.area_fraction,
-            trusted=self.trusted,
+            trusted=self.trusted, branch=self.branch, lam_c=self.lam_c,
+            threshold_lam_max=None if self.threshold is None else self.threshold.lam_max,
+            solver=self.solver, factorizations=self.factorizations,
             volumetric=self.scene.volumetric, element=self.scene.element,
             mesh=dataclasses.asdict(self.mesh),
             height_definition="hl_mid: substrate mid-surface max z - min z over L (default); "
@@ -103,21 +110,64 @@ class FEResult:
 
     def write_vtu(self, path: str, lam: float | None = None):
         """Write the deformed state at ``lam`` (default: the last) for ParaView (needs meshio)."""
-        import meshio
-
         lam = self.results[-1].lam if lam is None else lam
-        u = self.states[lam]
-        disc = self._disc
-        lmesh = disc.lmesh
-        nv = lmesh.points.shape[1]
-        disp = u.reshape(-1, 3)[:nv]  # scikit-fem numbers the vertices first
-        # VTK's hexahedron: the bottom face counter-clockwise, then the top face
-        cells = ("hexahedron", lmesh.cells[[0, 2, 4, 1, 3, 6, 7, 5]].T) if lmesh.element == "hex" \
-            else ("tetra", lmesh.cells.T)
-        meshio.write(path, meshio.Mesh(lmesh.points.T, [cells],
-                                       point_data={"displacement": disp},
-                                       cell_data={"layer": [disc.lmesh.layer.astype(np.int32)]}))
-        return path
+        return _write_vtu(self._disc, path, displacement=self.states[lam])
+
+
+def _write_vtu(disc, path: str, **fields):
+    """The mesh's vertices with dof-vector ``fields`` (node·3 + component) as point data."""
+    import meshio
+
+    lmesh = disc.lmesh
+    nv = lmesh.points.shape[1]
+    data = {name: u.reshape(-1, 3)[:nv] for name, u in fields.items()}  # vertices come first
+    # VTK's hexahedron: the bottom face counter-clockwise, then the top face
+    cells = ("hexahedron", lmesh.cells[[0, 2, 4, 1, 3, 6, 7, 5]].T) if lmesh.element == "hex" \
+        else ("tetra", lmesh.cells.T)
+    meshio.write(path, meshio.Mesh(lmesh.points.T, [cells], point_data=data,
+                                   cell_data={"layer": [lmesh.layer.astype(np.int32)]}))
+    return path
+
+
+@dataclass
+class ThresholdResult:
+    """The buckling threshold of a scene (:func:`kiricalc.fe.threshold`).
+
+    lam_c : critical pre-stretch; None when the flat branch stays stable up to ``lam_max``, or
+        when the stack has no flat equilibrium to lose (``symmetric`` False: a bilayer bends
+        at once, with no threshold)
+    points : the flat branch's states: λ, the smallest eigenvalue μ of the reduced tangent
+        [N/m] and its inertia (negative eigenvalues)
+    """
+
+    scene: object
+    symmetric: bool
+    lam_c: float | None
+    lam_max: float
+    points: list
+    slope: float | None
+    dofs: int
+    seconds: dict
+    factorizations: int
+    solver: str
+    threshold: object = field(default=None, repr=False)
+    _disc: object = field(default=None, repr=False)
+
+    def as_dict(self) -> dict:
+        d = self.scene.design
+        return dict(design=dict(L=d.L, stack=d.stack, substrate=d.substrate.name,
+                                kirigami=d.kirigami.name),
+                    pattern=self.scene.pattern, level=self.scene.level, dofs=self.dofs,
+                    symmetric=self.symmetric, lam_c=self.lam_c, lam_max=self.lam_max,
+                    eigenvalue_slope=self.slope,
+                    flat_branch=[dataclasses.asdict(p) for p in self.points],
+                    solver=self.solver, factorizations=self.factorizations, seconds=self.seconds)
+
+    def write_vtu(self, path: str):
+        """The flat state at λ_c and its critical mode (max vertical part 1) for ParaView."""
+        if self.threshold is None or self.threshold.lam_c is None:
+            raise ValueError("there is no critical mode to write: no threshold was found")
+        return _write_vtu(self._disc, path, displacement=self.threshold.state, mode=self.threshold.mode)
 
 
 def _layers(design):
@@ -241,7 +291,7 @@ def _build(scene) -> _Model:
     terms = [hyper]
     load = None
     thickness = sum(s.thickness for s in layers)
-    if "imperfection" in effects and scene.imperfection > 0:
+    if "imperfection" in effects and scene.imperfection > 0 and scene.branch == "imperfection":
         # scaled by the plate's bending stiffness, so its deflection is a similar fraction of the
         # thickness for any L/t: q ~ μ t³/L⁴ per unit area, over the thickness t
         q = scene.imperfection * sub_law.mu * (thickness / L) ** 3 / L
@@ -253,8 +303,44 @@ def _build(scene) -> _Model:
     free = _constraints(disc, lmesh, model)
     # residual tolerance relative to μ t²: small enough to resolve the imperfection load and
     # bending forces of thin stacks (which scale with t³), large enough to reach in float64
-    problem = Problem(disc, terms, free, force_scale=sub_law.mu * thickness ** 2, length_scale=L)
+    problem = Problem(disc, terms, free, force_scale=sub_law.mu * thickness ** 2, length_scale=L,
+                      solver=scene.solver)
     return _Model(pattern, plan, layers, sub_index, lmesh, disc, hyper, load, problem, thickness)
+
+
+def _axis_nodes(disc, lmesh, L):
+    """The substrate mid-surface's centre node and the one farthest out on the x axis."""
+    mid = np.abs(disc.nodes[2] - lmesh.substrate_mid) < 1e-9 * L
+    centre = int(np.flatnonzero(mid & (np.abs(disc.nodes[0]) < 1e-9 * L)
+                                & (np.abs(disc.nodes[1]) < 1e-9 * L))[0])
+    on_axis = np.flatnonzero(mid & (np.abs(disc.nodes[1]) < 1e-9 * L))
+    return mid, centre, int(on_axis[np.argmax(disc.nodes[0, on_axis])])
+
+
+def run_threshold(scene, lam_max: float = 3.0, progress=None) -> ThresholdResult:
+    """The flat branch of ``scene`` and its critical pre-stretch (a bilayer: none)."""
+    t_start = time.perf_counter()
+    if not scene.symmetric:
+        return ThresholdResult(scene, False, None, lam_max, [], None, 0,
+                               dict(setup=0.0, solve=0.0, total=0.0), 0, "")
+    from .stability import find_threshold
+
+    scene = scene.replace(path="bifurcation")
+    built = _build(scene)
+    disc, problem = built.disc, built.problem
+    _, centre, axis_end = _axis_nodes(disc, built.lmesh, float(scene.design.L))
+    t_setup = time.perf_counter() - t_start
+
+    def set_lam(lam):
+        built.hyper.lam = lam
+
+    th = find_threshold(problem, set_lam, lam_max=lam_max, amplitude=0.25 * built.thickness,
+                        orient=lambda v: float(v[3 * axis_end + 2] - v[3 * centre + 2]),
+                        progress=progress)
+    total = time.perf_counter() - t_start
+    return ThresholdResult(scene, True, th.lam_c, lam_max, th.points, th.slope, problem.unknowns,
+                           dict(setup=t_setup, solve=total - t_setup, total=total),
+                           problem.linear.factorizations, problem.linear.name, th, disc)
 
 
 def run_scene(scene, progress=None) -> FEResult:
@@ -269,12 +355,8 @@ def run_scene(scene, progress=None) -> FEResult:
         built.pattern, built.lmesh, built.disc, built.hyper, built.problem, built.thickness, built.load)
     t_setup = time.perf_counter() - t_start
 
-    mid = np.abs(disc.nodes[2] - lmesh.substrate_mid) < 1e-9 * L
-    centre = int(np.flatnonzero(mid & (np.abs(disc.nodes[0]) < 1e-9 * L)
-                                & (np.abs(disc.nodes[1]) < 1e-9 * L))[0])
     # the state's sign is read along an arm: the mid-surface node farthest out on the x axis
-    on_axis = np.flatnonzero(mid & (np.abs(disc.nodes[1]) < 1e-9 * L))
-    axis_end = int(on_axis[np.argmax(disc.nodes[0, on_axis])])
+    mid, centre, axis_end = _axis_nodes(disc, lmesh, L)
     closed = design.with_prestretch(lam=np.array(scene.lams)).predict()
     closed_hl = np.atleast_1d(closed.hl)
     results, states, solves = [], {}, []
@@ -326,8 +408,32 @@ def run_scene(scene, progress=None) -> FEResult:
         hyper.lam = lam
 
     shift = _thinning_shift(disc, lmesh, built.layers, built.sub_index) if "thinning" in effects else None
+    threshold = None
 
-    if "prestretch" in effects:
+    if "prestretch" in effects and scene.branch == "bifurcation":
+        from .stability import find_threshold, follow_branch
+
+        def orient(v):
+            return float(v[3 * axis_end + 2] - v[3 * centre + 2])
+
+        solves.insert(0, "flat branch from lam = 1 to the threshold")
+        threshold = find_threshold(problem, set_lam, orient=orient, amplitude=0.25 * thickness,
+                                   lam_max=max(3.0, scene.lams[-1]), stops=scene.lams,
+                                   on_stop=lambda lam, u, steps: measure(lam, u, 0), progress=progress)
+        path = list(threshold.steps)
+        above = [x for x in scene.lams if threshold.lam_c is not None and x > threshold.lam_c]
+        if above:
+            solves.append(f"switch onto the buckled branch at lam_c = {threshold.lam_c:.6g}")
+            try:
+                _, steps = follow_branch(problem, set_lam, threshold, above, orient=orient,
+                                         on_target=lambda lam, u, steps: measure(lam, u, 0),
+                                         progress=progress, max_iter=scene.max_iter,
+                                         min_ds=scene.min_step)
+            except FESolveError as err:
+                err.path = path + err.path
+                raise
+            path += steps
+    elif "prestretch" in effects:
         solves.insert(0, "continuation in lam from 1")
         _, path = continuation(problem, set_lam, scene.lams, options=opts, on_target=on_target,
                                progress=progress, shift=shift)
@@ -339,10 +445,13 @@ def run_scene(scene, progress=None) -> FEResult:
         path = [Step(1.0, rep.iterations, rep.residual, rep.energy, "static")]
         for lam in scene.lams:
             on_target(lam, u0, path)
+    results.sort(key=lambda r: r.lam)
     seconds = dict(setup=t_setup, solve=time.perf_counter() - t_start - t_setup,
                    total=time.perf_counter() - t_start)
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
     return FEResult(scene, scene.level, problem.unknowns, lmesh.cells.shape[1], pattern.model, results,
                     path, dict(problem.assembled), solves, seconds, peak, pattern.area_fraction,
-                    built.plan, states, disc)
+                    built.plan, scene.branch if "prestretch" in effects else "static",
+                    None if threshold is None else threshold.lam_c, threshold, problem.linear.name,
+                    problem.linear.factorizations, states, disc)

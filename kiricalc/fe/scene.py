@@ -9,9 +9,12 @@ assembled and which solves ran. Known effects:
 - ``thinning``: the substrate's natural thickness is t_s, so the bonded
   substrate is about t_s/λ² thick (as the paper's FE input); without it the
   bonded substrate is t_s thick (the closed form's assumption).
-- ``imperfection``: a small upward body load during the continuation that picks
-  the "positive" state (arms up); it is removed and the state re-solved before
-  anything is measured.
+- ``imperfection``: for a stack without mirror symmetry about the substrate's mid-plane (a
+  bilayer), a small upward body load during the continuation that picks the "positive"
+  state (arms up); it is removed and the state re-solved before anything is measured. A
+  trilayer needs none: its flat state is an equilibrium at every λ, so the path follows that
+  flat branch to the buckling threshold λ_c and switches onto the buckled branch along the
+  critical mode (``path``, :mod:`kiricalc.fe.stability`).
 - ``contact``: the bare substrate's surface beside the kirigami's long edges may not pass
   through itself or through the kirigami's side face (a penalty, :mod:`kiricalc.fe.contact`).
   Without it the crease that forms there passes through the kirigami once the substrate has
@@ -105,6 +108,8 @@ DEFAULT_EFFECTS = frozenset(EFFECTS)
 #: far enough from it that quadratic tetrahedra do not lock (K ≈ 20 μ)
 DEFAULT_POISSON = 0.475
 PATTERN_NAMES = ("cross", "full")
+#: how the path leaves the flat state: "auto" (bifurcation for a trilayer, imperfection else)
+PATHS = ("auto", "bifurcation", "imperfection")
 
 
 def _level(level) -> int:
@@ -165,6 +170,13 @@ class Scene:
         nodes, on the planar mesh as it is). Tetrahedra are cheaper per cell. The levels of
         docs/accuracy.md are measured on hexahedra, where with contact H/L converges through
         the substrate's layers (docs/fe.md); tetrahedra with contact are not measured yet.
+    path : {"auto", "bifurcation", "imperfection"}
+        How the sheet leaves the flat state: along the flat branch to the threshold λ_c and
+        onto the buckled branch by its critical mode (a trilayer: "auto" takes it), or by
+        continuation from λ = 1 under the imperfection load (a bilayer; "auto" takes it).
+    solver : {"auto", "pardiso", "superlu"}, optional
+        The sparse factorisation (:mod:`kiricalc.fe.linear`); default ``$KIRICALC_SOLVER``
+        or "auto".
     volumetric : {"point", "mean"}
         How the bulk term is integrated: at every quadrature point (the default,
         docs/fe.md) or at each element's mean dilatation (for comparison
@@ -192,6 +204,8 @@ class Scene:
     element: str = "hex"
     volumetric: str = "point"
     symmetry_model: str = "eighth"
+    path: str = "auto"
+    solver: str | None = None
 
     def __post_init__(self):
         if not isinstance(self.design, Design):
@@ -249,8 +263,29 @@ class Scene:
                              "for tetrahedra); got 'mean'")
         if self.symmetry_model not in ("eighth", "quarter"):
             raise ValueError(f"argument 'symmetry_model' must be 'eighth' or 'quarter'; got {self.symmetry_model!r}")
+        if self.path not in PATHS:
+            raise ValueError(f"argument 'path' must be one of {PATHS}; got {self.path!r}")
+        if self.path == "bifurcation" and not self.symmetric:
+            raise ValueError("argument 'path' can be 'bifurcation' only for a trilayer (a stack "
+                             "symmetric about the substrate's mid-plane); got a bilayer")
+        if self.solver is not None:
+            from .linear import SOLVERS
+            if self.solver not in SOLVERS:
+                raise ValueError(f"argument 'solver' must be one of {list(SOLVERS)}; got {self.solver!r}")
         if not self.imperfection >= 0:
             raise ValueError(f"argument 'imperfection' must be >= 0; got {self.imperfection!r}")
+
+    @property
+    def symmetric(self) -> bool:
+        """Whether the stack is mirror-symmetric about the substrate's mid-plane (a trilayer)."""
+        return self.design.stack == "trilayer"
+
+    @property
+    def branch(self) -> str:
+        """The path that runs: "bifurcation" or "imperfection" (``path`` resolved)."""
+        if self.path != "auto":
+            return self.path
+        return "bifurcation" if self.symmetric and "prestretch" in self.effects else "imperfection"
 
     @classmethod
     def from_design(cls, design: Design, **options) -> "Scene":

@@ -62,6 +62,7 @@ class Problem:
     free: np.ndarray
     force_scale: float       # a force [N] that sets the residual tolerance
     length_scale: float      # a length [m] that sets the displacement tolerance
+    solver: str | None = None   # the factorisation's back end (kiricalc.fe.linear)
 
     def __post_init__(self):
         from .linear import TangentSolver
@@ -71,7 +72,7 @@ class Problem:
         self.unknowns = int(self.index.max()) + 1
         self.disc.set_dofs(self.index)
         self.assembled = {t.name: 0 for t in self.terms}
-        self.linear = TangentSolver()
+        self.linear = TangentSolver(self.solver)
         from scipy.sparse import csr_matrix
 
         # T, the sparse map of the unknowns to the dofs (u = T q), for dof-level matrices
@@ -98,6 +99,12 @@ class Problem:
         u = np.zeros(len(self.index))
         u[self._kept] = q[self.index[self._kept]]
         return u
+
+    def restrict(self, u) -> np.ndarray:
+        """q with T q = u for a dof vector u in the range of T (tied dofs equal, held ones 0)."""
+        q = np.zeros(self.unknowns)
+        q[self.index[self._kept]] = u[self._kept]
+        return q
 
     def energy(self, u) -> float:
         return sum(t.energy(u) for t in self.terms)

@@ -1,0 +1,382 @@
+"""The buckling threshold of a symmetric stack, and the switch onto its buckled branch.
+
+A trilayer is mirror-symmetric about the substrate's mid-plane, so its flat, in-plane
+contracted state is an equilibrium at every pre-stretch λ. It stays a minimum while the
+reduced tangent K(λ) on that flat branch is positive definite; the sheet buckles where the
+smallest eigenvalue μ(λ) of K crosses zero, at the critical pre-stretch λ_c, by a
+(supercritical) pitchfork bifurcation:
+
+- :func:`find_threshold` follows the flat branch (Newton with a tangent predictor) and
+  locates the root of μ(λ) by secant steps, μ from shift-invert Lanczos on the factor of K
+  (``scipy.sparse.linalg.eigsh``) refined by its Rayleigh quotient. The eigenvector there is
+  the critical mode φ: odd about the mid-plane, normalised to a largest vertical displacement
+  of 1 and signed so that the arm's end rises (the "positive" state).
+- :func:`branch_guess` is the first state on the buckled branch from the pitchfork's
+  asymptotics: near λ_c the energy along u_c + aφ + a²ψ (ψ the second-order in-plane
+  correction, K ψ = −½ ∂²R[φ, φ]) is ½ μ(λ) a² + d₄ a⁴/24, so a² = −6 μ(λ)/d₄ grows linearly
+  in λ − λ_c, and the height with √(λ − λ_c).
+
+A bilayer, or any scene without that symmetry, bends at once: it has no bifurcation and no
+threshold (:mod:`kiricalc.fe.report` takes the imperfection path for it).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .solve import FESolveError, Problem, Step, _NewtonFailure, newton
+
+__all__ = ["FlatPoint", "Threshold", "find_threshold", "smallest_eigenpair", "branch_guess"]
+
+
+@dataclass
+class FlatPoint:
+    """A converged state of the flat branch."""
+
+    lam: float
+    eigenvalue: float          # smallest eigenvalue of the reduced tangent [N/m per unit mode]
+    negative: int | None       # negative eigenvalues of the tangent (None: unknown)
+    iterations: int
+
+
+@dataclass
+class Threshold:
+    """The critical pre-stretch of a symmetric stack and what comes with it.
+
+    Attributes
+    ----------
+    lam_c : the critical pre-stretch, or None when the flat branch stays stable to ``lam_max``
+    lam_max : how far the flat branch was followed
+    points : the flat branch's states (λ, μ, inertia, iterations), in the order solved
+    steps : the same as path :class:`~kiricalc.fe.solve.Step` s
+    slope : dμ/dλ at λ_c (negative: the flat state loses stability)
+    state, mode : the flat state at λ_c and the critical mode φ (dof vectors)
+    du_dlam : the flat branch's tangent du/dλ at λ_c
+    psi, quartic, mode_norm2 : the pitchfork's second-order state ψ, its quartic coefficient d₄
+        [J/m⁴] and |φ|² in the unknowns (:func:`branch_guess`)
+    seconds, factorizations : what the search cost
+    """
+
+    lam_c: float | None
+    lam_max: float
+    points: list
+    steps: list = field(default_factory=list)
+    slope: float | None = None
+    state: np.ndarray | None = field(default=None, repr=False)
+    mode: np.ndarray | None = field(default=None, repr=False)
+    du_dlam: np.ndarray | None = field(default=None, repr=False)
+    psi: np.ndarray | None = field(default=None, repr=False)
+    quartic: float | None = None
+    mode_norm2: float | None = None
+    seconds: float = 0.0
+    factorizations: int = 0
+
+
+def smallest_eigenpair(problem: Problem, u, k: int = 2):
+    """The smallest eigenvalue of the reduced tangent at ``u`` and its eigenvector (dofs).
+
+    Shift-invert Lanczos about 0 on the last factor of the tangent (no new factorisation),
+    then the Rayleigh quotient φᵀKφ/φᵀφ at ``u`` itself with Kφ from a central difference of
+    the residual: the factor is that of the Newton iterate before ``u``, and the quotient's
+    error is second order in the eigenvector's.
+    """
+    from scipy.sparse.linalg import LinearOperator, eigsh
+
+    n = problem.unknowns
+    solve = problem.linear.solve_with_last_factor
+    op = LinearOperator((n, n), matvec=lambda x: solve(np.ravel(x)), dtype=float)
+    vals, vecs = eigsh(op, k=k, sigma=0.0, OPinv=op, which="LM", tol=1e-10,
+                       v0=np.ones(n), ncv=max(2 * k + 1, 12))
+    q = vecs[:, int(np.argmin(vals))]
+    phi = problem.expand(q)
+    h = 1e-4 * problem.length_scale / max(np.abs(phi).max(), 1e-300)
+    Kq = (problem.residual(u + h * phi) - problem.residual(u - h * phi)) / (2 * h)
+    return float(q @ Kq / (q @ q)), phi
+
+
+def _flat_tangent(problem: Problem, set_lam, u, lam):
+    """du/dλ on the branch at the converged (u, λ), with the last factor: K du/dλ = −∂R/∂λ."""
+    d = 1e-6 * lam
+    set_lam(lam + d)
+    r_plus = problem.residual(u)
+    set_lam(lam - d)
+    r_minus = problem.residual(u)
+    set_lam(lam)
+    return problem.expand(problem.linear.solve_with_last_factor(-(r_plus - r_minus) / (2 * d)))
+
+
+def find_threshold(problem: Problem, set_lam, *, orient, amplitude: float, lam_max: float = 3.0, tol: float = 1e-4,
+                   first_step: float = 0.1, max_step: float = 0.25, rtol: float = 1e-8,
+                   stops=(), on_stop=None, progress=None) -> Threshold:
+    """Follow the flat branch from λ = 1 and locate the critical pre-stretch λ_c.
+
+    Parameters
+    ----------
+    problem : the symmetric scene's Problem (no imperfection load)
+    set_lam : callable(lam) that puts λ into the problem's terms
+    orient : callable(mode) -> float, positive when the dof vector ``mode`` raises the arm's end
+    amplitude : a length [m] at which the pitchfork's quartic term is measured (a fraction of
+        the stack's thickness)
+    lam_max : the flat branch is followed at most this far
+    tol : λ_c to within this [-]
+    stops : pre-stretches at which ``on_stop(lam, u, steps)`` is called with the flat state,
+        if they lie below λ_c (targets of a check that do not buckle)
+    progress : optional callable(lam) after each converged flat state
+
+    Returns
+    -------
+    Threshold
+
+    Raises
+    ------
+    FESolveError
+        when a flat state does not converge (with the last converged one).
+    """
+    t0 = time.perf_counter()
+    # a contact between the fold's surfaces cannot close on a flat, mirror-symmetric state: its
+    # term (whose pairing search costs more than the rest of a residual) rests on this branch,
+    # and the state at λ_c is checked against it
+    paired = [t for t in problem.terms if hasattr(t, "freeze")]
+    problem.terms = [t for t in problem.terms if t not in paired]
+    try:
+        th = _follow_flat_branch(problem, set_lam, orient=orient, amplitude=amplitude, lam_max=lam_max,
+                                 tol=tol, first_step=first_step, max_step=max_step, rtol=rtol,
+                                 stops=stops, on_stop=on_stop, progress=progress)
+    finally:
+        problem.terms = problem.terms + paired
+    for t in paired:
+        t.thaw()
+        if th.state is not None and t.energy(th.state) > 0:
+            raise FESolveError(f"the flat state at lam_c = {th.lam_c:.6g} is in contact ({t.name}): "
+                               "the flat branch is not contact-free", th.lam_c, 1.0, th.state, th.steps)
+    th.seconds = time.perf_counter() - t0
+    return th
+
+
+def _follow_flat_branch(problem, set_lam, *, orient, amplitude, lam_max, tol, first_step, max_step,
+                        rtol, stops, on_stop, progress) -> Threshold:
+    """find_threshold's work on the problem without its pairing terms."""
+    t0 = time.perf_counter()
+    f0 = problem.linear.factorizations
+    u = np.zeros(problem.disc.ndof)
+    set_lam(1.0)
+    steps: list[Step] = []
+    try:
+        u, rep = newton(problem, u, rtol=rtol, max_iter=25)
+        problem.linear.factor(problem.residual_tangent(u)[1])
+    except _NewtonFailure as err:
+        raise FESolveError(f"flat state at lam = 1 ({err})", 1.0, 1.0, u, steps) from None
+    steps.append(Step(1.0, rep.iterations, rep.residual, rep.energy, "flat branch"))
+    mu, phi = smallest_eigenpair(problem, u)
+    points = [FlatPoint(1.0, mu, problem.linear.negative, rep.iterations)]
+    lam, tangent = 1.0, _flat_tangent(problem, set_lam, u, 1.0)
+    pending = sorted(s for s in stops if s > 1.0)
+    below = (lam, mu, u, phi, tangent)   # the last flat state with μ > 0: (λ, μ, u, φ, du/dλ)
+    above = None                         # the last one with μ ≤ 0
+    prev = None
+    step = first_step
+    while True:
+        # the next λ: the secant's root of μ(λ) once two states are known, within the step
+        if len(points) >= 2 and points[-1].eigenvalue != points[-2].eigenvalue:
+            a, b = points[-2], points[-1]
+            root = b.lam - b.eigenvalue * (b.lam - a.lam) / (b.eigenvalue - a.eigenvalue)
+        else:
+            root = np.inf
+        if above is not None:
+            lo, hi = below[0], above[0]
+            if not lo < root < hi:
+                root = 0.5 * (lo + hi)
+            trial = root
+        else:
+            trial = lam + step if not np.isfinite(root) or root <= lam else min(root + 0.1 * tol, lam + step)
+        if pending and pending[0] < trial and (above is None):
+            trial = pending[0]
+        if above is None and trial > lam_max:
+            if lam >= lam_max:
+                break
+            trial = lam_max
+        h = trial - lam
+        # second order: the tangent's change over the last step stands for d²u/dλ²
+        guess = u + h * tangent + (0.5 * h * h * (tangent - prev[1]) / (lam - prev[0])
+                                   if prev is not None else 0.0)
+        set_lam(trial)
+        try:
+            u_new, rep = newton(problem, guess, rtol=rtol, max_iter=25)
+        except _NewtonFailure as err:
+            step *= 0.5
+            if step < 1e-3:
+                set_lam(lam)
+                raise FESolveError(f"flat branch: {err}", trial, lam, u, steps) from None
+            continue
+        mu_new, phi_new = smallest_eigenpair(problem, u_new)
+        prev = (lam, tangent)
+        lam, u = trial, u_new
+        steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "flat branch"))
+        points.append(FlatPoint(lam, mu_new, problem.linear.negative, rep.iterations))
+        tangent = _flat_tangent(problem, set_lam, u, lam)
+        if progress is not None:
+            progress(lam)
+        if mu_new > 0:
+            below = (lam, mu_new, u, phi_new, tangent)
+            if pending and abs(pending[0] - lam) < 1e-12:
+                if on_stop is not None:
+                    on_stop(lam, u, steps)
+                pending.pop(0)
+            if rep.iterations <= 3:
+                step = min(1.5 * step, max_step)
+        else:
+            above = (lam, mu_new, u, phi_new, tangent)
+        if above is not None and abs(above[0] - below[0]) <= tol:
+            break
+        if above is not None and min(abs(lam - below[0]), abs(lam - above[0])) <= 0.25 * tol \
+                and len(points) >= 3:
+            break
+        if above is None and lam >= lam_max:
+            break
+    if above is None:
+        return Threshold(None, lam_max, points, steps, seconds=time.perf_counter() - t0,
+                         factorizations=problem.linear.factorizations - f0)
+    # the last two points bracket the root: interpolate μ linearly between them
+    (la, ma), (lb, mb) = below[:2], above[:2]
+    lam_c = la - ma * (lb - la) / (mb - ma)
+    near = below if abs(lam_c - la) <= abs(lam_c - lb) else above
+    phi = near[3] / np.abs(near[3]).max()
+    if orient(phi) < 0:
+        phi = -phi
+    u_c = near[2] + (lam_c - near[0]) * near[4]
+    set_lam(lam_c)
+    psi, quartic = _second_order(problem, u_c, phi, amplitude)
+    set_lam(lam)
+    q_phi = problem.restrict(phi)
+    return Threshold(lam_c, lam_max, points, steps, slope=(mb - ma) / (lb - la), state=u_c, mode=phi,
+                     du_dlam=near[4], psi=psi, quartic=quartic, mode_norm2=float(q_phi @ q_phi),
+                     seconds=time.perf_counter() - t0, factorizations=problem.linear.factorizations - f0)
+
+
+def _second_order(problem: Problem, u_c, phi, scale):
+    """ψ and d₄ of the pitchfork at the flat state u_c with critical mode φ (module text).
+
+    K ψ = −½ ∂²R[φ, φ] with the last factor (that of the flat branch next to λ_c; φ's own
+    component, which that nearly singular factor amplifies, is projected out), then
+    d₄ = 6 (dE/da)/a³ along u_c + aφ + a²ψ at a = ``scale``.
+    """
+    h = 0.1 * scale
+    r2 = (problem.residual(u_c + h * phi) + problem.residual(u_c - h * phi)
+          - 2 * problem.residual(u_c)) / h ** 2
+    psi = problem.expand(problem.linear.solve_with_last_factor(-0.5 * r2))
+    q_phi = problem.restrict(phi)
+    psi -= (problem.restrict(psi) @ q_phi) / (q_phi @ q_phi) * phi
+    a0 = scale
+    g = float(problem.restrict(phi + 2 * a0 * psi) @ problem.residual(u_c + a0 * phi + a0 ** 2 * psi))
+    return psi, 6.0 * g / a0 ** 3
+
+
+def branch_guess(th: Threshold, lam: float):
+    """The pitchfork's state at ``lam`` > λ_c: u_c + (λ − λ_c) du/dλ + aφ + a²ψ, and a [m].
+
+    The energy along the curve is ½ μ(λ)|φ|² a² + d₄ a⁴/24 with μ(λ) = μ'(λ_c)(λ − λ_c) (μ a
+    Rayleigh quotient, |φ|² the mode's squared norm in the unknowns), least at
+    a² = −6 μ(λ)|φ|²/d₄.
+    """
+    mu = th.slope * (lam - th.lam_c) * th.mode_norm2
+    a = float(np.sqrt(-6.0 * mu / th.quartic)) if th.quartic > 0 and mu < 0 else 0.0
+    guess = th.state + (lam - th.lam_c) * th.du_dlam + a * th.mode + a ** 2 * th.psi
+    return guess, a
+
+
+def _extrapolate(points, s):
+    """The polynomial in s through ``points`` [(s_k, w_k)] (two or three), evaluated at s."""
+    out = 0.0
+    for i, (si, wi) in enumerate(points):
+        weight = 1.0
+        for j, (sj, _) in enumerate(points):
+            if j != i:
+                weight *= (s - sj) / (si - sj)
+        out = out + weight * wi
+    return out
+
+
+def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient,
+                  on_target=None, progress=None, rtol: float = 1e-8, path_rtol: float = 1e-5,
+                  max_iter: int = 25, first_step: float = 0.05, max_ds: float = 0.35,
+                  min_ds: float = 2e-3):
+    """From λ_c along the buckled branch through the sorted ``targets`` (all > λ_c).
+
+    The branch is parametrised by s = √(λ − λ_c), in which a pitchfork's branch is smooth
+    (the height grows like s): the first state comes from :func:`branch_guess` at
+    λ_c + ``first_step`` (or the first target, if nearer). Each next one is predicted from the
+    flat branch continued past λ_c plus w(s), the states' departure from it, extrapolated by
+    the polynomial in s through the last three (w = 0 at s = 0 the first of them): the flat
+    part's drift with λ (the substrate thinning, ∝ s²) would spoil a plain secant in s.
+
+    Returns
+    -------
+    u, steps : the state at the last target and the converged :class:`Step` s
+
+    Raises
+    ------
+    FESolveError
+        when the step in s falls below ``min_ds``, or the first state is not buckled upward.
+    """
+    lam_c = th.lam_c
+    steps: list[Step] = []
+    lam1 = min(targets[0], lam_c + first_step)
+    guess, a = branch_guess(th, lam1)
+    set_lam(lam1)
+    try:
+        u, rep = newton(problem, guess, rtol=rtol if lam1 == targets[0] else path_rtol,
+                        max_iter=2 * max_iter, patience=2 * max_iter)
+    except _NewtonFailure as err:
+        raise FESolveError(f"first state on the buckled branch ({err})", lam1, lam_c,
+                           th.state, steps) from None
+    if orient(u - (th.state + (lam1 - lam_c) * th.du_dlam)) <= 0:
+        raise FESolveError("the switch onto the buckled branch did not rise (it found the flat or "
+                           "the negative state)", lam1, lam_c, u, steps)
+    lam = lam1
+    steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "branch switch"))
+    if progress is not None:
+        progress(lam)
+    def flat(lam_):
+        # the flat branch continued past λ_c to first order: the buckled states' even drift
+        return th.state + (lam_ - lam_c) * th.du_dlam
+
+    # w(s) = u − flat(λ): smooth in s, 0 at s = 0 (the pitchfork: aφ s + O(s²))
+    history = [(0.0, np.zeros_like(u)), (np.sqrt(lam - lam_c), u - flat(lam))]
+    ds = min(max_ds, history[-1][0])     # first: double s
+    for target in targets:
+        s_target = np.sqrt(target - lam_c)
+        while lam < target - 1e-12:
+            s = np.sqrt(lam - lam_c)
+            s_trial = min(s + ds, s_target)
+            if s_target - s_trial < 0.25 * ds:
+                s_trial = s_target
+            trial = target if s_trial == s_target else lam_c + s_trial ** 2
+            guess = flat(trial) + _extrapolate(history[-3:], s_trial)
+            set_lam(trial)
+            if not np.isfinite(problem.energy(guess)):
+                guess = u
+            try:
+                u_new, rep = newton(problem, guess, rtol=rtol if trial == target else path_rtol,
+                                    max_iter=max_iter)
+            except _NewtonFailure as err:
+                ds = 0.5 * (s_trial - s)           # the step actually tried, halved
+                if ds < min_ds:
+                    set_lam(lam)
+                    raise FESolveError(f"buckled branch: step in sqrt(lam - lam_c) fell below "
+                                       f"{min_ds:g} ({err})", trial, lam, u, steps) from None
+                continue
+            lam, u = trial, u_new
+            history = history[-2:] + [(s_trial, u - flat(lam))]
+            steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "buckled branch"))
+            if progress is not None:
+                progress(lam)
+            if rep.iterations <= 4:
+                ds = min(1.5 * ds, max_ds)
+            elif rep.iterations > 8:
+                ds *= 0.7
+        if on_target is not None:
+            on_target(lam, u, steps)
+    return u, steps

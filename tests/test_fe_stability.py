@@ -1,0 +1,92 @@
+"""The buckling threshold: the flat branch, its smallest eigenvalue, λ_c and the critical mode."""
+
+import numpy as np
+import pytest
+
+import kiricalc as k
+from kiricalc.fe import Scene, threshold
+
+SUB, KG = k.preset("substrate-fe"), k.preset("kg-fe")
+
+
+def design(**kw):
+    return k.Design(SUB, KG, L=0.04, lam=1.6, n=k.cross_area_fraction(), thinning=True, **kw)
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return threshold(design())
+
+
+def test_the_reference_cross_buckles_at_its_threshold(reference):
+    r = reference
+    # the quick level's λ_c, as docs/fe.md states it
+    assert r.symmetric and r.lam_c == pytest.approx(1.3149, abs=1e-3)
+    assert r.slope < 0 and r.solver in ("pardiso", "superlu") and r.factorizations > 0
+    below = sorted((p for p in r.points if p.lam < r.lam_c), key=lambda p: p.lam)
+    above = [p for p in r.points if p.lam > r.lam_c]
+    # the flat state is a minimum below λ_c and a saddle (one negative eigenvalue) above it
+    assert len(below) >= 3 and above
+    assert all(p.eigenvalue > 0 and p.negative == 0 for p in below)
+    assert all(p.eigenvalue < 0 and p.negative == 1 for p in above)
+    assert np.all(np.diff([p.eigenvalue for p in below]) < 0)
+    # the bracket that located λ_c is narrower than the tolerance asked for (1e-4)
+    nearest_below, nearest_above = below[-1].lam, min(p.lam for p in above)
+    assert nearest_above - nearest_below < 1e-3
+    assert nearest_below < r.lam_c < nearest_above
+
+
+def test_the_critical_mode_is_odd_about_the_mid_plane_and_raises_the_arms(reference):
+    from kiricalc.fe.report import _build
+
+    th = reference.threshold
+    built = _build(Scene.from_design(design(), path="bifurcation"))
+    X = built.disc.nodes
+    phi = th.mode.reshape(-1, 3)
+    z_mid = built.lmesh.substrate_mid
+    # pair every node with its mirror image in the substrate's mid-plane
+    key = lambda z: np.round(np.c_[X[0], X[1], z].T / 1e-9).astype(np.int64)  # noqa: E731
+    index = {tuple(c): i for i, c in enumerate(key(X[2]).T)}
+    mirror = np.array([index[tuple(c)] for c in key(2 * z_mid - X[2]).T])
+    scale = np.abs(phi).max()
+    assert scale == pytest.approx(1.0)            # normalised to a largest vertical part of 1
+    np.testing.assert_allclose(phi[mirror, 2], phi[:, 2], atol=1e-6 * scale)     # bends
+    np.testing.assert_allclose(phi[mirror, :2], -phi[:, :2], atol=1e-6 * scale)  # odd in plane
+    # signed so that the arm's end rises against the centre ("positive")
+    mid = np.abs(X[2] - z_mid) < 1e-12
+    far = np.flatnonzero(mid & (np.abs(X[1]) < 1e-12))
+    end = far[np.argmax(X[0, far])]
+    assert phi[end, 2] > phi[np.argmin(np.hypot(X[0], X[1]) + 1e3 * ~mid), 2]
+
+
+def test_the_tangent_at_lam_c_is_singular_by_an_independent_eigensolve(reference):
+    # scipy's own shift-invert (its LU, not the solver under test) at the flat state at λ_c:
+    # the smallest eigenvalue is zero against the flat branch's first one
+    from scipy.sparse.linalg import eigsh
+
+    from kiricalc.fe.report import _build
+
+    th = reference.threshold
+    built = _build(Scene.from_design(design(), path="bifurcation"))
+    built.hyper.lam = th.lam_c
+    _, K = built.problem.residual_tangent(th.state)
+    mu = eigsh(K.tocsc(), k=1, sigma=0.0, which="LM", return_eigenvectors=False)[0]
+    assert abs(mu) < 2e-3 * reference.points[0].eigenvalue
+
+
+def test_a_bilayer_has_no_threshold():
+    r = threshold(design(stack="bilayer"))
+    assert r.symmetric is False and r.lam_c is None and r.points == []
+    with pytest.raises(ValueError, match="no critical mode"):
+        r.write_vtu("never.vtu")
+
+
+def test_threshold_input_is_checked():
+    with pytest.raises(ValueError, match="argument 'lam_max' must be > 1; got 0.9"):
+        threshold(design(), lam_max=0.9)
+    with pytest.raises(ValueError, match="argument 'path' can be 'bifurcation' only for a trilayer"):
+        Scene.from_design(design(stack="bilayer"), path="bifurcation")
+    with pytest.raises(ValueError, match="argument 'path' must be one of"):
+        Scene.from_design(design(), path="arc-length")
+    with pytest.raises(ValueError, match="argument 'solver' must be one of"):
+        Scene.from_design(design(), solver="mumps")
