@@ -63,7 +63,8 @@ def run_level(label):
                    hl=[r.hl_mid for r in sweep.results], hl_nodes=[r.hl_nodes for r in sweep.results],
                    overlap=[r.surface_overlap for r in sweep.results],
                    states=[r.state for r in sweep.results],
-                   iterations=sum(s.iterations for s in sweep.path), memory_mb=sweep.peak_memory_mb)
+                   iterations=sum(s.iterations for s in sweep.path), memory_mb=sweep.peak_memory_mb,
+                   lam_c=sweep.lam_c, factorizations=sweep.factorizations, solver=sweep.solver)
     except FESolveError as err:
         row.update(failed=str(err), lam_converged=err.lam_converged, memory_mb=0.0)
     row["t_sweep"] = time.perf_counter() - t0
@@ -73,6 +74,7 @@ def run_level(label):
         single = verify(d, level=level, lams=[1.6], **options)
         row.update(t_single=time.perf_counter() - t0, hl_single=single.results[0].hl_mid,
                    overlap_single=single.results[0].surface_overlap, dofs=single.dofs,
+                   factorizations_single=single.factorizations,
                    memory_mb=max(row["memory_mb"], single.peak_memory_mb))
     return row
 
@@ -135,7 +137,7 @@ def main(levels):
     solved = [r for r in rows if "failed" not in r]
     by = {r["level"]: r for r in solved if r["level"] in LEVELS}
     ref, how = reference(by)
-    ncol = 8 + len(LAMS) + 7
+    ncol = 8 + len(LAMS) + 9
     lines = ["# FE accuracy against time", "",
              "The paper's reference cross (trilayer, kg kirigami, L = 40 mm, its Abaqus constants",
              "`substrate-fe`/`kg-fe`, substrate thinned by the stretch, n = 0.263), measured by",
@@ -151,11 +153,12 @@ def main(levels):
              "| level | element | h/L | along the arm | rows | element layers | DOFs | "
              + " | ".join(f"H/L λ={x}" for x in LAMS)
              + " | overlapping | max rel. error (λ ≥ 1.4) | error at λ=1.6 | sweep time [s] "
-               "| single λ=1.6: H/L | single λ=1.6 [s] | Newton iterations | peak memory [MB] |",
+               "| single λ=1.6: H/L | single λ=1.6 [s] | Newton iterations | factorisations (sweep / single) "
+               "| λ_c | peak memory [MB] |",
              "|" + "---|" * ncol]
     err0 = np.abs(closed - ref) / ref
     lines.append("| 0 (closed form) | - | - | - | - | - | - | " + " | ".join(f"{x:.4f}" for x in closed)
-                 + f" | - | {err0[1:].max():.1%} | {err0[2]:.1%} | < 0.001 | {closed[2]:.4f} | < 0.001 | - | - |")
+                 + f" | - | {err0[1:].max():.1%} | {err0[2]:.1%} | < 0.001 | {closed[2]:.4f} | < 0.001 | - | - | none | - |")
     failures = []
     for r in rows:
         e_single = None if r["hl_single"] is None else abs(r["hl_single"] - ref[2]) / ref[2]
@@ -167,21 +170,27 @@ def main(levels):
         if "failed" in r:
             failures.append(f"- {r['level']}: the sweep failed after {r['t_sweep']:.0f} s: {r['failed']}")
             lines.append(head + " | ".join(["failed"] * len(LAMS)) + f" | - | - | - | {r['t_sweep']:.1f} | "
-                         + single + f" | - | {r['memory_mb']:.0f} |")
+                         + single + f" | - | - / {r.get('factorizations_single', '-')} | - | {r['memory_mb']:.0f} |")
             continue
         e = np.abs(np.array(r["hl"]) - ref) / ref
         over = [x for x, o in zip(LAMS, r["overlap"]) if o]
         lines.append(head + " | ".join(f"{x:.4f}" for x in r["hl"])
                      + f" | {', '.join(map(str, over)) if over else 'none'} | {e[1:].max():.1%} | {e[2]:.1%} | "
-                     f"{r['t_sweep']:.1f} | " + single + f" | {r['iterations']} | {r['memory_mb']:.0f} |")
+                     f"{r['t_sweep']:.1f} | " + single + f" | {r['iterations']} | "
+                     f"{r.get('factorizations', '-')} / {r.get('factorizations_single', '-')} | "
+                     f"{_fmt(r.get('lam_c'), '.4f')} | {r['memory_mb']:.0f} |")
     lines.append("| reference | | | | | | | " + " | ".join(f"{x:.4f}" for x in ref) + " |" * (ncol - 7 - len(LAMS) + 1))
+    lines += ["", "λ_c: the buckling threshold of each level's sweep (its flat branch, docs/fe.md \"The",
+              "path\"); below it the sheet is flat. Factorisations count every sparse factorisation of",
+              "the run, failed Newton attempts included."]
     lines += [""] + failures + ([""] if failures else [])
     lines += ["Reference per λ: " + "; ".join(f"λ = {x}: {h}" for x, h in zip(LAMS, how)), ""]
     lines += ["The error at λ = 1.2 is left out of the maximum: that is the buckling onset, where the",
               "coarse levels are still flat (H/L ≈ 0) and the finer ones have just buckled, so a",
               "relative error there measures the discretised threshold, not the shape (the closed",
-              "form has no threshold at all). The single check at λ = 1.6 runs its own path (1, 1.1,",
-              "1.25, 1.475, 1.6 at most), so its H/L differs from the sweep's in the last digits.", ""]
+              "form has no threshold at all). The single check at λ = 1.6 runs its own path (the flat",
+              "branch to λ_c, then its own steps to 1.6), so its H/L differs from the sweep's in the",
+              "last digits.", ""]
     if all(lv in by for lv in (1, 4)):
         corr = (np.array(by[4]["hl"]) - np.array(by[1]["hl"])) / ref
         lines += ["The through-thickness correction (level 4 − level 1) is "
@@ -194,16 +203,17 @@ def main(levels):
     for r in rows:
         if r["hl_single"] is not None:
             e_single = abs(r["hl_single"] - ref[2]) / ref[2]
-            ok = e_single <= 0.03 and r["t_single"] <= 20
+            ok = e_single <= 0.03 and r["t_single"] <= 5
             aims.append(f"- single λ, {_name(r['level'])}: {e_single:.1%} from the reference in "
-                        f"{r['t_single']:.1f} s: {'meets' if ok else 'misses'} the aim (3 % in ≤ 20 s)")
+                        f"{r['t_single']:.1f} s: {'meets' if ok else 'misses'} the aim (3 % in ≤ 5 s)")
         if "failed" in r:
             aims.append(f"- five-λ sweep, {_name(r['level'])}: failed (above)")
         elif r["hl_single"] is not None:
-            e = (np.abs(np.array(r["hl"]) - ref) / ref)[1:].max()
-            ok = e <= 0.03 and r["t_sweep"] <= 90
-            aims.append(f"- five-λ sweep, {_name(r['level'])}: worst {e:.1%} from the reference in "
-                        f"{r['t_sweep']:.1f} s: {'meets' if ok else 'misses'} the aim (3 % in ≤ 90 s)")
+            e = np.abs(np.array(r["hl"]) - ref) / ref
+            ok = e[2:].max() <= 0.03 and e[1] <= 0.06 and r["t_sweep"] <= 20
+            aims.append(f"- five-λ sweep, {_name(r['level'])}: {e[1]:.1%} at λ = 1.4, worst "
+                        f"{e[2:].max():.1%} at λ ≥ 1.6, in {r['t_sweep']:.1f} s: "
+                        f"{'meets' if ok else 'misses'} the aim (6 % at 1.4, 3 % above, in ≤ 20 s)")
     if aims:
         lines += ["Against the aims (wall times of the loaded machine):", ""] + aims + [""]
     lines += ["![error against time](accuracy.png)", ""]
@@ -232,8 +242,8 @@ def main(levels):
                 for t, err, lv in pts:
                     ax.annotate(f"L{lv}", (t, err), fontsize=8)
         ax.axhline(0.03, color="gray", ls=":", label="3 %")
-        ax.axvline(20, color="tab:orange", ls=":", lw=0.8, label="20 s, 90 s")
-        ax.axvline(90, color="tab:blue", ls=":", lw=0.8)
+        ax.axvline(5, color="tab:orange", ls=":", lw=0.8, label="5 s, 20 s")
+        ax.axvline(20, color="tab:blue", ls=":", lw=0.8)
         from matplotlib.ticker import NullFormatter
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_title("difference from the reference (docs/accuracy.md)", fontsize=8)

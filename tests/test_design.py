@@ -48,7 +48,8 @@ def test_predict_vectorised_equals_scalar_loop():
     for i in range(3):
         for j in range(7):
             q = k.Design(SUB, KG, L=float(L[i, 0]), eps=float(eps[j]), n=0.5).predict()
-            assert q.hl == p.hl[i, j] and q.rho == p.rho[j] if np.ndim(p.rho) else q.rho == p.rho
+            assert q.hl == p.hl[i, j]
+            assert q.rho == np.broadcast_to(p.rho, p.hl.shape)[i, j]
 
 
 def test_rho_is_sqrt_ratio_and_cap_flag():

@@ -50,11 +50,24 @@ def test_mesh_is_conforming(sublayers, element):
     layers = tuple(LayerSpec(s.name, s.thickness, s.covered_only, sublayers) for s in TRI)
     m = build_mesh(cross(0.04), layers, 0.04 / 10, element=element)
     assert (_volumes(m) > 0).all()
-    faces = np.sort(np.vstack([m.cells[f].T for f in FACES[element]]), axis=1)
-    _, counts = np.unique(faces, axis=0, return_counts=True)
+    corners = np.vstack([m.cells[f].T for f in FACES[element]])          # (faces, k)
+    owner = np.tile(np.arange(m.cells.shape[1]), len(FACES[element]))
+    _, first, inverse, counts = np.unique(np.sort(corners, axis=1), axis=0, return_index=True,
+                                          return_inverse=True, return_counts=True)
     assert counts.max() == 2  # no face shared by three cells; each interior face by exactly two
-    # the boundary area equals the surface of the extruded laminate (nothing hangs)
     assert len(np.unique(m.points[2])) == 3 * sublayers + 1
+    # the boundary faces close: by the divergence theorem for the field (0, 0, z), the sum over
+    # them of z n_z dA is the volume, which a hanging face or a hole would spoil
+    boundary = first[counts[inverse[first]] == 1]
+    P = m.points[:, corners[boundary]]                                    # (3, faces, k)
+    k = P.shape[2]
+    normal = 0.5 * sum(np.cross(P[:, :, i] - P[:, :, 0], P[:, :, i + 1] - P[:, :, 0], axis=0)
+                       for i in range(1, k - 1))
+    centroid = m.points[:, m.cells[:, owner[boundary]]].mean(axis=1)
+    normal *= np.sign(np.einsum("ij,ij->j", normal, P.mean(axis=2) - centroid))   # outward
+    # the extruded faces are horizontal (z constant) or vertical (n_z = 0)
+    flux = np.sum(normal[2] * P[2].mean(axis=1))
+    assert flux == pytest.approx(_volumes(m).sum(), rel=1e-12)
 
 
 def test_full_cover_and_bad_geometry():

@@ -163,3 +163,43 @@ def test_volumetric_option_is_checked():
     m = build_mesh(full_cover(L), (LayerSpec("substrate", 1.1e-3, False),), L / 2)
     with pytest.raises(ValueError, match="volumetric"):
         HyperelasticLayers(Discretisation(m), {0: SUB}, 0, thinning=False, volumetric="reduced")
+
+
+def _bilayer_plate_curvature(lam):
+    """FE curvature of a fully covered square bilayer plate under a small pre-stretch, fitted to
+    the mid-surface's deflection w = κ r²/2 away from the free edges, and Timoshenko's."""
+    import kiricalc as k
+    from kiricalc.fe import Scene
+
+    sub, kg = k.preset("substrate-fe"), k.preset("kg-fe")
+    L = 0.02
+    d = k.Design(sub, kg, L=L, lam=lam, n=1.0, stack="bilayer", thinning=False)
+    res = Scene.from_design(d, pattern="full", lams=(lam,), mesh_size=1 / 3).run()
+    X, u = res._disc.nodes, res.states[lam].reshape(-1, 3)
+    r2 = X[0] ** 2 + X[1] ** 2
+    inner = (np.abs(X[2] - res._disc.lmesh.substrate_mid) < 1e-12) & (r2 < (0.3 * L) ** 2)
+    A = np.c_[np.ones(inner.sum()), 0.5 * r2[inner]]
+    kappa = np.linalg.lstsq(A, u[inner, 2], rcond=None)[0][1]
+    # Timoshenko's bimetal strip (with equal Poisson ratios the biaxial moduli keep E's ratio):
+    # the substrate's natural size is 1/λ of the mesh's, an in-plane eigenstrain 1 − 1/λ
+    nu = res.scene.poisson
+    E1, E2 = (4 * (float(m.C1) + float(m.C2)) * (1 + nu) for m in (sub, kg))
+    m, n = float(sub.thickness) / float(kg.thickness), E1 / E2
+    h = float(sub.thickness) + float(kg.thickness)
+    timoshenko = 6 * (1 - 1 / lam) * (1 + m) ** 2 / (h * (3 * (1 + m) ** 2 + (1 + m * n) * (m ** 2 + 1 / (m * n))))
+    return kappa, timoshenko
+
+
+def test_bilayer_plate_bends_as_classical_laminate_theory_says():
+    # a non-homogeneous state against an independent closed form: the FE's curvature differs
+    # from Timoshenko's by a part that vanishes with the mismatch (geometric and material
+    # nonlinearity, O(ε)) plus a small constant one (the plate's finite thickness, the fit)
+    errors = []
+    for lam in (1.001, 1.004):
+        kappa, ref = _bilayer_plate_curvature(lam)
+        errors.append(kappa / ref - 1)
+    assert all(abs(e) < 2e-3 for e in errors)
+    assert abs(errors[0]) < abs(errors[1])
+    eps = np.array([1 - 1 / 1.001, 1 - 1 / 1.004])
+    at_zero = errors[0] - eps[0] * (errors[1] - errors[0]) / (eps[1] - eps[0])
+    assert abs(at_zero) < 5e-4

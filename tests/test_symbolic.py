@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 
 import kiricalc as k
-
-sym = pytest.importorskip("kiricalc.symbolic")
+from kiricalc import symbolic as sym
 
 rng = np.random.default_rng(20261213)
 POINTS = [dict(E_s=10 ** rng.uniform(3, 7), t_s=10 ** rng.uniform(-5, -2),

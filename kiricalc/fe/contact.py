@@ -255,12 +255,13 @@ class EdgeContact:
         g, W = _foot(x[:, sl], A[:, tri], B[:, tri] - A[:, tri], C[:, tri] - A[:, tri], n)
         return g, W, n
 
-    def _frozen_pairs(self, u):
-        """The frozen pairs that are in contact at ``u``: the gap to the triangle's plane, the
-        foot's weights on it (unclamped: the foot may slide past its edges within a solve)."""
+    def _frozen_pairs(self, u, everyone=False):
+        """The frozen pairs that are in contact at ``u`` (with ``everyone``: all of them): the gap
+        to the triangle's plane, the foot's weights on it (unclamped: the foot may slide past its
+        edges within a solve)."""
         sl, tri = self._frozen
         g, W, n = self._plane_gaps(u, sl, tri)
-        on = g < 0
+        on = np.ones(len(g), dtype=bool) if everyone else g < 0
         return sl[on], self._tri[tri[on]], W[on], n[:, on].T, g[on]
 
     def _find_pairs(self, u, reach=0.0):
@@ -415,15 +416,25 @@ class EdgeContact:
         Gauss-Newton (k A ∇g ∇gᵀ) for a pairing found afresh; with a frozen pairing (all pairs
         are then faces) also k A g ∂²g, the exact tangent of the frozen energy.
         """
-        pairs = self._pairs(u)
-        self.active = len(pairs[0])
-        if not self.active:
-            return np.zeros(self.disc.ndof), None
         from scipy.sparse import coo_matrix, diags
 
-        B, r = self._force(pairs)
-        ka = self.k * self._area[pairs[0]]
-        K = B.T @ diags(ka) @ B
+        if self._frozen is None:
+            pairs = self._pairs(u)
+            on = np.ones(len(pairs[0]), dtype=bool)
+        else:
+            # every frozen pair, in contact or not: the tangent's sparsity pattern then stays the
+            # same through a Newton solve, and a factorisation may keep its analysis. The pairs not
+            # in contact get a stiffness 1e-30 of the penalty's (scipy's products drop exact
+            # zeros), far below round-off
+            pairs = self._frozen_pairs(u, everyone=True)
+            on = pairs[4] < 0
+        self.active = int(on.sum())
+        if not len(pairs[0]):
+            return np.zeros(self.disc.ndof), None
+        B = self._gap_gradient(pairs)
+        ka = self.k * self._area[pairs[0]] * on
+        r = B.T @ (ka * pairs[4])
+        K = B.T @ diags(np.where(on, ka, 1e-30 * self.k * self._area[pairs[0]])) @ B
         if self._frozen is not None:
             H = self._plane_gap_hessians(u, pairs) * (ka * pairs[4])[:, None, None]
             points = np.c_[pairs[0], pairs[1]]                                  # (m, 4)

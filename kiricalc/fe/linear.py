@@ -194,7 +194,8 @@ class TangentSolver:
     Attributes
     ----------
     name : the back end in use, "pardiso" or "superlu"
-    factorizations, solves, analyses : counters for reports
+    factorizations, solves, analyses, fallbacks : counters for reports (fallbacks: answers
+        redone with partial pivoting)
     negative : negative eigenvalues of the last factored tangent (None: unknown)
 
     Examples
@@ -215,6 +216,7 @@ class TangentSolver:
         self._factor = None
         self.factorizations = 0
         self.solves = 0
+        self.fallbacks = 0
         self.negative = None
 
     @property
@@ -281,6 +283,7 @@ class TangentSolver:
         from scipy.sparse.linalg import splu
 
         self.factorizations += 1
+        self.fallbacks += 1
         lu = splu(K.tocsc(), permc_spec="COLAMD")
         self._factor = _SuperLUFactor.__new__(_SuperLUFactor)
         self._factor.lu, self._factor.negative = lu, None

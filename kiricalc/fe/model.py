@@ -21,6 +21,9 @@ __all__ = ["Discretisation", "HyperelasticLayers", "BodyLoad", "prestretch_map",
 
 #: how HyperelasticLayers integrates the bulk term (see its docstring)
 VOLUMETRIC = ("point", "mean")
+#: elements per batch of the tangent's assembly: the (point, 81 x 81) intermediates of a few
+#: elements stay in cache, which halves the time of one batch over all elements
+TANGENT_CHUNK = 32
 
 
 class Discretisation:
@@ -151,6 +154,12 @@ class HyperelasticLayers:
                 pointwise = law if self.volumetric == "point" else dataclasses.replace(law, K=0.0)
                 yield li, elements, pointwise, law.K, m, 1.0 / np.prod(m)
 
+    def _chunks(self, size):
+        """The groups' elements in runs of at most ``size``, each with its group's law and map."""
+        for _, elements, law, K, m, w in self._groups():
+            for part in np.array_split(elements, max(1, -(-len(elements) // size))):
+                yield part, law, K, m, w
+
     def _deformation(self, u, elements, m):
         F = self.disc.gradient(u, elements) + np.eye(3)[:, :, None, None]
         return F * m[None, :, None, None]
@@ -204,7 +213,7 @@ class HyperelasticLayers:
         R = np.zeros(d.ndof)
         Ke = np.empty((d.edofs.shape[1], d.nb * 3, d.nb * 3))
         n = d.nb * 3
-        for _, elements, law, K, m, w in self._groups():
+        for elements, law, K, m, w in self._chunks(TANGENT_CHUNK):
             Fe = self._deformation(u, elements, m)
             P, A = law.stress_and_tangent(Fe)
             P = P * (w * m)[None, :, None, None]

@@ -136,6 +136,13 @@ def section_outline(basis, u, pattern, layers, x, corner, side=1.0, samples=120)
     n_side): the points (k, 2), the first ``n_out`` of them the outline (``n_side`` down the
     side face, then out along the bare surface), the rest its closure through the material.
     """
+    P, n_out, n_side = _section_points(pattern, layers, x, corner, side, samples)
+    return _deformed_section(P, basis.probes(P), u, n_out, n_side)
+
+
+def _section_points(pattern, layers, x, corner, side, samples):
+    """The reference points of :func:`section_outline` (3, k + 2): the outline, its closure and
+    two points along the arm's edge beside the corner; with n_out and n_side."""
     half_w, _, a, t_s = _arm(pattern, layers)
     eps = 1e-7 * pattern.L
     out = min(2.0 * t_s, 0.8 * (a - x - half_w))
@@ -160,19 +167,33 @@ def section_outline(basis, u, pattern, layers, x, corner, side=1.0, samples=120)
     ends = np.array([[x - dx, x + dx], [half_w - eps] * 2, [near - inward * eps] * 2])
     P = np.hstack([np.vstack([np.full(pts.shape[1], x), pts[0], pts[1]]), ends])
     P[1] *= side
-    M = basis.probes(P)
+    return P, n_out, zk.size
+
+
+def _deformed_section(P, M, u, n_out, n_side):
+    """section_outline's plane coordinates from its reference points P and their probes M."""
     U = u.reshape(-1, 3)
     q = P + np.stack([M @ U[:, i] for i in range(3)])
     t = q[:, -1] - q[:, -2]
     t /= np.linalg.norm(t)
     q = q[:, :-2]
-    corner_x = q[:, zk.size]
+    corner_x = q[:, n_side]
     e1 = q[:, n_out - 1] - corner_x          # outward along the bare surface ...
     e1 -= (e1 @ t) * t
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(t, e1)                     # ... and across it
     rel = q - corner_x[:, None]
-    return np.vstack([rel.T @ e1, rel.T @ e2]).T, n_out, zk.size
+    return np.vstack([rel.T @ e1, rel.T @ e2]).T, n_out, n_side
+
+
+def _probes(disc, P):
+    """disc's basis probed at the points P, once per discretisation and point set (the
+    sections are the same at every state: finding the points' elements is most of a check)."""
+    cache = disc.__dict__.setdefault("_section_probes", {})
+    key = (P.shape, P.tobytes())
+    if key not in cache:
+        cache[key] = disc.basis.probes(P).tocsr()
+    return cache[key]
 
 
 def check_edges(disc, u, pattern, layers, sections: int = 8, samples: int = 120,
@@ -200,20 +221,24 @@ def check_edges(disc, u, pattern, layers, sections: int = 8, samples: int = 120,
     # the eighth and the quarter hold the +x arm's side y > 0 only (y = 0 is a mirror plane)
     sides = [1.0, -1.0] if pattern.model == "full" else [1.0]
     overlapping, checked, depth, worst = 0, 0, 0.0, 0.0
-    for x in xs:
-        for sy in sides:
-            for corner in range(len(_corners(layers))):
-                plane, n_out, n_side = section_outline(disc.basis, u, pattern, layers, x, corner, sy, samples)
-                outline = plane[:n_out]
-                checked += 1
-                hits = _crossing_pairs(outline)
-                if len(hits):
-                    area = _overlap_area(plane, outline[hits.min():hits.max() + 2], 0.002 * t_s)
-                    worst = max(worst, area)
-                    overlapping += area > (tolerance * t_s) ** 2
-                # the side face's deformed direction away from the corner, in that plane
-                side_dir = outline[0] / np.linalg.norm(outline[0])
-                normal = np.array([-side_dir[1], side_dir[0]])
-                normal *= np.sign(normal @ outline[-1])  # points out over the bare substrate
-                depth = max(depth, float(-(outline[n_side:] @ normal).min()))
+    sections = [_section_points(pattern, layers, x, corner, sy, samples)
+                for x in xs for sy in sides for corner in range(len(_corners(layers)))]
+    M = _probes(disc, np.hstack([s[0] for s in sections]))
+    start = 0
+    for P, n_out, n_side in sections:
+        rows = slice(start, start + P.shape[1])
+        start += P.shape[1]
+        plane, n_out, n_side = _deformed_section(P, M[rows], u, n_out, n_side)
+        outline = plane[:n_out]
+        checked += 1
+        hits = _crossing_pairs(outline)
+        if len(hits):
+            area = _overlap_area(plane, outline[hits.min():hits.max() + 2], 0.002 * t_s)
+            worst = max(worst, area)
+            overlapping += area > (tolerance * t_s) ** 2
+        # the side face's deformed direction away from the corner, in that plane
+        side_dir = outline[0] / np.linalg.norm(outline[0])
+        normal = np.array([-side_dir[1], side_dir[0]])
+        normal *= np.sign(normal @ outline[-1])  # points out over the bare substrate
+        depth = max(depth, float(-(outline[n_side:] @ normal).min()))
     return EdgeCheck(checked, overlapping, max(depth, 0.0), worst)

@@ -427,7 +427,7 @@ def run_scene(scene, progress=None) -> FEResult:
             try:
                 _, steps = follow_branch(problem, set_lam, threshold, above, orient=orient,
                                          on_target=lambda lam, u, steps: measure(lam, u, 0),
-                                         progress=progress, max_iter=scene.max_iter,
+                                         progress=progress, max_iter=2 * scene.max_iter,
                                          min_ds=scene.min_step)
             except FESolveError as err:
                 err.path = path + err.path

@@ -73,6 +73,7 @@ class Problem:
         self.disc.set_dofs(self.index)
         self.assembled = {t.name: 0 for t in self.terms}
         self.linear = TangentSolver(self.solver)
+        self._union = None            # the grown sparsity pattern (see _on_union_pattern)
         from scipy.sparse import csr_matrix
 
         # T, the sparse map of the unknowns to the dofs (u = T q), for dof-level matrices
@@ -127,9 +128,47 @@ class Problem:
             else:
                 R += t.residual(u)
         K = self.disc.sparse(Ke)
-        for k in extra:
-            K = K + (self.reduction.T @ k @ self.reduction).tocsc()
+        if extra or self._union is not None:
+            K = self._on_union_pattern(K, [(self.reduction.T @ k @ self.reduction).tocsc() for k in extra])
         return self.reduce(R), K
+
+    def _on_union_pattern(self, K, extras):
+        """K plus the pairing terms' matrices, on one sparsity pattern that only grows.
+
+        A contact's pairing couples other unknowns at almost every iteration; a factorisation
+        that keeps its symbolic analysis (PARDISO) needs the pattern to stay the same, so the
+        pattern is the union of the elements' and of every pairing's seen so far (explicit zeros
+        where a pair is not active now).
+        """
+        from scipy.sparse import csc_matrix
+
+        n = K.shape[0]
+        if self._union is None:
+            keys = (np.repeat(np.arange(n, dtype=np.int64), np.diff(K.indptr)) * n + K.indices)
+            self._main_keys = keys
+            self._union = keys
+            self._main_slots = np.arange(len(keys))
+            self._union_arrays = (K.indices.astype(np.int32), K.indptr.astype(np.int32))
+        parts = []
+        for X in extras:
+            X.sum_duplicates()
+            parts.append((np.repeat(np.arange(n, dtype=np.int64), np.diff(X.indptr)) * n + X.indices, X.data))
+        for keys, _ in parts:
+            pos = np.minimum(np.searchsorted(self._union, keys), len(self._union) - 1)
+            new = np.unique(keys[self._union[pos] != keys])
+            if len(new):
+                self._union = np.insert(self._union, np.searchsorted(self._union, new), new)
+                # each element entry moves up by the number of new keys before it
+                self._main_slots = self._main_slots + np.searchsorted(new, self._main_keys)
+                cols, rows = np.divmod(self._union, n)
+                indptr = np.r_[0, np.cumsum(np.bincount(cols, minlength=n))]
+                self._union_arrays = (rows.astype(np.int32), indptr.astype(np.int32))
+        data = np.zeros(len(self._union))
+        data[self._main_slots] = K.data
+        for keys, values in parts:
+            data[np.searchsorted(self._union, keys)] += values
+        indices, indptr = self._union_arrays
+        return csc_matrix((data, indices, indptr), shape=(n, n), copy=False)
 
     def residual(self, u):
         return self.reduce(sum(t.residual(u) for t in self.terms))

@@ -75,22 +75,23 @@ class Threshold:
     factorizations: int = 0
 
 
-def smallest_eigenpair(problem: Problem, u, k: int = 2):
-    """The smallest eigenvalue of the reduced tangent at ``u`` and its eigenvector (dofs).
+def smallest_eigenpair(problem: Problem, u, v0=None):
+    """The eigenvalue of the reduced tangent at ``u`` nearest zero, and its eigenvector (dofs).
 
     Shift-invert Lanczos about 0 on the last factor of the tangent (no new factorisation),
-    then the Rayleigh quotient φᵀKφ/φᵀφ at ``u`` itself with Kφ from a central difference of
-    the residual: the factor is that of the Newton iterate before ``u``, and the quotient's
-    error is second order in the eigenvector's.
+    started from ``v0`` (a dof vector: the last state's mode) when given, then the Rayleigh
+    quotient φᵀKφ/φᵀφ at ``u`` itself with Kφ from a central difference of the residual: the
+    factor is that of the Newton iterate before ``u``, and the quotient's error is second
+    order in the eigenvector's.
     """
     from scipy.sparse.linalg import LinearOperator, eigsh
 
     n = problem.unknowns
     solve = problem.linear.solve_with_last_factor
     op = LinearOperator((n, n), matvec=lambda x: solve(np.ravel(x)), dtype=float)
-    vals, vecs = eigsh(op, k=k, sigma=0.0, OPinv=op, which="LM", tol=1e-10,
-                       v0=np.ones(n), ncv=max(2 * k + 1, 12))
-    q = vecs[:, int(np.argmin(vals))]
+    start = np.ones(n) if v0 is None else problem.restrict(v0)
+    _, vecs = eigsh(op, k=1, sigma=0.0, OPinv=op, which="LM", tol=1e-8, v0=start, ncv=8)
+    q = vecs[:, 0]
     phi = problem.expand(q)
     h = 1e-4 * problem.length_scale / max(np.abs(phi).max(), 1e-300)
     Kq = (problem.residual(u + h * phi) - problem.residual(u - h * phi)) / (2 * h)
@@ -198,10 +199,13 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, lam_max, tol, fi
             if lam >= lam_max:
                 break
             trial = lam_max
-        h = trial - lam
-        # second order: the tangent's change over the last step stands for d²u/dλ²
-        guess = u + h * tangent + (0.5 * h * h * (tangent - prev[1]) / (lam - prev[0])
-                                   if prev is not None else 0.0)
+        # predicted in τ = 1 − 1/λ, in which the flat states (the laminate contracting toward the
+        # substrate's natural size 1/λ) are nearly linear; to second order, the tangent's change
+        # over the last step standing for d²u/dτ²
+        h = (1.0 / lam - 1.0 / trial)
+        t_tau = lam ** 2 * tangent
+        guess = u + h * t_tau + (0.5 * h * h * (t_tau - prev[1]) / (1.0 / prev[0] - 1.0 / lam)
+                                 if prev is not None else 0.0)
         set_lam(trial)
         try:
             u_new, rep = newton(problem, guess, rtol=rtol, max_iter=25)
@@ -211,9 +215,9 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, lam_max, tol, fi
                 set_lam(lam)
                 raise FESolveError(f"flat branch: {err}", trial, lam, u, steps) from None
             continue
-        mu_new, phi_new = smallest_eigenpair(problem, u_new)
-        prev = (lam, tangent)
-        lam, u = trial, u_new
+        mu_new, phi_new = smallest_eigenpair(problem, u_new, v0=phi)
+        prev = (lam, lam ** 2 * tangent)
+        lam, u, phi = trial, u_new, phi_new
         steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "flat branch"))
         points.append(FlatPoint(lam, mu_new, problem.linear.negative, rep.iterations))
         tangent = _flat_tangent(problem, set_lam, u, lam)
