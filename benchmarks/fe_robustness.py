@@ -2,7 +2,7 @@
 
 The grid the calibration of the closed form needs: λ 1.1-2.0 × L 30-80 mm × kirigami kg-fe / kw
 × trilayer / bilayer (substrate-fe, thinned by the stretch, the quick level with its defaults,
-contact included): 48 designs, one single-λ check each. For every design it records whether the
+contact included): 64 designs, one single-λ check each. For every design it records whether the
 check converged, whether its state is trusted (no overlap), the state, H/L, λ_c, the Newton
 iterations, the factorisations and the wall time; a failure is recorded with its message and
 the last converged λ.

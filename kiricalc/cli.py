@@ -672,6 +672,13 @@ class SolverName(str, Enum):
     superlu = "superlu"
 
 
+FeThinOpt = Annotated[bool, typer.Option("--thinning/--no-thinning",
+                                         help="Substrate of natural thickness t_s, thinned by the stretch "
+                                              "(the paper's FE).")]
+LevelOpt = Annotated[Level, typer.Option(help="Mesh level (docs/accuracy.md).")]
+PatternOpt = Annotated[PatternName, typer.Option(help="cross (the paper's) or full cover.")]
+PoissonOpt = Annotated[Optional[str], typer.Option("--poisson", help="Small-strain Poisson ratio of the layers.")]
+D1Opt = Annotated[Optional[str], typer.Option("--D1", help="Abaqus compressibility D1 [1/Pa] (K = 2/D1).")]
 SolverOpt = Annotated[Optional[SolverName], typer.Option(
     "--solver", help="Sparse factorisation: pardiso (MKL, x86-64), superlu, or auto (pardiso where "
                      "it installs); default $KIRICALC_SOLVER or auto.")]
@@ -727,13 +734,8 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
            L: LOpt = "40mm", n: Annotated[Optional[str], typer.Option(
                "--n", help="Coverage for the closed form (default: the pattern's own).")] = None,
            nu: NuOpt = "0.5", shape: ShapeOpt = Shape.pyramid, stack: StackOpt = Stack.trilayer,
-           thinning: Annotated[bool, typer.Option("--thinning/--no-thinning",
-                                                  help="Substrate of natural thickness t_s, thinned by the stretch "
-                                                       "(the paper's FE).")] = True,
-           level: Annotated[Level, typer.Option(help="Mesh level (docs/accuracy.md).")] = Level.quick,
-           pattern: Annotated[PatternName, typer.Option(help="cross (the paper's) or full cover.")] = PatternName.cross,
-           poisson: Annotated[Optional[str], typer.Option("--poisson", help="Small-strain Poisson ratio of the layers.")] = None,
-           d1: Annotated[Optional[str], typer.Option("--D1", help="Abaqus compressibility D1 [1/Pa] (K = 2/D1).")] = None,
+           thinning: FeThinOpt = True, level: LevelOpt = Level.quick, pattern: PatternOpt = PatternName.cross,
+           poisson: PoissonOpt = None, d1: D1Opt = None,
            element: Annotated[ElementName, typer.Option(
                help="Quadratic hexahedra (27 nodes) or tetrahedra (10 nodes; cheaper per cell, "
                     "docs/fe.md).")] = ElementName.hex,
@@ -815,13 +817,8 @@ def threshold(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg
               c1_s: C1sOpt = None, c2_s: C2sOpt = None, t_s: TsOpt = None,
               c1_k: C1kOpt = None, c2_k: C2kOpt = None, t_k: TkOpt = None,
               L: LOpt = "40mm", stack: StackOpt = Stack.trilayer,
-              thinning: Annotated[bool, typer.Option("--thinning/--no-thinning",
-                                                     help="Substrate of natural thickness t_s, thinned by the "
-                                                          "stretch (the paper's FE).")] = True,
-              level: Annotated[Level, typer.Option(help="Mesh level (docs/accuracy.md).")] = Level.quick,
-              pattern: Annotated[PatternName, typer.Option(help="cross (the paper's) or full cover.")] = PatternName.cross,
-              poisson: Annotated[Optional[str], typer.Option("--poisson", help="Small-strain Poisson ratio of the layers.")] = None,
-              d1: Annotated[Optional[str], typer.Option("--D1", help="Abaqus compressibility D1 [1/Pa] (K = 2/D1).")] = None,
+              thinning: FeThinOpt = True, level: LevelOpt = Level.quick, pattern: PatternOpt = PatternName.cross,
+              poisson: PoissonOpt = None, d1: D1Opt = None,
               element: Annotated[ElementName, typer.Option(help="Quadratic hexahedra or tetrahedra.")] = ElementName.hex,
               substrate_layers: Annotated[Optional[int], typer.Option(
                   "--substrate-layers", help="Element layers through the substrate instead of the level's.")] = None,

@@ -227,19 +227,20 @@ def test_closed_form_commands_do_not_import_heavy_modules():
 
 def test_verify_reproduces_a_buckled_cross(tmp_path):
     vtu = tmp_path / "cross.vtu"
-    out = run_json("verify", "--lam", "1.6", "--L", "40mm", "--substrate", "substrate-fe",
+    # λ = 1.4: buckled, below the crease that makes λ = 1.6 costly (tests/test_fe_scene.py has it)
+    out = run_json("verify", "--lam", "1.4", "--L", "40mm", "--substrate", "substrate-fe",
                    "--kirigami", "kg-fe", "--vtu", str(vtu))
     r = out["results"][0]
     assert out["command"] == "verify" and out["model"] == "eighth" and out["level"] == 1
     assert out["volumetric"] == "point" and out["element"] == "hex"
     assert r["buckled"] and r["state"] == "positive" and r["stable"] is True
     # the quick level's documented H/L (docs/accuracy.md), to 0.5 %
-    assert r["hl_mid"] == pytest.approx(0.2813, rel=5e-3)
+    assert r["hl_mid"] == pytest.approx(0.1646, rel=5e-3)
     # a trilayer leaves the flat state by bifurcation, at its threshold
     assert out["branch"] == "bifurcation" and out["lam_c"] == pytest.approx(1.3149, abs=1e-3)
     assert out["solver"] in ("pardiso", "superlu") and out["factorizations"] > 0
     # the closed form beside it is the design's own prediction, with the cross's coverage
-    d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.6,
+    d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.4,
                  n=k.cross_area_fraction(), thinning=True)
     assert r["hl_closed_form"] == pytest.approx(d.predict().hl, rel=1e-12)
     assert vtu.stat().st_size > 1000

@@ -145,29 +145,45 @@ def test_two_meshes_agree_at_lam_1_6(quick_cross):
     assert a < b and abs(a - b) <= 0.03 * b
 
 
-@pytest.mark.parametrize("case", ["onset", "bilayer", "kw", "thin"])
-def test_hard_cases_converge_or_raise(case):
+def _hard_case(case):
     if case == "onset":
-        d, lams = design(), [1.3]
-    elif case == "bilayer":
-        d, lams = design(stack="bilayer"), [1.4]
-    elif case == "kw":
-        d, lams = design(kirigami=KW), [1.4]
-    else:
-        thin_s = k.Material(SUB.C1, SUB.C2, SUB.thickness / 10)
-        thin_k = k.Material(KG.C1, KG.C2, KG.thickness / 10)
-        d, lams = k.Design(thin_s, thin_k, L=0.043, lam=1.2, n=N_CROSS, thinning=True), [1.2]
-    try:
-        res = verify(d, level="quick", lams=lams)
-    except FESolveError as err:
-        assert err.lam_converged <= err.lam_failed and np.all(np.isfinite(err.state))
-        return
+        return design(), [1.3]
+    if case == "bilayer":
+        return design(stack="bilayer"), [1.4]
+    if case == "kw":
+        return design(kirigami=KW), [1.4]
+    thin_s = k.Material(SUB.C1, SUB.C2, SUB.thickness / 10)
+    thin_k = k.Material(KG.C1, KG.C2, KG.thickness / 10)
+    return k.Design(thin_s, thin_k, L=0.043, lam=1.2, n=N_CROSS, thinning=True), [1.2]
+
+
+#: the hard cases' documented outcomes (docs/fe.md): H/L at the mid-surface. The thin stack is
+#: multistable: the bifurcation path reaches 0.3990 (energy 2.793e-5 J in the eighth), the
+#: imperfection path another minimum, 0.1359 (2.838e-5 J)
+HARD = {"onset": 0.0, "bilayer": 0.3127, "kw": 0.1702, "thin": 0.3990}
+
+
+@pytest.mark.parametrize("case", list(HARD))
+def test_hard_cases_reach_their_documented_states(case):
+    d, lams = _hard_case(case)
+    res = verify(d, level="quick", lams=lams)
     _honest(res)
     r = res.results[0]
+    # every one converges, to a minimum (no negative eigenvalue), with no overlap at the crease
+    assert r.stable is True and r.negative_pivots == 0 and r.surface_overlap is False
+    if case == "onset":
+        # just below the threshold (λ_c = 1.3149): flat, and known to be
+        assert r.state == "flat" and r.hl_mid < 1e-9 and res.lam_c > 1.3
+        return
+    assert r.state == "positive" and r.hl_mid == pytest.approx(HARD[case], rel=5e-3)
+    if case == "bilayer":
+        # a bilayer has no flat equilibrium to lose: no threshold, the imperfection path
+        assert res.branch == "imperfection" and res.lam_c is None
+    else:
+        assert res.branch == "bifurcation" and res.lam_c < lams[0]
     if case == "thin":
-        assert r.buckled  # a sheet of L/t = 100 buckles at λ = 1.2
-    if r.buckled:
-        assert r.hl_mid > 0.01
+        # the threshold scales with (t/L)²: a tenth of the thickness, a hundredth of the strain
+        assert res.lam_c - 1 == pytest.approx(0.3149 / 100 * (0.043 / 0.04) ** -2, rel=0.4)
 
 
 def test_starved_solve_raises_with_last_converged_state():

@@ -90,3 +90,14 @@ def test_threshold_input_is_checked():
         Scene.from_design(design(), path="arc-length")
     with pytest.raises(ValueError, match="argument 'solver' must be one of"):
         Scene.from_design(design(), solver="mumps")
+
+
+@pytest.mark.skipif(not __import__("kiricalc.fe.linear", fromlist=["x"]).pardiso_available(),
+                    reason="PARDISO (pypardiso, MKL) not installed: only SuperLU here")
+def test_both_solvers_find_the_same_threshold(reference):
+    other = "superlu" if reference.solver == "pardiso" else "pardiso"
+    r = threshold(design(), solver=other)
+    assert r.solver == other
+    assert r.lam_c == pytest.approx(reference.lam_c, abs=2e-4)
+    below = [p for p in r.points if p.lam < r.lam_c]
+    assert all(p.negative == 0 for p in below)

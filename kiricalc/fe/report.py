@@ -325,7 +325,9 @@ def run_threshold(scene, lam_max: float = 3.0, progress=None) -> ThresholdResult
                                dict(setup=0.0, solve=0.0, total=0.0), 0, "")
     from .stability import find_threshold
 
-    scene = scene.replace(path="bifurcation")
+    # the flat branch is contact-free (verify checks its state at λ_c against the contact term):
+    # the contact's surface grid is not built
+    scene = scene.replace(path="bifurcation").without("contact")
     built = _build(scene)
     disc, problem = built.disc, built.problem
     _, centre, axis_end = _axis_nodes(disc, built.lmesh, float(scene.design.L))

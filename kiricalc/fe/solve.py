@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["FESolveError", "Problem", "NewtonReport", "newton", "continuation", "Step"]
+__all__ = ["FESolveError", "Problem", "NewtonReport", "newton", "continuation", "path_tangent", "Step"]
 
 
 class FESolveError(RuntimeError):
@@ -290,7 +290,7 @@ class ContinuationOptions:
     tangent_predictor: bool = True
 
 
-def _path_tangent(problem: Problem, set_lam, u, lam):
+def path_tangent(problem: Problem, set_lam, u, lam):
     """du/dλ along the equilibrium path at the converged (u, λ): K du/dλ = −∂R/∂λ.
 
     ∂R/∂λ by a central difference of the residual (it is smooth in λ); K is the
@@ -347,7 +347,7 @@ def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
         raise FESolveError(str(err), 1.0, 1.0, u, path) from None
     path.append(Step(1.0, rep.iterations, rep.residual, rep.energy))
     history = [(1.0, u.copy())]
-    tangent = _path_tangent(problem, set_lam, u, lam) if opts.tangent_predictor else None
+    tangent = path_tangent(problem, set_lam, u, lam) if opts.tangent_predictor else None
     step = opts.first_step
     for target in targets:
         while lam < target - 1e-12:
@@ -386,7 +386,7 @@ def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
             history = (history + [(lam, u.copy())])[-2:]
             path.append(Step(lam, rep.iterations, rep.residual, rep.energy))
             if opts.tangent_predictor:
-                tangent = _path_tangent(problem, set_lam, u, lam)
+                tangent = path_tangent(problem, set_lam, u, lam)
             if progress is not None:
                 progress(lam)
             if rep.iterations <= 2:

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .solve import FESolveError, Problem, Step, _NewtonFailure, newton
+from .solve import FESolveError, Problem, Step, _NewtonFailure, newton, path_tangent
 
 __all__ = ["FlatPoint", "Threshold", "find_threshold", "smallest_eigenpair", "branch_guess"]
 
@@ -99,14 +99,11 @@ def smallest_eigenpair(problem: Problem, u, v0=None):
 
 
 def _flat_tangent(problem: Problem, set_lam, u, lam):
-    """du/dλ on the branch at the converged (u, λ), with the last factor: K du/dλ = −∂R/∂λ."""
-    d = 1e-6 * lam
-    set_lam(lam + d)
-    r_plus = problem.residual(u)
-    set_lam(lam - d)
-    r_minus = problem.residual(u)
-    set_lam(lam)
-    return problem.expand(problem.linear.solve_with_last_factor(-(r_plus - r_minus) / (2 * d)))
+    """du/dλ on the flat branch at the converged (u, λ), from the last factor."""
+    t = path_tangent(problem, set_lam, u, lam)
+    if t is None:
+        raise FESolveError(f"flat branch: no tangent at lam = {lam:.6g}", lam, lam, u, [])
+    return t
 
 
 def find_threshold(problem: Problem, set_lam, *, orient, amplitude: float, lam_max: float = 3.0, tol: float = 1e-4,
