@@ -132,7 +132,11 @@ def test_eighth_quarter_and_full_model_agree(element, size):
 
 @pytest.mark.slow
 def test_eighth_quarter_and_full_model_agree_on_the_cross():
-    _models_agree(Scene.from_design(design(), lams=(1.6,)), 1e-6)
+    # each model carries contact on every arm side it holds; the crease's contact pairing (kept
+    # with hysteresis) makes the buckled state depend on the path at about 1e-4, so the models
+    # agree to 1e-3, not to solver tolerance (without contact on the other arms they differed
+    # by 1.2 %)
+    _models_agree(Scene.from_design(design(), lams=(1.6,)), 1e-3)
 
 
 def test_two_meshes_agree_at_lam_1_6(quick_cross):

@@ -6,8 +6,9 @@ the kirigami's side face and through the surface beside it (:mod:`kiricalc.fe.ov
 This term forbids that with a penalty on the surfaces themselves, sampled with the elements'
 own shape functions.
 
-Per kirigami corner (top and bottom of a trilayer) the contact surface is a grid: rows
-across the +x arm's long side, each following the outline from the kirigami's far face
+Per kirigami corner (top and bottom of a trilayer) and per arm's long side in the simulated part
+(the eighth holds one: the +x arm's side y > 0; the quarter two, the whole cross eight) the
+contact surface is a grid: rows across the side, each following the outline from the kirigami's far face
 down its side to the corner and out along the bare surface, cut into triangles between
 neighbouring rows. Every grid point is a slave, every triangle a master; a slave behind a
 triangle (on the material's side of it, its foot inside the triangle) is pushed out with
@@ -53,6 +54,21 @@ def _graded(length, first, ratio):
     x = np.r_[0.0, np.cumsum(steps)]
     x[-1] = length
     return x
+
+
+def _arm_sides(model):
+    """The long sides of the arms that the simulated part holds, as (quarter turns about z of the
+    +x arm, side: +1 for y > 0 before the turn, −1 for y < 0).
+
+    >>> _arm_sides("eighth"), _arm_sides("quarter")
+    ([(0, 1.0)], [(0, 1.0), (1, -1.0)])
+    """
+    if model == "eighth":
+        return [(0, 1.0)]
+    if model == "quarter":
+        # the +x arm's side y > 0 and the +y arm's side x > 0 (the +x arm's y < 0 turned by 90°)
+        return [(0, 1.0), (1, -1.0)]
+    return [(turns, side) for turns in range(4) for side in (1.0, -1.0)]
 
 
 def _foot(p, a, e1, e2, n):
@@ -119,9 +135,8 @@ class EdgeContact:
         # where it still clears the substrate's edge x + y = a
         x0, x1 = half_w + out, min(tip, a - half_w - 1.25 * out)
         xs = np.linspace(x0, x1, self.along)
-        sides = [1.0, -1.0] if self.pattern.model == "full" else [1.0]
         points, spacing = [], self.spacing * t_s
-        for sy in sides:
+        for turns, sy in _arm_sides(self.pattern.model):
             for near, far in _corners(self.layers):
                 inward = np.sign(far - near)
                 t_k = abs(far - near)
@@ -134,8 +149,9 @@ class EdgeContact:
                 z[0] -= inward * eps                       # the far face itself, just inside
                 ns = len(s)
                 X = np.empty((3, self.along, ns))
-                X[0] = xs[:, None]
-                X[1] = sy * y[None, :]
+                c, sn = np.cos(0.5 * np.pi * turns), np.sin(0.5 * np.pi * turns)
+                X[0] = c * xs[:, None] - sn * sy * y[None, :]
+                X[1] = sn * xs[:, None] + c * sy * y[None, :]
                 X[2] = z[None, :]
                 # sample areas: trapezoid weights along the arm times along the outline
                 wx = np.gradient(xs) if self.along > 1 else np.ones(1)
