@@ -15,7 +15,7 @@ def cross_area_fraction(w_over_L=1.0 / 12.0, substrate_scale=1.1):
     The cross has two arms of width w along x and y whose tip corners lie on
     the circle of radius L/2 (so each arm is :math:`\sqrt{L^2 - w^2}` long);
     the substrate is a square rotated 45° with its vertices on the axes at
-    ``substrate_scale``·L/2 (NOTES.md, the paper's FE geometry).
+    ``substrate_scale``·L/2 (the geometry of the paper's FE model).
 
     .. math:: n = \frac{2w\sqrt{L^2 - w^2} - w^2}{2\,(\tfrac12 \mathrm{scale}\,L)^2}
 

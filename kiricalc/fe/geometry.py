@@ -59,7 +59,7 @@ class Pattern:
 
 
 def cross(L=0.04, w_over_L=1.0 / 12.0, substrate_scale=1.1, model="eighth") -> Pattern:
-    """The paper's cross on its diamond substrate (NOTES.md).
+    """The paper's cross on its diamond substrate (its Abaqus model's geometry).
 
     Arms of width w along x and y whose tip corners lie on the circle of radius
     L/2; the substrate is a square rotated 45° with its vertices on the axes at

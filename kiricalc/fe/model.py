@@ -105,7 +105,7 @@ def prestretch_map(lam: float, thinning: bool) -> np.ndarray:
 
     The elastic deformation of the substrate is F_e = F·M. Without thinning the
     mesh is the stretched, thinned reference itself: M = diag(λ, λ, λ⁻²), so at
-    F = I the substrate is stretched by λ from its natural state (NOTES.md).
+    F = I the substrate is stretched by λ from its natural state.
     With thinning the substrate is meshed at its natural thickness t_s and the
     solve finds the thinned thickness: M = diag(λ, λ, 1). Either way the
     natural-state volume is the mesh volume divided by det M.

@@ -409,7 +409,6 @@ def run_scene(scene, progress=None) -> FEResult:
     def set_lam(lam):
         hyper.lam = lam
 
-    shift = _thinning_shift(disc, lmesh, built.layers, built.sub_index) if "thinning" in effects else None
     threshold = None
 
     if "prestretch" in effects and scene.branch == "bifurcation":
@@ -436,6 +435,7 @@ def run_scene(scene, progress=None) -> FEResult:
                 raise
             path += steps
     elif "prestretch" in effects:
+        shift = _thinning_shift(disc, lmesh, built.layers, built.sub_index) if "thinning" in effects else None
         solves.insert(0, "continuation in lam from 1")
         _, path = continuation(problem, set_lam, scene.lams, options=opts, on_target=on_target,
                                progress=progress, shift=shift)
