@@ -203,3 +203,26 @@ def test_bilayer_plate_bends_as_classical_laminate_theory_says():
     eps = np.array([1 - 1 / 1.001, 1 - 1 / 1.004])
     at_zero = errors[0] - eps[0] * (errors[1] - errors[0]) / (eps[1] - eps[0])
     assert abs(at_zero) < 5e-4
+
+
+def test_probes_agree_with_scikit_fems_own_search():
+    # kiricalc's hexahedron search against scikit-fem's general one, at points placed at random
+    # reference coordinates in random cells of the cross's laminate (some on cell faces)
+    from kiricalc.fe.report import _layers
+    import kiricalc as k
+
+    d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.6, n=0.263)
+    m = build_mesh(cross(0.04), _layers(d), 0.008, 0.0033)
+    disc = Discretisation(m)
+    rng = np.random.default_rng(3)
+    cells = rng.integers(0, m.cells.shape[1], 60)
+    ref = rng.uniform(0, 1, (3, 60))
+    ref[0, :10] = 1.0                                   # on a face shared with a neighbour
+    P = np.stack([disc.basis.mapping.F(ref[:, [i]], tind=np.array([c]))[:, 0, 0]
+                  for i, c in enumerate(cells)], axis=1)
+    ours, theirs = disc.probes(P), disc.basis.probes(P)
+    f = rng.standard_normal(disc.n_nodes)
+    np.testing.assert_allclose(ours @ f, theirs @ f, atol=1e-12 * np.abs(f).max())
+    np.testing.assert_allclose(ours @ disc.nodes.T, P.T, atol=1e-12)  # it reproduces x itself
+    with pytest.raises(ValueError, match="argument 'points'.*no cell"):
+        disc.probes(np.array([[1.0], [1.0], [1.0]]))

@@ -162,7 +162,7 @@ class EdgeContact:
                 points.append(X.reshape(3, -1))
         P = np.hstack(points)
         self._P = P
-        self._M = self.disc.basis.probes(P).tocsr()   # (points, nodes): x = P + M U
+        self._M = self.disc.probes(P)                 # (points, nodes): x = P + M U
         from scipy.sparse import eye, kron
         self._Mx = kron(self._M, eye(3), format="csr")  # the same per component: x = P + Mx u
         self.k = self.stiffness * self.modulus / spacing

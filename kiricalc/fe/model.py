@@ -63,6 +63,73 @@ class Discretisation:
         U = u.reshape(-1, 3)[self.edofs[:, elements]]                         # (nb, E, 3)
         return np.einsum("aei,aJeq->iJeq", U, self.dphi[:, :, elements])
 
+    def probes(self, points):
+        """The basis functions at ``points`` (3, n): a sparse (n, nodes) matrix M, so that a nodal
+        field f takes the values M f there.
+
+        Hexahedra are searched here: the candidates of each point by bounding box, its reference
+        coordinates by Newton on the cell's trilinear map (exact on the laminate's cells in one
+        or two steps). scikit-fem's general ``probes`` builds a search structure that costs more
+        than the rest of a scene's set-up; tetrahedra still use it.
+
+        Raises
+        ------
+        ValueError
+            when a point lies in no cell.
+        """
+        from scipy.sparse import csr_matrix
+
+        P = np.asarray(points, dtype=float).reshape(3, -1)
+        if self.lmesh.element != "hex":
+            return self.basis.probes(P).tocsr()
+        from skfem import ElementHex1
+
+        mesh = self.basis.mesh
+        corners = mesh.p[:, mesh.t]                                           # (3, 8, E)
+        lo, hi = corners.min(axis=1), corners.max(axis=1)
+        pad = 1e-9 * np.ptp(mesh.p, axis=1).max()
+        n = P.shape[1]
+        cell = np.full(n, -1)
+        X = np.zeros((3, n))
+        geometry = ElementHex1()
+        for start in range(0, n, 512):
+            part = np.arange(start, min(start + 512, n))
+            inside = np.all((P[:, part, None] >= lo[:, None, :] - pad)
+                            & (P[:, part, None] <= hi[:, None, :] + pad), axis=0)   # (points, E)
+            pt, el = np.nonzero(inside)
+            if not len(pt):
+                continue
+            ref = np.full((3, len(pt)), 0.5)
+            target = P[:, part[pt]]
+            for _ in range(8):
+                x = np.zeros_like(target)
+                J = np.zeros((len(pt), 3, 3))
+                for k in range(8):
+                    phi, dphi = geometry.lbasis(ref, k)
+                    V = corners[:, k, el]
+                    x += phi * V
+                    J += V.T[:, :, None] * dphi.T[:, None, :]
+                step = np.linalg.solve(J, (target - x).T[:, :, None])[:, :, 0].T
+                ref += step
+                if np.abs(step).max() < 1e-13:
+                    break
+            x = sum(geometry.lbasis(ref, k)[0] * corners[:, k, el] for k in range(8))
+            # a cell that does not hold the point may leave Newton unconverged inside [0, 1]³
+            ok = np.all((ref >= -1e-9) & (ref <= 1 + 1e-9), axis=0) \
+                & (np.linalg.norm(x - target, axis=0) <= pad)
+            pt, el, ref = pt[ok], el[ok], ref[:, ok]
+            first = np.unique(pt, return_index=True)[1]            # one cell for each point
+            cell[part[pt[first]]] = el[first]
+            X[:, part[pt[first]]] = np.clip(ref[:, first], 0.0, 1.0)
+        if np.any(cell < 0):
+            i = int(np.flatnonzero(cell < 0)[0])
+            raise ValueError(f"argument 'points' must lie in the mesh; point {i} at "
+                             f"{P[:, i].tolist()} lies in no cell")
+        values = np.stack([self.basis.elem.lbasis(X, a)[0] for a in range(self.nb)])  # (nb, n)
+        rows = np.broadcast_to(np.arange(n), values.shape)
+        return csr_matrix((values.ravel(), (rows.ravel(), self.edofs[:, cell].ravel())),
+                          shape=(n, self.n_nodes))
+
     def scatter(self, local, elements):
         """Sum element vectors (E, nb·3) into a global vector."""
         return np.bincount(self.vdofs[:, elements].T.ravel(), weights=local.ravel(),

@@ -192,7 +192,7 @@ def _probes(disc, P):
     cache = disc.__dict__.setdefault("_section_probes", {})
     key = (P.shape, P.tobytes())
     if key not in cache:
-        cache[key] = disc.basis.probes(P).tocsr()
+        cache[key] = disc.probes(P)
     return cache[key]
 
 
