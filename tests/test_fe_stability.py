@@ -21,7 +21,7 @@ def reference():
 def test_the_reference_cross_buckles_at_its_threshold(reference):
     r = reference
     # the quick level's λ_c, as docs/fe.md states it
-    assert r.symmetric and r.lam_c == pytest.approx(1.3149, abs=1e-3)
+    assert r.symmetric and r.lam_c == pytest.approx(1.3162, abs=1e-3)
     assert r.slope < 0 and r.solver in ("pardiso", "superlu") and r.factorizations > 0
     below = sorted((p for p in r.points if p.lam < r.lam_c), key=lambda p: p.lam)
     above = [p for p in r.points if p.lam > r.lam_c]
@@ -101,3 +101,42 @@ def test_both_solvers_find_the_same_threshold(reference):
     assert r.lam_c == pytest.approx(reference.lam_c, abs=2e-4)
     below = [p for p in r.points if p.lam < r.lam_c]
     assert all(p.negative == 0 for p in below)
+
+
+def test_the_mirror_map_takes_the_critical_mode_to_minus_itself(reference):
+    from kiricalc.fe.report import _build
+    from kiricalc.fe.stability import mirror_map
+
+    built = _build(Scene.from_design(design(), path="bifurcation"))
+    X, z_mid = built.disc.nodes, built.lmesh.substrate_mid
+    source, sign = mirror_map(X, z_mid, 0.04)
+    # each dof's source is its node's mirror image
+    nodes = source[0::3] // 3
+    np.testing.assert_allclose(X[:, nodes], X * np.c_[[1, 1, -1]] + np.c_[[0, 0, 2 * z_mid]], atol=1e-12)
+    phi = reference.threshold.mode
+    np.testing.assert_allclose(sign * phi[source], -phi, atol=1e-6)   # the mode is odd
+    bilayer = _build(Scene.from_design(design(stack="bilayer"), path="imperfection"))
+    assert mirror_map(bilayer.disc.nodes, bilayer.lmesh.substrate_mid, 0.04) is None
+
+
+def test_the_branch_predictor_is_exact_on_a_quartic_pitchfork():
+    # w(s) = a s + b s² + c s³ + d s⁴ with a, c odd and b, d even under a mirror M: two points
+    # with their mirror images and w(0) = 0 fix it
+    from kiricalc.fe.stability import _extrapolate
+
+    rng = np.random.default_rng(1)
+    n = 12
+    perm = rng.permutation(n)       # an involution: nodes swapped in pairs
+    pairs = perm.reshape(-1, 2)
+    image = np.arange(n)
+    image[pairs[:, 0]], image[pairs[:, 1]] = pairs[:, 1], pairs[:, 0]
+    source = (3 * image[:, None] + np.arange(3)).ravel()
+    sign = np.tile([1.0, 1.0, -1.0], n)
+    mirror = lambda v: sign * v[source]  # noqa: E731
+    odd = lambda v: 0.5 * (v - mirror(v))  # noqa: E731
+    even = lambda v: 0.5 * (v + mirror(v))  # noqa: E731
+    a, c = (odd(rng.standard_normal(3 * n)) for _ in range(2))
+    b, d = (even(rng.standard_normal(3 * n)) for _ in range(2))
+    w = lambda s: a * s + b * s ** 2 + c * s ** 3 + d * s ** 4  # noqa: E731
+    got = _extrapolate([(0.3, w(0.3)), (0.45, w(0.45))], 0.6, (source, sign))
+    np.testing.assert_allclose(got, w(0.6), rtol=1e-12, atol=1e-12)

@@ -412,7 +412,7 @@ def run_scene(scene, progress=None) -> FEResult:
     threshold = None
 
     if "prestretch" in effects and scene.branch == "bifurcation":
-        from .stability import find_threshold, follow_branch
+        from .stability import find_threshold, follow_branch, mirror_map
 
         def orient(v):
             return float(v[3 * axis_end + 2] - v[3 * centre + 2])
@@ -427,6 +427,7 @@ def run_scene(scene, progress=None) -> FEResult:
             solves.append(f"switch onto the buckled branch at lam_c = {threshold.lam_c:.6g}")
             try:
                 _, steps = follow_branch(problem, set_lam, threshold, above, orient=orient,
+                                         mirror=mirror_map(disc.nodes, lmesh.substrate_mid, L),
                                          on_target=lambda lam, u, steps: measure(lam, u, 0),
                                          progress=progress, max_iter=2 * scene.max_iter,
                                          min_ds=scene.min_step)

@@ -249,6 +249,7 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
             du, slope = -du, -slope
         alpha = 1.0
         round_off = abs(slope) <= 1e-10 * problem.force_scale * problem.length_scale
+        e_trial = None
         while line_search:
             e_trial = problem.energy(u + alpha * du)
             if np.isfinite(e_trial):
@@ -262,7 +263,8 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
                 raise _NewtonFailure(f"line search stalled at iteration {it + 1} "
                                      f"(residual {rnorm:.3e} N)")
         u = u + alpha * du
-        energy = problem.energy(u)
+        # the accepted trial's energy is the new state's (the pairing is frozen meanwhile)
+        energy = problem.energy(u) if e_trial is None else e_trial
         if not np.isfinite(energy):
             raise _NewtonFailure("a Newton step inverted elements")
     raise _NewtonFailure(f"no convergence in {max_iter} iterations (residual {rnorm:.3e} N)")

@@ -288,8 +288,42 @@ def branch_guess(th: Threshold, lam: float):
     return guess, a
 
 
-def _extrapolate(points, s):
-    """The polynomial in s through ``points`` [(s_k, w_k)] (two or three), evaluated at s."""
+def mirror_map(nodes, z_mid, length):
+    """The mid-plane mirror M of dof vectors: (M u)(x, y, z) = S u(x, y, 2 z_mid − z), S = diag(1, 1, −1).
+
+    Returned as (source, sign) with (M u)[d] = sign[d] u[source[d]], or None when some node has
+    no mirror image within 1e-9 ``length`` (a stack that is not mirror-symmetric).
+    """
+    X = np.asarray(nodes, dtype=float)
+    Y = X * np.array([[1.0], [1.0], [-1.0]]) + np.array([[0.0], [0.0], [2.0 * z_mid]])
+    # nodes and their images matched by sorting both on coordinates rounded to 1e-7 length
+    q = 1e-7 * length
+    keys_x, keys_y = np.round(X / q).astype(np.int64), np.round(Y / q).astype(np.int64)
+    order_x, order_y = np.lexsort(keys_x[::-1]), np.lexsort(keys_y[::-1])
+    image = np.empty(X.shape[1], dtype=np.int64)
+    image[order_y] = order_x
+    if not np.all(np.linalg.norm(X[:, image] - Y, axis=0) <= 1e-9 * length):
+        return None
+    source = (3 * image[:, None] + np.arange(3)[None, :]).ravel()
+    sign = np.tile([1.0, 1.0, -1.0], len(image))
+    return source, sign
+
+
+def _extrapolate(points, s, mirror=None):
+    """The polynomial in s through ``points`` [(s_k, w_k)], evaluated at s.
+
+    With the stack's ``mirror`` (:func:`mirror_map`) the branch's other half is known too: the
+    negative state at −s is the mirror image of the positive one, w(−s) = M w(s), so each point
+    also stands at −s_k (the mode's odd part is odd in s, the in-plane even part even), and the
+    curve passes through w(0) = 0: from two points a polynomial of degree 4.
+    """
+    if mirror is not None:
+        source, sign = mirror
+        nodes = [(0.0, 0.0)]
+        for sk, wk in points:
+            if sk != 0.0:
+                nodes += [(sk, wk), (-sk, sign * wk[source])]
+        points = nodes
     out = 0.0
     for i, (si, wi) in enumerate(points):
         weight = 1.0
@@ -300,7 +334,7 @@ def _extrapolate(points, s):
     return out
 
 
-def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient,
+def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient, mirror=None,
                   on_target=None, progress=None, rtol: float = 1e-8, path_rtol: float = 1e-5,
                   max_iter: int = 25, first_step: float = 0.05, max_ds: float = 0.35,
                   min_ds: float = 2e-3):
@@ -346,7 +380,7 @@ def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient,
 
     # w(s) = u − flat(λ): smooth in s, 0 at s = 0 (the pitchfork: aφ s + O(s²))
     history = [(0.0, np.zeros_like(u)), (np.sqrt(lam - lam_c), u - flat(lam))]
-    ds = min(max_ds, history[-1][0])     # first: double s
+    ds = min(max_ds, 0.5 * history[-1][0])     # the first step: half again the first state's s
     for target in targets:
         s_target = np.sqrt(target - lam_c)
         while lam < target - 1e-12:
@@ -355,7 +389,8 @@ def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient,
             if s_target - s_trial < 0.25 * ds:
                 s_trial = s_target
             trial = target if s_trial == s_target else lam_c + s_trial ** 2
-            guess = flat(trial) + _extrapolate(history[-3:], s_trial)
+            guess = flat(trial) + (_extrapolate(history[-2:], s_trial, mirror) if mirror is not None
+                                   else _extrapolate(history[-3:], s_trial))
             set_lam(trial)
             if not np.isfinite(problem.energy(guess)):
                 guess = u
