@@ -7,12 +7,12 @@ it runs the five-lambda sweep, and on the levels meant for checks (1-3) one sing
 1.6; it records DOFs, H/L (mid-surface), whether a state overlaps, the error against a reference,
 wall time and peak memory. The reference: level 3 halves level 2's element length along the arm
 (where the error sits, docs/fe.md), extrapolated with the order 2 of quadratic elements; plus the
-through-thickness correction level 4 − level 1 (level 4 is level 1 with four element layers
-through the substrate instead of two).
+through-thickness correction level 4 − level 1 (level 4 is level 1's planar mesh with four element
+layers through the substrate instead of one).
 
-Beside the levels it runs "1s", level 1 with one element layer through the substrate.
+Beside the levels it runs "1d", level 1 with two element layers through the substrate.
 
-Run:  python benchmarks/fe_accuracy.py [LEVELS]   (default 1,1s,2,3,4)
+Run:  python benchmarks/fe_accuracy.py [LEVELS]   (default 1,1d,2,3,4)
 Finished levels are cached in benchmarks/.fe_accuracy_cache.json (delete it after changing the
 model); two processes may run different levels at once (each then slows the other).
 Writes docs/accuracy.md and docs/accuracy.png; prints the table. Nothing is asserted.
@@ -40,9 +40,9 @@ def reference_design():
 
 #: the levels meant for a check get a single-λ run too; 3 and 4 only make the reference
 CHECK_LEVELS = (1, 2)
-#: configurations beside the levels: label -> (level, scene options). "1s": level 1 with one
-#: element layer through the substrate, the cheapest mesh that is still within a few per cent
-VARIANTS = {"1s": (1, {"substrate_sublayers": 1})}
+#: configurations beside the levels: label -> (level, scene options). "1d": level 1 with two
+#: element layers through the substrate, which resolve the crease at the arm's edge
+VARIANTS = {"1d": (1, {"substrate_sublayers": 2})}
 
 
 def run_level(label):
@@ -148,8 +148,8 @@ def main(levels):
              "substrate beside the arm; element layers: kirigami / substrate (docs/fe.md, \"Mesh",
              "levels\"). H/L is the substrate mid-surface's max z − min z over L (docs/fe.md). The",
              "reference for the errors is the extrapolation below; level 0 is the closed form (eq50).",
-             "Levels 3 and 4 make the reference and get no single check; 1s is level 1 with one",
-             "element layer through the substrate instead of two.", "",
+             "Levels 3 and 4 make the reference and get no single check; 1d is level 1 with two",
+             "element layers through the substrate instead of one.", "",
              "| level | element | h/L | along the arm | rows | element layers | DOFs | "
              + " | ".join(f"H/L λ={x}" for x in LAMS)
              + " | overlapping | max rel. error (λ ≥ 1.4) | error at λ=1.6 | sweep time [s] "
@@ -258,5 +258,5 @@ def main(levels):
 
 
 if __name__ == "__main__":
-    wanted = (sys.argv[1] if len(sys.argv) > 1 else "1,1s,2,3,4").split(",")
+    wanted = (sys.argv[1] if len(sys.argv) > 1 else "1,1d,2,3,4").split(",")
     main([x if x in VARIANTS else int(x) for x in wanted])

@@ -744,8 +744,8 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
                     "(tetrahedra only, for comparison, docs/fe.md).")] = Volumetric.point,
            substrate_layers: Annotated[Optional[int], typer.Option(
                "--substrate-layers",
-               help="Element layers through the substrate instead of the level's (1: cheaper, "
-                    "about 2 % low at lambda = 1.6; docs/accuracy.md).")] = None,
+               help="Element layers through the substrate instead of the level's (the quick "
+                    "level has 1; 2 resolves the crease at the arm's edge; docs/accuracy.md).")] = None,
            contact: Annotated[bool, typer.Option(
                "--contact/--no-contact",
                help="Keep the bare substrate's surface from folding through itself and the kirigami's "

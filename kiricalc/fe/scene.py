@@ -69,11 +69,12 @@ ROWS = (0.18, 0.29)
 #: mesh level -> MeshLevel; level 0 is the closed form. The cross is meshed with a structured arm
 #: and thin rows beside it ("strips", mesh_kind), where the error sits, and every planar cell is
 #: cut into quadrilaterals for the hexahedra (so the element lengths are half of these).
-#: Level 1 spends its cells along the arm and few in the bulk, whose size barely matters (docs/fe.md);
-#: level 2 refines the bulk and adds a row, level 3 halves its length along the arm, and level 4 is
-#: level 1 with four element layers through the substrate instead of two: 3 and 4 make the
-#: reference of docs/accuracy.md.
-LEVELS = {1: MeshLevel(1 / 5, 1 / 12, 1, ROWS[-1:], 1), 2: MeshLevel(1 / 12, 1 / 12, 1, ROWS, 1),
+#: Level 1 spends its cells along the arm and few in the bulk, whose size barely matters, with one
+#: element layer through the substrate: too stiff to crease at the arm's edge, so the quick check
+#: does not follow the crease's advance (docs/fe.md); level 2 refines the bulk, adds a row and has
+#: two substrate layers, level 3 halves its length along the arm, and level 4 is level 1's planar
+#: mesh with four substrate layers: 3 and 4 make the reference of docs/accuracy.md.
+LEVELS = {1: MeshLevel(1 / 5, 1 / 12, 1, ROWS[-1:], 1, 1), 2: MeshLevel(1 / 12, 1 / 12, 1, ROWS, 1),
           3: MeshLevel(1 / 12, 1 / 24, 1, ROWS, 1), 4: MeshLevel(1 / 5, 1 / 12, 1, ROWS[-1:], 1, 4)}
 MESH_KINDS = ("strips", "graded")
 LEVEL_NAMES = {"quick": 1, "standard": 2, "fine": 3, "finest": 4}
@@ -345,6 +346,26 @@ class Scene:
         return MeshPlan(kind, h, edge, int(pick(self.across, level.across)), rows, sublayers, substrate)
 
     def run(self, progress=None):
-        """Mesh, assemble the requested terms, solve, report: an :class:`FEResult`."""
+        """Mesh, assemble the requested terms, solve, report: an :class:`FEResult`.
+
+        The quick level's single element layer through the substrate cannot crease gradually
+        at the arm's edge; at large pre-stretch (λ ≈ 1.97 on the reference cross) it snaps
+        there, and the path may not find the far side. When the quick level (with no
+        through-thickness override) fails, the scene is solved again with two substrate
+        layers, and the result says so (``solves``, ``mesh``); if that fails too, its error
+        is raised.
+        """
         from .report import run_scene
-        return run_scene(self, progress=progress)
+        from .solve import FESolveError
+
+        try:
+            return run_scene(self, progress=progress)
+        except FESolveError as err:
+            if not (self.level == 1 and self.substrate_sublayers is None and self.sublayers is None):
+                raise
+            first = err
+        retry = self.replace(substrate_sublayers=2)
+        result = run_scene(retry, progress=progress)
+        result.solves.insert(0, f"quick level with one substrate layer failed ({first}); solved again "
+                                "with two substrate layers")
+        return result
