@@ -7,8 +7,8 @@ it runs the five-lambda sweep, and on the levels meant for checks (1-3) one sing
 1.6; it records DOFs, H/L (mid-surface), whether a state overlaps, the error against a reference,
 wall time and peak memory. The reference: level 3 halves level 2's element length along the arm
 (where the error sits, docs/fe.md), extrapolated with the order 2 of quadratic elements; plus the
-through-thickness correction level 4 − level 1 (level 4 is level 1's planar mesh with four element
-layers through the substrate instead of one).
+through-thickness correction level 4 − 1d (1d: level 1 with level 4's row beside the arm and two
+element layers through the substrate; level 4 has four).
 
 Beside the levels it runs "1d", level 1 with two element layers through the substrate.
 
@@ -41,8 +41,9 @@ def reference_design():
 #: the levels meant for a check get a single-λ run too; 3 and 4 only make the reference
 CHECK_LEVELS = (1, 2)
 #: configurations beside the levels: label -> (level, scene options). "1d": level 1 with two
-#: element layers through the substrate, which resolve the crease at the arm's edge
-VARIANTS = {"1d": (1, {"substrate_sublayers": 2})}
+#: element layers through the substrate, which resolve the crease at the arm's edge, and level 4's
+#: row beside the arm: level 4 − 1d is the through-thickness correction of the reference
+VARIANTS = {"1d": (1, {"substrate_sublayers": 2, "rows": (0.29,)})}
 
 
 def run_level(label):
@@ -84,7 +85,7 @@ ORDER = 2
 
 
 def reference(by):
-    """Level 3 extrapolated along the arm from level 2, plus the thickness correction level 4 − 1.
+    """Level 3 extrapolated along the arm from level 2, plus the thickness correction level 4 − 1d.
 
     ``by`` maps level -> a solved row of run_level. Returns the reference per λ and how it was
     made; with level 3 missing (or failed), level 2 stands in for the planar limit.
@@ -100,10 +101,10 @@ def reference(by):
         ref, how = f3 + along, [f"level 3 {a:+.4f} (along the arm, order {ORDER})" for a in along]
     else:
         ref, how = f2.copy(), ["level 2 (level 3's sweep not solved)"] * len(LAMS)
-    if all(lv in by for lv in (1, 4)):
-        corr = np.array(by[4]["hl"]) - np.array(by[1]["hl"])
+    if all(lv in by for lv in ("1d", 4)):
+        corr = np.array(by[4]["hl"]) - np.array(by["1d"]["hl"])
         ref = ref + corr
-        how = [h + f" {c:+.4f} (through the substrate, level 4 − level 1)" for h, c in zip(how, corr)]
+        how = [h + f" {c:+.4f} (through the substrate, level 4 − 1d)" for h, c in zip(how, corr)]
     states = {by[lv]["states"][i] for lv in by for i in range(len(LAMS))} - {"flat"}
     if len(states) > 1:
         how = [h + " (levels on different states: see the table)" for h in how]
@@ -191,9 +192,9 @@ def main(levels):
               "form has no threshold at all). The single check at λ = 1.6 runs its own path (the flat",
               "branch to λ_c, then its own steps to 1.6), so its H/L differs from the sweep's in the",
               "last digits.", ""]
-    if all(lv in by for lv in (1, 4)):
-        corr = (np.array(by[4]["hl"]) - np.array(by[1]["hl"])) / ref
-        lines += ["The through-thickness correction (level 4 − level 1) is "
+    if all(lv in by for lv in ("1d", 4)):
+        corr = (np.array(by[4]["hl"]) - np.array(by["1d"]["hl"])) / ref
+        lines += ["The through-thickness correction (level 4 − 1d) is "
                   + ", ".join(f"{c:+.1%} at λ = {x}" for x, c in zip(LAMS[1:], corr[1:]))
                   + " of the reference. It is one step, not an extrapolation: where it is large the",
                   "reference is uncertain by about as much, and near the onset it is largest, because",

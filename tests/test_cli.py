@@ -235,9 +235,9 @@ def test_verify_reproduces_a_buckled_cross(tmp_path):
     assert out["volumetric"] == "point" and out["element"] == "hex"
     assert r["buckled"] and r["state"] == "positive" and r["stable"] is True
     # the quick level's documented H/L (docs/accuracy.md), to 0.5 %
-    assert r["hl_mid"] == pytest.approx(0.1624, rel=5e-3)
+    assert r["hl_mid"] == pytest.approx(0.1612, rel=5e-3)
     # a trilayer leaves the flat state by bifurcation, at its threshold
-    assert out["branch"] == "bifurcation" and out["lam_c"] == pytest.approx(1.3162, abs=1e-3)
+    assert out["branch"] == "bifurcation" and out["lam_c"] == pytest.approx(1.3168, abs=1e-3)
     assert out["solver"] in ("pardiso", "superlu") and out["factorizations"] > 0
     # the closed form beside it is the design's own prediction, with the cross's coverage
     d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.4,

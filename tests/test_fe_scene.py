@@ -43,14 +43,14 @@ def test_quick_cross_buckles_and_reports_both_heights(quick_cross):
     r = quick_cross.results[0]
     assert r.buckled and r.state == "positive"
     # the quick level's documented H/L (docs/accuracy.md), to 0.5 %
-    assert r.hl_mid == pytest.approx(0.2750, rel=5e-3)
+    assert r.hl_mid == pytest.approx(0.2738, rel=5e-3)
     # the node-based height includes the stack thickness 4.8 mm (0.12 L)
     assert r.hl_nodes > r.hl_mid
     assert r.hl_closed_form == pytest.approx(design().predict().hl, rel=1e-15)
     assert r.ratio == pytest.approx(r.hl_mid / r.hl_closed_form)
     # a trilayer: the flat branch to the threshold, then the buckled branch; no imperfection
     assert quick_cross.branch == "bifurcation"
-    assert quick_cross.lam_c == pytest.approx(1.3162, abs=1e-3)
+    assert quick_cross.lam_c == pytest.approx(1.3168, abs=1e-3)
     assert quick_cross.solves[0] == "flat branch from lam = 1 to the threshold"
     assert quick_cross.solves[1].startswith("switch onto the buckled branch at lam_c = 1.31")
     assert "imperfection load" not in quick_cross.assembled
@@ -70,11 +70,11 @@ def test_quick_cross_buckles_and_reports_both_heights(quick_cross):
 def two_layers():
     # the quick level's planar mesh with two element layers through the substrate: fine enough
     # through the thickness for the bare substrate to crease at the arm's edge
-    return verify(design(), level="quick", lams=[1.6], substrate_sublayers=2)
+    return verify(design(), level="quick", lams=[1.6], substrate_sublayers=2, rows=(0.29,))
 
 
 def test_without_contact_the_crease_folds_through_the_kirigami(two_layers):
-    free = verify(design(), level="quick", lams=[1.6], substrate_sublayers=2,
+    free = verify(design(), level="quick", lams=[1.6], substrate_sublayers=2, rows=(0.29,),
                   effects=two_layers.scene.effects - {"contact"})
     r, held = free.results[0], two_layers.results[0]
     assert "edge contact" not in free.assembled
@@ -170,9 +170,10 @@ def _hard_case(case):
 
 
 #: the hard cases' documented outcomes (docs/fe.md): H/L at the mid-surface on the quick level.
-#: The thin stack is multistable (below): its minima 0.3988 and 0.4037 (2.800e-5 and 2.802e-5 J
-#: in the eighth) are 1.2 % apart
-HARD = {"onset": 0.0, "bilayer": 0.3119, "kw": 0.1665, "thin": 0.401}
+#: The thin stack is multistable (below): H/L 0.3987 (2.807e-5 J in the eighth), and on the
+#: quick level's former mesh (a deeper row beside the arm) the minima 0.3988 and 0.4037 and a
+#: saddle at 0.3991
+HARD = {"onset": 0.0, "bilayer": 0.3112, "kw": 0.1652, "thin": 0.3987}
 
 
 @pytest.mark.parametrize("case", list(HARD))
@@ -183,12 +184,12 @@ def test_hard_cases_reach_their_documented_states(case):
     r = res.results[0]
     # every one converges with no overlap at the crease, to a minimum (no negative eigenvalue);
     # the thin stack is multistable and its path depends on round-off in the threaded
-    # factorisation: it has ended on the minima 0.3988 and 0.4037 and once on a saddle at 0.3991
-    # between them, which the result reports as such
+    # factorisation: it may end on a neighbouring minimum, or a saddle between two, which the
+    # result reports as such
     assert r.surface_overlap is False and r.stable == (r.negative_pivots == 0)
     assert r.stable is True if case != "thin" else r.negative_pivots <= 1
     if case == "onset":
-        # just below the threshold (λ_c = 1.3162): flat, and known to be
+        # just below the threshold (λ_c = 1.3168): flat, and known to be
         assert r.state == "flat" and r.hl_mid < 1e-9 and res.lam_c > 1.3
         return
     assert r.state == "positive"
@@ -200,7 +201,7 @@ def test_hard_cases_reach_their_documented_states(case):
         assert res.branch == "bifurcation" and res.lam_c < lams[0]
     if case == "thin":
         # the threshold scales with (t/L)²: a tenth of the thickness, a hundredth of the strain
-        assert res.lam_c - 1 == pytest.approx(0.3162 / 100 * (0.043 / 0.04) ** -2, rel=0.4)
+        assert res.lam_c - 1 == pytest.approx(0.3168 / 100 * (0.043 / 0.04) ** -2, rel=0.4)
 
 
 def test_starved_solve_raises_with_last_converged_state():

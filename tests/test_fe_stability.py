@@ -21,7 +21,7 @@ def reference():
 def test_the_reference_cross_buckles_at_its_threshold(reference):
     r = reference
     # the quick level's λ_c, as docs/fe.md states it
-    assert r.symmetric and r.lam_c == pytest.approx(1.3162, abs=1e-3)
+    assert r.symmetric and r.lam_c == pytest.approx(1.3168, abs=1e-3)
     assert r.slope < 0 and r.solver in ("pardiso", "superlu") and r.factorizations > 0
     below = sorted((p for p in r.points if p.lam < r.lam_c), key=lambda p: p.lam)
     above = [p for p in r.points if p.lam > r.lam_c]

@@ -71,10 +71,12 @@ ROWS = (0.18, 0.29)
 #: cut into quadrilaterals for the hexahedra (so the element lengths are half of these).
 #: Level 1 spends its cells along the arm and few in the bulk, whose size barely matters, with one
 #: element layer through the substrate: too stiff to crease at the arm's edge, so the quick check
-#: does not follow the crease's advance (docs/fe.md); level 2 refines the bulk, adds a row and has
-#: two substrate layers, level 3 halves its length along the arm, and level 4 is level 1's planar
-#: mesh with four substrate layers: 3 and 4 make the reference of docs/accuracy.md.
-LEVELS = {1: MeshLevel(1 / 5, 1 / 12, 1, ROWS[-1:], 1, 1), 2: MeshLevel(1 / 12, 1 / 12, 1, ROWS, 1),
+#: does not follow the crease's advance (docs/fe.md); its row is the shallower one, beside which
+#: the single layer does not snap before λ = 2 on the reference cross (with the deeper one it
+#: snaps near 1.97). Level 2 refines the bulk, has both rows and two substrate layers, level 3
+#: halves its length along the arm, and level 4 is level 1's planar mesh with the deeper row and
+#: four substrate layers: 3 and 4 make the reference of docs/accuracy.md.
+LEVELS = {1: MeshLevel(1 / 5, 1 / 12, 1, ROWS[:1], 1, 1), 2: MeshLevel(1 / 12, 1 / 12, 1, ROWS, 1),
           3: MeshLevel(1 / 12, 1 / 24, 1, ROWS, 1), 4: MeshLevel(1 / 5, 1 / 12, 1, ROWS[-1:], 1, 4)}
 MESH_KINDS = ("strips", "graded")
 LEVEL_NAMES = {"quick": 1, "standard": 2, "fine": 3, "finest": 4}
