@@ -127,3 +127,22 @@ def test_a_frozen_pairing_s_tangent_is_its_residual_s_derivative(term):
         assert np.linalg.norm(gn - fd) > 0.1 * np.linalg.norm(fd)
     finally:
         c.thaw()
+
+
+def test_a_pairing_is_stale_once_the_surfaces_have_moved_a_quarter_of_its_reach(term):
+    # newton searches the pairing afresh only then: below it no slave out of reach at the
+    # freeze can have come into contact
+    c, disc = term
+    u = _fold(disc, 3e-4, 2e-4)
+    assert c.stale(u)                       # nothing frozen yet
+    c.freeze(u)
+    try:
+        limit = 0.25 * c.reach * c.spacing * c._t_s
+        shift = np.zeros((disc.n_nodes, 3))
+        shift[:, 2] = 0.9 * limit           # a rigid lift: every grid point moves by as much
+        assert not c.stale(u) and not c.stale(u + shift.ravel())
+        shift[:, 2] = 1.1 * limit
+        assert c.stale(u + shift.ravel())
+    finally:
+        c.thaw()
+    assert c.stale(u)

@@ -236,6 +236,22 @@ class EdgeContact:
             sl = np.concatenate([old_sl[kept], sl[fresh]])
             tri = np.concatenate([old_tri[kept], tri[fresh]])
         self._frozen = (sl, tri)
+        self._frozen_at = self._grid_positions(u)
+
+    def _grid_positions(self, u):
+        return self._P + (self._M @ u.reshape(-1, 3)).T
+
+    def stale(self, u) -> bool:
+        """Whether the pairing must be found again at ``u``: there is none, or some grid point has
+        moved by more than a quarter of ``reach`` since it was frozen. Below that no two points
+        out of reach at the freeze can have met, so a fresh pairing would pair the same slaves.
+        """
+        if self._frozen is None:
+            return True
+        if not self._grids:
+            return False
+        moved = np.linalg.norm(self._grid_positions(u) - self._frozen_at, axis=0).max()
+        return bool(moved > 0.25 * self.reach * self.spacing * self._t_s)
 
     def thaw(self):
         """Forget the frozen pairing: the pairing is found afresh at every state."""

@@ -91,6 +91,11 @@ class Problem:
             if hasattr(t, "freeze"):
                 t.freeze(u)
 
+    def stale(self, u) -> bool:
+        """Whether some term's frozen pairing may not be the one of ``u`` (a term without a
+        ``stale`` test: always)."""
+        return any(t.stale(u) if hasattr(t, "stale") else True for t in self.terms if hasattr(t, "freeze"))
+
     def reduce(self, R) -> np.ndarray:
         """Tᵀ R: a dof vector (residual) on the unknowns."""
         return np.bincount(self.index[self._kept], weights=R[self._kept], minlength=self.unknowns)
@@ -199,7 +204,9 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
     therefore works on the pairing frozen at its start, a smooth energy. Once that converges,
     the pairing is found afresh at the converged state, and the state is returned only if the
     residual is below tolerance with that pairing too; otherwise Newton goes on with it, for at
-    most ``max_rounds`` new pairings.
+    most ``max_rounds`` new pairings. A pairing is searched afresh only where the surfaces have
+    moved since the last search by more than its terms' ``stale`` test allows (each search
+    costs about one iteration).
 
     Raises
     ------
@@ -209,7 +216,9 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
     u = np.array(u0, dtype=float)
     tol = rtol * problem.force_scale
     pairs = problem.pairs
-    if pairs:
+    # a pairing search costs about an iteration: kept while the surfaces have barely moved
+    stale = getattr(problem, "stale", lambda u: True)
+    if pairs and stale(u):
         problem.freeze(u)
     energy = problem.energy(u)
     if not np.isfinite(energy):
@@ -217,7 +226,7 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
     first, since, rounds = None, 0, 0
     for it in range(max_iter + 1):
         rnorm = float(np.linalg.norm(problem.residual(u)))
-        if rnorm <= tol and pairs:
+        if rnorm <= tol and pairs and stale(u):
             # converged on the frozen pairing: is it the state's own?
             problem.freeze(u)
             energy = problem.energy(u)
