@@ -91,7 +91,7 @@ def reference(by):
     made; with level 3 missing (or failed), level 2 stands in for the planar limit.
     """
     if 2 not in by:
-        finest = by[max(by)]
+        finest = by[max(lv for lv in by if lv in LEVELS)]
         return np.array(finest["hl"]), [f"level {finest['level']} (level 2 not solved)"] * len(LAMS)
     f2 = np.array(by[2]["hl"])
     if 3 in by:
@@ -136,7 +136,7 @@ def main(levels):
             json.dump(list(done.values()), open(cache, "w"))
         rows.append(done[level])
     solved = [r for r in rows if "failed" not in r]
-    by = {r["level"]: r for r in solved if r["level"] in LEVELS}
+    by = {r["level"]: r for r in solved if r["level"] in LEVELS or r["level"] in VARIANTS}
     ref, how = reference(by)
     ncol = 8 + len(LAMS) + 9
     lines = ["# FE accuracy against time", "",

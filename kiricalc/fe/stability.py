@@ -207,6 +207,11 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, lam_max, tol, fi
         try:
             u_new, rep = newton(problem, guess, rtol=rtol, max_iter=25)
         except _NewtonFailure as err:
+            if above is not None and abs(above[0] - below[0]) <= 10 * tol:
+                # just past λ_c the flat state is a saddle whose unstable mode round-off
+                # excites: the bracket at hand locates λ_c to within its width
+                set_lam(lam)
+                break
             step *= 0.5
             if step < 1e-3:
                 set_lam(lam)
@@ -220,7 +225,10 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, lam_max, tol, fi
         tangent = _flat_tangent(problem, set_lam, u, lam)
         if progress is not None:
             progress(lam)
-        if mu_new > 0:
+        # past λ_c by the inertia too: where two modes are close, the eigenvalue nearest zero
+        # may be a stable mode's while the critical one has already turned negative
+        crossed = mu_new <= 0 or (problem.linear.negative or 0) > 0
+        if not crossed:
             below = (lam, mu_new, u, phi_new, tangent)
             if pending and abs(pending[0] - lam) < 1e-12:
                 if on_stop is not None:
@@ -232,8 +240,10 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, lam_max, tol, fi
             above = (lam, mu_new, u, phi_new, tangent)
         if above is not None and abs(above[0] - below[0]) <= tol:
             break
+        # a state past λ_c whose own eigenvalue nearest zero is negative: the bracket's linear
+        # root is the critical mode's (one found past λ_c by its inertia alone is bisected on)
         if above is not None and min(abs(lam - below[0]), abs(lam - above[0])) <= 0.25 * tol \
-                and len(points) >= 3:
+                and len(points) >= 3 and above[1] < 0:
             break
         if above is None and lam >= lam_max:
             break
@@ -242,8 +252,16 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, lam_max, tol, fi
                          factorizations=problem.linear.factorizations - f0)
     # the last two points bracket the root: interpolate μ linearly between them
     (la, ma), (lb, mb) = below[:2], above[:2]
-    lam_c = la - ma * (lb - la) / (mb - ma)
-    near = below if abs(lam_c - la) <= abs(lam_c - lb) else above
+    if mb < 0:
+        lam_c = la - ma * (lb - la) / (mb - ma)
+        near = below if abs(lam_c - la) <= abs(lam_c - lb) else above
+    else:
+        # the state above was found past λ_c by its inertia: μ there is another mode's, so the
+        # slope comes from the two flat states nearest below
+        lam_c, near = 0.5 * (la + lb), below
+        under = sorted((p for p in points if p.lam <= la and p.negative == 0), key=lambda p: p.lam)[-2:]
+        if len(under) == 2 and under[1].lam > under[0].lam:
+            mb = ma + (lb - la) * (under[1].eigenvalue - under[0].eigenvalue) / (under[1].lam - under[0].lam)
     phi = near[3] / np.abs(near[3]).max()
     if orient(phi) < 0:
         phi = -phi
