@@ -3,7 +3,8 @@
 Closed-form model of Mungekar et al. (pre-stretched substrate bonded to one
 or two kirigami layers): Mooney-Rivlin energy and stress, laminate bending
 stiffness, the energy-balance curvature, pyramid and cap height laws, the
-bilayer → trilayer rescaling and inverse design. SI units throughout.
+bilayer → trilayer rescaling and inverse design, and the trilayer's buckling threshold.
+SI units throughout.
 
 Importing kiricalc loads numpy only; scipy, sympy and scikit-fem are imported
 by the modules that need them (:mod:`kiricalc.symbolic`, :mod:`kiricalc.fe`).
@@ -18,6 +19,7 @@ from .laminate import (bending_stiffness_bilayer, bending_stiffness_trilayer,
 from .materials import Material, mr_energy, mr_modulus, mr_stress, preset, presets
 from .patterns import cross_area_fraction
 from .shapes import curvature_length, curvature_length_for_height, height_deficit, height_ratio
+from .threshold import critical_mismatch, threshold_estimate
 
 __version__ = "0.1.0"
 
@@ -28,5 +30,5 @@ __all__ = [
     "height_deficit", "height_ratio", "laminate_stiffness", "membrane_stiffness",
     "mismatch_strain", "mr_energy", "mr_modulus", "mr_stress", "neutral_axis", "preset",
     "presets", "prestretch_for_height", "rescale_to_trilayer", "size_for_height",
-    "stiffness_ratio_sqrt", "trilayer_excess_stiffness",
+    "stiffness_ratio_sqrt", "trilayer_excess_stiffness", "critical_mismatch", "threshold_estimate",
 ]

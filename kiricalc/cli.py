@@ -186,8 +186,26 @@ def _predict_payload(d):
     by_stack = {d.stack: p, other.stack: q}
     results = {s: {k: getattr(by_stack[s], k) for k, _, _ in PREDICTION_ROWS}
                | {"shape_valid": by_stack[s].shape_valid} for s in ("trilayer", "bilayer")}
+    from .threshold import threshold_estimate
+
+    for stack in ("trilayer", "bilayer"):
+        lam_c = threshold_estimate(d.replace(stack=stack))
+        # a bilayer bends at once (λ_c = 1); inf: the law has no threshold at any pre-stretch
+        results[stack]["lam_c"] = float(lam_c) if float(lam_c) != float("inf") else None
+    from .patterns import cross_area_fraction
+
+    n_cross = cross_area_fraction()
+    inside = bool(abs(float(d.n) - n_cross) <= 0.05) if not hasattr(d.n, "shape") or d.n.shape == () else False
+    note = ("buckling threshold: the plate law fitted to FE thresholds of the cross "
+            f"(n = {n_cross:.3f}); a bilayer bends at once (1)" if inside else
+            f"buckling threshold: the plate law fitted to FE thresholds of the cross (n = {n_cross:.3f}); "
+            f"at n = {fmt(d.n)} it is an extrapolation; a bilayer bends at once (1)")
     return p, dict(command="predict", design=_design_json(d), stack=d.stack, rho=p.rho,
-                   t_s_model=p.t_s, results=results)
+                   t_s_model=p.t_s, results=results, threshold_note=note)
+
+
+def _or_none(x):
+    return "none" if x is None else x
 
 
 @_command
@@ -205,11 +223,15 @@ def predict(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     res = payload["results"]
     rows = [[label, unit, res["trilayer"][k], res["bilayer"][k]] for k, label, unit in PREDICTION_ROWS]
     rows.append(["rho = sqrt(D_tri/D_bi)", "-", p.rho, p.rho])
+    rows.append(["buckling threshold lambda_c", "-", _or_none(res["trilayer"]["lam_c"]),
+                 _or_none(res["bilayer"]["lam_c"])])
+    note = payload["threshold_note"]
     text = table(["quantity", "unit", "trilayer", "bilayer"], rows,
                  title=f"{d.substrate.name} + {d.kirigami.name}, L = {fmt(d.L)} m, lambda = {fmt(d.lam)}, "
                        f"n = {fmt(d.n)}, {d.shape} law (design: {d.stack})")
     if d.shape == "cap" and not (res["trilayer"]["shape_valid"] and res["bilayer"]["shape_valid"]):
         text += "\nwarning: kappa L > 4: no spherical cap is that tall; the cap law does not apply"
+    text += f"\n{note}"
     _emit(json, payload, text)
 
 

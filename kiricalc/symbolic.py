@@ -204,9 +204,46 @@ def _rescale() -> Derivation:
     ])
 
 
+def _threshold() -> Derivation:
+    r, a, Y, K0, k2, beta, chi_A = sp.symbols("r a Y K_0 kappa_sq beta A", positive=True)
+    dK = sp.Symbol(r"\Delta K")
+    # a free disc of radius a whose natural metric has a uniform Gaussian curvature K0 (the bare
+    # substrate shrinking more toward the rim), bent into a spherical cap of curvature κ: the
+    # in-plane stress holds the rest, ∇⁴χ = −Y (K0 − κ²), axisymmetric, regular at r = 0
+    chi = -Y * dK * r**4 / 64 + chi_A * r**2
+    lap = lambda f: sp.diff(r * sp.diff(f, r), r) / r  # noqa: E731
+    assert sp.simplify(lap(lap(chi)) + Y * dK) == 0
+    s_rr, s_tt = sp.diff(chi, r) / r, sp.diff(chi, r, 2)
+    A_free = sp.solve(sp.Eq(s_rr.subs(r, a), 0), chi_A)[0]          # a free rim
+    s_rr, s_tt = s_rr.subs(chi_A, A_free), s_tt.subs(chi_A, A_free)
+    density = ((s_rr + s_tt) ** 2 - 2 * (1 + nu) * s_rr * s_tt) / (2 * Y)
+    U_s = sp.simplify(sp.integrate(density * 2 * sp.pi * r, (r, 0, a)))
+    assert sp.simplify(U_s - sp.pi * Y * dK**2 * a**6 / 384) == 0
+    # bending into a sphere: energy density (D/2)[(2κ)² − 2(1 − ν)κ²] = D(1 + ν)κ²
+    U_b = sp.pi * a**2 * D * (1 + nu) * k2
+    U = U_s.subs(dK, K0 - k2) + U_b
+    k2_min = sp.solve(sp.diff(U, k2), k2)[0]
+    K0_c = sp.solve(sp.Eq(k2_min, 0), K0)[0]
+    assert sp.simplify(K0_c - 192 * (1 + nu) * D / (Y * a**4)) == 0
+    # K0 = 4β s/a²: the curvature a mismatch s spread over the disc as −β s (r/a)² implies
+    # (β, the pattern's share, is what the FE fit sets); a = L/2
+    s_c = sp.simplify((K0_c * a**2 / (4 * beta)).subs(a, L / 2))
+    return Derivation("threshold", "(not in the paper)", sp.Symbol("s_c"), s_c, [
+        ("flat state: Airy stress function of a free disc with target Gaussian curvature ΔK",
+         sp.Eq(sp.Symbol("chi"), chi.subs(chi_A, A_free))),
+        ("its stretching energy", sp.Eq(sp.Symbol("U_s"), sp.pi * Y * dK**2 * a**6 / 384)),
+        ("bent into a sphere of curvature κ: ΔK = K_0 − κ², bending energy πa²D(1 + ν)κ²",
+         sp.Eq(sp.Symbol("U"), U)),
+        ("least energy: κ² = K_0 − K_0c above the threshold (a supercritical pitchfork)",
+         sp.Eq(k2, sp.simplify(k2_min))),
+        ("the threshold", sp.Eq(sp.Symbol("K_0c"), K0_c)),
+        ("with K_0 = 4βs/a² and a = L/2: the critical mismatch strain", sp.Eq(sp.Symbol("s_c"), s_c)),
+    ])
+
+
 _BUILDERS = {"stress": _stress, "neutral_axis": _neutral_axis, "bilayer": _bilayer,
              "trilayer": _trilayer, "balance": _balance, "pyramid": _pyramid, "cap": _cap,
-             "rescale": _rescale}
+             "rescale": _rescale, "threshold": _threshold}
 NAMES = tuple(_BUILDERS)
 
 
