@@ -312,8 +312,14 @@ class EdgeContact:
         # faces: the slave's foot on the triangle's plane lies in the triangle
         sl, tr = candidates(self._base)
         p = x[:, sl]
-        g = np.einsum("ij,ij->j", n[:, tr], p - A[:, tr])
-        near = (g < reach) & (g > -self._gmax)
+        centre = (A + B + C) / 3.0
+        radius2 = np.max([np.sum((V - centre) ** 2, axis=0) for V in (A, B, C)], axis=0)
+        rel = p - centre[:, tr]
+        g = np.einsum("ij,ij->j", n[:, tr], rel)      # the plane passes through the centroid
+        # a foot inside the triangle lies within its vertices' largest distance from the centroid:
+        # the in-plane distance |p − centre|² − g² rules most candidates out before _foot
+        near = (g < reach) & (g > -self._gmax) \
+            & (np.einsum("ij,ij->j", rel, rel) - g * g <= radius2[tr] * (1.0 + 1e-6))
         sl, tr, p = sl[near], tr[near], p[:, near]
         g, W = _foot(p, A[:, tr], B[:, tr] - A[:, tr], C[:, tr] - A[:, tr], n[:, tr])
         ok = W.min(axis=1) >= -1e-9
