@@ -69,10 +69,12 @@ def test_quick_cross_buckles_and_reports_both_heights(quick_cross):
 @pytest.fixture(scope="module")
 def two_layers():
     # the quick level's planar mesh with two element layers through the substrate: fine enough
-    # through the thickness for the bare substrate to crease at the arm's edge
+    # through the thickness for the bare substrate to crease at the arm's edge (a long solve:
+    # the tests that use it are slow, which CI runs too)
     return verify(design(), level="quick", lams=[1.6], substrate_sublayers=2, rows=(0.29,))
 
 
+@pytest.mark.slow
 def test_without_contact_the_crease_folds_through_the_kirigami(two_layers):
     free = verify(design(), level="quick", lams=[1.6], substrate_sublayers=2, rows=(0.29,),
                   effects=two_layers.scene.effects - {"contact"})
@@ -147,6 +149,7 @@ def test_eighth_quarter_and_full_model_agree_on_the_cross():
     _models_agree(Scene.from_design(design(), lams=(1.6,)), 1e-3)
 
 
+@pytest.mark.slow
 def test_two_meshes_agree_at_lam_1_6(quick_cross, two_layers):
     # the quick level (one element layer through the substrate) against two layers: with
     # contact H/L converges through the thickness (docs/fe.md), the single layer about 2 %
