@@ -226,8 +226,11 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, lam_max, tol, fi
         if progress is not None:
             progress(lam)
         # past λ_c by the inertia too: where two modes are close, the eigenvalue nearest zero
-        # may be a stable mode's while the critical one has already turned negative
-        crossed = mu_new <= 0 or (problem.linear.negative or 0) > 0
+        # may be a stable mode's while the critical one has already turned negative. The factor
+        # is the last Newton iterate's, so its inertia is read only where Newton factored at
+        # this λ and μ is clearly positive (right at λ_c a neighbouring state's may flip)
+        crossed = mu_new <= 0 or (rep.iterations > 0 and mu_new > 1e-3 * points[0].eigenvalue
+                                  and (problem.linear.negative or 0) > 0)
         if not crossed:
             below = (lam, mu_new, u, phi_new, tangent)
             if pending and abs(pending[0] - lam) < 1e-12:
