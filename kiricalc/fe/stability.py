@@ -357,7 +357,7 @@ def _extrapolate(points, s, mirror=None):
 
 def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient, mirror=None,
                   on_target=None, progress=None, rtol: float = 1e-8, path_rtol: float = 1e-5,
-                  max_iter: int = 25, first_step: float = 0.05, max_ds: float = 0.35,
+                  max_iter: int = 25, first_step: float = 0.05, max_ds: float = 0.1,
                   min_ds: float = 2e-3):
     """From λ_c along the buckled branch through the sorted ``targets`` (all > λ_c).
 
