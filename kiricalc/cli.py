@@ -6,6 +6,7 @@ some rows were bad; 5 an FE solve failed (``verify``).
 """
 
 import inspect
+import math
 import sys
 from enum import Enum
 from typing import Annotated, Optional
@@ -191,15 +192,13 @@ def _predict_payload(d):
     for stack in ("trilayer", "bilayer"):
         lam_c = threshold_estimate(d.replace(stack=stack))
         # a bilayer bends at once (λ_c = 1); inf: the law has no threshold at any pre-stretch
-        results[stack]["lam_c"] = float(lam_c) if float(lam_c) != float("inf") else None
+        results[stack]["lam_c"] = float(lam_c) if math.isfinite(lam_c) else None
     from .patterns import cross_area_fraction
 
     n_cross = cross_area_fraction()
-    inside = bool(abs(float(d.n) - n_cross) <= 0.05) if not hasattr(d.n, "shape") or d.n.shape == () else False
-    note = ("buckling threshold: the plate law fitted to FE thresholds of the cross "
-            f"(n = {n_cross:.3f}); a bilayer bends at once (1)" if inside else
-            f"buckling threshold: the plate law fitted to FE thresholds of the cross (n = {n_cross:.3f}); "
-            f"at n = {fmt(d.n)} it is an extrapolation; a bilayer bends at once (1)")
+    outside = "" if abs(float(d.n) - n_cross) <= 0.05 else f"at n = {fmt(d.n)} it is an extrapolation; "
+    note = (f"buckling threshold: the plate law fitted to FE thresholds of the cross (n = {n_cross:.3f}); "
+            f"{outside}a bilayer bends at once (1)")
     return p, dict(command="predict", design=_design_json(d), stack=d.stack, rho=p.rho,
                    t_s_model=p.t_s, results=results, threshold_note=note)
 

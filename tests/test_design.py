@@ -155,7 +155,7 @@ def test_same_L_rescale_matches_reference(lam_bi, n):
         assert_rel(r.same_lam.L, rho * mpmath.mpf(0.05), where="L_tri = rho L_bi")
         if feasible:
             eps_tri = rho * e / (1 - (rho - 1) * e)
-            # the problem's own condition number is ≈ λ_tri (NOTES.md)
+            # the problem's own condition number is ≈ λ_tri (docs/theory.md, "Conditioning")
             assert_rel(r.same_L.eps, eps_tri, tol=1e-13 * float(1 + eps_tri), where=f"eps_tri n={n}")
             # both routes keep κL (so H/L)
             tri = bi.replace(stack="trilayer", eps=r.same_L.eps).predict()

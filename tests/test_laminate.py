@@ -83,7 +83,7 @@ def test_laminate_broadcasts():
 
 
 def test_thin_substrate_limit_is_eight():
-    # D_tri/D_bi -> 8 as t_s -> 0 for any n > 0 (NOTES.md), and 8 is not an upper bound
+    # D_tri/D_bi -> 8 as t_s -> 0 for any n > 0 (docs/theory.md, errata), and 8 is not an upper bound
     for n in (1.0, 0.5, 0.01):
         r = k.bending_stiffness_trilayer(ES, 1e-12, EK, TK, n) / k.bending_stiffness_bilayer(ES, 1e-12, EK, TK, n)
         assert abs(r - 8.0) < 1e-7
@@ -115,7 +115,7 @@ def test_monotone_in_coverage(n1, n2):
 
 
 def test_paper_table_ratio_range():
-    # NOTES.md: D_tri/D_bi is 7.8-10.9 for the paper's table, not "about 3"
+    # docs/theory.md, errata: D_tri/D_bi is 7.8-10.9 for the paper's table, not "about 3"
     for mat in ("kg", "kw"):
         kir = k.preset(mat)
         r = k.bending_stiffness_trilayer(ES, TS, kir.E, kir.thickness) / k.bending_stiffness_bilayer(ES, TS, kir.E, kir.thickness)
