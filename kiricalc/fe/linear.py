@@ -13,6 +13,12 @@ Two back ends, picked by name (``solver=``, ``--solver``, or the environment var
 
 ``auto`` (the default) takes PARDISO where it imports and SuperLU elsewhere.
 
+PARDISO runs in MKL's conditional numerical reproducibility mode (``MKL_CBWR=AUTO`` unless the
+environment sets it otherwise): without it the order of its threads' floating-point sums
+varies from run to run, and Newton's path past a bifurcation is sensitive enough to round-off
+that a repeated check could take a different number of iterations and differ in the tenth
+digit. With it a check repeated on the same machine repeats bit for bit.
+
 The last factor is kept: it serves the continuation's predictor (du/dλ at a converged state)
 and the shift-invert eigen-solves of :mod:`kiricalc.fe.stability` at the cost of triangular
 solves. Reusing old factors as GMRES preconditioners for new tangents was tried: along this
@@ -47,6 +53,8 @@ def pardiso_available() -> bool:
 def _pardiso_module():
     # pypardiso looks for MKL with ctypes.util.find_library, which runs a compiler and costs
     # about 90 ms per solver object; the runtime that the mkl wheel installs lies in sys.prefix
+    # read by MKL when it loads (module text)
+    os.environ.setdefault("MKL_CBWR", "AUTO")
     if "PYPARDISO_MKL_RT" not in os.environ:
         found = sorted(glob.glob(os.path.join(sys.prefix, "lib", "libmkl_rt.so*")), key=len)
         if found:
