@@ -5,7 +5,8 @@ Abaqus material constants (substrate-fe, kg-fe), substrate thinned by the stretc
 closed form. Every FE level runs with the default effects (contact included). For every level
 it runs the five-lambda sweep, and on the levels meant for checks (1-3) one single-lambda check at
 1.6; it records DOFs, H/L (mid-surface), whether a state overlaps, the error against a reference,
-wall time and peak memory. The reference: level 3 halves level 2's element length along the arm
+wall time and peak memory (each level runs in a process of its own, whose peak resident size
+that is). The reference: level 3 halves level 2's element length along the arm
 (where the error sits, docs/fe.md), extrapolated with the order 2 of quadratic elements; plus the
 through-thickness correction level 4 − 1d (1d: level 1 with level 4's row beside the arm and two
 element layers through the substrate; level 4 has four).
@@ -20,6 +21,7 @@ Writes docs/accuracy.md and docs/accuracy.png; prints the table. Nothing is asse
 
 import json
 import os
+import subprocess
 import sys
 import time
 
@@ -130,7 +132,10 @@ def main(levels):
     for level in levels:
         if level not in done:
             print(f"running level {level} ...", flush=True)
-            done[level] = run_level(level)
+            # a process of its own: the peak memory reported is the process's peak resident size
+            out = subprocess.run([sys.executable, __file__, "--one", str(level)], check=True,
+                                 capture_output=True, text=True).stdout
+            done[level] = json.loads(out.strip().splitlines()[-1])
             if os.path.exists(cache):  # levels may run in parallel processes: merge
                 done = {r["level"]: r for r in json.load(open(cache))} | done
             json.dump(list(done.values()), open(cache, "w"))
@@ -259,5 +264,9 @@ def main(levels):
 
 
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["--one"]:
+        label = sys.argv[2]
+        print(json.dumps(run_level(label if label in VARIANTS else int(label))))
+        sys.exit()
     wanted = (sys.argv[1] if len(sys.argv) > 1 else "1,1d,2,3,4").split(",")
     main([x if x in VARIANTS else int(x) for x in wanted])

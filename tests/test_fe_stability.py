@@ -25,15 +25,34 @@ def test_the_reference_cross_buckles_at_its_threshold(reference):
     assert r.slope < 0 and r.solver in ("pardiso", "superlu") and r.factorizations > 0
     below = sorted((p for p in r.points if p.lam < r.lam_c), key=lambda p: p.lam)
     above = [p for p in r.points if p.lam > r.lam_c]
-    # the flat state is a minimum below λ_c and a saddle (one negative eigenvalue) above it
-    assert len(below) >= 3 and above
+    # the flat state is a minimum below λ_c, its smallest eigenvalue falling toward 0, and a
+    # saddle (one negative eigenvalue) at any state solved above it
+    assert len(below) >= 2
     assert all(p.eigenvalue > 0 and p.negative == 0 for p in below)
     assert all(p.eigenvalue < 0 and p.negative == 1 for p in above)
     assert np.all(np.diff([p.eigenvalue for p in below]) < 0)
-    # the bracket that located λ_c is narrower than the tolerance asked for (1e-4)
-    nearest_below, nearest_above = below[-1].lam, min(p.lam for p in above)
-    assert nearest_above - nearest_below < 1e-3
-    assert nearest_below < r.lam_c < nearest_above
+    assert all(p.slope < 0 for p in r.points)
+
+
+@pytest.mark.parametrize("side", [-1, 1])
+def test_lam_c_is_located_to_its_tolerance_by_an_independent_eigensolve(reference, side):
+    # 1e-4 either side of λ_c (the tolerance asked for) the flat state is a minimum below and a
+    # saddle above: the sign of the smallest eigenvalue from scipy's own shift-invert (its LU,
+    # not the solver under test) at the flat state there, converged from the branch's tangent
+    from scipy.sparse.linalg import eigsh
+
+    from kiricalc.fe.report import _build
+    from kiricalc.fe.solve import newton
+
+    th = reference.threshold
+    built = _build(Scene.from_design(design(), path="bifurcation"))
+    d = side * 1e-4
+    built.hyper.lam = th.lam_c + d
+    u, _ = newton(built.problem, th.state + d * th.du_dlam, rtol=1e-11)
+    assert np.abs(u - th.state).max() < 1e-3 * built.thickness      # still the flat state
+    _, K = built.problem.residual_tangent(u)
+    mu = eigsh(K.tocsc(), k=1, sigma=0.0, which="LM", return_eigenvectors=False)[0]
+    assert np.sign(mu) == -side
 
 
 def test_the_critical_mode_is_odd_about_the_mid_plane_and_raises_the_arms(reference):

@@ -221,22 +221,27 @@ class EdgeContact:
         ``hysteresis`` (in the triangle's own coordinates) of it: where the surface bends
         between two triangles a slave converged against one would otherwise be handed to the
         other and back, and the pairing would never settle.
+
+        Returns whether the pairing changed (a new one always has).
         """
         self._last = None
         if not self._grids:
             self._frozen = None
-            return
+            return False
         reach = self.reach * self.spacing * self._t_s
         sl, _, _, _, _, tri = self._find_pairs(u, reach=reach)
+        changed = True
         if self._frozen is not None:
             old_sl, old_tri = self._frozen
             gap, W, _ = self._plane_gaps(u, old_sl, old_tri)
             kept = (gap < reach) & (W.min(axis=1) >= -self.hysteresis)
             fresh = ~np.isin(sl, old_sl[kept])
+            changed = not (kept.all() and not fresh.any())
             sl = np.concatenate([old_sl[kept], sl[fresh]])
             tri = np.concatenate([old_tri[kept], tri[fresh]])
         self._frozen = (sl, tri)
         self._frozen_at = self._grid_positions(u)
+        return changed
 
     def _grid_positions(self, u):
         return self._P + (self._M @ u.reshape(-1, 3)).T

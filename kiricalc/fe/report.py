@@ -12,8 +12,8 @@ Two heights are reported at each pre-stretch:
 from __future__ import annotations
 
 import dataclasses
+import sys
 import time
-import tracemalloc
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -68,7 +68,7 @@ class FEResult:
     assembled: dict
     solves: list
     seconds: dict
-    peak_memory_mb: float
+    peak_memory_mb: float         # the process's peak resident memory at the end of the run [MiB]
     area_fraction: float
     mesh: object = None           # the MeshPlan used (rows that did not fit beside the tip dropped)
     branch: str = "imperfection"  # how the path left the flat state: "bifurcation" or "imperfection"
@@ -308,6 +308,24 @@ def _build(scene) -> _Model:
     return _Model(pattern, plan, layers, sub_index, lmesh, disc, hyper, load, problem, thickness)
 
 
+def peak_resident_mb() -> float:
+    """The process's peak resident memory so far [MiB] (0.0 where the OS does not say).
+
+    Process-wide: it holds the interpreter, the imports and the factor's memory inside the
+    solver library (which Python's own allocation tracing does not see, and tracing slows
+    every allocation); a run after a larger one in the same process reports that one's peak.
+
+    >>> peak_resident_mb() >= 0.0
+    True
+    """
+    try:
+        import resource
+    except ImportError:  # not on Windows
+        return 0.0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / 2**20 if sys.platform == "darwin" else peak / 2**10   # bytes there, KiB on Linux
+
+
 def _axis_nodes(disc, lmesh, L):
     """The substrate mid-surface's centre node and the one farthest out on the x axis."""
     mid = np.abs(disc.nodes[2] - lmesh.substrate_mid) < 1e-9 * L
@@ -323,7 +341,7 @@ def run_threshold(scene, lam_max: float = 3.0, progress=None) -> ThresholdResult
     if not scene.symmetric:
         return ThresholdResult(scene, False, None, lam_max, [], None, 0,
                                dict(setup=0.0, solve=0.0, total=0.0), 0, "")
-    from .stability import find_threshold
+    from .stability import find_threshold, mirror_map
 
     # the flat branch is contact-free (verify checks its state at λ_c against the contact term):
     # the contact's surface grid is not built
@@ -337,6 +355,7 @@ def run_threshold(scene, lam_max: float = 3.0, progress=None) -> ThresholdResult
         built.hyper.lam = lam
 
     th = find_threshold(problem, set_lam, lam_max=lam_max, amplitude=0.25 * built.thickness,
+                        mirror=mirror_map(disc.nodes, built.lmesh.substrate_mid, float(scene.design.L)),
                         orient=lambda v: float(v[3 * axis_end + 2] - v[3 * centre + 2]),
                         progress=progress)
     total = time.perf_counter() - t_start
@@ -347,7 +366,6 @@ def run_threshold(scene, lam_max: float = 3.0, progress=None) -> ThresholdResult
 
 def run_scene(scene, progress=None) -> FEResult:
     """Build and solve ``scene``; see :class:`kiricalc.fe.Scene`."""
-    tracemalloc.start()
     t_start = time.perf_counter()
     design = scene.design
     L = float(design.L)
@@ -375,9 +393,8 @@ def run_scene(scene, progress=None) -> FEResult:
         k = scene.lams.index(lam)
         ref = float(closed_hl[k])
         # an equilibrium may be a saddle (e.g. past a symmetry-breaking bifurcation): the
-        # tangent's inertia says whether it is a minimum, at the cost of one factorisation
-        _, K = problem.residual_tangent(u)
-        negative = problem.linear.negative_pivots(K)
+        # tangent's inertia says whether it is a minimum
+        negative = problem.inertia(u)
         edges = check_edges(disc, u, pattern, built.layers)
         results.append(LamResult(lam, H_mid / L, H_nodes / L, H_mid, H_nodes, total,
                                  total * pattern.copies, by_layer, ref,
@@ -418,7 +435,8 @@ def run_scene(scene, progress=None) -> FEResult:
             return float(v[3 * axis_end + 2] - v[3 * centre + 2])
 
         solves.insert(0, "flat branch from lam = 1 to the threshold")
-        threshold = find_threshold(problem, set_lam, orient=orient, amplitude=0.25 * thickness,
+        mirror = mirror_map(disc.nodes, lmesh.substrate_mid, L)
+        threshold = find_threshold(problem, set_lam, orient=orient, amplitude=0.25 * thickness, mirror=mirror,
                                    lam_max=max(3.0, scene.lams[-1]), stops=scene.lams,
                                    on_stop=lambda lam, u, steps: measure(lam, u, 0), progress=progress)
         path = list(threshold.steps)
@@ -427,7 +445,7 @@ def run_scene(scene, progress=None) -> FEResult:
             solves.append(f"switch onto the buckled branch at lam_c = {threshold.lam_c:.6g}")
             try:
                 _, steps = follow_branch(problem, set_lam, threshold, above, orient=orient,
-                                         mirror=mirror_map(disc.nodes, lmesh.substrate_mid, L),
+                                         mirror=mirror,
                                          on_target=lambda lam, u, steps: measure(lam, u, 0),
                                          progress=progress, max_iter=2 * scene.max_iter,
                                          min_ds=scene.min_step)
@@ -451,8 +469,7 @@ def run_scene(scene, progress=None) -> FEResult:
     results.sort(key=lambda r: r.lam)
     seconds = dict(setup=t_setup, solve=time.perf_counter() - t_start - t_setup,
                    total=time.perf_counter() - t_start)
-    peak = tracemalloc.get_traced_memory()[1] / 2**20
-    tracemalloc.stop()
+    peak = peak_resident_mb()
     return FEResult(scene, scene.level, problem.unknowns, lmesh.cells.shape[1], pattern.model, results,
                     path, dict(problem.assembled), solves, seconds, peak, pattern.area_fraction,
                     built.plan, scene.branch if "prestretch" in effects else "static",

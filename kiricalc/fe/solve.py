@@ -6,9 +6,13 @@ converged pre-stretch and state: no number it does not trust leaves this module.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
+
+#: Newton's iterations at DEBUG level (``logging.getLogger("kiricalc.fe.solve")``)
+log = logging.getLogger(__name__)
 
 __all__ = ["FESolveError", "Problem", "NewtonReport", "newton", "continuation", "path_tangent", "Step"]
 
@@ -74,6 +78,7 @@ class Problem:
         self.assembled = {t.name: 0 for t in self.terms}
         self.linear = TangentSolver(self.solver)
         self._union = None            # the grown sparsity pattern (see _on_union_pattern)
+        self.factored_state = None    # the state whose tangent was factored last (see inertia)
         from scipy.sparse import csr_matrix
 
         # T, the sparse map of the unknowns to the dofs (u = T q), for dof-level matrices
@@ -85,11 +90,34 @@ class Problem:
         """Whether a term has a pairing that Newton freezes (a contact), see :func:`newton`."""
         return any(hasattr(t, "freeze") for t in self.terms)
 
-    def freeze(self, u):
-        """Fix every term's pairing at the state ``u`` (terms without one: nothing)."""
+    def freeze(self, u) -> bool:
+        """Fix every term's pairing at the state ``u`` (terms without one: nothing); returns
+        whether some pairing changed (the tangent last factored is then another problem's)."""
+        changed = False
         for t in self.terms:
             if hasattr(t, "freeze"):
-                t.freeze(u)
+                changed = bool(t.freeze(u)) or changed
+        if changed:
+            self.factored_state = None
+        return changed
+
+    def inertia(self, u, rtol: float = 1e-6) -> int | None:
+        """How many eigenvalues of the reduced tangent at ``u`` are negative (None: unknown).
+
+        A converged Newton solve factored the tangent at its last iterate, which lies within
+        about the solver's tolerance of ``u``: that factor's inertia is taken when the iterate
+        is within ``rtol``·length_scale of ``u`` (the two differ only where an eigenvalue lies
+        that close to zero, a state singular to solver precision). Otherwise the tangent at
+        ``u`` is factored.
+        """
+        ref = self.factored_state
+        if (ref is not None and self.linear.negative is not None and ref.shape == u.shape
+                and np.abs(u - ref).max() <= rtol * self.length_scale):
+            return self.linear.negative
+        _, K = self.residual_tangent(u)
+        negative = self.linear.negative_pivots(K)
+        self.factored_state = np.array(u, copy=True)
+        return negative
 
     def stale(self, u) -> bool:
         """Whether some term's frozen pairing may not be the one of ``u`` (a term without a
@@ -231,12 +259,14 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
             problem.freeze(u)
             energy = problem.energy(u)
             rnorm = float(np.linalg.norm(problem.residual(u)))
+            log.debug("re-paired contact: residual %.3e N", rnorm)
             if rnorm > tol:
                 rounds += 1
                 if rounds > max_rounds:
                     raise _NewtonFailure(f"the contact pairing did not settle in {max_rounds} "
                                          f"re-pairings (residual {rnorm:.3e} N)")
                 first, since = rnorm, it   # a new smooth problem: patience starts again
+        log.debug("iteration %d: residual %.3e N, energy %.9e J", it, rnorm, energy)
         if rnorm <= tol:
             return u, NewtonReport(it, rnorm, energy)
         first = rnorm if first is None else first
@@ -249,7 +279,9 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
         try:
             du_free = -problem.linear.solve(K, r)
         except RuntimeError as err:  # exactly singular tangent
+            problem.factored_state = None
             raise _NewtonFailure(f"singular tangent ({err})") from None
+        problem.factored_state = u
         du = problem.expand(du_free)
         slope = float(r @ du_free)
         if slope > 0:
@@ -271,6 +303,8 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
             if alpha < 1.0 / 1024:
                 raise _NewtonFailure(f"line search stalled at iteration {it + 1} "
                                      f"(residual {rnorm:.3e} N)")
+        if alpha < 1.0:
+            log.debug("line search: step %g", alpha)
         u = u + alpha * du
         # the accepted trial's energy is the new state's (the pairing is frozen meanwhile)
         energy = problem.energy(u) if e_trial is None else e_trial

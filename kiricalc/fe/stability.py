@@ -6,11 +6,15 @@ reduced tangent K(λ) on that flat branch is positive definite; the sheet buckle
 smallest eigenvalue μ(λ) of K crosses zero, at the critical pre-stretch λ_c, by a
 (supercritical) pitchfork bifurcation:
 
-- :func:`find_threshold` follows the flat branch (Newton with a tangent predictor) and
-  locates the root of μ(λ) by secant steps, μ from shift-invert Lanczos on the factor of K
-  (``scipy.sparse.linalg.eigsh``) refined by its Rayleigh quotient. The eigenvector there is
-  the critical mode φ: odd about the mid-plane, normalised to a largest vertical displacement
-  of 1 and signed so that the arm's end rises (the "positive" state).
+- :func:`find_threshold` follows the flat branch (Newton from a second-order predictor in
+  τ = 1 − 1/λ) and locates the root of μ(λ) by Newton steps in λ: μ from shift-invert
+  Lanczos on the factor of K (``scipy.sparse.linalg.eigsh``) refined by its Rayleigh
+  quotient, dμ/dλ = φᵀ(dK/dλ)φ/φᵀφ from first-order perturbation theory (residuals only).
+  μ is nearly linear in λ, so from λ = 1 a step or two lands within 1e-3 of λ_c and the next
+  within the tolerance. The eigenvector there is the critical mode φ: odd about the
+  mid-plane, normalised to a largest vertical displacement of 1 and signed so that the arm's
+  end rises (the "positive" state). Where the factor's inertia shows another mode negative
+  first, the search bisects the bracket instead.
 - :func:`branch_guess` is the first state on the buckled branch from the pitchfork's
   asymptotics: near λ_c the energy along u_c + aφ + a²ψ (ψ the second-order in-plane
   correction, K ψ = −½ ∂²R[φ, φ]) is ½ μ(λ) a² + d₄ a⁴/24, so a² = −6 μ(λ)/d₄ grows linearly
@@ -40,6 +44,7 @@ class FlatPoint:
     eigenvalue: float          # smallest eigenvalue of the reduced tangent [N/m per unit mode]
     negative: int | None       # negative eigenvalues of the tangent (None: unknown)
     iterations: int
+    slope: float = float("nan")  # dμ/dλ there [N/m per unit mode]
 
 
 @dataclass
@@ -91,11 +96,8 @@ def smallest_eigenpair(problem: Problem, u, v0=None):
     op = LinearOperator((n, n), matvec=lambda x: solve(np.ravel(x)), dtype=float)
     start = np.ones(n) if v0 is None else problem.restrict(v0)
     _, vecs = eigsh(op, k=1, sigma=0.0, OPinv=op, which="LM", tol=1e-8, v0=start, ncv=8)
-    q = vecs[:, 0]
-    phi = problem.expand(q)
-    h = 1e-4 * problem.length_scale / max(np.abs(phi).max(), 1e-300)
-    Kq = (problem.residual(u + h * phi) - problem.residual(u - h * phi)) / (2 * h)
-    return float(q @ Kq / (q @ q)), phi
+    phi = problem.expand(vecs[:, 0])
+    return _rayleigh(problem, u, phi), phi
 
 
 def _flat_tangent(problem: Problem, set_lam, u, lam):
@@ -106,8 +108,9 @@ def _flat_tangent(problem: Problem, set_lam, u, lam):
     return t
 
 
-def find_threshold(problem: Problem, set_lam, *, orient, amplitude: float, lam_max: float = 3.0, tol: float = 1e-4,
-                   first_step: float = 0.1, max_step: float = 0.25, rtol: float = 1e-8,
+def find_threshold(problem: Problem, set_lam, *, orient, amplitude: float, mirror=None, lam_max: float = 3.0,
+                   tol: float = 1e-4,
+                   first_step: float = 0.25, max_step: float = 0.4, rtol: float = 1e-8, path_rtol: float = 1e-6,
                    stops=(), on_stop=None, progress=None) -> Threshold:
     """Follow the flat branch from λ = 1 and locate the critical pre-stretch λ_c.
 
@@ -118,8 +121,14 @@ def find_threshold(problem: Problem, set_lam, *, orient, amplitude: float, lam_m
     orient : callable(mode) -> float, positive when the dof vector ``mode`` raises the arm's end
     amplitude : a length [m] at which the pitchfork's quartic term is measured (a fraction of
         the stack's thickness)
+    mirror : the stack's mid-plane mirror (:func:`mirror_map`), optional. The flat states are
+        mirror-symmetric; with it each is made exactly so, which removes the odd part that
+        round-off excites just past λ_c, where the flat state is a saddle and Newton's steps
+        amplify it along the critical mode
     lam_max : the flat branch is followed at most this far
     tol : λ_c to within this [-]
+    first_step, max_step : the first and the longest step in λ along the flat branch
+    rtol, path_rtol : Newton's relative tolerance at the stops and at the other flat states
     stops : pre-stretches at which ``on_stop(lam, u, steps)`` is called with the flat state,
         if they lie below λ_c (targets of a check that do not buckle)
     progress : optional callable(lam) after each converged flat state
@@ -140,8 +149,9 @@ def find_threshold(problem: Problem, set_lam, *, orient, amplitude: float, lam_m
     paired = [t for t in problem.terms if hasattr(t, "freeze")]
     problem.terms = [t for t in problem.terms if t not in paired]
     try:
-        th = _follow_flat_branch(problem, set_lam, orient=orient, amplitude=amplitude, lam_max=lam_max,
-                                 tol=tol, first_step=first_step, max_step=max_step, rtol=rtol,
+        th = _follow_flat_branch(problem, set_lam, orient=orient, amplitude=amplitude, mirror=mirror,
+                                 lam_max=lam_max,
+                                 tol=tol, first_step=first_step, max_step=max_step, rtol=rtol, path_rtol=path_rtol,
                                  stops=stops, on_stop=on_stop, progress=progress)
     finally:
         problem.terms = problem.terms + paired
@@ -154,8 +164,65 @@ def find_threshold(problem: Problem, set_lam, *, orient, amplitude: float, lam_m
     return th
 
 
-def _follow_flat_branch(problem, set_lam, *, orient, amplitude, lam_max, tol, first_step, max_step,
-                        rtol, stops, on_stop, progress) -> Threshold:
+def _flat_curvature(problem: Problem, set_lam, u, lam, t_tau):
+    """d²u/dτ² on the flat branch at the converged (u, λ), τ = 1 − 1/λ, with t_tau = du/dτ.
+
+    Along u(τ) the residual stays 0, so K u'' = −g''(0) with g(ε) = R(u + ε u', τ + ε), g''
+    from a central second difference (g(0) = 0), solved with the last factor.
+    """
+    tau = 1.0 - 1.0 / lam
+    e = 1e-3 * max(tau, 0.05)
+    g = 0.0
+    for sign in (1.0, -1.0):
+        set_lam(1.0 / (1.0 - (tau + sign * e)))
+        g = g + problem.residual(u + sign * e * t_tau)
+    set_lam(1.0 / (1.0 - tau))
+    v = problem.linear.solve_with_last_factor(-(g - 2.0 * problem.residual(u)) / e ** 2)
+    if v is None or not np.all(np.isfinite(v)):
+        return np.zeros_like(u)
+    return problem.expand(v)
+
+
+def _rayleigh(problem: Problem, u, phi) -> float:
+    """φᵀK(u)φ/φᵀφ in the unknowns, Kφ from a central difference of the residual.
+
+    The difference's error, h²/6 ∂⁴E[φ, φ, φ, φ]/φᵀφ, is large against a μ near zero: at a
+    mode amplitude of 1e-4 L it moved λ_c by 3e-5. At 1e-6 L it is below 1e-10 of the flat
+    branch's first eigenvalue, well above round-off.
+    """
+    q = problem.restrict(phi)
+    h = 1e-6 * problem.length_scale / max(np.abs(phi).max(), 1e-300)
+    Kq = (problem.residual(u + h * phi) - problem.residual(u - h * phi)) / (2 * h)
+    return float(q @ Kq / (q @ q))
+
+
+def eigenvalue_slope(problem: Problem, set_lam, u, lam, phi, tangent, step: float = 1e-3) -> float:
+    """dμ/dλ on the flat branch at the converged (u, λ) with mode φ and tangent du/dλ.
+
+    By first-order perturbation theory dμ/dλ = φᵀ(dK/dλ)φ/φᵀφ with φ held fixed, dK/dλ the
+    change of the tangent along the branch: a central difference of the Rayleigh quotient
+    at u ± δ du/dλ, λ ± δ (the predicted states' second-order error cancels in it). Residuals
+    only, no factorisation.
+    """
+    d = step * lam
+    set_lam(lam + d)
+    up = _rayleigh(problem, u + d * tangent, phi)
+    set_lam(lam - d)
+    down = _rayleigh(problem, u - d * tangent, phi)
+    set_lam(lam)
+    return (up - down) / (2 * d)
+
+
+def _even(mirror, u):
+    """The mirror-symmetric part ½(u + M u) of a dof vector (u itself without a mirror)."""
+    if mirror is None:
+        return u
+    source, sign = mirror
+    return 0.5 * (u + sign * u[source])
+
+
+def _follow_flat_branch(problem, set_lam, *, orient, amplitude, mirror, lam_max, tol, first_step,
+                        max_step, rtol, path_rtol, stops, on_stop, progress) -> Threshold:
     """find_threshold's work on the problem without its pairing terms."""
     t0 = time.perf_counter()
     f0 = problem.linear.factorizations
@@ -164,31 +231,31 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, lam_max, tol, fi
     steps: list[Step] = []
     try:
         u, rep = newton(problem, u, rtol=rtol, max_iter=25)
-        problem.linear.factor(problem.residual_tangent(u)[1])
+        problem.inertia(u)        # the factor at λ = 1, for the eigen-solve
     except _NewtonFailure as err:
         raise FESolveError(f"flat state at lam = 1 ({err})", 1.0, 1.0, u, steps) from None
     steps.append(Step(1.0, rep.iterations, rep.residual, rep.energy, "flat branch"))
     mu, phi = smallest_eigenpair(problem, u)
-    points = [FlatPoint(1.0, mu, problem.linear.negative, rep.iterations)]
-    lam, tangent = 1.0, _flat_tangent(problem, set_lam, u, 1.0)
+    lam, tangent = 1.0, _even(mirror, _flat_tangent(problem, set_lam, u, 1.0))
+    slope = eigenvalue_slope(problem, set_lam, u, lam, phi, tangent)
+    points = [FlatPoint(1.0, mu, problem.linear.negative, rep.iterations, slope)]
     pending = sorted(s for s in stops if s > 1.0)
-    below = (lam, mu, u, phi, tangent)   # the last flat state with μ > 0: (λ, μ, u, φ, du/dλ)
-    above = None                         # the last one with μ ≤ 0
-    prev = None
+    below = (lam, mu, u, phi, tangent, slope)   # the last flat state with μ > 0: (λ, μ, u, φ, du/dλ, dμ/dλ)
+    above = None                                # the last one with μ ≤ 0
+    curvature = None                            # d²u/dτ² at the last state, once needed
     step = first_step
+    done = None                                 # (λ_c, the state it is extrapolated from)
     while True:
-        # the next λ: the secant's root of μ(λ) once two states are known, within the step
-        if len(points) >= 2 and points[-1].eigenvalue != points[-2].eigenvalue:
-            a, b = points[-2], points[-1]
-            root = b.lam - b.eigenvalue * (b.lam - a.lam) / (b.eigenvalue - a.eigenvalue)
-        else:
-            root = np.inf
+        # the next λ: Newton's step on μ(λ) from the last state (μ is nearly linear in λ)
+        p = points[-1]
+        root = p.lam - p.eigenvalue / p.slope if p.slope < 0 else np.inf
         if above is not None:
             lo, hi = below[0], above[0]
             if not lo < root < hi:
                 root = 0.5 * (lo + hi)
             trial = root
         else:
+            # just past the root, so that the state solved there brackets λ_c
             trial = lam + step if not np.isfinite(root) or root <= lam else min(root + 0.1 * tol, lam + step)
         if pending and pending[0] < trial and (above is None):
             trial = pending[0]
@@ -197,42 +264,50 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, lam_max, tol, fi
                 break
             trial = lam_max
         # predicted in τ = 1 − 1/λ, in which the flat states (the laminate contracting toward the
-        # substrate's natural size 1/λ) are nearly linear; to second order, the tangent's change
-        # over the last step standing for d²u/dτ²
+        # substrate's natural size 1/λ) are nearly linear, to second order
         h = (1.0 / lam - 1.0 / trial)
         t_tau = lam ** 2 * tangent
-        guess = u + h * t_tau + (0.5 * h * h * (t_tau - prev[1]) / (1.0 / prev[0] - 1.0 / lam)
-                                 if prev is not None else 0.0)
+        if curvature is None:
+            curvature = _even(mirror, _flat_curvature(problem, set_lam, u, lam, t_tau))
+        guess = u + h * t_tau + 0.5 * h * h * curvature
         set_lam(trial)
         try:
-            u_new, rep = newton(problem, guess, rtol=rtol, max_iter=25)
+            # a state on the way guides the search only: its eigenvalue's error from the looser
+            # tolerance is far below the step it takes (a target is solved to the full one)
+            at_stop = bool(pending) and abs(pending[0] - trial) < 1e-12
+            # and so is one that Newton's step on μ put near λ_c, from which λ_c may be taken:
+            # μ there moves by 1e-4 of λ_c's slope for an error of 1e-6 of the thickness
+            close = np.isfinite(root) and abs(trial - root) <= 0.1 * tol + 1e-12 and abs(root - lam) <= 0.1
+            u_new, rep = newton(problem, guess, rtol=rtol if at_stop or close else path_rtol, max_iter=25)
         except _NewtonFailure as err:
             if above is not None and abs(above[0] - below[0]) <= 10 * tol:
                 # just past λ_c the flat state is a saddle whose unstable mode round-off
                 # excites: the bracket at hand locates λ_c to within its width
                 set_lam(lam)
                 break
-            step *= 0.5
+            step = 0.5 * (trial - lam)
             if step < 1e-3:
                 set_lam(lam)
                 raise FESolveError(f"flat branch: {err}", trial, lam, u, steps) from None
             continue
+        u_new = _even(mirror, u_new)
         mu_new, phi_new = smallest_eigenpair(problem, u_new, v0=phi)
-        prev = (lam, lam ** 2 * tangent)
-        lam, u, phi = trial, u_new, phi_new
+        lam, u, phi, curvature = trial, u_new, phi_new, None
         steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "flat branch"))
-        points.append(FlatPoint(lam, mu_new, problem.linear.negative, rep.iterations))
-        tangent = _flat_tangent(problem, set_lam, u, lam)
+        tangent = _even(mirror, _flat_tangent(problem, set_lam, u, lam))
+        slope_new = eigenvalue_slope(problem, set_lam, u, lam, phi, tangent)
+        points.append(FlatPoint(lam, mu_new, problem.linear.negative, rep.iterations, slope_new))
         if progress is not None:
             progress(lam)
         # past λ_c by the inertia too: where two modes are close, the eigenvalue nearest zero
         # may be a stable mode's while the critical one has already turned negative. The factor
         # is the last Newton iterate's, so its inertia is read only where Newton factored at
-        # this λ and μ is clearly positive (right at λ_c a neighbouring state's may flip)
-        crossed = mu_new <= 0 or (rep.iterations > 0 and mu_new > 1e-3 * points[0].eigenvalue
-                                  and (problem.linear.negative or 0) > 0)
+        # this λ and μ is clearly away from 0 (right at λ_c a neighbouring state's may flip)
+        clear = rep.iterations > 0 and abs(mu_new) > 1e-3 * points[0].eigenvalue
+        negative = problem.linear.negative or 0
+        crossed = mu_new <= 0 or (clear and negative > 0)
         if not crossed:
-            below = (lam, mu_new, u, phi_new, tangent)
+            below = (lam, mu_new, u, phi_new, tangent, slope_new)
             if pending and abs(pending[0] - lam) < 1e-12:
                 if on_stop is not None:
                     on_stop(lam, u, steps)
@@ -240,60 +315,86 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, lam_max, tol, fi
             if rep.iterations <= 3:
                 step = min(1.5 * step, max_step)
         else:
-            above = (lam, mu_new, u, phi_new, tangent)
-        if above is not None and abs(above[0] - below[0]) <= tol:
+            above = (lam, mu_new, u, phi_new, tangent, slope_new)
+        # converged: Newton's next step on μ is within tol, at a state whose inertia (where it
+        # can be read) says that this mode is the only one crossing
+        lone = not clear or negative == (0 if mu_new > 0 else 1)
+        if slope_new < 0 and abs(mu_new / slope_new) <= tol and lone and not (mu_new > 0 and crossed):
+            done = (lam - mu_new / slope_new, below if not crossed else above)
             break
-        # a state past λ_c whose own eigenvalue nearest zero is negative: the bracket's linear
-        # root is the critical mode's (one found past λ_c by its inertia alone is bisected on)
-        if above is not None and min(abs(lam - below[0]), abs(lam - above[0])) <= 0.25 * tol \
-                and len(points) >= 3 and above[1] < 0:
+        # or a short Newton step from a state clearly below λ_c (all its eigenvalues positive)
+        # whose error, from μ'' by the last two slopes, is a tenth of tol: λ_c without a state
+        # past it
+        if not crossed and clear and slope_new < 0 and len(points) >= 2:
+            delta = -mu_new / slope_new
+            p0 = points[-2]
+            curvature_mu = (slope_new - p0.slope) / (lam - p0.lam)
+            if delta <= 25 * tol and abs(curvature_mu) * delta ** 2 / (2 * abs(slope_new)) <= 0.1 * tol:
+                done = (lam + delta, below)
+                break
+        if above is not None and abs(above[0] - below[0]) <= tol:
             break
         if above is None and lam >= lam_max:
             break
-    if above is None:
+    if above is None and done is None:
         return Threshold(None, lam_max, points, steps, seconds=time.perf_counter() - t0,
                          factorizations=problem.linear.factorizations - f0)
-    # the last two points bracket the root: interpolate μ linearly between them
-    (la, ma), (lb, mb) = below[:2], above[:2]
-    if mb < 0:
-        lam_c = la - ma * (lb - la) / (mb - ma)
-        near = below if abs(lam_c - la) <= abs(lam_c - lb) else above
+    if done is not None:
+        lam_c, near = done
+        slope_c = near[5]
     else:
-        # the state above was found past λ_c by its inertia: μ there is another mode's, so the
-        # slope comes from the two flat states nearest below
-        lam_c, near = 0.5 * (la + lb), below
-        under = sorted((p for p in points if p.lam <= la and p.negative == 0), key=lambda p: p.lam)[-2:]
-        if len(under) == 2 and under[1].lam > under[0].lam:
-            mb = ma + (lb - la) * (under[1].eigenvalue - under[0].eigenvalue) / (under[1].lam - under[0].lam)
+        # the last two points bracket the root: interpolate μ linearly between them
+        (la, ma), (lb, mb) = below[:2], above[:2]
+        if mb < 0:
+            lam_c = la - ma * (lb - la) / (mb - ma)
+            near = below if abs(lam_c - la) <= abs(lam_c - lb) else above
+            slope_c = (mb - ma) / (lb - la)
+        else:
+            # the state above was found past λ_c by its inertia: μ there is another mode's
+            lam_c, near = 0.5 * (la + lb), below
+            slope_c = below[5]
     phi = near[3] / np.abs(near[3]).max()
     if orient(phi) < 0:
         phi = -phi
-    u_c = near[2] + (lam_c - near[0]) * near[4]
+    # to second order in τ, as the flat branch's predictor: μ is sensitive to the state (an
+    # error of 1e-6 of the thickness in it shifts μ by as much as 1e-4 of λ does)
+    h = 1.0 / near[0] - 1.0 / lam_c
+    t_tau = near[0] ** 2 * near[4]
+    set_lam(near[0])
+    u_c = near[2] + h * t_tau + 0.5 * h * h * _even(mirror, _flat_curvature(problem, set_lam, near[2], near[0], t_tau))
     set_lam(lam_c)
-    psi, quartic = _second_order(problem, u_c, phi, amplitude)
+    psi, quartic = _second_order(problem, u_c, phi, amplitude, mirror)
     set_lam(lam)
     q_phi = problem.restrict(phi)
-    return Threshold(lam_c, lam_max, points, steps, slope=(mb - ma) / (lb - la), state=u_c, mode=phi,
+    return Threshold(lam_c, lam_max, points, steps, slope=slope_c, state=u_c, mode=phi,
                      du_dlam=near[4], psi=psi, quartic=quartic, mode_norm2=float(q_phi @ q_phi),
                      seconds=time.perf_counter() - t0, factorizations=problem.linear.factorizations - f0)
 
 
-def _second_order(problem: Problem, u_c, phi, scale):
+def _second_order(problem: Problem, u_c, phi, scale, mirror=None):
     """ψ and d₄ of the pitchfork at the flat state u_c with critical mode φ (module text).
 
-    K ψ = −½ ∂²R[φ, φ] with the last factor (that of the flat branch next to λ_c; φ's own
-    component, which that nearly singular factor amplifies, is projected out), then
-    d₄ = 6 (dE/da)/a³ along u_c + aφ + a²ψ at a = ``scale``.
+    K ψ + νφ = −½ ∂²R[φ, φ], φᵀψ = 0 with the last factor (that of the flat branch next to
+    λ_c, nearly singular along φ: the border keeps ψ free of that direction); ψ is even
+    (made exactly so with the ``mirror``). Along u_c + aφ + a²ψ, dE/da = μ|φ|² a + d₄ a³/6
+    (+ O(a⁵)): d₄ from dE/da at a = ``scale`` and at half of it, which cancels the quadratic
+    term of a u_c that is not exactly at λ_c.
     """
     h = 0.1 * scale
     r2 = (problem.residual(u_c + h * phi) + problem.residual(u_c - h * phi)
           - 2 * problem.residual(u_c)) / h ** 2
-    psi = problem.expand(problem.linear.solve_with_last_factor(-0.5 * r2))
+    # the bordered system [K φ; φᵀ 0][ψ; ν] = [−½ ∂²R[φ, φ]; 0] by block elimination: the
+    # factor's own near-null vector (close to φ, not equal to it) cancels between its two solves
     q_phi = problem.restrict(phi)
-    psi -= (problem.restrict(psi) @ q_phi) / (q_phi @ q_phi) * phi
-    a0 = scale
-    g = float(problem.restrict(phi + 2 * a0 * psi) @ problem.residual(u_c + a0 * phi + a0 ** 2 * psi))
-    return psi, 6.0 * g / a0 ** 3
+    x_b = problem.linear.solve_with_last_factor(-0.5 * r2)
+    x_phi = problem.linear.solve_with_last_factor(q_phi)
+    psi = _even(mirror, problem.expand(x_b - (q_phi @ x_b) / (q_phi @ x_phi) * x_phi))
+
+    def slope_over_a(a):
+        return float(problem.restrict(phi + 2 * a * psi) @ problem.residual(u_c + a * phi + a ** 2 * psi)) / a
+
+    a1, a2 = 0.5 * scale, scale
+    return psi, 6.0 * (slope_over_a(a2) - slope_over_a(a1)) / (a2 ** 2 - a1 ** 2)
 
 
 def branch_guess(th: Threshold, lam: float):
@@ -336,7 +437,7 @@ def _extrapolate(points, s, mirror=None):
     With the stack's ``mirror`` (:func:`mirror_map`) the branch's other half is known too: the
     negative state at −s is the mirror image of the positive one, w(−s) = M w(s), so each point
     also stands at −s_k (the mode's odd part is odd in s, the in-plane even part even), and the
-    curve passes through w(0) = 0: from two points a polynomial of degree 4.
+    curve passes through w(0) = 0: from three points a polynomial of degree 6.
     """
     if mirror is not None:
         source, sign = mirror
@@ -356,7 +457,7 @@ def _extrapolate(points, s, mirror=None):
 
 
 def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient, mirror=None,
-                  on_target=None, progress=None, rtol: float = 1e-8, path_rtol: float = 1e-5,
+                  on_target=None, progress=None, rtol: float = 1e-8, path_rtol: float = 1e-4,
                   max_iter: int = 25, first_step: float = 0.05, max_ds: float = 0.1,
                   min_ds: float = 2e-3):
     """From λ_c along the buckled branch through the sorted ``targets`` (all > λ_c).
@@ -365,8 +466,13 @@ def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient, 
     (the height grows like s): the first state comes from :func:`branch_guess` at
     λ_c + ``first_step`` (or the first target, if nearer). Each next one is predicted from the
     flat branch continued past λ_c plus w(s), the states' departure from it, extrapolated by
-    the polynomial in s through the last three (w = 0 at s = 0 the first of them): the flat
-    part's drift with λ (the substrate thinning, ∝ s²) would spoil a plain secant in s.
+    the polynomial in s through the last three (w = 0 at s = 0 the first of them; with the
+    stack's ``mirror`` each also stands at −s, see :func:`_extrapolate`): the flat part's
+    drift with λ (the substrate thinning, ∝ s²) would spoil a plain secant in s.
+
+    ``rtol`` is Newton's relative tolerance at the targets, ``path_rtol`` at the states
+    between them, which only carry the predictor; ``max_ds`` and ``min_ds`` bound the step
+    in s.
 
     Returns
     -------
@@ -410,8 +516,7 @@ def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient, 
             if s_target - s_trial < 0.25 * ds:
                 s_trial = s_target
             trial = target if s_trial == s_target else lam_c + s_trial ** 2
-            guess = flat(trial) + (_extrapolate(history[-2:], s_trial, mirror) if mirror is not None
-                                   else _extrapolate(history[-3:], s_trial))
+            guess = flat(trial) + _extrapolate(history[-3:], s_trial, mirror)
             set_lam(trial)
             if not np.isfinite(problem.energy(guess)):
                 guess = u
