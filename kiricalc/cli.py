@@ -2,7 +2,7 @@
 
 Exit status: 0 success; 2 bad option value or usage; 3 the design asked for
 is infeasible (an answer, explained in the output); 4 ``batch`` finished but
-some rows were bad; 5 an FE solve failed (``verify``).
+some rows were bad; 5 an FE solve failed (``verify``; ``campaign``: some point failed).
 """
 
 import inspect
@@ -885,6 +885,71 @@ def threshold(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg
     if vtu:
         text += f"\nwrote {vtu}"
     _emit(json, payload, text)
+
+
+@_command
+def campaign(file: Annotated[str, typer.Argument(help="Campaign TOML file: a [grid] of designs (docs/cli.md).")],
+             out: Annotated[str, typer.Option("--out", "-o", help="Write one CSV row per design here.")],
+             workers: Annotated[int, typer.Option(
+                 "--workers", help="Worker processes of the local Dask cluster (one thread each).")] = 2,
+             scheduler: Annotated[Optional[str], typer.Option(
+                 "--scheduler", help="Use the Dask scheduler at tcp://HOST:PORT instead of a local "
+                                     "cluster (its workers must see the cache directory).")] = None,
+             cache: Annotated[Optional[str], typer.Option(
+                 "--cache", help="Cache directory, one file a solved point (default "
+                                 "$KIRICALC_CACHE or .kiricalc-cache).")] = None,
+             retry_failed: Annotated[bool, typer.Option(
+                 "--retry-failed", help="Solve again the points the cache holds as failed.")] = False,
+             json: JsonOpt = False):
+    """FE campaign: the FE check over every design of a grid, in parallel on Dask, cached.
+
+    Each point's result is cached under a content hash of its scene and kiricalc's version, so
+    a repeated or interrupted campaign resumes and a repeated point is a lookup. A point that
+    fails is written with its error. Exit status 5 when some point failed (the CSV holds all).
+    """
+    import os
+
+    from .campaign import load_campaign, run_campaign, write_csv
+
+    if workers < 1:
+        raise Fail(f"option --workers must be at least 1; got {workers}")
+    plan = load_campaign(file)
+    cache_dir = cache or os.environ.get("KIRICALC_CACHE") or ".kiricalc-cache"
+    total = len(plan.points)
+    tty = sys.stderr.isatty()
+
+    def line(done, total_, row):
+        what = "failed: " + row["error"] if row.get("error") else \
+            f"H/L {row['hl_mid']:.4f}" + (" (cached)" if row.get("cached") else "")
+        typer.echo(f"{done}/{total_} {row['stack']} {row['kirigami']} L = {fmt(row['L'])} m "
+                   f"lambda = {fmt(row['lam'])}: {what}", err=True)
+
+    if tty:
+        from rich.progress import Progress
+
+        with Progress(transient=True, console=None) as bar:
+            task = bar.add_task("campaign", total=total)
+            rows, solved = run_campaign(plan, cache_dir=cache_dir, workers=workers, scheduler=scheduler,
+                                        retry_failed=retry_failed,
+                                        progress=lambda done, t, row: bar.update(task, completed=done))
+    else:
+        rows, solved = run_campaign(plan, cache_dir=cache_dir, workers=workers, scheduler=scheduler,
+                                    retry_failed=retry_failed, progress=line)
+    try:
+        write_csv(rows, out)
+    except OSError as err:
+        raise Fail(f"option --out: cannot write {out!r}: {err.strerror}") from None
+    failed = [r for r in rows if r.get("error")]
+    payload = dict(command="campaign", file=file, out=out, cache=cache_dir, points=total,
+                   solved=solved, cached=total - solved, failed=len(failed), rows=rows)
+    text = table(["points", "solved", "from the cache", "failed", "written to"],
+                 [[total, solved, total - solved, len(failed), out]], title=f"FE campaign {file}")
+    _emit(json, payload, text)
+    for r in failed:
+        typer.echo(f"kiricalc: point {r['key']} ({r['stack']} {r['kirigami']} L = {fmt(r['L'])} m "
+                   f"lambda = {fmt(r['lam'])}): {r['error']}", err=True)
+    if failed:
+        raise typer.Exit(EXIT_FE_FAILED)
 
 
 def main():

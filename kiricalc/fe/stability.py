@@ -253,7 +253,8 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, mirror, lam_max,
             lo, hi = below[0], above[0]
             if not lo < root < hi:
                 root = 0.5 * (lo + hi)
-            trial = root
+            # after a failed solve, at most |step| from the last state (toward the root)
+            trial = lam + float(np.clip(root - lam, -abs(step), abs(step)))
         else:
             # just past the root, so that the state solved there brackets λ_c
             trial = lam + step if not np.isfinite(root) or root <= lam else min(root + 0.1 * tol, lam + step)
@@ -275,10 +276,7 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, mirror, lam_max,
             # a state on the way guides the search only: its eigenvalue's error from the looser
             # tolerance is far below the step it takes (a target is solved to the full one)
             at_stop = bool(pending) and abs(pending[0] - trial) < 1e-12
-            # and so is one that Newton's step on μ put near λ_c, from which λ_c may be taken:
-            # μ there moves by 1e-4 of λ_c's slope for an error of 1e-6 of the thickness
-            close = np.isfinite(root) and abs(trial - root) <= 0.1 * tol + 1e-12 and abs(root - lam) <= 0.1
-            u_new, rep = newton(problem, guess, rtol=rtol if at_stop or close else path_rtol, max_iter=25)
+            u_new, rep = newton(problem, guess, rtol=rtol if at_stop else path_rtol, max_iter=25)
         except _NewtonFailure as err:
             if above is not None and abs(above[0] - below[0]) <= 10 * tol:
                 # just past λ_c the flat state is a saddle whose unstable mode round-off
@@ -286,7 +284,7 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, mirror, lam_max,
                 set_lam(lam)
                 break
             step = 0.5 * (trial - lam)
-            if step < 1e-3:
+            if abs(step) < (1e-3 if above is None else tol):
                 set_lam(lam)
                 raise FESolveError(f"flat branch: {err}", trial, lam, u, steps) from None
             continue
@@ -316,6 +314,8 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, mirror, lam_max,
                 step = min(1.5 * step, max_step)
         else:
             above = (lam, mu_new, u, phi_new, tangent, slope_new)
+        if above is not None:
+            step = max_step          # a state solved: the bracket's next trial is free again
         # converged: Newton's next step on μ is within tol, at a state whose inertia (where it
         # can be read) says that this mode is the only one crossing
         lone = not clear or negative == (0 if mu_new > 0 else 1)
@@ -464,7 +464,8 @@ def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient, 
 
     The branch is parametrised by s = √(λ − λ_c), in which a pitchfork's branch is smooth
     (the height grows like s): the first state comes from :func:`branch_guess` at
-    λ_c + ``first_step`` (or the first target, if nearer). Each next one is predicted from the
+    λ_c + ``first_step`` (or the first target, if nearer; where Newton fails from it, at a
+    quarter and a sixteenth of that step). Each next one is predicted from the
     flat branch continued past λ_c plus w(s), the states' departure from it, extrapolated by
     the polynomial in s through the last three (w = 0 at s = 0 the first of them; with the
     stack's ``mirror`` each also stands at −s, see :func:`_extrapolate`): the flat part's
@@ -485,15 +486,19 @@ def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient, 
     """
     lam_c = th.lam_c
     steps: list[Step] = []
-    lam1 = min(targets[0], lam_c + first_step)
-    guess, a = branch_guess(th, lam1)
-    set_lam(lam1)
-    try:
-        u, rep = newton(problem, guess, rtol=rtol if lam1 == targets[0] else path_rtol,
-                        max_iter=2 * max_iter, patience=2 * max_iter)
-    except _NewtonFailure as err:
-        raise FESolveError(f"first state on the buckled branch ({err})", lam1, lam_c,
-                           th.state, steps) from None
+    # the pitchfork's guess is best near λ_c: where it fails, a quarter of the step (twice)
+    for attempt in range(3):
+        lam1 = min(targets[0], lam_c + first_step / 4 ** attempt)
+        guess, a = branch_guess(th, lam1)
+        set_lam(lam1)
+        try:
+            u, rep = newton(problem, guess, rtol=rtol if lam1 == targets[0] else path_rtol,
+                            max_iter=2 * max_iter, patience=2 * max_iter)
+            break
+        except _NewtonFailure as err:
+            if attempt == 2:
+                raise FESolveError(f"first state on the buckled branch ({err})", lam1, lam_c,
+                                   th.state, steps) from None
     if orient(u - (th.state + (lam1 - lam_c) * th.du_dlam)) <= 0:
         raise FESolveError("the switch onto the buckled branch did not rise (it found the flat or "
                            "the negative state)", lam1, lam_c, u, steps)

@@ -1,0 +1,377 @@
+"""FE campaigns: the FE check over a grid of designs, in parallel on Dask, cached on disk.
+
+A campaign is a TOML file. ``[grid]`` lists values per key; the campaign is every combination
+of them (a scalar is a list of one). ``[fe]`` holds options of every point's FE scene (any
+:class:`kiricalc.fe.Scene` field that is a number or a string, e.g. ``substrate_sublayers``,
+``solver``, ``max_iter``). Values take units as on the command line ("40mm", "22.1kPa")::
+
+    [grid]
+    lam = [1.4, 1.6, 1.8]
+    L = ["40mm", "60mm"]
+    kirigami = ["kg-fe", "kw"]
+    substrate = "substrate-fe"
+    stack = "trilayer"           # or "bilayer"
+    level = "quick"              # mesh level: quick, standard, fine, finest or 1-4
+    # optional: t_s, t_k (thicknesses overriding the presets'), w_over_L (arm width, the cross's
+    # 1/12 by default), thinning (true by default), pattern ("cross" or "full")
+
+    [fe]
+    substrate_sublayers = 2
+
+Each point is one FE check (:func:`kiricalc.fe.verify` at its λ). Its row is stored under a
+content hash of its scene and the package's version (``Campaign.key``), one JSON file a point
+in the cache directory: a repeated point is a lookup, and an interrupted campaign resumes
+where it stopped. A point whose design is invalid or whose solve fails is recorded with its
+error (``error``, and ``trusted`` false), never dropped; failed points are cached too, and
+solved again with ``retry_failed``.
+
+Rows (:data:`COLUMNS`): the point's values in SI, then the FE's H/L (mid-surface and all nodes),
+its λ_c, energy of the whole structure, Newton iterations, factorisations, wall time, whether
+the state is trusted and stable, and the closed forms beside it: the paper's H/L (eq50, with the
+pattern's area fraction) and the threshold law's λ_c (:func:`kiricalc.threshold_estimate`).
+
+Needs ``dask[distributed]`` (``pip install 'kiricalc[campaign]'``).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass
+
+__all__ = ["Campaign", "COLUMNS", "GRID_KEYS", "load_campaign", "run_campaign", "solve_point",
+           "write_csv"]
+
+#: the keys of ``[grid]``: name -> (dimension for units or None for a name, default)
+GRID_KEYS = {
+    "lam": ("dimensionless", None),
+    "L": ("length", None),
+    "substrate": (None, "substrate-fe"),
+    "kirigami": (None, "kg-fe"),
+    "stack": (None, "trilayer"),
+    "t_s": ("length", None),
+    "t_k": ("length", None),
+    "w_over_L": ("dimensionless", 1.0 / 12.0),
+    "thinning": (None, True),
+    "pattern": (None, "cross"),
+    "level": (None, "quick"),
+}
+
+#: the columns of a campaign's rows, in order
+COLUMNS = ("key", "lam", "L", "substrate", "kirigami", "stack", "t_s", "t_k", "w_over_L", "thinning",
+           "pattern", "level", "n", "hl_mid", "hl_nodes", "lam_c", "energy_full", "state", "stable",
+           "trusted", "branch", "dofs", "iterations", "factorizations", "seconds",
+           "hl_closed_form", "lam_c_estimate", "fe_over_closed", "error", "cached")
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """A grid of FE checks: its points (dicts of SI values and names) and the scene options.
+
+    ``points`` are in the grid's order: the last key of ``[grid]`` varies fastest.
+    """
+
+    points: tuple
+    fe_options: dict
+
+    def key(self, point: dict) -> str:
+        """The content hash of ``point``'s scene with the package version (a hex string)."""
+        return scene_key(point, self.fe_options)
+
+
+def _tomllib():
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover
+        import tomli as tomllib
+    return tomllib
+
+
+def _value(key: str, raw, where: str):
+    """One grid value in SI (a quantity) or as given (a name or a flag)."""
+    from .units import parse_quantity
+
+    dim, _ = GRID_KEYS[key]
+    if dim is None:
+        if key == "thinning":
+            if not isinstance(raw, bool):
+                raise ValueError(f"{where}: 'thinning' must be true or false; got {raw!r}")
+            return raw
+        if key == "level" and isinstance(raw, int):
+            return raw
+        if not isinstance(raw, str):
+            raise ValueError(f"{where}: {key!r} must be a name (a string); got {raw!r}")
+        return raw
+    if isinstance(raw, bool):
+        raise ValueError(f"{where}: {key!r} must be a number or a quantity with a unit; got {raw!r}")
+    return parse_quantity(raw, dim, f"{where} {key!r}")
+
+
+def load_campaign(path: str) -> Campaign:
+    """Read a campaign file (module text) into its points.
+
+    Raises
+    ------
+    ValueError
+        naming the file and the key, for an unknown key, a missing ``lam`` or ``L``, or a value
+        that is not of the key's kind.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> path = os.path.join(tempfile.mkdtemp(), "grid.toml")
+    >>> _ = open(path, "w").write('[grid]\\nlam = [1.4, 1.6]\\nL = "40mm"\\nkirigami = ["kg-fe", "kw"]\\n')
+    >>> c = load_campaign(path)
+    >>> [(p["lam"], p["L"], p["kirigami"]) for p in c.points]
+    [(1.4, 0.04, 'kg-fe'), (1.4, 0.04, 'kw'), (1.6, 0.04, 'kg-fe'), (1.6, 0.04, 'kw')]
+    """
+    try:
+        with open(path, "rb") as f:
+            doc = _tomllib().load(f)
+    except OSError as err:
+        raise ValueError(f"campaign file {path!r}: {err.strerror}") from None
+    except _tomllib().TOMLDecodeError as err:
+        raise ValueError(f"campaign file {path!r} is not valid TOML: {err}") from None
+    unknown = set(doc) - {"grid", "fe"}
+    if unknown:
+        raise ValueError(f"campaign file {path!r}: unknown table(s) {sorted(unknown)}; "
+                         "expected [grid] and optionally [fe]")
+    grid = doc.get("grid")
+    if not isinstance(grid, dict) or not grid:
+        raise ValueError(f"campaign file {path!r} has no [grid] table")
+    bad = set(grid) - set(GRID_KEYS)
+    if bad:
+        raise ValueError(f"campaign file {path!r}: unknown [grid] key(s) {sorted(bad)}; "
+                         f"known: {list(GRID_KEYS)}")
+    for needed in ("lam", "L"):
+        if needed not in grid:
+            raise ValueError(f"campaign file {path!r}: [grid] needs {needed!r}")
+    axes = []
+    for key in GRID_KEYS:
+        raw = grid.get(key, GRID_KEYS[key][1])
+        values = raw if isinstance(raw, list) else [raw]
+        if not values:
+            raise ValueError(f"campaign file {path!r}: [grid] {key!r} is an empty list")
+        axes.append([(key, None if v is None else _value(key, v, f"campaign file {path!r}"))
+                     for v in values])
+    points = tuple(dict(combo) for combo in itertools.product(*axes))
+    fe = doc.get("fe", {})
+    if not isinstance(fe, dict):
+        raise ValueError(f"campaign file {path!r}: [fe] must be a table")
+    _check_fe_options(fe, path)
+    return Campaign(points, dict(fe))
+
+
+def _check_fe_options(fe: dict, path: str):
+    from .fe.scene import Scene
+
+    fields = {f.name for f in dataclasses.fields(Scene)} - {"design", "lams", "level", "pattern",
+                                                             "w_over_L"}
+    bad = set(fe) - fields
+    if bad:
+        raise ValueError(f"campaign file {path!r}: unknown [fe] key(s) {sorted(bad)}; known: "
+                         f"{sorted(fields)} (level, pattern and w_over_L belong in [grid])")
+    for key, value in fe.items():
+        if not isinstance(value, (int, float, str, bool)):
+            raise ValueError(f"campaign file {path!r}: [fe] {key!r} must be a number, a string "
+                             f"or a flag; got {value!r}")
+
+
+def _design(point: dict):
+    from .design import Design
+    from .materials import Material, preset
+    from .patterns import cross_area_fraction
+
+    sub, kir = preset(point["substrate"]), preset(point["kirigami"])
+    if point.get("t_s") is not None:
+        sub = Material(sub.C1, sub.C2, point["t_s"], name=f"{sub.name}*")
+    if point.get("t_k") is not None:
+        kir = Material(kir.C1, kir.C2, point["t_k"], name=f"{kir.name}*")
+    n = 1.0 if point["pattern"] == "full" else cross_area_fraction(point["w_over_L"])
+    return Design(sub, kir, L=point["L"], lam=point["lam"], n=n, stack=point["stack"],
+                  thinning=point["thinning"])
+
+
+def _canonical(obj):
+    """Plain JSON values of a scene's fields (dataclasses, sets and numpy numbers included)."""
+    if dataclasses.is_dataclass(obj):
+        return {f.name: _canonical(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, (set, frozenset)):
+        return sorted(_canonical(x) for x in obj)
+    if isinstance(obj, (list, tuple)):
+        return [_canonical(x) for x in obj]
+    if isinstance(obj, dict):
+        return {str(k): _canonical(v) for k, v in obj.items()}
+    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):
+        return obj.item()
+    if isinstance(obj, float):
+        return repr(obj)          # every bit of the double
+    return obj
+
+
+def _scene(point: dict, fe_options: dict):
+    from .fe.scene import Scene
+
+    return Scene.from_design(_design(point), level=point["level"], lams=(float(point["lam"]),),
+                             pattern=point["pattern"], w_over_L=point["w_over_L"], **fe_options)
+
+
+def scene_key(point: dict, fe_options: dict) -> str:
+    """The content hash of a point's scene: every field of it (the design's materials and sizes,
+    the mesh level, the effects, the solver's options) and kiricalc's version. A point whose
+    design is invalid is keyed by its values instead."""
+    from . import __version__
+
+    try:
+        content = _canonical(_scene(point, fe_options))
+    except ValueError:
+        content = {"invalid point": _canonical(point), "fe": _canonical(fe_options)}
+    text = json.dumps({"kiricalc": __version__, "scene": content}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def _row(point: dict, key: str) -> dict:
+    row = {c: None for c in COLUMNS}
+    row.update(point)
+    row.update(key=key, trusted=False, cached=False)
+    return row
+
+
+def solve_point(point: dict, fe_options: dict, cache_dir: str | None = None,
+                retry_failed: bool = False) -> dict:
+    """One point's row: from the cache, else solved (and stored there).
+
+    Runs in a Dask worker (one thread: MKL is held to one thread unless the environment says
+    otherwise). Never raises for a bad design or a failed solve: the row carries the error.
+    """
+    os.environ.setdefault("MKL_NUM_THREADS", "1")
+    key = scene_key(point, fe_options)
+    cached = _read_cached(cache_dir, key)
+    if cached is not None and not (retry_failed and cached.get("error")):
+        cached["cached"] = True
+        return cached
+    row = _row(point, key)
+    t0 = time.perf_counter()
+    try:
+        scene = _scene(point, fe_options)
+        d = scene.design
+        row["n"] = float(d.n)
+        from .threshold import threshold_estimate
+
+        est = float(threshold_estimate(d))
+        row["lam_c_estimate"] = est if math.isfinite(est) else None
+        row["hl_closed_form"] = float(d.predict().hl)
+        result = scene.run()
+        r = result.results[0]
+        row.update(hl_mid=r.hl_mid, hl_nodes=r.hl_nodes, lam_c=result.lam_c, energy_full=r.energy_full,
+                   state=r.state, stable=r.stable, trusted=result.trusted, branch=result.branch,
+                   dofs=result.dofs, iterations=sum(s.iterations for s in result.path),
+                   factorizations=result.factorizations, fe_over_closed=r.ratio)
+    except ValueError as err:
+        row["error"] = f"invalid point: {err}"
+    except Exception as err:       # noqa: BLE001 - a failed point is recorded, never dropped
+        row["error"] = f"{type(err).__name__}: {err}"
+    row["seconds"] = time.perf_counter() - t0
+    _write_cached(cache_dir, key, row)
+    return row
+
+
+def _cache_path(cache_dir: str, key: str) -> str:
+    return os.path.join(cache_dir, f"{key}.json")
+
+
+def _read_cached(cache_dir, key):
+    if cache_dir is None:
+        return None
+    try:
+        with open(_cache_path(cache_dir, key)) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+def _write_cached(cache_dir, key, row):
+    if cache_dir is None:
+        return
+    os.makedirs(cache_dir, exist_ok=True)
+    path = _cache_path(cache_dir, key)
+    tmp = f"{path}.{os.getpid()}.tmp"
+    with open(tmp, "w") as f:
+        json.dump(row, f)
+    os.replace(tmp, path)           # a reader never sees half a row
+
+
+def run_campaign(campaign: Campaign, *, cache_dir: str | None = None, workers: int = 2,
+                 scheduler: str | None = None, retry_failed: bool = False, progress=None):
+    """Every point's row, in the grid's order, and how many were solved (not looked up).
+
+    Points found in ``cache_dir`` are not sent to the cluster. The others run on a
+    ``LocalCluster`` of ``workers`` processes with one thread each, or on the Dask scheduler at
+    ``scheduler`` ("tcp://HOST:PORT"; its workers must see ``cache_dir`` for the cache to fill).
+    ``progress(done, total, row)`` is called as each row arrives.
+
+    Returns
+    -------
+    rows, solved : list of dict (:data:`COLUMNS`), int
+    """
+    if workers < 1:
+        raise ValueError(f"argument 'workers' must be at least 1; got {workers}")
+    points = list(campaign.points)
+    rows: list = [None] * len(points)
+    todo = []
+    done = 0
+    for i, p in enumerate(points):
+        cached = _read_cached(cache_dir, campaign.key(p))
+        if cached is not None and not (retry_failed and cached.get("error")):
+            cached["cached"] = True
+            rows[i] = cached
+            done += 1
+            if progress is not None:
+                progress(done, len(points), cached)
+        else:
+            todo.append(i)
+    if todo:
+        from dask.distributed import Client, LocalCluster, as_completed
+
+        cluster = None
+        if scheduler is None:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+        client = Client(cluster if cluster is not None else scheduler)
+        try:
+            futures = {client.submit(solve_point, points[i], campaign.fe_options, cache_dir, retry_failed,
+                                     pure=False): i for i in todo}
+            for future in as_completed(futures):
+                i = futures[future]
+                rows[i] = future.result()
+                done += 1
+                if progress is not None:
+                    progress(done, len(points), rows[i])
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    return rows, len(todo)
+
+
+def write_csv(rows, path: str):
+    """The rows as CSV (:data:`COLUMNS`; empty cells for missing values), written whole or not
+    at all (a temporary file renamed into place)."""
+    tmp = f"{path}.{os.getpid()}.tmp"
+    try:
+        with open(tmp, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
+            w.writeheader()
+            for r in rows:
+                w.writerow({k: ("" if r.get(k) is None else r[k]) for k in COLUMNS})
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)

@@ -1,0 +1,149 @@
+"""FE campaigns: the grid file, the content-hash cache, a real run on a LocalCluster of 2 workers."""
+
+import csv
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+import kiricalc
+from kiricalc.campaign import COLUMNS, load_campaign, run_campaign, scene_key, write_csv
+from kiricalc.cli import EXIT_BAD_INPUT, EXIT_FE_FAILED, app
+
+
+def _write(tmp_path, text, name="grid.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+GRID = """
+[grid]
+lam = [1.1, 1.2]
+L = ["40mm", "0.05"]
+kirigami = "kg-fe"
+stack = ["trilayer", "bilayer"]
+"""
+
+
+def test_the_grid_is_every_combination_in_SI_with_the_defaults(tmp_path):
+    c = load_campaign(_write(tmp_path, GRID))
+    assert len(c.points) == 8
+    # the last key of the grid's order varies fastest: here stack, after L and lam
+    first, second = c.points[0], c.points[1]
+    assert (first["lam"], first["L"], first["stack"]) == (1.1, 0.04, "trilayer")
+    assert (second["lam"], second["L"], second["stack"]) == (1.1, 0.04, "bilayer")
+    assert c.points[-1]["lam"] == 1.2 and c.points[-1]["L"] == 0.05
+    # "40mm" is the same double as 0.04; defaults: the FE presets, the cross, the quick level
+    assert first["substrate"] == "substrate-fe" and first["pattern"] == "cross"
+    assert first["level"] == "quick" and first["thinning"] is True and first["w_over_L"] == 1 / 12
+    assert first["t_s"] is None and c.fe_options == {}
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[grid]\nL = 0.04\n", "needs 'lam'"),
+    ("[grid]\nlam = 1.5\nL = 0.04\nwidth = 2\n", "unknown \\[grid\\] key\\(s\\) \\['width'\\]"),
+    ("[grid]\nlam = 1.5\nL = '40kPa'\n", "'L'"),
+    ("[grid]\nlam = 1.5\nL = 0.04\nthinning = 'yes'\n", "'thinning' must be true or false"),
+    ("[grid]\nlam = []\nL = 0.04\n", "'lam' is an empty list"),
+    ("[grid]\nlam = 1.5\nL = 0.04\n[fe]\nmesh_sise = 0.1\n", "unknown \\[fe\\] key\\(s\\) \\['mesh_sise'\\]"),
+    ("[grid]\nlam = 1.5\nL = 0.04\n[solver]\n", "unknown table"),
+    ("[grid\nlam = 1.5\n", "not valid TOML"),
+])
+def test_a_bad_campaign_file_is_an_error_naming_the_file_and_the_key(tmp_path, text, message):
+    path = _write(tmp_path, text)
+    with pytest.raises(ValueError, match=message) as err:
+        load_campaign(path)
+    assert path in str(err.value)
+
+
+def test_the_key_is_a_content_hash_of_the_scene_and_the_version(tmp_path, monkeypatch):
+    c = load_campaign(_write(tmp_path, GRID))
+    p = dict(c.points[0])
+    assert scene_key(p, {}) == scene_key(dict(p), {})
+    assert scene_key(p, {}) != scene_key(dict(p, L=0.041), {})
+    assert scene_key(p, {}) != scene_key(p, {"substrate_sublayers": 2})
+    # the same material given as an explicit thickness equal to the preset's is the same scene
+    # only in its numbers: the name carries the override, so it hashes apart
+    t_s = kiricalc.preset("substrate-fe").thickness
+    assert scene_key(p, {}) != scene_key(dict(p, t_s=t_s), {})
+    before = scene_key(p, {})
+    monkeypatch.setattr(kiricalc, "__version__", "0.0.0-other")
+    assert scene_key(p, {}) != before
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """Two real FE checks (one flat below the threshold, one buckled) and an invalid point."""
+    tmp = tmp_path_factory.mktemp("campaign")
+    path = tmp / "small.toml"
+    path.write_text('[grid]\nlam = [0.9, 1.2, 1.4]\nL = "40mm"\n')
+    c = load_campaign(str(path))
+    cache = str(tmp / "cache")
+    seen = []
+    rows, solved = run_campaign(c, cache_dir=cache, workers=2,
+                                progress=lambda done, total, row: seen.append((done, total)))
+    return c, cache, rows, solved, seen
+
+
+def test_a_campaign_runs_on_two_workers_and_records_a_failed_point(small):
+    c, _, rows, solved, seen = small
+    assert solved == 3 and [d for d, _ in seen] == [1, 2, 3] and all(t == 3 for _, t in seen)
+    bad, flat, buckled = rows
+    # the invalid point is a row with its error, never dropped
+    assert bad["lam"] == 0.9 and "invalid point" in bad["error"] and bad["trusted"] is False
+    assert bad["hl_mid"] is None
+    # below the threshold the sheet is flat; above it buckled, both beside their closed forms
+    assert flat["error"] is None and flat["state"] == "flat" and flat["hl_mid"] < 1e-9
+    assert buckled["state"] == "positive" and buckled["stable"] is True and buckled["trusted"] is True
+    assert buckled["hl_mid"] == pytest.approx(0.1612, rel=5e-3)
+    for r in (flat, buckled):
+        assert r["lam_c"] == pytest.approx(1.3167, abs=1e-3)
+        assert 1.0 < r["lam_c_estimate"] < 2.0 and r["hl_closed_form"] > 0
+        assert r["iterations"] > 0 and r["factorizations"] > 0 and r["seconds"] > 0
+        assert r["n"] == pytest.approx(kiricalc.cross_area_fraction())
+    assert buckled["fe_over_closed"] == pytest.approx(buckled["hl_mid"] / buckled["hl_closed_form"])
+
+
+def test_a_repeated_campaign_solves_nothing(small):
+    c, cache, rows, _, _ = small
+    again, solved = run_campaign(c, cache_dir=cache, workers=2)
+    assert solved == 0 and all(r["cached"] for r in again)
+    for a, b in zip(rows, again):
+        assert {k: v for k, v in a.items() if k != "cached"} == {k: v for k, v in b.items() if k != "cached"}
+
+
+def test_retry_failed_solves_only_the_failed_points_again(small):
+    c, cache, _, _, _ = small
+    again, solved = run_campaign(c, cache_dir=cache, workers=1, retry_failed=True)
+    assert solved == 1 and not again[0]["cached"] and again[1]["cached"] and again[2]["cached"]
+
+
+def test_the_csv_has_one_row_per_point_and_every_column(small, tmp_path):
+    _, _, rows, _, _ = small
+    out = tmp_path / "r.csv"
+    write_csv(rows, str(out))
+    with open(out) as f:
+        read = list(csv.DictReader(f))
+    assert len(read) == 3 and tuple(read[0]) == COLUMNS
+    assert read[0]["hl_mid"] == "" and read[0]["error"].startswith("invalid point")
+    assert float(read[2]["hl_mid"]) == rows[2]["hl_mid"]
+
+
+def test_the_command_writes_the_csv_and_says_what_it_solved(small, tmp_path):
+    c, cache, _, _, _ = small
+    grid = _write(tmp_path, '[grid]\nlam = [1.2, 1.4]\nL = "40mm"\n')
+    out = tmp_path / "out.csv"
+    res = CliRunner().invoke(app, ["campaign", grid, "--out", str(out), "--cache", cache, "--json"])
+    assert res.exit_code == 0, res.output
+    payload = json.loads(res.stdout)
+    # the same two scenes as the fixture's: lookups
+    assert payload["points"] == 2 and payload["solved"] == 0 and payload["cached"] == 2
+    assert out.exists() and len(out.read_text().splitlines()) == 3
+    bad = _write(tmp_path, '[grid]\nlam = 0.9\nL = "40mm"\n', "bad.toml")
+    res = CliRunner().invoke(app, ["campaign", bad, "--out", str(out), "--cache", cache])
+    assert res.exit_code == EXIT_FE_FAILED and "invalid point" in res.stderr
+    res = CliRunner().invoke(app, ["campaign", str(tmp_path / "missing.toml"), "--out", str(out)])
+    assert res.exit_code == EXIT_BAD_INPUT and "missing.toml" in res.stderr
+    res = CliRunner().invoke(app, ["campaign", grid, "--out", str(out), "--workers", "0"])
+    assert res.exit_code == EXIT_BAD_INPUT and "--workers" in res.stderr
