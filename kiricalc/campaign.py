@@ -23,7 +23,8 @@ content hash of its scene and the package's version (``Campaign.key``), one JSON
 in the cache directory: a repeated point is a lookup, and an interrupted campaign resumes
 where it stopped. A point whose design is invalid or whose solve fails is recorded with its
 error (``error``, and ``trusted`` false), never dropped; failed points are cached too, and
-solved again with ``retry_failed``.
+solved again with ``retry_failed``. A bad file (an unknown key, an empty list, a value outside
+a design's range) is one error before anything runs.
 
 Rows (:data:`COLUMNS`): the point's values in SI, then the FE's H/L (mid-surface and all nodes),
 its λ_c, energy of the whole structure, Newton iterations, factorisations, wall time, whether
@@ -108,6 +109,15 @@ def _value(key: str, raw, where: str):
             return raw
         if not isinstance(raw, str):
             raise ValueError(f"{where}: {key!r} must be a name (a string); got {raw!r}")
+        if key in ("substrate", "kirigami"):
+            from .materials import presets
+
+            names = presets()
+            if raw not in names:
+                raise ValueError(f"{where}: {key!r} must be a preset, one of {sorted(names)}; got "
+                                 f"{raw!r}{_did_you_mean({raw}, names)}")
+            if names[raw].get("role") not in (None, key):
+                raise ValueError(f"{where}: {key!r} is {raw!r}, a {names[raw]['role']} preset")
         return raw
     if isinstance(raw, bool):
         raise ValueError(f"{where}: {key!r} must be a number or a quantity with a unit; got {raw!r}")
@@ -148,8 +158,8 @@ def load_campaign(path: str) -> Campaign:
         raise ValueError(f"campaign file {path!r} has no [grid] table")
     bad = set(grid) - set(GRID_KEYS)
     if bad:
-        raise ValueError(f"campaign file {path!r}: unknown [grid] key(s) {sorted(bad)}; "
-                         f"known: {list(GRID_KEYS)}")
+        raise ValueError(f"campaign file {path!r}: unknown [grid] key(s) {sorted(bad)}"
+                         f"{_did_you_mean(bad, GRID_KEYS)}; known: {list(GRID_KEYS)}")
     for needed in ("lam", "L"):
         if needed not in grid:
             raise ValueError(f"campaign file {path!r}: [grid] needs {needed!r}")
@@ -166,7 +176,23 @@ def load_campaign(path: str) -> Campaign:
     if not isinstance(fe, dict):
         raise ValueError(f"campaign file {path!r}: [fe] must be a table")
     _check_fe_options(fe, path)
+    # every point's scene is built (no solve) so that a bad value stops the campaign before
+    # anything runs, naming the first point that has it
+    for i, p in enumerate(points):
+        try:
+            _scene(p, fe)
+        except ValueError as err:
+            values = ", ".join(f"{k} = {v!r}" for k, v in p.items() if v is not None)
+            raise ValueError(f"campaign file {path!r}, point {i + 1} ({values}): "
+                             f"{str(err).replace('argument ', '')}") from None
     return Campaign(points, dict(fe))
+
+
+def _did_you_mean(bad, known) -> str:
+    import difflib
+
+    hints = [f"{m[0]!r} for {b!r}" for b in sorted(bad) if (m := difflib.get_close_matches(b, list(known), 1))]
+    return f" (did you mean {', '.join(hints)}?)" if hints else ""
 
 
 def _check_fe_options(fe: dict, path: str):
@@ -176,8 +202,9 @@ def _check_fe_options(fe: dict, path: str):
                                                              "w_over_L"}
     bad = set(fe) - fields
     if bad:
-        raise ValueError(f"campaign file {path!r}: unknown [fe] key(s) {sorted(bad)}; known: "
-                         f"{sorted(fields)} (level, pattern and w_over_L belong in [grid])")
+        raise ValueError(f"campaign file {path!r}: unknown [fe] key(s) {sorted(bad)}"
+                         f"{_did_you_mean(bad, fields | set(GRID_KEYS))}; known: {sorted(fields)} "
+                         "(level, pattern and w_over_L belong in [grid])")
     for key, value in fe.items():
         if not isinstance(value, (int, float, str, bool)):
             raise ValueError(f"campaign file {path!r}: [fe] {key!r} must be a number, a string "
@@ -309,13 +336,20 @@ def _write_cached(cache_dir, key, row):
 
 
 def run_campaign(campaign: Campaign, *, cache_dir: str | None = None, workers: int = 2,
-                 scheduler: str | None = None, retry_failed: bool = False, progress=None):
+                 scheduler: str | None = None, retry_failed: bool = False, progress=None,
+                 connect_timeout: float = 5.0):
     """Every point's row, in the grid's order, and how many were solved (not looked up).
 
     Points found in ``cache_dir`` are not sent to the cluster. The others run on a
     ``LocalCluster`` of ``workers`` processes with one thread each, or on the Dask scheduler at
     ``scheduler`` ("tcp://HOST:PORT"; its workers must see ``cache_dir`` for the cache to fill).
-    ``progress(done, total, row)`` is called as each row arrives.
+    ``progress(done, total, row)`` is called as each row arrives. Every finished point is in the
+    cache as soon as it is solved, so an interrupted campaign (Ctrl-C) loses none of them.
+
+    Raises
+    ------
+    ConnectionError
+        when the scheduler cannot be reached within ``connect_timeout`` seconds.
 
     Returns
     -------
@@ -344,7 +378,13 @@ def run_campaign(campaign: Campaign, *, cache_dir: str | None = None, workers: i
         if scheduler is None:
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                    dashboard_address=None)
-        client = Client(cluster if cluster is not None else scheduler)
+        try:
+            client = Client(cluster if cluster is not None else scheduler, timeout=connect_timeout)
+        except (OSError, TimeoutError) as err:
+            if cluster is not None:
+                cluster.close()
+            raise ConnectionError(f"cannot reach the Dask scheduler {scheduler or 'of the local cluster'} "
+                                  f"within {connect_timeout:g} s ({err})") from None
         try:
             futures = {client.submit(solve_point, points[i], campaign.fe_options, cache_dir, retry_failed,
                                      pure=False): i for i in todo}

@@ -913,7 +913,10 @@ def campaign(file: Annotated[str, typer.Argument(help="Campaign TOML file: a [gr
 
     if workers < 1:
         raise Fail(f"option --workers must be at least 1; got {workers}")
-    plan = load_campaign(file)
+    try:
+        plan = load_campaign(file)
+    except ValueError as err:
+        raise Fail(str(err)) from None     # its own wording: the file's keys, not options
     cache_dir = cache or os.environ.get("KIRICALC_CACHE") or ".kiricalc-cache"
     total = len(plan.points)
     tty = sys.stderr.isatty()
@@ -924,17 +927,24 @@ def campaign(file: Annotated[str, typer.Argument(help="Campaign TOML file: a [gr
         typer.echo(f"{done}/{total_} {row['stack']} {row['kirigami']} L = {fmt(row['L'])} m "
                    f"lambda = {fmt(row['lam'])}: {what}", err=True)
 
-    if tty:
-        from rich.progress import Progress
+    options = dict(cache_dir=cache_dir, workers=workers, scheduler=scheduler, retry_failed=retry_failed)
+    try:
+        if tty:
+            from rich.console import Console
+            from rich.progress import Progress
 
-        with Progress(transient=True, console=None) as bar:
-            task = bar.add_task("campaign", total=total)
-            rows, solved = run_campaign(plan, cache_dir=cache_dir, workers=workers, scheduler=scheduler,
-                                        retry_failed=retry_failed,
-                                        progress=lambda done, t, row: bar.update(task, completed=done))
-    else:
-        rows, solved = run_campaign(plan, cache_dir=cache_dir, workers=workers, scheduler=scheduler,
-                                    retry_failed=retry_failed, progress=line)
+            with Progress(transient=True, console=Console(stderr=True)) as bar:
+                task = bar.add_task("campaign", total=total)
+                rows, solved = run_campaign(plan, **options,
+                                            progress=lambda done, t, row: bar.update(task, completed=done))
+        else:
+            rows, solved = run_campaign(plan, **options, progress=line)
+    except ConnectionError as err:
+        raise Fail(f"option --scheduler: {err}") from None
+    except KeyboardInterrupt:
+        typer.echo(f"kiricalc: interrupted: the points solved so far are in {cache_dir}; run the "
+                   "same command again to resume (nothing was written to --out)", err=True)
+        raise typer.Exit(130) from None
     try:
         write_csv(rows, out)
     except OSError as err:

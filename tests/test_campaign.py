@@ -49,6 +49,10 @@ def test_the_grid_is_every_combination_in_SI_with_the_defaults(tmp_path):
     ("[grid]\nlam = 1.5\nL = 0.04\n[fe]\nmesh_sise = 0.1\n", "unknown \\[fe\\] key\\(s\\) \\['mesh_sise'\\]"),
     ("[grid]\nlam = 1.5\nL = 0.04\n[solver]\n", "unknown table"),
     ("[grid\nlam = 1.5\n", "not valid TOML"),
+    ("[grid]\nlam = [1.5, 0.9]\nL = 0.04\n", "point 2 .*'lam' must be >= 1; got 0.9"),
+    ("[grid]\nlam = 1.5\nL = 0.04\nkirigami = 'kgg'\n", "did you mean 'kg'"),
+    ("[grid]\nlam = 1.5\nL = 0.04\nkirigmi = 'kw'\n", "did you mean 'kirigami' for 'kirigmi'"),
+    ("[grid]\nlam = 1.5\nL = 0.04\nkirigami = 'substrate'\n", "a substrate preset"),
 ])
 def test_a_bad_campaign_file_is_an_error_naming_the_file_and_the_key(tmp_path, text, message):
     path = _write(tmp_path, text)
@@ -74,25 +78,26 @@ def test_the_key_is_a_content_hash_of_the_scene_and_the_version(tmp_path, monkey
 
 @pytest.fixture(scope="module")
 def small(tmp_path_factory):
-    """Two real FE checks (one flat below the threshold, one buckled) and an invalid point."""
+    """Two real FE checks (one flat below the threshold, one buckled), and one whose solve fails
+    (Newton held to two iterations a step, the step in s to at least 0.05)."""
     tmp = tmp_path_factory.mktemp("campaign")
-    path = tmp / "small.toml"
-    path.write_text('[grid]\nlam = [0.9, 1.2, 1.4]\nL = "40mm"\n')
-    c = load_campaign(str(path))
+    good, bad = tmp / "small.toml", tmp / "failing.toml"
+    good.write_text('[grid]\nlam = [1.2, 1.4]\nL = "40mm"\n')
+    bad.write_text('[grid]\nlam = 1.6\nL = "40mm"\n[fe]\nmax_iter = 1\nmin_step = 0.05\n')
     cache = str(tmp / "cache")
     seen = []
+    c = load_campaign(str(good))
     rows, solved = run_campaign(c, cache_dir=cache, workers=2,
                                 progress=lambda done, total, row: seen.append((done, total)))
-    return c, cache, rows, solved, seen
+    c_bad = load_campaign(str(bad))
+    bad_rows, bad_solved = run_campaign(c_bad, cache_dir=cache, workers=2)
+    assert solved == 2 and bad_solved == 1
+    return dict(c=c, c_bad=c_bad, cache=cache, rows=rows + bad_rows, seen=seen)
 
 
 def test_a_campaign_runs_on_two_workers_and_records_a_failed_point(small):
-    c, _, rows, solved, seen = small
-    assert solved == 3 and [d for d, _ in seen] == [1, 2, 3] and all(t == 3 for _, t in seen)
-    bad, flat, buckled = rows
-    # the invalid point is a row with its error, never dropped
-    assert bad["lam"] == 0.9 and "invalid point" in bad["error"] and bad["trusted"] is False
-    assert bad["hl_mid"] is None
+    assert [d for d, _ in small["seen"]] == [1, 2] and all(t == 2 for _, t in small["seen"])
+    flat, buckled, failed = small["rows"]
     # below the threshold the sheet is flat; above it buckled, both beside their closed forms
     assert flat["error"] is None and flat["state"] == "flat" and flat["hl_mid"] < 1e-9
     assert buckled["state"] == "positive" and buckled["stable"] is True and buckled["trusted"] is True
@@ -103,35 +108,46 @@ def test_a_campaign_runs_on_two_workers_and_records_a_failed_point(small):
         assert r["iterations"] > 0 and r["factorizations"] > 0 and r["seconds"] > 0
         assert r["n"] == pytest.approx(kiricalc.cross_area_fraction())
     assert buckled["fe_over_closed"] == pytest.approx(buckled["hl_mid"] / buckled["hl_closed_form"])
+    # the failed solve is a row with its error and the last converged λ, never dropped
+    assert failed["lam"] == 1.6 and failed["error"].startswith("FESolveError")
+    assert "last converged lam" in failed["error"] and failed["trusted"] is False
+    assert failed["hl_mid"] is None and failed["hl_closed_form"] > 0
 
 
 def test_a_repeated_campaign_solves_nothing(small):
-    c, cache, rows, _, _ = small
-    again, solved = run_campaign(c, cache_dir=cache, workers=2)
+    again, solved = run_campaign(small["c"], cache_dir=small["cache"], workers=2)
     assert solved == 0 and all(r["cached"] for r in again)
-    for a, b in zip(rows, again):
+    for a, b in zip(small["rows"], again):
         assert {k: v for k, v in a.items() if k != "cached"} == {k: v for k, v in b.items() if k != "cached"}
+    again, solved = run_campaign(small["c_bad"], cache_dir=small["cache"], workers=2)
+    assert solved == 0 and again[0]["error"] == small["rows"][2]["error"]
 
 
 def test_retry_failed_solves_only_the_failed_points_again(small):
-    c, cache, _, _, _ = small
-    again, solved = run_campaign(c, cache_dir=cache, workers=1, retry_failed=True)
-    assert solved == 1 and not again[0]["cached"] and again[1]["cached"] and again[2]["cached"]
+    _, solved = run_campaign(small["c"], cache_dir=small["cache"], workers=1, retry_failed=True)
+    assert solved == 0
+    again, solved = run_campaign(small["c_bad"], cache_dir=small["cache"], workers=1, retry_failed=True)
+    assert solved == 1 and not again[0]["cached"] and again[0]["error"].startswith("FESolveError")
+
+
+def test_an_unreachable_scheduler_is_an_error_within_seconds(small):
+    with pytest.raises(ConnectionError, match="tcp://127.0.0.1:9"):
+        run_campaign(small["c_bad"], cache_dir=None, scheduler="tcp://127.0.0.1:9", connect_timeout=1.0)
 
 
 def test_the_csv_has_one_row_per_point_and_every_column(small, tmp_path):
-    _, _, rows, _, _ = small
+    rows = small["rows"]
     out = tmp_path / "r.csv"
     write_csv(rows, str(out))
     with open(out) as f:
         read = list(csv.DictReader(f))
     assert len(read) == 3 and tuple(read[0]) == COLUMNS
-    assert read[0]["hl_mid"] == "" and read[0]["error"].startswith("invalid point")
-    assert float(read[2]["hl_mid"]) == rows[2]["hl_mid"]
+    assert read[2]["hl_mid"] == "" and read[2]["error"].startswith("FESolveError")
+    assert float(read[1]["hl_mid"]) == rows[1]["hl_mid"] and read[0]["error"] == ""
 
 
 def test_the_command_writes_the_csv_and_says_what_it_solved(small, tmp_path):
-    c, cache, _, _, _ = small
+    cache = small["cache"]
     grid = _write(tmp_path, '[grid]\nlam = [1.2, 1.4]\nL = "40mm"\n')
     out = tmp_path / "out.csv"
     res = CliRunner().invoke(app, ["campaign", grid, "--out", str(out), "--cache", cache, "--json"])
@@ -140,9 +156,14 @@ def test_the_command_writes_the_csv_and_says_what_it_solved(small, tmp_path):
     # the same two scenes as the fixture's: lookups
     assert payload["points"] == 2 and payload["solved"] == 0 and payload["cached"] == 2
     assert out.exists() and len(out.read_text().splitlines()) == 3
-    bad = _write(tmp_path, '[grid]\nlam = 0.9\nL = "40mm"\n', "bad.toml")
+    bad = _write(tmp_path, '[grid]\nlam = 1.6\nL = "40mm"\n[fe]\nmax_iter = 1\nmin_step = 0.05\n', "bad.toml")
     res = CliRunner().invoke(app, ["campaign", bad, "--out", str(out), "--cache", cache])
-    assert res.exit_code == EXIT_FE_FAILED and "invalid point" in res.stderr
+    assert res.exit_code == EXIT_FE_FAILED and "FESolveError" in res.stderr
+    assert len(out.read_text().splitlines()) == 2          # the failed point's row is written
+    invalid = _write(tmp_path, '[grid]\nlam = [1.5, 0.9]\nL = "40mm"\n', "invalid.toml")
+    res = CliRunner().invoke(app, ["campaign", invalid, "--out", str(tmp_path / "no.csv")])
+    assert res.exit_code == EXIT_BAD_INPUT and "point 2" in res.stderr and "'lam' must be >= 1" in res.stderr
+    assert not (tmp_path / "no.csv").exists()
     res = CliRunner().invoke(app, ["campaign", str(tmp_path / "missing.toml"), "--out", str(out)])
     assert res.exit_code == EXIT_BAD_INPUT and "missing.toml" in res.stderr
     res = CliRunner().invoke(app, ["campaign", grid, "--out", str(out), "--workers", "0"])
