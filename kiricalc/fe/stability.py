@@ -458,7 +458,7 @@ def _extrapolate(points, s, mirror=None):
 
 def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient, mirror=None,
                   on_target=None, progress=None, rtol: float = 1e-8, path_rtol: float = 1e-4,
-                  max_iter: int = 25, first_step: float = 0.05, max_ds: float = 0.1,
+                  tight_rtol: float = 1e-5, max_iter: int = 25, first_step: float = 0.05, max_ds: float = 0.1,
                   min_ds: float = 2e-3):
     """From λ_c along the buckled branch through the sorted ``targets`` (all > λ_c).
 
@@ -472,8 +472,8 @@ def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient, 
     drift with λ (the substrate thinning, ∝ s²) would spoil a plain secant in s.
 
     ``rtol`` is Newton's relative tolerance at the targets, ``path_rtol`` at the states
-    between them, which only carry the predictor; ``max_ds`` and ``min_ds`` bound the step
-    in s.
+    between them, which only carry the predictor: after the first failed step, ``tight_rtol``
+    (the last state is polished to it). ``max_ds`` and ``min_ds`` bound the step in s.
 
     Returns
     -------
@@ -534,6 +534,16 @@ def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient, 
                     set_lam(lam)
                     raise FESolveError(f"buckled branch: step in sqrt(lam - lam_c) fell below "
                                        f"{min_ds:g} ({err})", trial, lam, u, steps) from None
+                if path_rtol > tight_rtol:
+                    # a hard stretch of the branch: the states that carry the predictor are
+                    # polished, and those to come solved, to the tighter tolerance
+                    path_rtol = tight_rtol
+                    set_lam(lam)
+                    try:
+                        u, _ = newton(problem, u, rtol=tight_rtol, max_iter=max_iter)
+                        history[-1] = (history[-1][0], u - flat(lam))
+                    except _NewtonFailure:
+                        pass
                 continue
             lam, u = trial, u_new
             history = history[-2:] + [(s_trial, u - flat(lam))]
