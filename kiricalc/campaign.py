@@ -19,7 +19,8 @@ of them (a scalar is a list of one). ``[fe]`` holds options of every point's FE 
     substrate_sublayers = 2
 
 Each point is one FE check (:func:`kiricalc.fe.verify` at its λ). Its row is stored under a
-content hash of its scene and the package's version (``Campaign.key``), one JSON file a point
+content hash of its scene, the package's version and its source code (``Campaign.key``: a
+change to the model is a new key, never a stale result), one JSON file a point
 in the cache directory: a repeated point is a lookup, and an interrupted campaign resumes
 where it stopped. A point whose design is invalid or whose solve fails is recorded with its
 error (``error``, and ``trusted`` false), never dropped; failed points are cached too, and
@@ -38,6 +39,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import functools
 import hashlib
 import itertools
 import json
@@ -47,8 +49,8 @@ import sys
 import time
 from dataclasses import dataclass
 
-__all__ = ["Campaign", "COLUMNS", "GRID_KEYS", "load_campaign", "run_campaign", "solve_point",
-           "write_csv"]
+__all__ = ["Campaign", "COLUMNS", "GRID_KEYS", "code_fingerprint", "load_campaign", "run_campaign",
+           "scene_key", "solve_point", "write_csv"]
 
 #: the keys of ``[grid]``: name -> (dimension for units or None for a name, default)
 GRID_KEYS = {
@@ -250,17 +252,34 @@ def _scene(point: dict, fe_options: dict):
                              pattern=point["pattern"], w_over_L=point["w_over_L"], **fe_options)
 
 
+@functools.lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """A hash of kiricalc's own source files: a change to the model changes every key, also
+    between releases that share a version number."""
+    root = os.path.dirname(os.path.abspath(__file__))
+    h = hashlib.sha256()
+    for folder, _, files in sorted(os.walk(root)):
+        for name in sorted(files):
+            if name.endswith((".py", ".json")):
+                path = os.path.join(folder, name)
+                h.update(os.path.relpath(path, root).encode())
+                with open(path, "rb") as f:
+                    h.update(f.read())
+    return h.hexdigest()[:16]
+
+
 def scene_key(point: dict, fe_options: dict) -> str:
     """The content hash of a point's scene: every field of it (the design's materials and sizes,
-    the mesh level, the effects, the solver's options) and kiricalc's version. A point whose
-    design is invalid is keyed by its values instead."""
+    the mesh level, the effects, the solver's options), kiricalc's version and its code
+    (:func:`code_fingerprint`). A point whose design is invalid is keyed by its values."""
     from . import __version__
 
     try:
         content = _canonical(_scene(point, fe_options))
     except ValueError:
         content = {"invalid point": _canonical(point), "fe": _canonical(fe_options)}
-    text = json.dumps({"kiricalc": __version__, "scene": content}, sort_keys=True)
+    text = json.dumps({"kiricalc": __version__, "code": code_fingerprint(), "scene": content},
+                      sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 

@@ -71,7 +71,7 @@ def _command(func):
     return app.command(func.__name__)(run)
 
 
-_ARGUMENT_TO_OPTION = {"'L'": "--L", "'n'": "--n", "'nu'": "--nu", "'lam'": "--lam", "'lam_max'": "--lam-max",
+_ARGUMENT_TO_OPTION = {"'L'": "--L", "'level'": "--level", "'n'": "--n", "'nu'": "--nu", "'lam'": "--lam", "'lam_max'": "--lam-max",
                        "'solver'": "--solver",
                        "'eps'": "--eps", "'hl'": "--hl", "'height'": "--height"}
 
@@ -355,12 +355,25 @@ def design(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
            height: Annotated[Optional[str], typer.Option("--height", help="Target height H [m].")] = None,
            lam: LamOpt = None, eps: EpsOpt = None,
            L: Annotated[Optional[str], typer.Option("--L", "-L", help="Size L [m].")] = None,
-           n: NOpt = "1", nu: NuOpt = "0.5", shape: ShapeOpt = Shape.pyramid,
-           stack: StackOpt = Stack.trilayer, thinning: ThinOpt = False,
-           energy: EnergyOpt = Energy.linear, json: JsonOpt = False):
+           n: Annotated[Optional[str], typer.Option(
+               "--n", help="Area fraction covered by kirigami, in [0, 1] (default 1; with --verify "
+                           "the cross's own).")] = None,
+           nu: NuOpt = "0.5", shape: ShapeOpt = Shape.pyramid,
+           stack: StackOpt = Stack.trilayer,
+           thinning: Annotated[Optional[bool], typer.Option(
+               "--thinning/--no-thinning", help="Substrate thickness t_s/lambda^2 in C_s and D "
+                                                "(default off; with --verify on, as in the FE).")] = None,
+           energy: EnergyOpt = Energy.linear,
+           verify: Annotated[bool, typer.Option(
+               "--verify", help="Iterate the FE check (the cross, quick level unless --level) until "
+                                "its H/L is within 1 % of the target; prints each FE solve.")] = False,
+           level: Annotated[Optional[str], typer.Option(
+               "--level", help="Mesh level of --verify: quick, standard, fine, finest or 1-4.")] = None,
+           json: JsonOpt = False):
     """Inverse design: target --hl or --height to lambda (give --L) or to L (give --lam/--eps).
 
-    Exit status 3 when the target is infeasible (the reason is printed).
+    Exit status 3 when the target is infeasible (the reason is printed); with --verify also
+    when the FE does not reach it, and 5 when an FE solve fails.
     """
     from .design import prestretch_for_height, size_for_height
     if (hl is None) == (height is None):
@@ -368,6 +381,15 @@ def design(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     fixed_strain = lam is not None or eps is not None
     if fixed_strain == (L is not None):
         raise Fail("give --L to solve the pre-stretch, or --lam/--eps to solve the size (one of them)")
+    if verify and fixed_strain:
+        raise Fail("--verify solves the pre-stretch: give --L (and no --lam/--eps)")
+    if level is not None and not verify:
+        raise Fail("--level sets the mesh of --verify; add --verify")
+    if n is None:
+        from .patterns import cross_area_fraction
+        n = repr(cross_area_fraction()) if verify else "1"
+    if thinning is None:
+        thinning = verify
     scope = dict(locals())
     if not fixed_strain:
         scope["lam"] = "1"
@@ -376,6 +398,9 @@ def design(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     d = _design(**_design_options(scope))
     target = {"hl": parse_quantity(hl, "dimensionless", "--hl")} if hl is not None else \
         {"height": parse_quantity(height, "length", "--height")}
+    if verify:
+        return _design_verified(d, target, int(level) if level and level.isdigit() else (level or "quick"),
+                                json)
     sol = (size_for_height if fixed_strain else prestretch_for_height)(d, **target)
     payload = dict(command="design", solve="L" if fixed_strain else "lam", target=target,
                    design=_design_json(d) | ({"L": None} if fixed_strain else {"lam": None, "eps": None}),
@@ -390,6 +415,43 @@ def design(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
         text = f"infeasible: {sol.reason}"
     _emit(json, payload, text)
     if not sol.feasible:
+        raise typer.Exit(EXIT_INFEASIBLE)
+
+
+def _design_verified(d, target, level, as_json):
+    """``design --verify``: FE checks until the FE's H/L is the target (kiricalc.fe.inverse)."""
+    from .fe import FESolveError
+    from .fe.inverse import prestretch_for_fe_height
+
+    hl = target["hl"] if "hl" in target else target["height"] / d.L
+    lines = []
+
+    def report(s):
+        lines.append(s)
+        if not as_json:
+            typer.echo(f"FE solve {len(lines)}: lambda = {s['lam']:.5f} -> H/L = {s['hl']:.4f} "
+                       f"({s['seconds']:.1f} s)", err=True)
+
+    try:
+        v = prestretch_for_fe_height(d, hl=hl, level=level, progress=report)
+    except FESolveError as err:
+        raise Fail(str(err), EXIT_FE_FAILED) from None
+    payload = dict(command="design", solve="lam", verify=True, target=target,
+                   design=_design_json(d) | {"lam": None, "eps": None}, level=level, **v.as_dict())
+    rows = [[i + 1, s["lam"], s["hl"], s["seconds"]] for i, s in enumerate(v.solves)]
+    text = table(["FE solve", "lambda", "H/L (FE, mid-surface)", "time [s]"], rows,
+                 title=f"FE-verified design: {d.stack} {d.substrate.name} + {d.kirigami.name}, "
+                       f"L = {fmt(d.L)} m, n = {fmt(d.n)}, thinning {'on' if d.thinning else 'off'}, "
+                       f"target H/L = {fmt(hl)}")
+    if v.converged:
+        text += (f"\nlambda = {v.lam:.5f} gives FE H/L = {v.hl:.4f} (within 1 % of {fmt(hl)}) after "
+                 f"{len(v.solves)} FE solves; the closed form alone says lambda = {v.lam_closed_form:.5f}")
+    else:
+        text += f"\nnot reached: {v.reason}"
+    if v.lam_c is not None:
+        text += f"\nFE buckling threshold lambda_c = {v.lam_c:.5f}: flat below it"
+    _emit(as_json, payload, text)
+    if not v.converged:
         raise typer.Exit(EXIT_INFEASIBLE)
 
 

@@ -74,6 +74,13 @@ def test_the_key_is_a_content_hash_of_the_scene_and_the_version(tmp_path, monkey
     before = scene_key(p, {})
     monkeypatch.setattr(kiricalc, "__version__", "0.0.0-other")
     assert scene_key(p, {}) != before
+    # and of the code: another model under the same version is another key
+    import kiricalc.campaign as campaign
+
+    monkeypatch.undo()
+    assert scene_key(p, {}) == before
+    monkeypatch.setattr(campaign, "code_fingerprint", lambda: "another model")
+    assert scene_key(p, {}) != before
 
 
 @pytest.fixture(scope="module")

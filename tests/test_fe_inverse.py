@@ -1,0 +1,81 @@
+"""FE-verified inverse design: a few FE checks to the pre-stretch whose FE H/L is the target."""
+
+import json
+import math
+
+import pytest
+from typer.testing import CliRunner
+
+import kiricalc as k
+from kiricalc.cli import EXIT_BAD_INPUT, app
+from kiricalc.fe.inverse import _model_root, _shape, prestretch_for_fe_height
+
+SUB, KG = k.preset("substrate-fe"), k.preset("kg-fe")
+
+
+def reference(**kw):
+    return k.Design(SUB, KG, L=0.04, lam=1.5, n=k.cross_area_fraction(), thinning=True, **kw)
+
+
+@pytest.fixture(scope="module")
+def verified():
+    return prestretch_for_fe_height(reference(), hl=0.25)
+
+
+def test_the_reference_cross_reaches_its_target_in_a_few_fe_solves(verified):
+    v = verified
+    assert v.converged and v.reason == ""
+    assert abs(v.hl - 0.25) <= 0.01 * 0.25 and len(v.solves) <= 3
+    # the answer is the last check's, and it is the FE's own H/L there
+    assert v.solves[-1]["lam"] == v.lam and v.solves[-1]["hl"] == v.hl == v.result.results[0].hl_mid
+    # above the threshold (a trilayer below it stays flat), and far from the paper's closed form,
+    # which is flat-blind: its pre-stretch for 0.25 is below λ_c
+    assert v.lam > v.lam_c == pytest.approx(1.3167, abs=1e-3)
+    assert v.lam_closed_form < v.lam_c
+    assert v.seconds >= sum(s["seconds"] for s in v.solves)
+
+
+def test_the_model_has_the_pitchfork_onset_and_no_root_above_its_plateau():
+    d = reference()
+    lam_c = 1.3
+    assert _shape(d, 1.3, lam_c) == 0.0 and _shape(d, 1.29, lam_c) == 0.0
+    # the onset factor √(1 − ε_c/ε) on the closed form's H/L
+    hl_cf = float(d.with_prestretch(lam=1.6).predict().hl)
+    assert _shape(d, 1.6, lam_c) == pytest.approx(hl_cf * math.sqrt(1 - 0.3 / 0.6), rel=1e-12)
+    assert _shape(d, 1.6, None) == pytest.approx(hl_cf, rel=1e-12)
+    root = _model_root(d, 0.2, 1.0, lam_c, lam_c + 1e-6, 2.5)
+    assert _shape(d, root, lam_c) == pytest.approx(0.2, rel=1e-9)
+    # the pyramid saturates below ½: no λ up to 2.5 reaches 0.49 with c = 0.8
+    assert _model_root(d, 0.49, 0.8, lam_c, lam_c + 1e-6, 2.5) is None
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(hl=0.5), "argument 'hl' must be in \\(0, 0.5\\); got 0.5"),
+    (dict(hl=0.0), "argument 'hl'"),
+    (dict(hl=0.2, rtol=0.0), "argument 'rtol'"),
+    (dict(hl=0.2, max_solves=0), "argument 'max_solves'"),
+])
+def test_bad_arguments_are_named(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        prestretch_for_fe_height(reference(), **kwargs)
+
+
+def test_a_search_out_of_solves_says_so_with_its_last_check():
+    v = prestretch_for_fe_height(reference(), hl=0.2, rtol=1e-6, max_solves=1)
+    assert not v.converged and "in 1 solves" in v.reason and len(v.solves) == 1
+    assert v.hl == v.solves[0]["hl"] > 0
+
+
+def test_design_verify_on_the_command_line(verified):
+    runner = CliRunner()
+    res = runner.invoke(app, ["design", "--hl", "0.25", "--L", "40mm", "--substrate", "substrate-fe",
+                              "--kirigami", "kg-fe", "--verify", "--json"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    assert out["converged"] and out["lam"] == pytest.approx(verified.lam, rel=1e-12)
+    # the design it evaluated: the cross's coverage and the FE's thinning
+    assert out["design"]["n"] == pytest.approx(k.cross_area_fraction()) and out["design"]["thinning"]
+    res = runner.invoke(app, ["design", "--hl", "0.25", "--lam", "1.5", "--verify"])
+    assert res.exit_code == EXIT_BAD_INPUT and "--verify solves the pre-stretch" in res.stderr
+    res = runner.invoke(app, ["design", "--hl", "0.25", "--L", "40mm", "--level", "2"])
+    assert res.exit_code == EXIT_BAD_INPUT and "add --verify" in res.stderr
