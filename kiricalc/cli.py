@@ -297,19 +297,34 @@ def _solution_json(s) -> dict:
 def rescale(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
             c1_s: C1sOpt = None, c2_s: C2sOpt = None, t_s: TsOpt = None,
             c1_k: C1kOpt = None, c2_k: C2kOpt = None, t_k: TkOpt = None,
-            lam: LamOpt = None, eps: EpsOpt = None, L: LOpt = "40mm", n: NOpt = "1",
-            nu: NuOpt = "0.5", shape: ShapeOpt = Shape.pyramid, thinning: ThinOpt = False,
+            lam: LamOpt = None, eps: EpsOpt = None, L: LOpt = "40mm",
+            n: Annotated[Optional[str], typer.Option(
+                "--n", help="Area fraction covered by kirigami, in [0, 1] (default 1; with --verify "
+                            "the cross's own).")] = None,
+            nu: NuOpt = "0.5", shape: ShapeOpt = Shape.pyramid,
+            thinning: Annotated[Optional[bool], typer.Option(
+                "--thinning/--no-thinning", help="Substrate thickness t_s/lambda^2 in C_s and D "
+                                                 "(default off; with --verify on, as in the FE).")] = None,
             energy: EnergyOpt = Energy.linear,
             to_L: Annotated[Optional[str], typer.Option("--to-L", help="Trilayer size: solve its lambda.")] = None,
             to_lam: Annotated[Optional[str], typer.Option("--to-lam", help="Trilayer lambda: solve its size.")] = None,
+            verify: Annotated[bool, typer.Option(
+                "--verify", help="Solve the bilayer and both trilayer routes in the FE (the cross, "
+                                 "quick level) and print each H/L beside the prediction.")] = False,
             json: JsonOpt = False):
     """Move a bilayer design (--lam, --L) to a trilayer with the same H/L: both routes.
 
-    Exit status 3 when the route asked for (--to-L/--to-lam, else same L) is infeasible.
+    Exit status 3 when the route asked for (--to-L/--to-lam, else same L) is infeasible; 5 when
+    an FE solve of --verify fails.
     """
     from .design import rescale_to_trilayer
     if lam is None and eps is None:
         raise Fail("give the bilayer's pre-stretch: --lam (>= 1) or --eps (>= 0)")
+    if n is None:
+        from .patterns import cross_area_fraction
+        n = repr(cross_area_fraction()) if verify else "1"
+    if thinning is None:
+        thinning = verify
     scope = dict(locals(), stack=Stack.bilayer)
     d = _design(**_design_options(scope))
     kwargs = {}
@@ -342,9 +357,44 @@ def rescale(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     for s in (r.same_L, r.general):
         if s is not None and not s.feasible:
             notes.append(f"infeasible: {s.reason}")
+    if verify:
+        checks = _rescale_verified(d, r, json)
+        payload["verify"] = checks
+        rows = [[c["design"], c["L"], c["lam"], c["hl_fe"], c["hl_predicted"],
+                 None if c["hl_fe"] is None else c["hl_fe"] / checks[0]["hl_fe"]] for c in checks]
+        notes.append(table(["FE check", "L [m]", "lambda", "H/L (FE, mid-surface)", "H/L predicted",
+                            "FE H/L over the bilayer's"], rows,
+                           title="FE check of the rescaling (quick level; the rule: every route keeps "
+                                 "the bilayer's H/L)"))
     _emit(json, payload, text + ("\n" + "\n".join(notes) if notes else ""))
     if not asked.feasible:
         raise typer.Exit(EXIT_INFEASIBLE)
+
+
+def _rescale_verified(d, r, as_json) -> list[dict]:
+    """``rescale --verify``: the bilayer and each feasible trilayer route in the FE."""
+    from .fe import FESolveError
+    from .fe import verify as fe_verify
+
+    cases = [("bilayer", d.L, d.lam, "bilayer")]
+    if r.same_L.feasible:
+        cases.append(("trilayer, same L", r.same_L.L, r.same_L.lam, "trilayer"))
+    cases.append(("trilayer, same lambda", r.same_lam.L, r.same_lam.lam, "trilayer"))
+    checks = []
+    for label, L_, lam_, stack in cases:
+        design = d.replace(lam=float(lam_), L=float(L_), stack=stack)
+        try:
+            res = fe_verify(design, lams=[float(lam_)])
+        except FESolveError as err:
+            raise Fail(f"{label}: {err}", EXIT_FE_FAILED) from None
+        x = res.results[0]
+        checks.append(dict(design=label, L=float(L_), lam=float(lam_), hl_fe=x.hl_mid,
+                           hl_predicted=float(r.hl), lam_c=res.lam_c, trusted=res.trusted,
+                           seconds=res.seconds["total"]))
+        if not as_json:
+            typer.echo(f"FE check {len(checks)}/{len(cases)} ({label}): H/L = {x.hl_mid:.4f} "
+                       f"({res.seconds['total']:.1f} s)", err=True)
+    return checks
 
 
 @_command

@@ -79,3 +79,19 @@ def test_design_verify_on_the_command_line(verified):
     assert res.exit_code == EXIT_BAD_INPUT and "--verify solves the pre-stretch" in res.stderr
     res = runner.invoke(app, ["design", "--hl", "0.25", "--L", "40mm", "--level", "2"])
     assert res.exit_code == EXIT_BAD_INPUT and "add --verify" in res.stderr
+
+
+@pytest.mark.slow
+def test_rescale_verify_solves_the_bilayer_and_each_feasible_route():
+    res = CliRunner().invoke(app, ["rescale", "--lam", "1.2", "--L", "40mm", "--substrate", "substrate-fe",
+                                   "--kirigami", "kg-fe", "--verify", "--json"])
+    assert res.exit_code in (0, 3), res.output
+    out = json.loads(res.stdout)
+    checks = out["verify"]
+    assert checks[0]["design"] == "bilayer" and checks[0]["lam_c"] is None
+    assert [c["design"] for c in checks[1:]] == (["trilayer, same L"] if out["same_L"]["feasible"] else []) \
+        + ["trilayer, same lambda"]
+    for c in checks:
+        assert c["trusted"] and c["hl_fe"] >= 0 and c["hl_predicted"] == out["hl"]
+    same_lam = checks[-1]
+    assert same_lam["lam"] == 1.2 and same_lam["L"] == pytest.approx(out["same_lam"]["L"])
