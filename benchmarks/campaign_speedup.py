@@ -1,7 +1,9 @@
 """A campaign of 100 designs: its wall time on 1 and on 2 workers, and a repeat from the cache.
 
-The designs: trilayer crosses, substrate-fe with kg-fe or kw, L = 30, 40, 50, 65, 80 mm, λ = 1.1,
-1.2, ..., 2.0 (2 × 5 × 10), on the quick level with the default effects. Each run starts from an
+The designs: trilayer crosses, substrate-fe with kg-fe or kw, L = 30, 40, 50, 65, 80 mm, λ = 1.10,
+1.15, ..., 1.55 (2 × 5 × 10), on the quick level with the default effects. (Up to λ = 2.0 the
+grid would hold the few designs whose check fails after minutes near λ = 1.7-1.8,
+benchmarks/fe_robustness.py: they would time the failures, not the campaign.) Each run starts from an
 empty cache (a temporary directory); the third run repeats the second's campaign, so every
 point is a lookup.
 
@@ -18,7 +20,7 @@ from kiricalc.campaign import load_campaign, run_campaign
 
 GRID = """
 [grid]
-lam = [1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9, 2.0]
+lam = [1.1, 1.15, 1.2, 1.25, 1.3, 1.35, 1.4, 1.45, 1.5, 1.55]
 L = ["30mm", "40mm", "50mm", "65mm", "80mm"]
 kirigami = ["kg-fe", "kw"]
 """
