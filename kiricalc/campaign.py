@@ -83,6 +83,7 @@ class Campaign:
 
     points: tuple
     fe_options: dict
+    keys: tuple = ()         # each point's scene_key, in the same order (load_campaign fills it)
 
     def key(self, point: dict) -> str:
         """The content hash of ``point``'s scene with the package version (a hex string)."""
@@ -180,14 +181,15 @@ def load_campaign(path: str) -> Campaign:
     _check_fe_options(fe, path)
     # every point's scene is built (no solve) so that a bad value stops the campaign before
     # anything runs, naming the first point that has it
+    keys = []
     for i, p in enumerate(points):
         try:
-            _scene(p, fe)
+            keys.append(_key_of(_scene(p, fe)))
         except ValueError as err:
             values = ", ".join(f"{k} = {v!r}" for k, v in p.items() if v is not None)
             raise ValueError(f"campaign file {path!r}, point {i + 1} ({values}): "
                              f"{str(err).replace('argument ', '')}") from None
-    return Campaign(points, dict(fe))
+    return Campaign(points, dict(fe), tuple(keys))
 
 
 def _did_you_mean(bad, known) -> str:
@@ -272,13 +274,17 @@ def scene_key(point: dict, fe_options: dict) -> str:
     """The content hash of a point's scene: every field of it (the design's materials and sizes,
     the mesh level, the effects, the solver's options), kiricalc's version and its code
     (:func:`code_fingerprint`). A point whose design is invalid is keyed by its values."""
+    try:
+        scene = _scene(point, fe_options)
+    except ValueError:
+        return _key_of({"invalid point": point, "fe": fe_options})
+    return _key_of(scene)
+
+
+def _key_of(scene) -> str:
     from . import __version__
 
-    try:
-        content = _canonical(_scene(point, fe_options))
-    except ValueError:
-        content = {"invalid point": _canonical(point), "fe": _canonical(fe_options)}
-    text = json.dumps({"kiricalc": __version__, "code": code_fingerprint(), "scene": content},
+    text = json.dumps({"kiricalc": __version__, "code": code_fingerprint(), "scene": _canonical(scene)},
                       sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
@@ -291,17 +297,16 @@ def _row(point: dict, key: str) -> dict:
 
 
 def solve_point(point: dict, fe_options: dict, cache_dir: str | None = None,
-                retry_failed: bool = False) -> dict:
+                retry_failed: bool = False, key: str | None = None) -> dict:
     """One point's row: from the cache, else solved (and stored there).
 
     Runs in a Dask worker (one thread: MKL is held to one thread unless the environment says
     otherwise). Never raises for a bad design or a failed solve: the row carries the error.
     """
     os.environ.setdefault("MKL_NUM_THREADS", "1")
-    key = scene_key(point, fe_options)
-    cached = _read_cached(cache_dir, key)
-    if cached is not None and not (retry_failed and cached.get("error")):
-        cached["cached"] = True
+    key = key or scene_key(point, fe_options)
+    cached = _lookup(cache_dir, key, retry_failed)
+    if cached is not None:
         return cached
     row = _row(point, key)
     t0 = time.perf_counter()
@@ -331,6 +336,15 @@ def solve_point(point: dict, fe_options: dict, cache_dir: str | None = None,
 
 def _cache_path(cache_dir: str, key: str) -> str:
     return os.path.join(cache_dir, f"{key}.json")
+
+
+def _lookup(cache_dir, key, retry_failed):
+    """The cached row of ``key`` marked as such, or None (also for a failed one to retry)."""
+    cached = _read_cached(cache_dir, key)
+    if cached is None or (retry_failed and cached.get("error")):
+        return None
+    cached["cached"] = True
+    return cached
 
 
 def _read_cached(cache_dir, key):
@@ -380,10 +394,10 @@ def run_campaign(campaign: Campaign, *, cache_dir: str | None = None, workers: i
     rows: list = [None] * len(points)
     todo = []
     done = 0
-    for i, p in enumerate(points):
-        cached = _read_cached(cache_dir, campaign.key(p))
-        if cached is not None and not (retry_failed and cached.get("error")):
-            cached["cached"] = True
+    keys = campaign.keys or tuple(campaign.key(p) for p in points)
+    for i, key in enumerate(keys):
+        cached = _lookup(cache_dir, key, retry_failed)
+        if cached is not None:
             rows[i] = cached
             done += 1
             if progress is not None:
@@ -406,7 +420,7 @@ def run_campaign(campaign: Campaign, *, cache_dir: str | None = None, workers: i
                                   f"within {connect_timeout:g} s ({err})") from None
         try:
             futures = {client.submit(solve_point, points[i], campaign.fe_options, cache_dir, retry_failed,
-                                     pure=False): i for i in todo}
+                                     keys[i], pure=False): i for i in todo}
             for future in as_completed(futures):
                 i = futures[future]
                 rows[i] = future.result()

@@ -148,6 +148,15 @@ def _design(*, substrate, kirigami, lam, eps, L, n, nu, shape, stack, thinning, 
         shape=shape.value, stack=stack.value, thinning=thinning, energy=energy.value)
 
 
+def _verify_defaults(n, thinning, verify: bool):
+    """--n and --thinning when not given: the closed form's (full cover, no thinning), or with
+    --verify the FE's (the cross's own coverage, the substrate thinned)."""
+    if n is None:
+        from .patterns import cross_area_fraction
+        n = repr(cross_area_fraction()) if verify else "1"
+    return n, verify if thinning is None else thinning
+
+
 def _design_json(d) -> dict:
     return dict(substrate=_material_json(d.substrate), kirigami=_material_json(d.kirigami),
                 L=d.L, lam=d.lam, eps=d.eps, n=d.n, nu=d.nu, shape=d.shape, stack=d.stack,
@@ -320,11 +329,7 @@ def rescale(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     from .design import rescale_to_trilayer
     if lam is None and eps is None:
         raise Fail("give the bilayer's pre-stretch: --lam (>= 1) or --eps (>= 0)")
-    if n is None:
-        from .patterns import cross_area_fraction
-        n = repr(cross_area_fraction()) if verify else "1"
-    if thinning is None:
-        thinning = verify
+    n, thinning = _verify_defaults(n, thinning, verify)
     scope = dict(locals(), stack=Stack.bilayer)
     d = _design(**_design_options(scope))
     kwargs = {}
@@ -435,11 +440,7 @@ def design(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
         raise Fail("--verify solves the pre-stretch: give --L (and no --lam/--eps)")
     if level is not None and not verify:
         raise Fail("--level sets the mesh of --verify; add --verify")
-    if n is None:
-        from .patterns import cross_area_fraction
-        n = repr(cross_area_fraction()) if verify else "1"
-    if thinning is None:
-        thinning = verify
+    n, thinning = _verify_defaults(n, thinning, verify)
     scope = dict(locals())
     if not fixed_strain:
         scope["lam"] = "1"

@@ -541,9 +541,9 @@ def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient, 
                     set_lam(lam)
                     try:
                         u, _ = newton(problem, u, rtol=tight_rtol, max_iter=max_iter)
-                        history[-1] = (history[-1][0], u - flat(lam))
                     except _NewtonFailure:
-                        pass
+                        continue            # it carries the predictor as solved before
+                    history[-1] = (history[-1][0], u - flat(lam))
                 continue
             lam, u = trial, u_new
             history = history[-2:] + [(s_trial, u - flat(lam))]
