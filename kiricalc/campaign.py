@@ -18,7 +18,10 @@ of them (a scalar is a list of one). ``[fe]`` holds options of every point's FE 
     [fe]
     substrate_sublayers = 2
 
-Each point is one FE check (:func:`kiricalc.fe.verify` at its λ). Its row is stored under a
+Each point is one FE check (:func:`kiricalc.fe.verify` at its λ); points that differ only in λ
+are solved along one continuation path, the one the check of the largest of them walks, each λ
+a target on it (:func:`solve_path`): a λ sweep costs about as much as its last point. A point's
+row is stored under a
 content hash of its scene, the package's version and its source code (``Campaign.key``: a
 change to the model is a new key, never a stale result), one JSON file a point
 in the cache directory: a repeated point is a lookup, and an interrupted campaign resumes
@@ -28,7 +31,8 @@ solved again with ``retry_failed``. A bad file (an unknown key, an empty list, a
 a design's range) is one error before anything runs.
 
 Rows (:data:`COLUMNS`): the point's values in SI, then the FE's H/L (mid-surface and all nodes),
-its λ_c, energy of the whole structure, Newton iterations, factorisations, wall time, whether
+its λ_c, energy of the whole structure, Newton iterations to its λ, the path's factorisations
+and wall time (and how many points shared it, ``path_points``), whether
 the state is trusted and stable, and the closed forms beside it: the paper's H/L (eq50, with the
 pattern's area fraction) and the threshold law's λ_c (:func:`kiricalc.threshold_estimate`).
 
@@ -50,7 +54,7 @@ import time
 from dataclasses import dataclass
 
 __all__ = ["Campaign", "COLUMNS", "GRID_KEYS", "code_fingerprint", "load_campaign", "run_campaign",
-           "scene_key", "solve_point", "write_csv"]
+           "scene_key", "solve_path", "solve_point", "write_csv"]
 
 #: the keys of ``[grid]``: name -> (dimension for units or None for a name, default)
 GRID_KEYS = {
@@ -71,7 +75,7 @@ GRID_KEYS = {
 COLUMNS = ("key", "lam", "L", "substrate", "kirigami", "stack", "t_s", "t_k", "w_over_L", "thinning",
            "pattern", "level", "n", "hl_mid", "hl_nodes", "lam_c", "energy_full", "state", "stable",
            "trusted", "branch", "dofs", "iterations", "factorizations", "seconds",
-           "hl_closed_form", "lam_c_estimate", "fe_over_closed", "error", "cached")
+           "path_points", "hl_closed_form", "lam_c_estimate", "fe_over_closed", "error", "cached")
 
 
 @dataclass(frozen=True)
@@ -296,6 +300,15 @@ def _row(point: dict, key: str) -> dict:
     return row
 
 
+def _fill_design_columns(row: dict, design):
+    from .threshold import threshold_estimate
+
+    row["n"] = float(design.n)
+    est = float(threshold_estimate(design))
+    row["lam_c_estimate"] = est if math.isfinite(est) else None
+    row["hl_closed_form"] = float(design.predict().hl)
+
+
 def solve_point(point: dict, fe_options: dict, cache_dir: str | None = None,
                 retry_failed: bool = False, key: str | None = None) -> dict:
     """One point's row: from the cache, else solved (and stored there).
@@ -303,35 +316,75 @@ def solve_point(point: dict, fe_options: dict, cache_dir: str | None = None,
     Runs in a Dask worker (one thread: MKL is held to one thread unless the environment says
     otherwise). Never raises for a bad design or a failed solve: the row carries the error.
     """
-    os.environ.setdefault("MKL_NUM_THREADS", "1")
-    key = key or scene_key(point, fe_options)
-    cached = _lookup(cache_dir, key, retry_failed)
-    if cached is not None:
-        return cached
-    row = _row(point, key)
-    t0 = time.perf_counter()
-    try:
-        scene = _scene(point, fe_options)
-        d = scene.design
-        row["n"] = float(d.n)
-        from .threshold import threshold_estimate
+    return solve_path([point], fe_options, cache_dir, retry_failed, [key])[0]
 
-        est = float(threshold_estimate(d))
-        row["lam_c_estimate"] = est if math.isfinite(est) else None
-        row["hl_closed_form"] = float(d.predict().hl)
-        result = scene.run()
-        r = result.results[0]
-        row.update(hl_mid=r.hl_mid, hl_nodes=r.hl_nodes, lam_c=result.lam_c, energy_full=r.energy_full,
-                   state=r.state, stable=r.stable, trusted=result.trusted, branch=result.branch,
-                   dofs=result.dofs, iterations=sum(s.iterations for s in result.path),
-                   factorizations=result.factorizations, fe_over_closed=r.ratio)
-    except ValueError as err:
-        row["error"] = f"invalid point: {err}"
-    except Exception as err:       # noqa: BLE001 - a failed point is recorded, never dropped
-        row["error"] = f"{type(err).__name__}: {err}"
-    row["seconds"] = time.perf_counter() - t0
-    _write_cached(cache_dir, key, row)
-    return row
+
+def solve_path(points: list, fe_options: dict, cache_dir: str | None = None,
+               retry_failed: bool = False, keys: list | None = None) -> list:
+    """The rows of points that differ only in λ, solved along one continuation path.
+
+    The path is the one a single check of the largest λ walks (:meth:`kiricalc.fe.Scene.run`
+    with every λ as a target), so each point's answer is its single check's, to the solver's
+    tolerance, at the cost of one path. ``iterations`` of a row counts the Newton iterations
+    from λ = 1 to its λ; ``factorizations`` and ``seconds`` are the whole path's, shared by
+    its rows (``path_points`` says by how many). Where the path fails part-way, the points it
+    reached keep their answers and the others carry the error. Cached points are looked up,
+    not solved. Never raises for a bad design or a failed solve.
+    """
+    os.environ.setdefault("MKL_NUM_THREADS", "1")
+    keys = [k or scene_key(p, fe_options) for p, k in zip(points, keys or [None] * len(points))]
+    rows: list = [None] * len(points)
+    todo = []
+    for i, key in enumerate(keys):
+        rows[i] = _lookup(cache_dir, key, retry_failed)
+        if rows[i] is None:
+            rows[i] = _row(points[i], key)
+            todo.append(i)
+    # an invalid design is its own row's error; the valid ones share the path
+    valid = []
+    for i in todo:
+        try:
+            _fill_design_columns(rows[i], _design(points[i]))
+            valid.append(i)
+        except ValueError as err:
+            rows[i]["error"] = f"invalid point: {err}"
+            rows[i]["seconds"] = 0.0
+    valid.sort(key=lambda i: points[i]["lam"])
+    if valid:
+        t0 = time.perf_counter()
+        lams = tuple(float(points[i]["lam"]) for i in valid)
+        results, result, error, failure, scene = {}, None, None, None, None
+        try:
+            scene = _scene(points[valid[-1]], fe_options).replace(lams=lams)
+            result = scene.run()
+            results = {r.lam: r for r in result.results}
+        except ValueError as err:
+            error = f"invalid point: {err}"
+        except Exception as err:       # noqa: BLE001 - a failed point is recorded, never dropped
+            error, failure = f"{type(err).__name__}: {err}", err
+            results = {r.lam: r for r in getattr(err, "results", [])}
+        seconds = time.perf_counter() - t0
+        steps = result.path if result is not None else getattr(failure, "path", [])
+        for i in valid:
+            row, lam = rows[i], float(points[i]["lam"])
+            row["seconds"], row["path_points"] = seconds, len(valid)
+            r = results.get(lam)
+            if r is None:
+                row["error"] = error
+                continue
+            # a point the path reached converged there and passed the state's checks, also
+            # when the path failed further on: it is the single check's answer
+            row.update(hl_mid=r.hl_mid, hl_nodes=r.hl_nodes, energy_full=r.energy_full, state=r.state,
+                       stable=r.stable, trusted=not r.surface_overlap, fe_over_closed=r.ratio,
+                       iterations=sum(s.iterations for s in steps if s.lam <= lam))
+            if result is not None:
+                row.update(lam_c=result.lam_c, branch=result.branch, dofs=result.dofs,
+                           factorizations=result.factorizations)
+            else:
+                row.update(lam_c=getattr(failure, "lam_c", None), branch=scene.branch)
+    for i in todo:
+        _write_cached(cache_dir, keys[i], rows[i])
+    return rows
 
 
 def _cache_path(cache_dir: str, key: str) -> str:
@@ -373,7 +426,8 @@ def run_campaign(campaign: Campaign, *, cache_dir: str | None = None, workers: i
                  connect_timeout: float = 5.0):
     """Every point's row, in the grid's order, and how many were solved (not looked up).
 
-    Points found in ``cache_dir`` are not sent to the cluster. The others run on a
+    Points found in ``cache_dir`` are not sent to the cluster. Points that differ only in λ are
+    one task, solved along one continuation path (:func:`solve_path`). The tasks run on a
     ``LocalCluster`` of ``workers`` processes with one thread each, or on the Dask scheduler at
     ``scheduler`` ("tcp://HOST:PORT"; its workers must see ``cache_dir`` for the cache to fill).
     ``progress(done, total, row)`` is called as each row arrives. Every finished point is in the
@@ -419,19 +473,31 @@ def run_campaign(campaign: Campaign, *, cache_dir: str | None = None, workers: i
             raise ConnectionError(f"cannot reach the Dask scheduler {scheduler or 'of the local cluster'} "
                                   f"within {connect_timeout:g} s ({err})") from None
         try:
-            futures = {client.submit(solve_point, points[i], campaign.fe_options, cache_dir, retry_failed,
-                                     keys[i], pure=False): i for i in todo}
+            # the largest paths first: the longest tasks do not end up alone at the end
+            paths = sorted(_paths(points, todo), key=lambda g: -max(points[i]["lam"] for i in g))
+            futures = {client.submit(solve_path, [points[i] for i in group], campaign.fe_options,
+                                     cache_dir, retry_failed, [keys[i] for i in group], pure=False): group
+                       for group in paths}
             for future in as_completed(futures):
-                i = futures[future]
-                rows[i] = future.result()
-                done += 1
-                if progress is not None:
-                    progress(done, len(points), rows[i])
+                for i, row in zip(futures[future], future.result()):
+                    rows[i] = row
+                    done += 1
+                    if progress is not None:
+                        progress(done, len(points), row)
         finally:
             client.close()
             if cluster is not None:
                 cluster.close()
     return rows, len(todo)
+
+
+def _paths(points, indices):
+    """``indices`` grouped by everything but λ: the points of one group share a path."""
+    groups: dict = {}
+    for i in indices:
+        rest = json.dumps({k: v for k, v in points[i].items() if k != "lam"}, sort_keys=True, default=str)
+        groups.setdefault(rest, []).append(i)
+    return list(groups.values())
 
 
 def write_csv(rows, path: str):

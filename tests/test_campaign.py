@@ -7,7 +7,7 @@ import pytest
 from typer.testing import CliRunner
 
 import kiricalc
-from kiricalc.campaign import COLUMNS, load_campaign, run_campaign, scene_key, write_csv
+from kiricalc.campaign import COLUMNS, load_campaign, run_campaign, scene_key, solve_path, write_csv
 from kiricalc.cli import EXIT_BAD_INPUT, EXIT_FE_FAILED, app
 
 
@@ -175,3 +175,18 @@ def test_the_command_writes_the_csv_and_says_what_it_solved(small, tmp_path):
     assert res.exit_code == EXIT_BAD_INPUT and "missing.toml" in res.stderr
     res = CliRunner().invoke(app, ["campaign", grid, "--out", str(out), "--workers", "0"])
     assert res.exit_code == EXIT_BAD_INPUT and "--workers" in res.stderr
+
+
+def test_points_that_differ_in_lam_share_one_path_and_keep_what_it_reached(small, tmp_path):
+    # the fixture's two points were one path: each row says so, and iterations count to its λ
+    flat, buckled, _ = small["rows"]
+    assert flat["path_points"] == buckled["path_points"] == 2
+    assert flat["seconds"] == buckled["seconds"] and 0 < flat["iterations"] < buckled["iterations"]
+    # a path that fails on its way to λ = 1.6 (Newton held to one iteration a step) still
+    # answers for λ = 1.2, which it reached, and records the failure for 1.6
+    c = load_campaign(_write(tmp_path, '[grid]\nlam = [1.2, 1.6]\nL = "40mm"\n[fe]\nmax_iter = 1\n'
+                                       'min_step = 0.05\n'))
+    rows = solve_path(list(c.points), c.fe_options, keys=list(c.keys))
+    assert rows[0]["error"] is None and rows[0]["state"] == "flat" and rows[0]["trusted"] is True
+    assert rows[1]["error"].startswith("FESolveError") and rows[1]["hl_mid"] is None
+    assert rows[1]["trusted"] is False and rows[1]["hl_closed_form"] > 0

@@ -428,44 +428,51 @@ def run_scene(scene, progress=None) -> FEResult:
 
     threshold = None
 
-    if "prestretch" in effects and scene.branch == "bifurcation":
-        from .stability import find_threshold, follow_branch, mirror_map
+    # a failure part-way keeps the targets already reached on the error (``.results``), so a
+    # sweep that stalls at its last λ still answers for the others
+    try:
+        if "prestretch" in effects and scene.branch == "bifurcation":
+            from .stability import find_threshold, follow_branch, mirror_map
 
-        def orient(v):
-            return float(v[3 * axis_end + 2] - v[3 * centre + 2])
+            def orient(v):
+                return float(v[3 * axis_end + 2] - v[3 * centre + 2])
 
-        solves.insert(0, "flat branch from lam = 1 to the threshold")
-        mirror = mirror_map(disc.nodes, lmesh.substrate_mid, L)
-        threshold = find_threshold(problem, set_lam, orient=orient, amplitude=0.25 * thickness, mirror=mirror,
-                                   lam_max=max(3.0, scene.lams[-1]), stops=scene.lams,
-                                   on_stop=lambda lam, u, steps: measure(lam, u, 0), progress=progress)
-        path = list(threshold.steps)
-        above = [x for x in scene.lams if threshold.lam_c is not None and x > threshold.lam_c]
-        if above:
-            solves.append(f"switch onto the buckled branch at lam_c = {threshold.lam_c:.6g}")
-            try:
-                _, steps = follow_branch(problem, set_lam, threshold, above, orient=orient,
-                                         mirror=mirror,
-                                         on_target=lambda lam, u, steps: measure(lam, u, 0),
-                                         progress=progress, max_iter=2 * scene.max_iter,
-                                         min_ds=scene.min_step)
-            except FESolveError as err:
-                err.path = path + err.path
-                raise
-            path += steps
-    elif "prestretch" in effects:
-        shift = _thinning_shift(disc, lmesh, built.layers, built.sub_index) if "thinning" in effects else None
-        solves.insert(0, "continuation in lam from 1")
-        _, path = continuation(problem, set_lam, scene.lams, options=opts, on_target=on_target,
-                               progress=progress, shift=shift)
-    else:
-        # without the pre-stretch effect the laminate stays at λ = 1 whatever λ is reported
-        set_lam(1.0)
-        u0, rep = newton(problem, np.zeros(disc.ndof), max_iter=scene.max_iter)
-        solves.append("static solve at lam = 1 (no pre-stretch effect)")
-        path = [Step(1.0, rep.iterations, rep.residual, rep.energy, "static")]
-        for lam in scene.lams:
-            on_target(lam, u0, path)
+            solves.insert(0, "flat branch from lam = 1 to the threshold")
+            mirror = mirror_map(disc.nodes, lmesh.substrate_mid, L)
+            threshold = find_threshold(problem, set_lam, orient=orient, amplitude=0.25 * thickness, mirror=mirror,
+                                       lam_max=max(3.0, scene.lams[-1]), stops=scene.lams,
+                                       on_stop=lambda lam, u, steps: measure(lam, u, 0), progress=progress)
+            path = list(threshold.steps)
+            above = [x for x in scene.lams if threshold.lam_c is not None and x > threshold.lam_c]
+            if above:
+                solves.append(f"switch onto the buckled branch at lam_c = {threshold.lam_c:.6g}")
+                try:
+                    _, steps = follow_branch(problem, set_lam, threshold, above, orient=orient,
+                                             mirror=mirror,
+                                             on_target=lambda lam, u, steps: measure(lam, u, 0),
+                                             progress=progress, max_iter=2 * scene.max_iter,
+                                             min_ds=scene.min_step)
+                except FESolveError as err:
+                    err.path = path + err.path
+                    raise
+                path += steps
+        elif "prestretch" in effects:
+            shift = _thinning_shift(disc, lmesh, built.layers, built.sub_index) if "thinning" in effects else None
+            solves.insert(0, "continuation in lam from 1")
+            _, path = continuation(problem, set_lam, scene.lams, options=opts, on_target=on_target,
+                                   progress=progress, shift=shift)
+        else:
+            # without the pre-stretch effect the laminate stays at λ = 1 whatever λ is reported
+            set_lam(1.0)
+            u0, rep = newton(problem, np.zeros(disc.ndof), max_iter=scene.max_iter)
+            solves.append("static solve at lam = 1 (no pre-stretch effect)")
+            path = [Step(1.0, rep.iterations, rep.residual, rep.energy, "static")]
+            for lam in scene.lams:
+                on_target(lam, u0, path)
+    except FESolveError as err:
+        err.results = sorted(results, key=lambda r: r.lam)
+        err.lam_c = None if threshold is None else threshold.lam_c
+        raise
     results.sort(key=lambda r: r.lam)
     seconds = dict(setup=t_setup, solve=time.perf_counter() - t_start - t_setup,
                    total=time.perf_counter() - t_start)
