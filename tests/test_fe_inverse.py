@@ -28,21 +28,28 @@ def test_the_reference_cross_reaches_its_target_in_a_few_fe_solves(verified):
     assert abs(v.hl - 0.25) <= 0.01 * 0.25 and len(v.solves) <= 3
     # the answer is the last check's, and it is the FE's own H/L there
     assert v.solves[-1]["lam"] == v.lam and v.solves[-1]["hl"] == v.hl == v.result.results[0].hl_mid
-    # above the threshold (a trilayer below it stays flat), and far from the paper's closed form,
-    # which is flat-blind: its pre-stretch for 0.25 is below λ_c
+    # above the threshold (a trilayer below it stays flat); the calibrated closed form it starts
+    # from is close, the paper's, which is flat-blind, puts its pre-stretch below λ_c
     assert v.lam > v.lam_c == pytest.approx(1.3167, abs=1e-3)
-    assert v.lam_closed_form < v.lam_c
+    assert v.lam_closed_form == pytest.approx(v.lam, abs=0.05)
+    assert k.prestretch_for_height(reference(), hl=0.25).lam < v.lam_c
     assert v.seconds >= sum(s["seconds"] for s in v.solves)
 
 
-def test_the_model_has_the_pitchfork_onset_and_no_root_above_its_plateau():
+def test_the_model_is_the_calibrated_law_with_the_fe_threshold_and_has_no_root_above_its_plateau():
+    from kiricalc.calibration import calibration
+
     d = reference()
+    c = calibration()["constants"]
     lam_c = 1.3
     assert _shape(d, 1.3, lam_c) == 0.0 and _shape(d, 1.29, lam_c) == 0.0
-    # the onset factor √(1 − ε_c/ε) on the closed form's H/L
-    hl_cf = float(d.with_prestretch(lam=1.6).predict().hl)
-    assert _shape(d, 1.6, lam_c) == pytest.approx(hl_cf * math.sqrt(1 - 0.3 / 0.6), rel=1e-12)
-    assert _shape(d, 1.6, None) == pytest.approx(hl_cf, rel=1e-12)
+    # (κL)² = β s^q (s − s_c) with the given λ_c, and the pyramid's height
+    s, s_c = 1 - 1 / 1.6, 1 - 1 / 1.3
+    x = math.sqrt(c["beta_trilayer"] * s ** c["q_trilayer"] * (s - s_c))
+    assert _shape(d, 1.6, lam_c) == pytest.approx(x / (2 * math.hypot(x, 4)), rel=1e-12)
+    # without an FE threshold yet, the law's own
+    assert _shape(d, 1.6, None) == pytest.approx(float(d.replace(model="calibrated").with_prestretch(lam=1.6)
+                                                       .predict().hl), rel=1e-12)
     root = _model_root(d, 0.2, 1.0, lam_c, lam_c + 1e-6, 2.5)
     assert _shape(d, root, lam_c) == pytest.approx(0.2, rel=1e-9)
     # the pyramid saturates below ½: no λ up to 2.5 reaches 0.49 with c = 0.8

@@ -1,23 +1,21 @@
 """FE-verified inverse design: the pre-stretch whose FE H/L is a target, by a few FE checks.
 
-The first pre-stretch λ₀ is the model below with c = 1 and the threshold law's λ_c
-(:func:`kiricalc.threshold_estimate`; the closed form's own λ for a bilayer). Each FE check at λ_k returns H/L_k
-and, for a trilayer, the threshold λ_c. Between checks the FE curve is modelled by the closed
-form's shape with the pitchfork's onset,
+The first pre-stretch λ₀ is the calibrated law's for the target (:mod:`kiricalc.calibration`,
+with its threshold law). Each FE check at λ_k returns H/L_k and, for a trilayer, the FE's own
+threshold λ_c. Between checks the FE curve is modelled by the calibrated law with the FE's
+threshold in place of the law's,
 
-    m(λ) = c · (H/L)_cf(λ) · √(max(0, 1 − ε_c/ε)),   ε = λ − 1, ε_c = λ_c − 1
+    m(λ) = c · (H/L)_cal(λ; s_c = 1 − 1/λ_c),
 
-(ε_c = 0 for a bilayer, which has no threshold), its factor c refitted to the latest check, and
-the next λ is the model's root for the target. Once two checks bracket the target or lie close,
-the step is a secant on the FE points themselves. It stops when the FE H/L is within ``rtol`` of
-the target, or says why not: the target lies above what the FE reaches (the plateau), or the
-solves ran out.
+its factor c refitted to the latest check, and the next λ is the model's first root for the
+target. Once two checks bracket the target, the step is a secant on the FE points themselves.
+It stops when the FE H/L is within ``rtol`` of the target, or says why not: the target lies
+above what the FE reaches (the plateau), or the solves ran out.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -33,7 +31,7 @@ class VerifiedDesign:
     lam : that check's pre-stretch (the answer when converged) [-]
     hl : its FE H/L at the mid-surface [-]
     lam_c : the FE threshold (None for a bilayer)
-    lam_closed_form : the closed form's pre-stretch for the target [-]
+    lam_closed_form : the calibrated closed form's pre-stretch for the target [-]
     solves : every FE check, in order: dicts of lam, hl, seconds
     reason : why not converged ("" when converged)
     seconds : wall time of the whole search [s]
@@ -55,20 +53,29 @@ class VerifiedDesign:
 
 
 def _shape(design, lam, lam_c):
-    """The model's shape at λ: the closed form's H/L times the pitchfork's onset factor."""
-    hl = float(design.with_prestretch(lam=lam).predict().hl)
-    if lam_c is None:
-        return hl
-    return hl * math.sqrt(max(0.0, 1.0 - (lam_c - 1.0) / (lam - 1.0)))
+    """The model's shape at λ: the calibrated law's H/L, with the FE's threshold λ_c once it is
+    known (a bilayer has none)."""
+    from ..calibration import _law, calibration, threshold_of
+
+    c = calibration()["constants"]
+    s = 1.0 - 1.0 / lam
+    if design.stack != "trilayer":
+        return float(_law("bilayer", s, 0.0, c)[1])
+    lc = lam_c if lam_c is not None else float(threshold_of(design, design.L))
+    return float(_law("trilayer", s, 1.0 - 1.0 / lc, c)[1])
 
 
 def _model_root(design, target, c, lam_c, lam_lo, lam_hi):
-    """λ in (lam_lo, lam_hi) with c·shape(λ) = target by bisection (the shape rises with λ
-    over the design range), or None when the target is beyond the model at lam_hi."""
+    """The smallest λ in (lam_lo, lam_hi) with c·shape(λ) = target (a scan, then bisection: a
+    bilayer's H/L has a maximum), or None when the model does not reach the target there."""
     f = lambda lam: c * _shape(design, lam, lam_c) - target  # noqa: E731
-    if f(lam_hi) < 0:
+    grid = [lam_lo + (lam_hi - lam_lo) * k / 200 for k in range(201)]
+    above = next((k for k, lam in enumerate(grid) if f(lam) >= 0), None)
+    if above is None:
         return None
-    lo, hi = lam_lo, lam_hi
+    if above == 0:
+        return grid[0]
+    lo, hi = grid[above - 1], grid[above]
     for _ in range(60):
         mid = 0.5 * (lo + hi)
         if f(mid) < 0:
@@ -133,18 +140,11 @@ def prestretch_for_fe_height(design, *, hl, rtol: float = 0.01, max_solves: int 
     if max_solves < 1:
         raise ValueError(f"argument 'max_solves' must be at least 1; got {max_solves!r}")
     t0 = time.perf_counter()
-    sol = prestretch_for_height(design, hl=hl)
+    sol = prestretch_for_height(design.replace(model="_calibrated"), hl=hl)
     if not sol.feasible:
-        raise ValueError(f"argument 'hl': the closed form cannot reach H/L = {hl:g} ({sol.reason})")
+        raise ValueError(f"argument 'hl': the calibrated closed form cannot reach H/L = {hl:g} ({sol.reason})")
     lam_cf = float(sol.lam)
-    # the first check: the model with c = 1 and the threshold law's λ_c (the closed form itself
-    # has no threshold, and below it the sheet is flat)
-    from ..threshold import threshold_estimate
-
-    estimate = float(threshold_estimate(design))
-    lam_c0 = estimate if math.isfinite(estimate) and estimate > 1.0 else None
-    first = _model_root(design, hl, 1.0, lam_c0, (lam_c0 or 1.0) + 1e-6, lam_max) if lam_c0 else None
-    lam = min(first if first is not None else lam_cf, lam_max)
+    lam = min(lam_cf, lam_max)
     solves, lam_c, result = [], None, None
     reason = ""
     while True:
