@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import ENERGIES, STACKS, Design
+from .design import ENERGIES, MODELS, STACKS, Design
 from .materials import Material, presets
 from .shapes import SHAPES
 from .units import parse_quantity
@@ -32,6 +32,7 @@ CHOICES = {
     "shape": (SHAPES, "pyramid"), "stack": (STACKS, "trilayer"),
     "thinning": (("true", "false", "1", "0", "yes", "no"), "false"),
     "energy": (ENERGIES, "linear"),
+    "model": (MODELS, "auto"),
 }
 COLUMNS = tuple(NUMERIC) + tuple(CHOICES)
 RESULT_COLUMNS = ("D", "C_s", "kappa", "kL", "hl", "H", "rho", "shape_valid")
@@ -98,8 +99,12 @@ def _lookup(names: np.ndarray, table: dict, key: str) -> np.ndarray:
     return np.array([table.get(u, fallback)[key] for u in uniq.tolist()], dtype=float)[inverse]
 
 
-def evaluate(header: list[str], rows: list[list[str]]) -> BatchResult:
-    """Parse, validate and predict every row; one :class:`BadCell` per bad row."""
+def evaluate(header: list[str], rows: list[list[str]], model: str = "auto") -> BatchResult:
+    """Parse, validate and predict every row; one :class:`BadCell` per bad row.
+
+    ``model`` is the closed form of rows whose ``model`` cell is empty or absent ("auto": the
+    calibrated law inside its fitted range, the paper's outside it).
+    """
     names = [_canonical(h) for h in header]
     unknown = [h for h, c in zip(header, names) if c not in COLUMNS]
     if unknown:
@@ -142,6 +147,7 @@ def evaluate(header: list[str], rows: list[list[str]]) -> BatchResult:
     choice = {}
     table = presets()
     for name, (allowed, default) in CHOICES.items():
+        default = model if name == "model" else default
         cells = cols.get(name)
         values = np.full(count, default, dtype=object if cells is None else cells.dtype) \
             if cells is None else np.where(cells == "", default, cells)
@@ -184,15 +190,17 @@ def evaluate(header: list[str], rows: list[list[str]]) -> BatchResult:
     results = {c: np.full(count, np.nan) for c in RESULT_COLUMNS}
     thin = np.isin(choice["thinning"], np.array(["true", "1", "yes"]))
     groups = np.char.add(np.char.add(np.char.add(choice["shape"], "|"), np.char.add(choice["stack"], "|")),
-                         np.char.add(np.where(thin, "1|", "0|"), choice["energy"]))
+                         np.char.add(np.char.add(np.where(thin, "1|", "0|"), choice["energy"]),
+                                     np.char.add("|", choice["model"])))
     for key in np.unique(groups[rows_ok]).tolist():
         idx = np.flatnonzero(rows_ok & (groups == key))
-        shape, stack, thinning, energy = key.split("|")
+        shape, stack, thinning, energy, model_ = key.split("|")
         s, k_ = mats["substrate"], mats["kirigami"]
         design = Design(Material(s["C1"][idx], s["C2"][idx], s["thickness"][idx]),
                         Material(k_["C1"][idx], k_["C2"][idx], k_["thickness"][idx]),
                         L=numeric["L"][idx], eps=strain[idx], n=n[idx], nu=nu[idx],
-                        shape=shape, stack=stack, thinning=thinning == "1", energy=energy)
+                        shape=shape, stack=stack, thinning=thinning == "1", energy=energy,
+                        model=model_)
         p = design.predict()
         for c in RESULT_COLUMNS:
             results[c][idx] = np.broadcast_to(getattr(p, c), idx.shape)

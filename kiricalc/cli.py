@@ -41,6 +41,11 @@ class Energy(str, Enum):
     exact = "exact"
 
 
+class Model(str, Enum):
+    paper = "paper"
+    calibrated = "calibrated"
+
+
 class Fail(Exception):
     """A user-facing error: one line on stderr, then the exit status."""
 
@@ -55,10 +60,22 @@ def _fail_line(message: str, code: int):
 
 
 def _command(func):
-    """Register a command whose ValueErrors become one stderr line and exit status 2."""
+    """Register a command whose ValueErrors become one stderr line and exit status 2, and whose
+    warnings (e.g. a design outside the calibrated range) one stderr line each."""
     def run(**kwargs):
+        import warnings
+
         try:
-            return func(**kwargs)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", UserWarning)
+                try:
+                    return func(**kwargs)
+                finally:
+                    seen = set()
+                    for w in caught:
+                        if issubclass(w.category, UserWarning) and str(w.message) not in seen:
+                            seen.add(str(w.message))
+                            typer.echo(f"kiricalc: warning: {w.message}", err=True)
         except Fail as err:
             _fail_line(str(err), err.code)
         except ValueError as err:
@@ -106,6 +123,11 @@ ThinOpt = Annotated[bool, typer.Option("--thinning/--no-thinning",
 EnergyOpt = Annotated[Energy, typer.Option(help="Energy balance: linear (paper, 1/2 C_s eps^2) "
                                                 "or exact (Mooney-Rivlin W t_s).")]
 
+ModelOpt = Annotated[Optional[Model], typer.Option(
+    "--model", help="paper (the paper's closed form) or calibrated (the height law fitted to the FE: "
+                    "threshold, pitchfork, thinned substrate; `kiricalc calibrate --show`). Default: "
+                    "calibrated inside its fitted range, the paper's outside it (with a warning).")]
+
 MATERIAL_FIELDS = (("substrate", "c1_s", "c2_s", "t_s"), ("kirigami", "c1_k", "c2_k", "t_k"))
 
 
@@ -135,7 +157,9 @@ def _material(role: str, name: str, overrides: dict):
         raise ValueError(msg.replace("' + '", " + --").replace("_", "-")) from None
 
 
-def _design(*, substrate, kirigami, lam, eps, L, n, nu, shape, stack, thinning, energy, **materials):
+def _design(*, substrate, kirigami, lam, eps, L, n, nu, shape, stack, thinning, energy,
+            model=Model.paper, **materials):
+    """The design of a command's options; ``model`` None (no --model given) is "auto"."""
     from .design import Design
     if lam is not None and eps is not None:
         raise Fail(f"give one of --lam and --eps, not both; got --lam {lam} --eps {eps}")
@@ -145,7 +169,8 @@ def _design(*, substrate, kirigami, lam, eps, L, n, nu, shape, stack, thinning, 
         lam=None if lam is None else parse_quantity(lam, "dimensionless", "--lam"),
         eps=None if eps is None else parse_quantity(eps, "dimensionless", "--eps"),
         n=parse_quantity(n, "dimensionless", "--n"), nu=parse_quantity(nu, "dimensionless", "--nu"),
-        shape=shape.value, stack=stack.value, thinning=thinning, energy=energy.value)
+        shape=shape.value, stack=stack.value, thinning=thinning, energy=energy.value,
+        model="auto" if model is None else model.value)
 
 
 def _verify_defaults(n, thinning, verify: bool):
@@ -160,7 +185,7 @@ def _verify_defaults(n, thinning, verify: bool):
 def _design_json(d) -> dict:
     return dict(substrate=_material_json(d.substrate), kirigami=_material_json(d.kirigami),
                 L=d.L, lam=d.lam, eps=d.eps, n=d.n, nu=d.nu, shape=d.shape, stack=d.stack,
-                thinning=d.thinning, energy=d.energy)
+                thinning=d.thinning, energy=d.energy, model=d.model)
 
 
 def _material_json(m) -> dict:
@@ -202,14 +227,26 @@ def _predict_payload(d):
         lam_c = threshold_estimate(d.replace(stack=stack))
         # a bilayer bends at once (λ_c = 1); inf: the law has no threshold at any pre-stretch
         results[stack]["lam_c"] = float(lam_c) if math.isfinite(lam_c) else None
-    from .patterns import cross_area_fraction
+    from .calibration import calibration
 
-    n_cross = cross_area_fraction()
-    outside = "" if abs(float(d.n) - n_cross) <= 0.05 else f"at n = {fmt(d.n)} it is an extrapolation; "
-    note = (f"buckling threshold: the plate law fitted to FE thresholds of the cross (n = {n_cross:.3f}); "
+    lo, hi = calibration()["range"]["n"]
+    inside = lo * 0.98 <= float(d.n) <= hi * 1.02
+    outside = "" if inside else f"at n = {fmt(d.n)} it is an extrapolation; "
+    note = (f"buckling threshold: the plate law fitted to FE thresholds of the cross (n = {lo:.3f}-{hi:.3f}); "
             f"{outside}a bilayer bends at once (1)")
+    used = _model_name(p.model)
+    results[d.stack]["model"] = used
+    results[other.stack]["model"] = _model_name(q.model)
     return p, dict(command="predict", design=_design_json(d), stack=d.stack, rho=p.rho,
-                   t_s_model=p.t_s, results=results, threshold_note=note)
+                   t_s_model=p.t_s, model=used, results=results, threshold_note=note)
+
+
+def _model_name(model) -> str:
+    """The model that answered, as one word (an array of them: "mixed" unless all agree)."""
+    if isinstance(model, str):
+        return model
+    names = set(map(str, model.ravel().tolist()))
+    return names.pop() if len(names) == 1 else "mixed"
 
 
 def _or_none(x):
@@ -222,7 +259,8 @@ def predict(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
             c1_k: C1kOpt = None, c2_k: C2kOpt = None, t_k: TkOpt = None,
             lam: LamOpt = None, eps: EpsOpt = None, L: LOpt = "40mm", n: NOpt = "1",
             nu: NuOpt = "0.5", shape: ShapeOpt = Shape.pyramid, stack: StackOpt = Stack.trilayer,
-            thinning: ThinOpt = False, energy: EnergyOpt = Energy.linear, json: JsonOpt = False):
+            thinning: ThinOpt = False, energy: EnergyOpt = Energy.linear, model: ModelOpt = None,
+            json: JsonOpt = False):
     """D, C_s, kappa, kappa L, H/L and H of a design and of its other-stack counterpart."""
     if lam is None and eps is None:
         raise Fail("give the pre-stretch: --lam (>= 1) or --eps (>= 0)")
@@ -236,7 +274,7 @@ def predict(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     note = payload["threshold_note"]
     text = table(["quantity", "unit", "trilayer", "bilayer"], rows,
                  title=f"{d.substrate.name} + {d.kirigami.name}, L = {fmt(d.L)} m, lambda = {fmt(d.lam)}, "
-                       f"n = {fmt(d.n)}, {d.shape} law (design: {d.stack})")
+                       f"n = {fmt(d.n)}, {d.shape} law, {payload['model']} model (design: {d.stack})")
     if d.shape == "cap" and not (res["trilayer"]["shape_valid"] and res["bilayer"]["shape_valid"]):
         text += "\nwarning: kappa L > 4: no spherical cap is that tall; the cap law does not apply"
     text += f"\n{note}"
@@ -246,8 +284,8 @@ def predict(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
 def _design_options(scope: dict) -> dict:
     """The design options out of a command's locals()."""
     keys = ("substrate", "kirigami", "c1_s", "c2_s", "t_s", "c1_k", "c2_k", "t_k", "lam", "eps",
-            "L", "n", "nu", "shape", "stack", "thinning", "energy")
-    return {k: scope[k] for k in keys}
+            "L", "n", "nu", "shape", "stack", "thinning", "energy", "model")
+    return {k: scope[k] for k in keys if k in scope}
 
 
 LayerOpt = Annotated[Optional[list[str]], typer.Option(
@@ -314,7 +352,7 @@ def rescale(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
             thinning: Annotated[Optional[bool], typer.Option(
                 "--thinning/--no-thinning", help="Substrate thickness t_s/lambda^2 in C_s and D "
                                                  "(default off; with --verify on, as in the FE).")] = None,
-            energy: EnergyOpt = Energy.linear,
+            energy: EnergyOpt = Energy.linear, model: ModelOpt = None,
             to_L: Annotated[Optional[str], typer.Option("--to-L", help="Trilayer size: solve its lambda.")] = None,
             to_lam: Annotated[Optional[str], typer.Option("--to-lam", help="Trilayer lambda: solve its size.")] = None,
             verify: Annotated[bool, typer.Option(
@@ -341,7 +379,7 @@ def rescale(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
         raise Fail("give one of --to-L and --to-lam, not both")
     r = rescale_to_trilayer(d, **kwargs)
     asked = r.general if r.general is not None else r.same_L
-    payload = dict(command="rescale", bilayer=_design_json(d), rho=r.rho, kL=r.kL, hl=r.hl,
+    payload = dict(command="rescale", bilayer=_design_json(d), model=_model_name(r.model), rho=r.rho, kL=r.kL, hl=r.hl,
                    lam_bound=r.lam_bound, L_min=r.L_min, condition=r.condition,
                    same_L=_solution_json(r.same_L), same_lam=_solution_json(r.same_lam),
                    general=None if r.general is None else _solution_json(r.general),
@@ -353,7 +391,7 @@ def rescale(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     text = table(["route", "feasible", "L_tri [m]", "lambda_tri"], rows,
                  title=f"bilayer {d.substrate.name} + {d.kirigami.name}: L = {fmt(d.L)} m, lambda = "
                        f"{fmt(d.lam)}, n = {fmt(d.n)} -> H/L = {fmt(r.hl)}, kappa L = {fmt(r.kL)}; "
-                       f"rho = {fmt(r.rho)}")
+                       f"rho = {fmt(r.rho)} ({payload['model']} model)")
     notes = []
     if r.lam_bound is not None:
         notes.append(f"same-L bound: lambda_bi < rho/(rho-1) = {fmt(r.lam_bound)}")
@@ -418,7 +456,7 @@ def design(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
            thinning: Annotated[Optional[bool], typer.Option(
                "--thinning/--no-thinning", help="Substrate thickness t_s/lambda^2 in C_s and D "
                                                 "(default off; with --verify on, as in the FE).")] = None,
-           energy: EnergyOpt = Energy.linear,
+           energy: EnergyOpt = Energy.linear, model: ModelOpt = None,
            verify: Annotated[bool, typer.Option(
                "--verify", help="Iterate the FE check (the cross, quick level unless --level) until "
                                 "its H/L is within 1 % of the target; prints each FE solve.")] = False,
@@ -453,14 +491,15 @@ def design(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
         return _design_verified(d, target, int(level) if level and level.isdigit() else (level or "quick"),
                                 json)
     sol = (size_for_height if fixed_strain else prestretch_for_height)(d, **target)
+    used = _model_name(sol.model)
     payload = dict(command="design", solve="L" if fixed_strain else "lam", target=target,
                    design=_design_json(d) | ({"L": None} if fixed_strain else {"lam": None, "eps": None}),
-                   **_solution_json(sol), kL=sol.kL)
+                   model=used, **_solution_json(sol), kL=sol.kL)
     what = "size L" if fixed_strain else "pre-stretch lambda"
     if sol.feasible:
         rows = [["lambda", "-", sol.lam], ["eps", "-", sol.eps], ["L", "m", sol.L], ["kappa L", "-", sol.kL]]
         text = table(["quantity", "unit", "value"], rows,
-                     title=f"{d.stack} {d.substrate.name} + {d.kirigami.name}, {d.shape} law: "
+                     title=f"{d.stack} {d.substrate.name} + {d.kirigami.name}, {d.shape} law, {used} model: "
                            f"{what} for {next(iter(target))} = {fmt(next(iter(target.values())))}")
     else:
         text = f"infeasible: {sol.reason}"
@@ -496,7 +535,8 @@ def _design_verified(d, target, level, as_json):
                        f"target H/L = {fmt(hl)}")
     if v.converged:
         text += (f"\nlambda = {v.lam:.5f} gives FE H/L = {v.hl:.4f} (within 1 % of {fmt(hl)}) after "
-                 f"{len(v.solves)} FE solves; the closed form alone says lambda = {v.lam_closed_form:.5f}")
+                 f"{len(v.solves)} FE solves; the calibrated closed form alone says lambda = "
+                 f"{v.lam_closed_form:.5f}")
     else:
         text += f"\nnot reached: {v.reason}"
     if v.lam_c is not None:
@@ -534,7 +574,7 @@ def sweep(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
           L: Annotated[Optional[list[str]], typer.Option("--L", "-L", help="Size(s) L, repeated.")] = None,
           n: Annotated[Optional[list[str]], typer.Option("--n", help="Coverage(s) n, repeated.")] = None,
           nu: NuOpt = "0.5", shape: ShapeOpt = Shape.pyramid, stack: StackOpt = Stack.trilayer,
-          thinning: ThinOpt = False, energy: EnergyOpt = Energy.linear,
+          thinning: ThinOpt = False, energy: EnergyOpt = Energy.linear, model: ModelOpt = None,
           format: Annotated[SweepFormat, typer.Option("--format", help="text, csv or json.")] = SweepFormat.text,
           plot: Annotated[Optional[str], typer.Option("--plot", help="Draw H/L against lambda to FILE.png.")] = None,
           json: JsonOpt = False):
@@ -548,11 +588,14 @@ def sweep(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
         for cover in covers:
             base = _design(substrate=substrate, kirigami=kirigami, c1_s=c1_s, c2_s=c2_s, t_s=t_s,
                            c1_k=c1_k, c2_k=c2_k, t_k=t_k, lam="1", eps=None, L=size, n=cover,
-                           nu=nu, shape=shape, stack=stack, thinning=thinning, energy=energy)
+                           nu=nu, shape=shape, stack=stack, thinning=thinning, energy=energy,
+                           model=model)
             p = base.with_prestretch(eps=lams - 1.0).predict()
+            used = np.broadcast_to(np.asarray(p.model, dtype=object), lams.shape)
             for i, lm in enumerate(lams):
                 rows.append(dict(L=base.L, n=base.n, lam=float(lm), kL=float(p.kL[i]),
-                                 hl=float(p.hl[i]), H=float(p.H[i]), shape_valid=bool(np.asarray(p.shape_valid)[i])))
+                                 hl=float(p.hl[i]), H=float(p.H[i]), shape_valid=bool(np.asarray(p.shape_valid)[i]),
+                                 model=str(used[i])))
     if plot:
         _plot_sweep(plot, rows, f"{stack.value} {substrate} + {kirigami}, {shape.value} law")
     fmt_ = SweepFormat.json if json else format
@@ -564,8 +607,8 @@ def sweep(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
         for r in rows:
             typer.echo(",".join(repr(r[c]) if isinstance(r[c], float) else str(r[c]) for c in cols))
     else:
-        typer.echo(table(["L [m]", "n", "lambda", "kappa L", "H/L", "H [m]"],
-                         [[r["L"], r["n"], r["lam"], r["kL"], r["hl"], r["H"]] for r in rows],
+        typer.echo(table(["L [m]", "n", "lambda", "kappa L", "H/L", "H [m]", "model"],
+                         [[r["L"], r["n"], r["lam"], r["kL"], r["hl"], r["H"], r["model"]] for r in rows],
                          title=f"{stack.value} {substrate} + {kirigami}, {shape.value} law"))
 
 
@@ -607,11 +650,12 @@ class BatchFormat(str, Enum):
 def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row.")],
           output: Annotated[Optional[str], typer.Option("--output", "-o", help="Write results here (default stdout).")] = None,
           format: Annotated[BatchFormat, typer.Option("--format", help="csv or json.")] = BatchFormat.csv,
-          json: JsonOpt = False):
+          model: ModelOpt = None, json: JsonOpt = False):
     """Evaluate every design of a CSV file; results appended as columns.
 
     Columns are named like the options (substrate, kirigami, c1_s, ..., t_k, lam or eps, L, n,
-    nu, shape, stack, thinning, energy); cells may carry units. Bad rows are reported on
+    nu, shape, stack, thinning, energy, model); cells may carry units; --model is the model of
+    rows with no model cell. Bad rows are reported on
     stderr by row and column (exit status 4); the good rows are still written.
     """
     import csv as csv_mod
@@ -624,7 +668,7 @@ def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row
         header, rows = read_csv(file)
     except OSError as err:
         raise Fail(f"argument FILE: cannot read {file!r}: {err.strerror}") from None
-    result = evaluate(header, rows)
+    result = evaluate(header, rows, model="auto" if model is None else model.value)
     fmt_ = BatchFormat.json if json else format
     good = result.good
     res = result.results
@@ -1073,6 +1117,56 @@ def campaign(file: Annotated[str, typer.Argument(help="Campaign TOML file: a [gr
                    f"lambda = {fmt(r['lam'])}): {r['error']}", err=True)
     if failed:
         raise typer.Exit(EXIT_FE_FAILED)
+
+
+@_command
+def calibrate(results: Annotated[Optional[str], typer.Argument(
+                  help="A campaign's CSV (kiricalc campaign --out); omit to show the calibration in use.")] = None,
+              out: Annotated[Optional[str], typer.Option(
+                  "--out", help="Write the refitted calibration (JSON) here; use it with "
+                                "KIRICALC_CALIBRATION=FILE.")] = None,
+              folds: Annotated[int, typer.Option("--folds", help="Groups of designs for the held-out error.")] = 8,
+              json: JsonOpt = False):
+    """Fit the calibrated height law to an FE campaign: constants, held-out error, range.
+
+    Without RESULTS: the calibration in use (the shipped one, or KIRICALC_CALIBRATION's).
+    """
+    from . import calibration as cal
+
+    if results is None:
+        if out is not None:
+            raise Fail("--out writes a refit: give the campaign's RESULTS file")
+        doc = cal.calibration()
+    else:
+        if folds < 2:
+            raise Fail(f"option --folds must be at least 2; got {folds}")
+        doc = cal.calibrate(cal.read_rows(results), source=results, folds=folds)
+        if out is not None:
+            import json as json_mod
+
+            try:
+                tmp = f"{out}.tmp"
+                with open(tmp, "w") as f:
+                    json_mod.dump(doc, f, indent=1)
+                import os
+
+                os.replace(tmp, out)
+            except OSError as err:
+                raise Fail(f"option --out: cannot write {out!r}: {err.strerror}") from None
+    c, cv, fitted = doc["constants"], doc["cross_validation"], doc["fit"]
+    rows = [[k, v] for k, v in c.items()]
+    rows += [["fit: designs (rows)", fitted["points"]], ["fit: worst |H/L error|", fitted["max_rel_error"]],
+             ["held out: worst |H/L error|", cv["max_rel_error"]], ["held out: rms H/L error", cv["rms_rel_error"]],
+             ["held out: worst |lambda_c error|", cv["threshold_max_abs_error"]]]
+    rows += [[f"range: {k}", f"{fmt(lo)} - {fmt(hi)}"] for k, (lo, hi) in doc["range"].items()]
+    prov = doc["provenance"]
+    text = table(["quantity", "value"], rows,
+                 title=f"calibrated height law ({prov['source']}: {prov['rows']} FE rows, level "
+                       f"{', '.join(prov['fe_level'])}, kiricalc {prov['package_version']}, {prov['date']})")
+    text += f"\n{doc['law']}"
+    if out is not None:
+        text += f"\nwritten to {out}"
+    _emit(json, dict(command="calibrate", out=out) | doc, text)
 
 
 def main():

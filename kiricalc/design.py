@@ -18,11 +18,16 @@ from .materials import Material, mr_energy
 from .shapes import CAP_LIMIT, SHAPES, curvature_length_for_height
 
 __all__ = ["Design", "Prediction", "Solution", "Rescale", "rescale_to_trilayer",
-           "prestretch_for_height", "size_for_height", "STACKS", "ENERGIES"]
+           "prestretch_for_height", "size_for_height", "STACKS", "ENERGIES", "MODELS"]
 
 STACKS = ("trilayer", "bilayer")
 #: "linear": the paper's ½C_sε²; "exact": the Mooney-Rivlin W·t_s.
 ENERGIES = ("linear", "exact")
+#: "paper": the paper's closed form; "calibrated": the height law fitted to the FE
+#: (:mod:`kiricalc.calibration`); "auto": calibrated inside its fitted range, else the paper's.
+MODELS = ("paper", "calibrated", "auto")
+#: the calibrated law evaluated without range checks (internal: "auto" resolves to it)
+_INTERNAL = ("_calibrated",)
 #: Largest pre-strain the root searches consider (λ up to 1e6).
 EPS_SEARCH_MAX = 1e6
 _GRID = 241
@@ -44,6 +49,7 @@ class Prediction:
     hl : H/L [-]
     H : height [m]
     shape_valid : False where the cap law is used past κL = 4 (geometrically impossible)
+    model : the closed form that answered, "paper" or "calibrated" (per design for "auto")
     """
 
     D: object
@@ -57,6 +63,7 @@ class Prediction:
     hl: object
     H: object
     shape_valid: object
+    model: object = "paper"
 
     def as_dict(self) -> dict:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
@@ -88,6 +95,12 @@ class Design:
     energy : {"linear", "exact"}
         Stretching energy in the balance: the paper's ½C_sε² (default) or the
         exact Mooney-Rivlin W·t_s.
+    model : {"paper", "calibrated", "auto"}
+        The paper's closed form (default), the height law calibrated on the FE
+        (:mod:`kiricalc.calibration`: a buckling threshold, pitchfork growth, the
+        substrate thinned; ``thinning`` and ``energy`` are the paper model's options
+        and do not change it), or "auto": calibrated where the design lies in the
+        range the law was fitted on, the paper's elsewhere.
 
     Examples
     --------
@@ -109,6 +122,7 @@ class Design:
     stack: str = "trilayer"
     thinning: bool = False
     energy: str = "linear"
+    model: str = "paper"
 
     def __post_init__(self):
         for name, cls in (("substrate", Material), ("kirigami", Material)):
@@ -121,6 +135,8 @@ class Design:
             raise ValueError(f"argument 'stack' must be one of {STACKS}; got {self.stack!r}")
         if self.energy not in ENERGIES:
             raise ValueError(f"argument 'energy' must be one of {ENERGIES}; got {self.energy!r}")
+        if self.model not in MODELS + _INTERNAL:
+            raise ValueError(f"argument 'model' must be one of {MODELS}; got {self.model!r}")
         if not isinstance(self.thinning, (bool, np.bool_)):
             raise ValueError(f"argument 'thinning' must be True or False; got {self.thinning!r}")
         e = v.prestrain(self.lam, self.eps)
@@ -159,7 +175,20 @@ class Design:
         C_s = E_s * t_s / ((1.0 - nu) * (1.0 + nu))
         return t_s, C_s, D_bi, dD, D_tri
 
-    def _curvature(self, e, stack, parts=None):
+    def _curvature(self, e, stack, parts=None, L=None):
+        """κ at pre-strain e for ``stack`` [1/m]; the calibrated law's also depends on L."""
+        if self.model != "paper":
+            L = self.L if L is None else L
+            return self._calibrated(e, stack, L)[0] / L
+        return self._paper_curvature(e, stack, parts)
+
+    def _calibrated(self, e, stack, L):
+        """κL and H/L of the calibrated law (:mod:`kiricalc.calibration`)."""
+        from .calibration import calibrated
+
+        return calibrated(self, e, stack, L)
+
+    def _paper_curvature(self, e, stack, parts=None):
         t_s, C_s, D_bi, dD, D_tri = self._stiffnesses(e) if parts is None else parts
         D = D_tri if stack == "trilayer" else D_bi
         if self.energy == "linear":
@@ -180,17 +209,28 @@ class Design:
     def predict(self) -> Prediction:
         """Stiffnesses, curvature and height (eqs. be1-be3, part1, eq50 or rel).
 
+        With ``model="calibrated"`` the curvature and height are the calibrated law's (a
+        :class:`kiricalc.calibration.CalibrationWarning` where the design lies outside its
+        fitted range); with "auto" the calibrated law's inside that range and the paper's
+        outside it (warned). D, C_s and ρ are the paper model's in every case.
+
         Returns
         -------
         Prediction
             Floats for scalar designs, arrays where any field is an array.
         """
+        if self.model in ("calibrated", "auto"):
+            return _resolved(self, lambda d: d.predict())
         e = np.asarray(self.eps)
         parts = self._stiffnesses(e)
         t_s, C_s, D_bi, dD, D_tri = parts
-        kappa = self._curvature(e, self.stack, parts)
-        kL = kappa * self.L
-        hl = self._height(kL)
+        if self.model == "paper":
+            kappa = self._curvature(e, self.stack, parts)
+            kL = kappa * self.L
+            hl = self._height(kL)
+        else:
+            kL, hl = self._calibrated(e, self.stack, self.L)
+            kappa = kL / np.asarray(self.L)
         valid = (kL <= CAP_LIMIT) if self.shape == "cap" else np.ones_like(kL, dtype=bool)
         out = dict(D=D_tri if self.stack == "trilayer" else D_bi, D_bi=D_bi, D_tri=D_tri,
                    rho=1.0 + rho_minus_one(D_bi, dD), C_s=C_s, t_s=t_s, kappa=kappa, kL=kL,
@@ -202,11 +242,64 @@ class Design:
 
     @property
     def _linear_unthinned(self) -> bool:
-        return self.energy == "linear" and not self.thinning
+        return self.model == "paper" and self.energy == "linear" and not self.thinning
 
     def _k0(self, stack):
         _, C_s, D_bi, _, D_tri = self._stiffnesses(np.zeros(()))
         return np.sqrt(C_s / (D_tri if stack == "trilayer" else D_bi))
+
+
+def _resolved(design: Design, answer, design_of_answer=None, solved=None):
+    """``answer(d)`` under ``design``'s model, its ``model`` field saying which law answered.
+
+    "auto" takes the calibrated law where the design's given quantities lie in the fitted range
+    (``solved``: the key an inverse design solves for, not checked) and the paper's elsewhere.
+    A calibrated answer whose design (``design_of_answer(d, result)``) lies outside the range
+    is kept and warned about (:class:`kiricalc.calibration.CalibrationWarning`), as is a
+    fallback to the paper's."""
+    from . import calibration
+
+    keys = tuple(k for k in calibration.RANGE_KEYS if k != solved)
+    cal = answer(design.replace(model="_calibrated"))
+    cal = dataclasses.replace(cal, model=_fill(np.shape(getattr(cal, _SHAPED[type(cal).__name__])), "calibrated"))
+    if design.model == "calibrated":
+        inside = True
+    else:
+        inside, _ = calibration.in_range(design, keys=keys)
+    if not np.all(inside):
+        calibration.warn_outside(design.replace(model="auto"), keys=keys)
+        paper = answer(design.replace(model="paper"))
+        if np.ndim(inside) == 0:
+            return paper
+        cal = _select(inside, cal, paper)
+    if design_of_answer is not None:
+        # the answer itself (a solved λ or L) may lie outside: kept, and said
+        calibration.warn_outside(design_of_answer(design, cal).replace(model="calibrated"), where=inside)
+    elif design.model == "calibrated":
+        calibration.warn_outside(design, keys=keys)
+    return cal
+
+
+#: the field whose shape is the answer's
+_SHAPED = {"Prediction": "hl", "Solution": "feasible", "Rescale": "hl"}
+
+
+def _fill(shape, value):
+    return value if shape == () else np.full(shape, value, dtype=object)
+
+
+def _select(mask, a, b):
+    """Field by field: ``a`` where ``mask``, ``b`` elsewhere (dataclasses of arrays)."""
+    if dataclasses.is_dataclass(a):
+        return type(a)(**{f.name: _select(mask, getattr(a, f.name), getattr(b, f.name))
+                          for f in dataclasses.fields(a)})
+    if a is None or b is None:
+        return a if a is not None else b
+    if isinstance(a, np.ma.MaskedArray) or isinstance(b, np.ma.MaskedArray):
+        return np.ma.where(mask, a, b)
+    if isinstance(a, str) or isinstance(b, str) or np.asarray(a).dtype == object:
+        return np.where(mask, np.asarray(a, dtype=object), np.asarray(b, dtype=object))
+    return np.where(mask, a, b)
 
 
 @dataclass(frozen=True)
@@ -221,6 +314,7 @@ class Solution:
     L : size [m]; lam, eps : pre-stretch and pre-strain [-]; kL : κL reached [-]
         Floats for scalar problems (None where infeasible); masked arrays for
         array problems, infeasible entries masked.
+    model : the closed form that answered, "paper" or "calibrated"
     """
 
     feasible: object
@@ -229,6 +323,7 @@ class Solution:
     lam: object
     eps: object
     kL: object
+    model: object = "paper"
 
     def as_dict(self) -> dict:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
@@ -314,7 +409,7 @@ def _prestrain_for_kL(design: Design, stack: str, L, target):
         reason = _format_each(reason, s)
         return eps, ok, reason, design._k0(stack) * L  # s -> 1 as λ -> ∞
     eps, ok, kL_max, eps_max = _first_crossing(
-        lambda e: design._curvature(e, stack) * L, target)
+        lambda e: design._curvature(e, stack, L=L) * L, target)
     reason = _format_each(np.where(ok, "", "the largest kL reachable at this L is %s "
                                    "(near lam = %s); the target needs more"),
                           kL_max, 1.0 + eps_max)
@@ -381,6 +476,11 @@ def prestretch_for_height(design: Design, *, hl=None, height=None) -> Solution:
     >>> prestretch_for_height(d, hl=0.5).reason
     'H/L must be < 1/2 for the pyramid (its law saturates at 1/2); got 0.5'
     """
+    if design.model in ("calibrated", "auto"):
+        return _resolved(design, lambda d: prestretch_for_height(d, hl=hl, height=height),
+                         lambda d, sol: d.replace(lam=_answer_or_inside(sol, sol.lam, "lam", d.lam)), "lam")
+    if design.model != "paper":
+        return _prestretch_calibrated(design, design.stack, design.L, _target_hl(hl, height, design.L))
     x, ok_h, reason_h = _target_kL(design, hl, height, design.L)
     eps, ok_e, reason_e, _ = _prestrain_for_kL(design, design.stack, design.L, x)
     ok = ok_h & ok_e
@@ -413,7 +513,12 @@ def size_for_height(design: Design, *, hl=None, height=None) -> Solution:
     >>> round(size_for_height(d, hl=0.3).L * 1e3, 9)  # mm
     53.107779405
     """
+    if design.model in ("calibrated", "auto"):
+        return _resolved(design, lambda d: size_for_height(d, hl=hl, height=height),
+                         lambda d, sol: d.replace(L=_answer_or_inside(sol, sol.L, "L", d.L)), "L")
     e = np.asarray(design.eps)
+    if design.model != "paper":
+        return _size_calibrated(design, design.stack, design.eps, hl, height)
     kappa = design._curvature(e, design.stack)
     flat = kappa <= 0
     k_safe = np.where(flat, 1.0, kappa)
@@ -427,6 +532,115 @@ def size_for_height(design: Design, *, hl=None, height=None) -> Solution:
     ok = ok_h & ~flat
     reason = np.where(flat, "no pre-strain (lam = 1): the design stays flat at any L", reason_h)
     return _solution(ok, reason, x / k_safe, np.broadcast_to(e, np.shape(x)), x)
+
+
+def _answer_or_inside(sol: Solution, value, key: str, given):
+    """The solved quantity where feasible; where not, a value inside the calibrated range, so
+    that the range check of an infeasible answer looks at the design's given quantities only
+    (an infeasible calibrated answer is an answer: the paper's is not put in its place)."""
+    from .calibration import calibration
+
+    inside = calibration()["range"][key][0]
+    filled = np.ma.filled(np.ma.masked_array(value, mask=np.ma.getmaskarray(value)), inside) \
+        if np.ndim(sol.feasible) else (value if sol.feasible else inside)
+    return filled
+
+
+def _target_hl(hl, height, L):
+    """The target H/L of an inverse design (given as H/L or as H at size L)."""
+    if (hl is None) == (height is None):
+        raise ValueError(f"give exactly one of 'hl' (target H/L) or 'height' (target H, m); "
+                         f"got hl={hl!r}, height={height!r}")
+    if hl is None:
+        return v.positive("height", height, "m") / np.asarray(L, dtype=float)
+    return v.nonnegative("hl", hl)
+
+
+def _prestretch_calibrated(design: Design, stack: str, L, target) -> Solution:
+    """The smallest pre-stretch at which the calibrated law's H/L at size L is ``target``
+    (a scan in log ε and bisection: the bilayer's H/L has a maximum, the trilayer's a plateau)."""
+    L = np.asarray(L, dtype=float)
+    eps, ok, hl_max, eps_max = _first_crossing(lambda e: design._calibrated(e, stack, L)[1], target)
+    reason = _format_each(np.where(ok, "", "the largest H/L the calibrated law reaches at this L is %s "
+                                   "(near lam = %s); the target needs more"), hl_max, 1.0 + eps_max)
+    kL = design._calibrated(np.where(ok, eps, 0.0), stack, L)[0]
+    return _solution(ok, reason, np.broadcast_to(L, np.shape(eps)), eps, kL)
+
+
+def _size_calibrated(design: Design, stack: str, e, hl=None, height=None) -> Solution:
+    """The smallest size at which the calibrated law gives H/L = hl (or H = height) at
+    pre-strain e: a scan in log L from 10 µm to 1 km, then bisection (the trilayer's H/L grows
+    with L as its threshold falls; the bilayer's rises to its arms' maximum and falls)."""
+    e = np.asarray(e, dtype=float)
+    if (hl is None) == (height is None):
+        raise ValueError(f"give exactly one of 'hl' (target H/L) or 'height' (target H, m); "
+                         f"got hl={hl!r}, height={height!r}")
+    if height is not None:
+        target = np.asarray(v.positive("height", height, "m"), dtype=float)
+
+        def value(L):
+            return L * design._calibrated(e, stack, L)[1]
+    else:
+        target = np.asarray(v.nonnegative("hl", hl), dtype=float)
+
+        def value(L):
+            return design._calibrated(e, stack, L)[1]
+    shape = np.broadcast_shapes(np.shape(e), np.shape(target))
+    grid = np.logspace(-5.0, 3.0, 321)
+    values = np.stack([np.broadcast_to(value(np.full(shape, g)), shape) for g in grid])
+    above = values >= target
+    found = above.any(axis=0)
+    first = np.argmax(above, axis=0)
+    lo = grid[np.maximum(first - 1, 0)]
+    hi = grid[first]
+    for _ in range(80):
+        mid = np.sqrt(lo * hi)
+        below = value(mid) < target
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+    flat = np.broadcast_to(e <= 0, shape)
+    ok = found & ~flat
+    best = values.max(axis=0)
+    reason = np.where(flat, "no pre-strain (lam = 1): the design stays flat at any L",
+                      _format_each(np.where(found, "", "the calibrated law does not reach the target at "
+                                            "this pre-stretch at any size (at most %s)"), best))
+    kL = design._calibrated(e, stack, hi)[0]
+    return _solution(ok, reason, hi, np.broadcast_to(e, shape), kL)
+
+
+def _rescale_calibrated(bi: Design, L=None, lam=None, eps=None) -> "Rescale":
+    """rescale_to_trilayer under the calibrated law: every route keeps the bilayer's H/L (the
+    two stacks' laws differ, so the same H/L is not the same κL)."""
+    from .calibration import _threshold_q, calibration
+
+    tri = bi.replace(stack="trilayer")
+    e = np.asarray(bi.eps, dtype=float)
+    parts = bi._stiffnesses(e)
+    _, _, D_bi, dD, _ = parts
+    rho = 1.0 + rho_minus_one(D_bi, dD)
+    x_bi, hl = bi._calibrated(e, "bilayer", bi.L)
+    same_lam = _size_calibrated(tri, "trilayer", e, hl=hl)
+    same_L = _prestretch_calibrated(tri, "trilayer", bi.L, hl)
+    # the smallest size at which some pre-stretch reaches hl: as λ → ∞ (s → 1) the trilayer's
+    # (κL)² tends to β_t (1 − s_c), so L_min² = q/(1 − x²/β_t), x the pyramid's κL for hl
+    c = calibration()["constants"]
+    x_h = 8.0 * hl / np.sqrt((1.0 - 2.0 * hl) * (1.0 + 2.0 * hl))
+    gap = 1.0 - x_h * x_h / c["beta_trilayer"]
+    q = _threshold_q(tri, c)
+    L_min = np.where(gap > 0, np.sqrt(q / np.where(gap > 0, gap, 1.0)), np.inf)
+    hint = _format_each(np.where(same_L.feasible, "", "; use L > %s m"), L_min)
+    reason = np.char.add(np.asarray(same_L.reason, dtype=str), np.asarray(hint, dtype=str))
+    same_L = dataclasses.replace(same_L, reason=str(reason) if reason.ndim == 0 else reason.astype(object))
+    general = None
+    if L is not None and (lam is not None or eps is not None):
+        raise ValueError("give either 'L' (solve the pre-stretch) or 'lam'/'eps' (solve the "
+                         "size) for the general route, not both")
+    if L is not None:
+        general = _prestretch_calibrated(tri, "trilayer", v.positive("L", L, "m"), hl)
+    elif lam is not None or eps is not None:
+        general = _size_calibrated(tri, "trilayer", v.prestrain(lam, eps), hl=hl)
+    return Rescale(rho=v.scalar_or_array(rho), kL=v.scalar_or_array(x_bi), hl=v.scalar_or_array(hl),
+                   same_L=same_L, same_lam=same_lam, lam_bound=None, L_min=v.scalar_or_array(L_min),
+                   condition=None, general=general)
 
 
 @dataclass(frozen=True)
@@ -447,6 +661,7 @@ class Rescale:
     condition : relative condition number of λ_tri in ρ on the same-L route (≈ λ_tri)
     general : Solution or None
         The route asked for with ``L=`` or ``lam=``/``eps=``.
+    model : the closed form that answered, "paper" or "calibrated"
     """
 
     rho: object
@@ -458,6 +673,7 @@ class Rescale:
     L_min: object
     condition: object
     general: Solution | None = None
+    model: object = "paper"
 
 
 def rescale_to_trilayer(design_bilayer: Design, *, L=None, lam=None, eps=None) -> Rescale:
@@ -486,7 +702,12 @@ def rescale_to_trilayer(design_bilayer: Design, *, L=None, lam=None, eps=None) -
     >>> round(r.same_L.lam, 9), round(r.same_lam.L * 1e3, 9), round(r.lam_bound, 9)
     (1.919730509, 114.98245258, 1.533458144)
     """
+    if design_bilayer.model in ("calibrated", "auto"):
+        return _resolved(design_bilayer.replace(stack="bilayer"),
+                         lambda d: rescale_to_trilayer(d, L=L, lam=lam, eps=eps))
     bi = design_bilayer.replace(stack="bilayer")
+    if bi.model != "paper":
+        return _rescale_calibrated(bi, L=L, lam=lam, eps=eps)
     tri = bi.replace(stack="trilayer")
     e = np.asarray(bi.eps)
     parts = bi._stiffnesses(e)

@@ -241,9 +241,28 @@ def _threshold() -> Derivation:
     ])
 
 
+def _pitchfork() -> Derivation:
+    th = _threshold()
+    k2_min = th.steps[3][1].rhs
+    K0, beta = sp.symbols("K_0 beta", positive=True)
+    s, s_c = sp.symbols("s s_c", positive=True)
+    a = L / 2
+    # the same disc past its threshold, with K_0 = 4βs/a² (the threshold's own assumption)
+    x2 = sp.expand(k2_min.subs(K0, 4 * beta * s / a**2).subs(sp.Symbol("a", positive=True), a) * L**2)
+    shaped = 16 * beta * (s - s_c)
+    assert sp.simplify(x2 - shaped.subs(s_c, th.result)) == 0
+    return Derivation("pitchfork", "(not in the paper)", sp.Symbol(r"(\kappa L)^2"), shaped, [
+        ("above the threshold the least-energy curvature of the disc",
+         sp.Eq(sp.Symbol("kappa_sq"), k2_min)),
+        ("with K_0 = 4βs/a² and a = L/2", sp.Eq(sp.Symbol(r"(\kappa L)^2"), x2)),
+        ("in the excess over the threshold s_c: the stiffnesses and L are gone",
+         sp.Eq(sp.Symbol(r"(\kappa L)^2"), shaped)),
+    ])
+
+
 _BUILDERS = {"stress": _stress, "neutral_axis": _neutral_axis, "bilayer": _bilayer,
              "trilayer": _trilayer, "balance": _balance, "pyramid": _pyramid, "cap": _cap,
-             "rescale": _rescale, "threshold": _threshold}
+             "rescale": _rescale, "threshold": _threshold, "pitchfork": _pitchfork}
 NAMES = tuple(_BUILDERS)
 
 

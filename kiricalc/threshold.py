@@ -7,49 +7,53 @@ curvature, which a flat plate can only hold by stretching. It buckles where bend
 curvature costs less than the stretching it saves: for a free plate of size L with bending
 stiffness D and stretching stiffness Y (per unit width), at a mismatch strain
 
-    s_c = c · D / (Y L²),        s = 1 − 1/λ,   so   λ_c = 1/(1 − s_c),
+    s_c = c · n^b · D / (Y L²),        s = 1 − 1/λ,   so   λ_c = 1/(1 − s_c),
 
 (the derivation, with its assumptions: ``kiricalc.symbolic.derive("threshold")``), D and Y of
-the unstretched stack. The plate model fixes the form and the exponent 2 of √(D/Y)/L; the
-constant c depends on how the mismatch is spread over the pattern, and is fitted to FE
-thresholds of the paper's cross
-(``benchmarks/threshold_fit.py``; the points and their provenance ship in
-``kiricalc/data/threshold_fit.json``).
+the unstretched stack with the design's coverage n. The plate model fixes the form and the
+exponent 2 of √(D/Y)/L. How the mismatch is spread over the pattern it does not say: the FE
+thresholds of the cross rise with the arm width much faster than D/Y does, as a power b of the
+coverage. c and b are fitted to FE thresholds of the cross (L = 30-80 mm, arm widths 1/16 and
+1/10 of L, two kirigami thicknesses, kg and kw: ``kiricalc calibrate``); they ship with the
+calibrated height law in ``kiricalc/data/calibration.json`` (:mod:`kiricalc.calibration`).
 
 Only numpy is imported.
 """
 
 from __future__ import annotations
 
-import json
-import os
-from functools import lru_cache
-
 import numpy as np
 
 from . import _validate as v
 from .laminate import stack_stiffnesses
 
-__all__ = ["threshold_estimate", "critical_mismatch", "stiffness_ratio", "threshold_constant"]
-
-_FIT = os.path.join(os.path.dirname(__file__), "data", "threshold_fit.json")
-
-
-@lru_cache(maxsize=1)
-def _fit() -> dict:
-    with open(_FIT) as f:
-        return json.load(f)
-
+__all__ = ["threshold_estimate", "critical_mismatch", "stiffness_ratio", "threshold_constant",
+           "coverage_exponent"]
 
 def threshold_constant() -> float:
-    """The fitted constant c of s_c = c D/(Y L²) [-] (``kiricalc/data/threshold_fit.json``).
+    """The fitted constant c of s_c = c n^b D/(Y L²) [-] (``kiricalc/data/calibration.json``).
 
     Examples
     --------
-    >>> round(threshold_constant(), 1)
-    179.1
+    >>> threshold_constant() > 0
+    True
     """
-    return float(_fit()["constant"])
+    from .calibration import calibration
+
+    return float(calibration()["constants"]["threshold_constant"])
+
+
+def coverage_exponent() -> float:
+    """The fitted exponent b of the coverage n in s_c = c n^b D/(Y L²) [-].
+
+    Examples
+    --------
+    >>> 0 < coverage_exponent() < 3
+    True
+    """
+    from .calibration import calibration
+
+    return float(calibration()["constants"]["threshold_coverage_exponent"])
 
 
 def _ratio(design):
@@ -82,22 +86,24 @@ def stiffness_ratio(design):
     return v.scalar_or_array(_ratio(design))
 
 
-def critical_mismatch(design, *, constant=None):
-    """s_c = c D/(Y L²): the mismatch strain 1 − 1/λ at which the trilayer buckles [-].
+def critical_mismatch(design, *, constant=None, exponent=None):
+    """s_c = c n^b D/(Y L²): the mismatch strain 1 − 1/λ at which the trilayer buckles [-].
 
     Examples
     --------
     >>> import kiricalc as k
     >>> d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.3, n=0.263)
-    >>> s = critical_mismatch(d, constant=30.0)
-    >>> abs(s - 30.0 * stiffness_ratio(d) / 0.04 ** 2) < 1e-15
+    >>> s = critical_mismatch(d, constant=30.0, exponent=1.0)
+    >>> abs(s - 30.0 * 0.263 * stiffness_ratio(d) / 0.04 ** 2) < 1e-15
     True
     """
     c = threshold_constant() if constant is None else float(v.positive("constant", constant))
-    return v.scalar_or_array(c * _ratio(design) / np.asarray(design.L, dtype=float) ** 2)
+    b = coverage_exponent() if exponent is None else float(v.check("exponent", exponent, lo=0.0))
+    n = np.asarray(design.n, dtype=float)
+    return v.scalar_or_array(c * n ** b * _ratio(design) / np.asarray(design.L, dtype=float) ** 2)
 
 
-def threshold_estimate(design, *, constant=None):
+def threshold_estimate(design, *, constant=None, exponent=None):
     """The closed-form buckling threshold λ_c = 1/(1 − s_c) of ``design`` [-] (module text).
 
     A bilayer has no threshold: it bends as soon as the pre-stretch is released, and its λ_c
@@ -108,8 +114,9 @@ def threshold_estimate(design, *, constant=None):
     ----------
     design : kiricalc.Design
         Its pre-stretch is not used; every other field broadcasts.
-    constant : float, optional
-        c; by default the one fitted to the FE (:func:`threshold_constant`).
+    constant, exponent : float, optional
+        c and b; by default the ones fitted to the FE (:func:`threshold_constant`,
+        :func:`coverage_exponent`).
 
     Returns
     -------
@@ -125,7 +132,7 @@ def threshold_estimate(design, *, constant=None):
     >>> threshold_estimate(d.replace(stack="bilayer"))
     1.0
     """
-    s_c = np.asarray(critical_mismatch(design, constant=constant), dtype=float)
+    s_c = np.asarray(critical_mismatch(design, constant=constant, exponent=exponent), dtype=float)
     if design.stack != "trilayer":
         return v.scalar_or_array(np.ones(s_c.shape))
     # 1/(1 − s) as s/(1 − s) + 1 loses nothing as s → 0; no pre-stretch reaches s >= 1

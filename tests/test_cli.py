@@ -115,7 +115,7 @@ def test_sweep_formats(tmp_path):
     p = k.Design(SUB, KG, L=0.08, eps=np.array([0.0, 0.25, 0.5, 0.75, 1.0]), n=0.5).predict()
     assert [r["hl"] for r in out["rows"][5:]] == p.hl.tolist()
     csv = run("sweep", "--lam-range", "1:1.2:0.1", "--format", "csv").stdout.splitlines()
-    assert csv[0] == "L,n,lam,kL,hl,H,shape_valid" and len(csv) == 4
+    assert csv[0] == "L,n,lam,kL,hl,H,shape_valid,model" and len(csv) == 4
     assert "H/L" in run("sweep").stdout
     png = tmp_path / "hl.png"
     run("sweep", "--plot", str(png))
@@ -312,3 +312,85 @@ def test_verify_bad_options():
     res = runner.invoke(app, ["verify", "--lam", "1.6", "--volumetric", "mean"])
     assert res.exit_code == EXIT_BAD_INPUT and "'volumetric'" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
+
+
+# -- the closed form's model: --model, its default, calibrate -----------------------------------
+
+CROSS = ("--substrate", "substrate-fe", "--kirigami", "kg-fe", "--n", "0.25", "--L", "45mm")
+
+
+def test_the_default_model_is_the_calibrated_law_inside_its_range():
+    out = run_json("predict", "--lam", "1.6", *CROSS)
+    d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.045, lam=1.6, n=0.25, model="calibrated")
+    assert out["model"] == "calibrated" and out["results"]["trilayer"]["hl"] == d.predict().hl
+    assert out["results"]["bilayer"]["hl"] == d.replace(stack="bilayer").predict().hl
+    res = run("predict", "--lam", "1.6", *CROSS)
+    assert "calibrated model" in res.stdout.splitlines()[0] and res.stderr == ""
+    # --model paper: the paper's closed form
+    paper = run_json("predict", "--lam", "1.6", *CROSS, "--model", "paper")
+    assert paper["model"] == "paper"
+    assert paper["results"]["trilayer"]["hl"] == d.replace(model="paper").predict().hl
+
+
+def test_outside_its_range_the_default_is_the_paper_s_with_a_warning():
+    res = run("predict", "--lam", "1.4", "--L", "40mm", "--json")
+    out = json.loads(res.stdout)
+    assert out["model"] == "paper"
+    assert out["results"]["trilayer"]["hl"] == k.Design(SUB, KG, L=0.04, lam=1.4).predict().hl
+    assert res.stderr.startswith("kiricalc: warning: n = 1 is outside the fitted")
+    # --model calibrated extrapolates, also with a warning
+    res = run("predict", "--lam", "1.4", "--L", "40mm", "--model", "calibrated")
+    assert "calibrated model" in res.stdout and "extrapolates" in res.stderr
+
+
+def test_design_sweep_rescale_and_batch_take_the_model(tmp_path):
+    out = run_json("design", "--hl", "0.3", *CROSS)
+    d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.045, lam=1.0, n=0.25, model="auto")
+    assert out["model"] == "calibrated" and out["lam"] == k.prestretch_for_height(d, hl=0.3).lam
+    assert d.replace(lam=out["lam"], model="calibrated").predict().hl == pytest.approx(0.3, rel=1e-12)
+    rows = run_json("sweep", "--lam-range", "1.1:2.5:0.45", *CROSS)["rows"]
+    assert [r["model"] for r in rows] == ["calibrated", "calibrated", "calibrated", "paper"]
+    assert rows[0]["hl"] == 0.0            # below the threshold: flat
+    r = run_json("rescale", "--lam", "1.3", *CROSS)
+    assert r["model"] == "calibrated" and r["same_lam"]["feasible"]
+    csv_file = tmp_path / "d.csv"
+    csv_file.write_text("substrate,kirigami,lam,L,n,model\nsubstrate-fe,kg-fe,1.6,45mm,0.25,\n"
+                        "substrate-fe,kg-fe,1.6,45mm,0.25,paper\n")
+    got = run_json("batch", str(csv_file))["rows"]
+    assert got[0]["hl"] == d.replace(lam=1.6).predict().hl
+    assert got[1]["hl"] == d.replace(lam=1.6, model="paper").predict().hl
+    got = run_json("batch", str(csv_file), "--model", "paper")["rows"]
+    assert got[0]["hl"] == got[1]["hl"]
+    res = run("predict", "--lam", "1.6", "--model", "fe", code=EXIT_BAD_INPUT)
+    assert "--model" in res.stderr
+
+
+def test_calibrate_shows_the_law_in_use_and_refits_a_campaign(tmp_path, monkeypatch):
+    from kiricalc import calibration as cal
+
+    shown = run_json("calibrate")
+    assert shown["constants"] == cal.calibration()["constants"]
+    assert "held out: worst |H/L error|" in run("calibrate").stdout
+    data = tmp_path / "shipped.csv"
+    import os
+    import shutil
+
+    shutil.copy(os.path.join(os.path.dirname(cal.__file__), "data", cal.calibration()["provenance"]["source"]),
+                data)
+    out = tmp_path / "mine.json"
+    refit = run_json("calibrate", str(data), "--out", str(out), "--folds", "4")
+    assert out.exists() and json.loads(out.read_text())["constants"] == refit["constants"]
+    for key, value in shown["constants"].items():
+        assert refit["constants"][key] == pytest.approx(value, rel=1e-9)
+    assert refit["cross_validation"]["folds"] == 4
+    # KIRICALC_CALIBRATION makes every command use it
+    changed = dict(json.loads(out.read_text()))
+    changed["constants"] = dict(changed["constants"], beta_trilayer=2 * changed["constants"]["beta_trilayer"])
+    out.write_text(json.dumps(changed))
+    monkeypatch.setenv("KIRICALC_CALIBRATION", str(out))
+    assert run_json("predict", "--lam", "1.6", *CROSS)["results"]["trilayer"]["hl"] != \
+        run_json("predict", "--lam", "1.6", *CROSS, "--model", "paper")["results"]["trilayer"]["hl"]
+    res = run("calibrate", str(tmp_path / "missing.csv"), code=EXIT_BAD_INPUT)
+    assert "missing.csv" in res.stderr
+    res = run("calibrate", "--out", str(out), code=EXIT_BAD_INPUT)
+    assert "RESULTS" in res.stderr

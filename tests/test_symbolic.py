@@ -48,3 +48,14 @@ def test_every_derivation_has_latex_and_steps():
         assert all(isinstance(t, str) and tex for t, tex in d.steps_latex())
     with pytest.raises(ValueError, match="'name' must be one of"):
         sym.derive("nope")
+
+
+def test_the_disc_past_its_threshold_has_a_size_free_pitchfork():
+    # the threshold's disc: (κL)² = 16β(s − s_c) whatever D, Y and L, which is the calibrated
+    # trilayer law's shape (kiricalc.calibration)
+    beta, s = 1.7, 0.4
+    th = sym.derive("threshold")
+    for D, Y, L in ((1e-3, 300.0, 0.04), (5e-4, 900.0, 0.07)):
+        s_c = th.evaluate(D=D, Y=Y, L=L, beta=beta, nu=0.5)
+        got = sym.derive("pitchfork").evaluate(beta=beta, s=s, s_c=s_c)
+        assert got == pytest.approx(16 * beta * (s - s_c), rel=1e-14)

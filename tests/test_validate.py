@@ -3,6 +3,7 @@
 import math
 import subprocess
 import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -122,10 +123,13 @@ def test_design_bad_fields():
 def test_no_silent_nan_anywhere_on_a_sweep():
     s, g = k.preset("substrate"), k.preset("kw")
     eps = np.concatenate([[0.0], np.geomspace(1e-12, 1e3, 200)])
-    for options in ({}, {"thinning": True}, {"energy": "exact"}, {"shape": "cap"}):
-        p = k.Design(s, g, L=0.05, eps=eps, n=0.3, **options).predict()
+    for options in ({}, {"thinning": True}, {"energy": "exact"}, {"shape": "cap"}, {"model": "calibrated"}):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")        # the calibrated law outside its range
+            p = k.Design(s, g, L=0.05, eps=eps, n=0.3, **options).predict()
         for name, value in p.as_dict().items():
-            assert np.all(np.isfinite(np.asarray(value, dtype=float))), (name, options)
+            if name != "model":
+                assert np.all(np.isfinite(np.asarray(value, dtype=float))), (name, options)
 
 
 def test_import_kiricalc_loads_numpy_only():

@@ -1,0 +1,490 @@
+"""The calibrated height law: a threshold, a pitchfork and a saturating shape, fitted to the FE.
+
+The paper's closed form balances the substrate's stretching energy against the laminate's
+bending energy, so its curvature scales as √(C_s/D)·s (s = 1 − 1/λ the mismatch strain) and
+its H/L grows with the size L and falls with the kirigami's thickness. The FE of the same
+designs (the cross, the substrate thinned to t_s/λ²) does neither, far from it:
+
+* a trilayer is mirror-symmetric and stays flat below the buckling threshold s_c
+  (:mod:`kiricalc.threshold`); past it its amplitude grows as a supercritical pitchfork,
+  (κL)² ∝ s − s_c;
+* above the threshold the shape is set mostly by the mismatch, not by the stiffnesses: the
+  sheet takes up the Gaussian curvature its natural metric asks for, as a non-Euclidean plate
+  does once bending is cheap. Across the campaign (L 30-80 mm, two kirigami thicknesses, kg and
+  kw, two arm widths) a free fit of (κL)²/(s − s_c) to powers of L, t_k, n and E_k gives the
+  exponents 0.40, −0.07, −0.15 and 0.11, where the paper's (κL)² ∝ L² C_s/D has 2 in L and
+  about −3 in t_k (docs/calibration.md);
+* a bilayer bends at once, its arms curl, and its H/L rises to a maximum (near λ = 1.4 at
+  L = 30 mm, 1.2 at 60-80 mm) and falls beyond it as the arms curl over: it never approaches
+  the pyramid's ½, and its κL grows with the size far more slowly than a strip's L/t_k.
+
+So the calibrated law is, with κL the dimensionless curvature,
+
+    trilayer:  (κL)² = β_t s^q_t (s − s_c)  (flat for s <= s_c),  H/L = κL / (2 √((κL)² + 16)),
+    bilayer:   κL = β_b s^q_b (L/t_k)^r_b,  H/L = m_b (1 − cos(κL/2)) / κL  (2 m_b/κL past κL = 2π),
+
+the trilayer's height the pyramid of eq50 (saturating below ½), the bilayer's that of two arms
+curling as circular arcs of length L/2 (a maximum 0.362 m_b at κL = 4.66), and
+s_c = c n^b D/(Y L²) the threshold law. The eight constants (β, q of each stack, r_b and m_b,
+the threshold's c and b) are fitted by :func:`fit` to an FE campaign over cross designs
+(``kiricalc calibrate``); the fit, its data, the range it covers and its cross-validated error
+ship in ``kiricalc/data/calibration.json`` and ``kiricalc/data/calibration.csv``.
+
+Only numpy is imported (scipy inside :func:`fit`).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import warnings
+from functools import lru_cache
+
+import numpy as np
+
+from .laminate import stack_stiffnesses
+
+__all__ = ["calibration", "calibrated", "threshold_of", "in_range", "warn_outside", "fit",
+           "cross_validate", "calibrate", "read_rows", "range_of", "RANGE_KEYS", "CalibrationWarning"]
+
+_DATA = os.path.join(os.path.dirname(__file__), "data")
+_DEFAULT = os.path.join(_DATA, "calibration.json")
+#: the design quantities whose fitted range decides "inside the calibration"
+RANGE_KEYS = ("lam", "L", "t_s", "t_k", "n", "E_k_over_E_s")
+#: relative margin on each bound of the fitted range: a law does not stop at its last data point
+_MARGIN = 0.02
+
+
+class CalibrationWarning(UserWarning):
+    """A calibrated answer outside the range the law was fitted on, or the paper's instead."""
+
+
+def _path() -> str:
+    return os.environ.get("KIRICALC_CALIBRATION") or _DEFAULT
+
+
+@lru_cache(maxsize=4)
+def _load(path: str) -> dict:
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except OSError as err:
+        raise ValueError(f"calibration file {path!r} (KIRICALC_CALIBRATION): {err.strerror}") from None
+    except ValueError as err:
+        raise ValueError(f"calibration file {path!r} is not valid JSON: {err}") from None
+
+
+def calibration() -> dict:
+    """The fitted law: constants, range, provenance and held-out error (a dict).
+
+    From ``kiricalc/data/calibration.json``, or the file named by the environment variable
+    ``KIRICALC_CALIBRATION`` (e.g. one written by ``kiricalc calibrate --out``).
+
+    Examples
+    --------
+    >>> c = calibration()
+    >>> sorted(c["constants"])[:3]
+    ['beta_bilayer', 'beta_trilayer', 'm_bilayer']
+    """
+    return _load(_path())
+
+
+def _constants(constants=None) -> dict:
+    return calibration()["constants"] if constants is None else constants
+
+
+def _threshold_q(design, constants):
+    """s_c · L² = c n^b D/Y [m²] of the trilayer (:mod:`kiricalc.threshold`)."""
+    from .threshold import stiffness_ratio
+
+    n = np.asarray(design.n, dtype=float)
+    return (constants["threshold_constant"] * n ** constants["threshold_coverage_exponent"]
+            * np.asarray(stiffness_ratio(design.replace(stack="trilayer"))))
+
+
+def threshold_of(design, L, constants=None):
+    """λ_c = 1/(1 − s_c) of the trilayer of ``design`` at size ``L`` under ``constants`` [-]
+    (inf where s_c >= 1)."""
+    s_c = _threshold_q(design, _constants(constants)) / np.asarray(L, dtype=float) ** 2
+    safe = np.where(s_c < 1.0, s_c, 0.0)
+    return np.where(s_c < 1.0, 1.0 + safe / (1.0 - safe), np.inf)
+
+
+def _pyramid(x):
+    return x / (2.0 * np.hypot(x, 4.0))
+
+
+def _arcs(x):
+    """H/L of two arms of length L/2 curling as circular arcs of curvature κ, x = κL: the arm's
+    tip height (1 − cos(x/2))/κ while it curls less than a half turn, the circle's diameter
+    2/κ beyond. (1 − cos(x/2))/x = 2 sin²(x/4)/x keeps its precision as x → 0."""
+    x = np.asarray(x, dtype=float)
+    safe = np.where(x > 0, x, 1.0)
+    curl = np.where(x <= 2.0 * np.pi, 2.0 * np.sin(0.25 * safe) ** 2 / safe, 2.0 / safe)
+    return np.where(x > 0, curl, 0.0)
+
+
+def _law(stack, s, s_c, c, slender=1.0):
+    """κL and H/L of the law for mismatch s (a trilayer's threshold s_c; a bilayer's L/t_k)."""
+    if stack == "trilayer":
+        excess = np.clip(s - s_c, 0.0, None)
+        x = np.sqrt(c["beta_trilayer"] * s ** c["q_trilayer"] * excess)
+        return x, _pyramid(x)
+    x = c["beta_bilayer"] * s ** c["q_bilayer"] * np.asarray(slender, dtype=float) ** c["r_bilayer"]
+    return x, c["m_bilayer"] * _arcs(x)
+
+
+def calibrated(design, e, stack, L, constants=None):
+    """κL and H/L of the calibrated law at pre-strain ``e`` and size ``L`` (module text).
+
+    Parameters
+    ----------
+    design : kiricalc.Design
+        Materials, coverage n and Poisson's ratio (for the threshold); its own λ and L are
+        not used.
+    e : float or ndarray
+        Pre-strain λ − 1 [-].
+    stack : {"trilayer", "bilayer"}
+    L : float or ndarray
+        Size [m].
+    constants : dict, optional
+        beta_trilayer, q_trilayer, beta_bilayer, q_bilayer, r_bilayer, m_bilayer,
+        threshold_constant, threshold_coverage_exponent; by default the shipped fit
+        (:func:`calibration`).
+
+    Returns
+    -------
+    kL, hl : ndarray
+        Dimensionless curvature κL [-] and H/L [-].
+
+    Examples
+    --------
+    >>> import kiricalc as k
+    >>> d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=2.0, n=0.25)
+    >>> c = dict(beta_trilayer=100.0, q_trilayer=0.0, beta_bilayer=1.0, q_bilayer=0.0,
+    ...          r_bilayer=0.0, m_bilayer=1.0, threshold_constant=0.0,
+    ...          threshold_coverage_exponent=1.0)
+    >>> kL, hl = calibrated(d, 1.0, "trilayer", 0.04, c)      # (κL)² = 100 · 0.5
+    >>> bool(abs(kL ** 2 - 50.0) < 1e-12)
+    True
+    """
+    c = _constants(constants)
+    e = np.asarray(e, dtype=float)
+    s = e / (1.0 + e)
+    L = np.asarray(L, dtype=float)
+    if stack == "trilayer":
+        return _law(stack, s, _threshold_q(design, c) / L ** 2, c)
+    return _law(stack, s, 0.0, c, L / np.asarray(design.kirigami.thickness, dtype=float))
+
+
+def _range_values(design, e, L):
+    lam = 1.0 + np.asarray(e, dtype=float)
+    return dict(lam=lam, L=np.asarray(L, dtype=float), t_s=np.asarray(design.substrate.thickness),
+                t_k=np.asarray(design.kirigami.thickness), n=np.asarray(design.n),
+                E_k_over_E_s=np.asarray(design.kirigami.E / design.substrate.E))
+
+
+def in_range(design, e=None, L=None, *, keys=RANGE_KEYS, where=True):
+    """Where ``design`` lies inside the fitted range, and what lies outside (a message).
+
+    The range is the box of the campaign the law was fitted on (``calibration()["range"]``),
+    each bound widened by 2 %. The pyramid law is the calibrated one, so a
+    cap design is outside.
+
+    Only the quantities ``keys`` are checked, and only for the designs ``where`` is true (the
+    others count as inside).
+
+    Returns
+    -------
+    inside : bool or ndarray of bool
+    reason : str
+        "" when every design is inside; otherwise the first quantity outside, its range and
+        the value.
+
+    Examples
+    --------
+    >>> import kiricalc as k
+    >>> d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.6,
+    ...              n=k.cross_area_fraction())
+    >>> in_range(d)[0], in_range(d.replace(L=0.2))[1][:34]
+    (True, 'L = 0.2 is outside the fitted 0.03')
+    """
+    box = calibration()["range"]
+    values = _range_values(design, design.eps if e is None else e, design.L if L is None else L)
+    inside = np.ones(np.broadcast_shapes(*(np.shape(values[k]) for k in keys)), dtype=bool)
+    reason = ""
+    if design.shape != "pyramid":
+        return np.zeros(inside.shape, dtype=bool), "the calibrated law is the pyramid's; shape is 'cap'"
+    for key in keys:
+        lo, hi = box[key]
+        x = values[key]
+        ok = (x >= lo * (1 - _MARGIN)) & (x <= hi * (1 + _MARGIN)) | ~np.asarray(where, dtype=bool)
+        if not np.all(ok) and not reason:
+            xb, okb = np.broadcast_arrays(np.asarray(x, dtype=float), ok)
+            bad = xb[~okb]
+            reason = (f"{key} = {float(np.ravel(bad)[0]):.6g} is outside the fitted "
+                      f"{lo:.6g}-{hi:.6g} (+-{100 * _MARGIN:g} %)")
+        inside = inside & ok
+    return (bool(inside) if inside.ndim == 0 else inside), reason
+
+
+def warn_outside(design, *, keys=RANGE_KEYS, where=True):
+    """Warn (:class:`CalibrationWarning`) where ``design`` uses the calibrated law outside its
+    range (model "calibrated") or "auto" falls back to the paper's (model "auto"); only the
+    designs ``where`` is true are looked at. Returns the message ("" if none)."""
+    if design.model == "paper":
+        return ""
+    inside, reason = in_range(design, keys=keys, where=where)
+    if np.all(inside):
+        return ""
+    msg = (f"{reason}: the calibrated law extrapolates there" if design.model == "calibrated"
+           else f"{reason}: the paper's model is used there (outside the calibrated range)")
+    warnings.warn(msg, CalibrationWarning, stacklevel=4)
+    return msg
+
+
+# -- the fit ----------------------------------------------------------------------------------
+
+#: columns of a campaign's CSV the fit reads
+_NUMERIC = ("lam", "L", "t_s", "t_k", "w_over_L", "n", "hl_mid", "lam_c")
+
+
+def read_rows(path: str) -> list[dict]:
+    """The converged, trusted rows of a campaign's CSV (``kiricalc campaign --out``), as dicts
+    of floats and names; failed points are left out (they have no FE answer)."""
+    try:
+        with open(path, newline="") as f:
+            raw = list(csv.DictReader(f))
+    except OSError as err:
+        raise ValueError(f"campaign results {path!r}: {err.strerror}") from None
+    need = {"lam", "L", "substrate", "kirigami", "stack", "hl_mid", "lam_c", "trusted", "error"}
+    if not raw or not need <= set(raw[0]):
+        raise ValueError(f"campaign results {path!r} must be a campaign's CSV with columns "
+                         f"{sorted(need)}")
+    rows = []
+    for r in raw:
+        if r["error"] or r["trusted"] != "True" or r["hl_mid"] == "":
+            continue
+        row = dict(r)
+        for k in _NUMERIC:
+            row[k] = float(r[k]) if r.get(k) not in (None, "") else None
+        rows.append(row)
+    return rows
+
+
+def _design_of(row):
+    from .campaign import _design
+
+    point = dict(row, thinning=True, pattern=row.get("pattern") or "cross")
+    for k in ("t_s", "t_k", "w_over_L"):
+        point.setdefault(k, None)
+    return _design(point)
+
+
+def _features(rows):
+    """Per row: (is trilayer, λ, D/(Y L²) of its trilayer, H/L, FE λ_c, geometry id, n, L/t_k)."""
+    from .threshold import stiffness_ratio
+
+    out = []
+    for r in rows:
+        d = _design_of(r)
+        out.append((r["stack"] == "trilayer", r["lam"],
+                    float(stiffness_ratio(d.replace(stack="trilayer"))) / r["L"] ** 2, r["hl_mid"],
+                    r["lam_c"], _geometry(r), float(d.n), r["L"] / float(d.kirigami.thickness)))
+    return out
+
+
+def _geometry(r) -> str:
+    return "|".join(str(r.get(k)) for k in ("substrate", "kirigami", "stack", "t_s", "t_k", "w_over_L", "L"))
+
+
+_HEIGHT_KEYS = ("beta_trilayer", "q_trilayer", "beta_bilayer", "q_bilayer", "r_bilayer", "m_bilayer")
+
+
+def _height_constants(params) -> dict:
+    """The fit's parameters (log β so that β stays positive) as the law's constants."""
+    log_bt, q_t, log_bb, q_b, r_b, m_b = params
+    return dict(beta_trilayer=float(np.exp(log_bt)), q_trilayer=float(q_t), beta_bilayer=float(np.exp(log_bb)),
+                q_bilayer=float(q_b), r_bilayer=float(r_b), m_bilayer=float(m_b))
+
+
+def _predict(params, threshold, cols):
+    tri, lam, ratio, n, slender = cols
+    c = _height_constants(params)
+    s = 1.0 - 1.0 / lam
+    s_c = threshold[0] * n ** threshold[1] * ratio
+    return np.where(tri, _law("trilayer", s, s_c, c)[1], _law("bilayer", s, 0.0, c, slender)[1])
+
+
+def _threshold_fit(feats):
+    """c and b of s_c = c n^b D/(Y L²) from the FE thresholds of the trilayer geometries (least
+    squares in logarithms, the law linear in D/(Y L²)); also the exponent of √(D/Y)/L of a fit
+    that leaves it free (the plate model's 2)."""
+    by_geometry = {}
+    for tri, _, ratio, _, lam_c, g, n, _ in feats:
+        if tri and lam_c:
+            by_geometry[g] = (ratio, 1.0 - 1.0 / lam_c, n)
+    x, s, n = (np.array(v) for v in zip(*by_geometry.values()))
+    if len(set(np.round(n, 12))) > 1:
+        M = np.column_stack([np.ones_like(x), np.log(n)])
+        (log_c, b), *_ = np.linalg.lstsq(M, np.log(s / x), rcond=None)
+    else:
+        log_c, b = float(np.mean(np.log(s / x))), 0.0
+    M = np.column_stack([np.ones_like(x), np.log(n), np.log(x)])
+    free = np.linalg.lstsq(M, np.log(s), rcond=None)[0][2] if len(x) > 3 else 1.0
+    return (float(np.exp(log_c)), float(b)), 2.0 * float(free), len(by_geometry)
+
+
+def _used(feats, margin):
+    """Rows the heights are fitted and judged on: bilayers, and trilayers at λ >= λ_c + margin
+    (their FE λ_c); near the threshold H/L is a square root of a small difference and its
+    relative error means little."""
+    return np.array([(not tri) or (lam_c is not None and lam >= lam_c + margin)
+                     for tri, lam, _, _, lam_c, _, _, _ in feats])
+
+
+def _columns(feats):
+    tri, lam, ratio, hl, _, _, n, slender = zip(*feats)
+    return (np.array(tri, dtype=bool), np.array(lam), np.array(ratio), np.array(n), np.array(slender)), np.array(hl)
+
+
+def _fit_heights(feats, threshold, use):
+    from scipy.optimize import least_squares
+
+    cols, hl = _columns(feats)
+    args = tuple(x[use] for x in cols)
+
+    def residual(params):
+        return _predict(params, threshold, args) / hl[use] - 1.0
+
+    res = least_squares(residual, [4.5, 0.4, 1.5, 0.75, 0.3, 0.85], xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    return [float(x) for x in res.x]
+
+
+def _relative_errors(params, threshold, feats, use):
+    cols, hl = _columns(feats)
+    predicted = _predict(params, threshold, cols)
+    # rows not judged (flat ones: H/L = 0) get 0, not a division by zero
+    return np.where(use, predicted / np.where(use, hl, 1.0) - 1.0, 0.0)
+
+
+def fit(rows, *, margin=0.1) -> dict:
+    """Fit the law's constants to a campaign's rows (:func:`read_rows`).
+
+    The threshold's c and b from the trilayers' FE λ_c; then A and p of each stack by least
+    squares on the relative error of H/L over the bilayer rows and the trilayer rows at
+    λ >= λ_c + ``margin`` (the FE's λ_c).
+
+    Returns
+    -------
+    dict
+        ``constants`` and ``fit`` (points used, the worst and rms relative error of H/L on
+        them, the threshold's worst |Δλ_c| and the exponent of √(D/Y)/L of its free fit).
+    """
+    feats = _features(rows)
+    threshold, exponent, geometries = _threshold_fit(feats)
+    use = _used(feats, margin)
+    params = _fit_heights(feats, threshold, use)
+    err = _relative_errors(params, threshold, feats, use)[use]
+    lam_err = _threshold_errors(feats, threshold)
+    constants = dict(_height_constants(params), threshold_constant=threshold[0],
+                     threshold_coverage_exponent=threshold[1])
+    return dict(constants=constants,
+                fit=dict(points=int(use.sum()), max_rel_error=float(np.max(np.abs(err))),
+                         rms_rel_error=float(np.sqrt(np.mean(err ** 2))), margin=margin,
+                         threshold_geometries=geometries, threshold_exponent=exponent,
+                         threshold_max_abs_error=float(np.max(np.abs(lam_err))) if len(lam_err) else None))
+
+
+def _threshold_errors(feats, threshold):
+    c, b = threshold
+    seen = {}
+    for tri, _, ratio, _, lam_c, g, n, _ in feats:
+        if tri and lam_c:
+            seen[g] = 1.0 / (1.0 - min(c * n ** b * ratio, 1.0 - 1e-12)) - lam_c
+    return np.array(list(seen.values()))
+
+
+def cross_validate(rows, *, folds=8, margin=0.1, seed=0) -> dict:
+    """Held-out error: the geometries (a design with all its λ) split into ``folds`` groups;
+    each group is predicted by the law fitted on the others.
+
+    Returns
+    -------
+    dict
+        ``max_rel_error``, ``rms_rel_error`` and ``points`` of H/L over the held-out rows with
+        λ >= λ_c + ``margin`` (bilayers: all), per stack too; ``threshold_max_abs_error`` of
+        the held-out λ_c; and the per-row held-out predictions (``rows``: lam, L, stack,
+        kirigami, t_k, w_over_L, hl_fe, hl_calibrated, hl_paper).
+    """
+    feats = _features(rows)
+    geometries = sorted({f[5] for f in feats})
+    rng = np.random.default_rng(seed)
+    order = rng.permutation(len(geometries))
+    fold_of = {geometries[i]: k % folds for k, i in enumerate(order)}
+    use = _used(feats, margin)
+    predicted = np.full(len(feats), np.nan)
+    lam_c_err = []
+    for k in range(folds):
+        held = np.array([fold_of[f[5]] == k for f in feats])
+        train = [f for f, h in zip(feats, held) if not h]
+        threshold, _, _ = _threshold_fit(train)
+        params = _fit_heights(train, threshold, _used(train, margin))
+        test = [f for f, h in zip(feats, held) if h]
+        if not test:
+            continue
+        predicted[held] = _predict(params, threshold, _columns(test)[0])
+        lam_c_err.extend(_threshold_errors(test, threshold))
+    hl = np.array([f[3] for f in feats])
+    tri = np.array([f[0] for f in feats])
+    err = np.where(use, predicted / np.where(use, hl, 1.0) - 1.0, 0.0)
+    out = dict(folds=folds, margin=margin, seed=seed, points=int(use.sum()),
+               max_rel_error=float(np.max(np.abs(err[use]))), rms_rel_error=float(np.sqrt(np.mean(err[use] ** 2))),
+               threshold_max_abs_error=float(np.max(np.abs(lam_c_err))) if lam_c_err else None)
+    for stack, mask in (("trilayer", tri), ("bilayer", ~tri)):
+        m = use & mask
+        if m.any():
+            out[stack] = dict(points=int(m.sum()), max_rel_error=float(np.max(np.abs(err[m]))),
+                              rms_rel_error=float(np.sqrt(np.mean(err[m] ** 2))))
+    out["rows"] = [dict(lam=r["lam"], L=r["L"], stack=r["stack"], kirigami=r["kirigami"], t_k=r["t_k"],
+                        w_over_L=r["w_over_L"], lam_c=r["lam_c"], hl_fe=r["hl_mid"],
+                        hl_calibrated=float(p), hl_paper=float(r["hl_closed_form"])
+                        if r.get("hl_closed_form") not in (None, "") else None, judged=bool(u))
+                   for r, p, u in zip(rows, predicted, use)]
+    return out
+
+
+def range_of(rows) -> dict:
+    """The box of :data:`RANGE_KEYS` the rows cover (the calibrated range)."""
+    values = {k: [] for k in RANGE_KEYS}
+    for r in rows:
+        d = _design_of(r)
+        for k, x in _range_values(d, r["lam"] - 1.0, r["L"]).items():
+            values[k].append(float(x))
+    return {k: [min(v), max(v)] for k, v in values.items()}
+
+def calibrate(rows, *, source: str = "", folds: int = 8, margin: float = 0.1) -> dict:
+    """The whole calibration document of a campaign's rows: the fit, its held-out error, the
+    range it covers and its provenance (what ``kiricalc calibrate`` writes)."""
+    import datetime
+
+    from . import __version__
+
+    if not rows:
+        raise ValueError("argument 'rows' must hold converged campaign rows; got none")
+    fitted = fit(rows, margin=margin)
+    cv = cross_validate(rows, folds=folds, margin=margin)
+    cv.pop("rows")
+    levels = sorted({str(r.get("level")) for r in rows})
+    return dict(
+        law="trilayer: (kappa L)^2 = beta_t s^q_t (s - s_c), H/L = kappa L/(2 sqrt((kappa L)^2 + 16)); "
+            "bilayer: kappa L = beta_b s^q_b (L/t_k)^r_b, H/L = m_b (1 - cos(kappa L/2))/(kappa L); "
+            "s = 1 - 1/lam, s_c = c n^b D/(Y L^2)",
+        constants=fitted["constants"], fit=fitted["fit"],
+        cross_validation=cv,
+        range=range_of(rows), range_margin=_MARGIN,
+        provenance=dict(source=os.path.basename(source), rows=len(rows), fe_level=levels,
+                        package_version=__version__, date=datetime.date.today().isoformat(),
+                        pattern="cross", thinning=True, height="mid-surface (max z - min z of the "
+                        "substrate's mid-surface)"))
