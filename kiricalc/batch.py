@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .design import ENERGIES, MODELS, STACKS, Design
-from .materials import Material, presets
+from .materials import Material, _did_you_mean, presets
 from .shapes import SHAPES
 from .units import parse_quantity
 
@@ -151,10 +151,13 @@ def evaluate(header: list[str], rows: list[list[str]], model: str = "auto") -> B
         cells = cols.get(name)
         values = np.full(count, default, dtype=object if cells is None else cells.dtype) \
             if cells is None else np.where(cells == "", default, cells)
-        allowed = tuple(table) if allowed is None else allowed
+        if allowed is None:
+            # a substrate column takes substrate presets only, a kirigami column kirigami ones
+            allowed = tuple(k for k, m in table.items() if m.get("role") in (None, name))
         good = np.isin(values.astype(str), np.array(allowed)) if count else np.zeros(0, bool)
         flag(~good, name, lambda i, vals=values, name=name, allowed=allowed:
-             f"column {name} must be one of {list(allowed)}; got {str(vals[i])!r}")
+             f"column {name} must be one of {list(allowed)}; got {str(vals[i])!r}"
+             f"{_did_you_mean(str(vals[i]), dict.fromkeys(allowed))}")
         choice[name] = values.astype(str)
 
     # pre-stretch: exactly one of lam, eps per row

@@ -21,6 +21,7 @@ EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_BAD_ROWS, EXIT_FE_FAILED = 2, 3, 4, 5
 
 app = typer.Typer(
     name="kiricalc", no_args_is_help=True, rich_markup_mode=None,
+    context_settings={"help_option_names": ["-h", "--help"]},
     pretty_exceptions_enable=False,
     help="Design calculator for bistable kirigami laminates (Mungekar et al.). "
          "Lengths and moduli take plain SI numbers or units: 40mm, 1.1 mm, 22.1kPa, 1.2MPa.")
@@ -132,11 +133,16 @@ MATERIAL_FIELDS = (("substrate", "c1_s", "c2_s", "t_s"), ("kirigami", "c1_k", "c
 
 
 def _material(role: str, name: str, overrides: dict):
-    from .materials import Material, preset
-    try:
-        base = preset(name)
-    except ValueError as err:
-        raise ValueError(str(err).replace("argument 'name'", f"option --{role}")) from None
+    from .materials import Material, _did_you_mean, preset, presets
+    table_ = presets()
+    fitting = {k: m for k, m in table_.items() if m.get("role") in (None, role)}
+    if name not in table_:
+        raise Fail(f"option --{role} must be one of {sorted(fitting)}; got {name!r}"
+                   f"{_did_you_mean(name, fitting)}")
+    if name not in fitting:
+        raise Fail(f"option --{role}: {name!r} is a {table_[name]['role']} preset; a {role} is one of "
+                   f"{sorted(fitting)}")
+    base = preset(name)
     _, c1o, c2o, to = next(m for m in MATERIAL_FIELDS if m[0] == role)
     values = {}
     for field, key, dim in (("C1", c1o, "modulus"), ("C2", c2o, "modulus"),
@@ -190,6 +196,13 @@ def _design_json(d) -> dict:
 
 def _material_json(m) -> dict:
     return dict(name=m.name, C1=m.C1, C2=m.C2, thickness=m.thickness, E=m.E)
+
+
+def _output_format(as_json: bool, given, default, json_format):
+    """--format and --json together: the same answer, or an error (never one silently winning)."""
+    if as_json and given is not None and given is not json_format:
+        raise Fail(f"give --json or --format {given.value}, not both")
+    return json_format if as_json else (given or default)
 
 
 def _emit(as_json: bool, payload: dict, text: str):
@@ -575,7 +588,7 @@ def sweep(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
           n: Annotated[Optional[list[str]], typer.Option("--n", help="Coverage(s) n, repeated.")] = None,
           nu: NuOpt = "0.5", shape: ShapeOpt = Shape.pyramid, stack: StackOpt = Stack.trilayer,
           thinning: ThinOpt = False, energy: EnergyOpt = Energy.linear, model: ModelOpt = None,
-          format: Annotated[SweepFormat, typer.Option("--format", help="text, csv or json.")] = SweepFormat.text,
+          format: Annotated[Optional[SweepFormat], typer.Option("--format", help="text (default), csv or json.")] = None,
           plot: Annotated[Optional[str], typer.Option("--plot", help="Draw H/L against lambda to FILE.png.")] = None,
           json: JsonOpt = False):
     """A table of kappa L, H/L and H over lambda (and optionally several L and n)."""
@@ -598,7 +611,7 @@ def sweep(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
                                  model=str(used[i])))
     if plot:
         _plot_sweep(plot, rows, f"{stack.value} {substrate} + {kirigami}, {shape.value} law")
-    fmt_ = SweepFormat.json if json else format
+    fmt_ = _output_format(json, format, SweepFormat.text, SweepFormat.json)
     if fmt_ is SweepFormat.json:
         typer.echo(dumps(dict(command="sweep", stack=stack.value, shape=shape.value, rows=rows)))
     elif fmt_ is SweepFormat.csv:
@@ -649,7 +662,7 @@ class BatchFormat(str, Enum):
 @_command
 def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row.")],
           output: Annotated[Optional[str], typer.Option("--output", "-o", help="Write results here (default stdout).")] = None,
-          format: Annotated[BatchFormat, typer.Option("--format", help="csv or json.")] = BatchFormat.csv,
+          format: Annotated[Optional[BatchFormat], typer.Option("--format", help="csv (default) or json.")] = None,
           model: ModelOpt = None, json: JsonOpt = False):
     """Evaluate every design of a CSV file; results appended as columns.
 
@@ -669,7 +682,7 @@ def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row
     except OSError as err:
         raise Fail(f"argument FILE: cannot read {file!r}: {err.strerror}") from None
     result = evaluate(header, rows, model="auto" if model is None else model.value)
-    fmt_ = BatchFormat.json if json else format
+    fmt_ = _output_format(json, format, BatchFormat.csv, BatchFormat.json)
     good = result.good
     res = result.results
     if fmt_ is BatchFormat.json:
@@ -736,6 +749,8 @@ def materials(json: JsonOpt = False):
     table_ = presets()
     rows = [[name, m["role"], m["C1"], m["C2"], m["thickness"], mr_modulus(m["C1"], m["C2"]),
              m["description"]] for name, m in table_.items()]
+    for m in table_.values():
+        m["E"] = mr_modulus(m["C1"], m["C2"])
     _emit(json, dict(command="materials", presets=table_),
           table(["name", "role", "C1 [Pa]", "C2 [Pa]", "t [m]", "E [Pa]", "description"], rows))
 
@@ -1175,6 +1190,9 @@ def main():
         from typer._click.exceptions import ClickException
     except ImportError:  # typer releases that use the external click
         from click.exceptions import ClickException
+    if len(sys.argv) == 1:
+        # no command: the help, as a successful answer (not a usage error)
+        sys.argv.append("--help")
     try:
         code = app(standalone_mode=False)  # returns the status of a typer.Exit
     except ClickException as err:

@@ -194,6 +194,18 @@ def presets() -> dict[str, dict]:
     return {k: dict(val) for k, val in _table().items()}
 
 
+def _did_you_mean(name, table) -> str:
+    """" (did you mean 'kg'?)" for a near miss: another case, _ for -, a typo."""
+    import difflib
+
+    folded = {k.lower().replace("_", "-"): k for k in table}
+    key = str(name).strip().lower().replace("_", "-")
+    if key in folded:
+        return f" (did you mean {folded[key]!r}?)"
+    close = difflib.get_close_matches(key, list(folded), n=1, cutoff=0.6)
+    return f" (did you mean {folded[close[0]]!r}?)" if close else ""
+
+
 def preset(name: str) -> Material:
     """The named preset as a :class:`Material` (SI units).
 
@@ -204,6 +216,7 @@ def preset(name: str) -> Material:
     """
     table = _table()
     if name not in table:
-        raise ValueError(f"argument 'name' must be one of {sorted(table)}; got {name!r}")
+        raise ValueError(f"argument 'name' must be one of {sorted(table)}; got {name!r}"
+                         f"{_did_you_mean(name, table)}")
     row = table[name]
     return Material(row["C1"], row["C2"], row["thickness"], name=name)

@@ -394,3 +394,51 @@ def test_calibrate_shows_the_law_in_use_and_refits_a_campaign(tmp_path, monkeypa
     assert "missing.csv" in res.stderr
     res = run("calibrate", "--out", str(out), code=EXIT_BAD_INPUT)
     assert "RESULTS" in res.stderr
+
+
+# -- rough edges: help, presets and their roles, conflicting output options ---------------------
+
+def test_h_is_help_and_a_bare_kiricalc_prints_it_with_status_0():
+    assert "Usage:" in run("-h").stdout and "Usage:" in run("predict", "-h").stdout
+    res = subprocess.run([sys.executable, "-m", "kiricalc"], capture_output=True, text=True)
+    assert res.returncode == 0 and "Usage:" in res.stdout and res.stderr == ""
+
+
+@pytest.mark.parametrize("option, given, meant", [
+    ("--kirigami", "kgg", "kg"), ("--kirigami", "KG", "kg"), ("--kirigami", "kg_fe", "kg-fe"),
+    ("--substrate", "Substrate-FE", "substrate-fe"), ("--substrate", "substrat", "substrate")])
+def test_a_mistyped_preset_gets_a_did_you_mean(option, given, meant):
+    res = run("predict", "--lam", "1.4", option, given, code=EXIT_BAD_INPUT)
+    assert f"got {given!r} (did you mean {meant!r}?)" in res.stderr and "Traceback" not in res.output
+
+
+@pytest.mark.parametrize("option, given", [("--kirigami", "substrate"), ("--kirigami", "substrate-fe"),
+                                           ("--substrate", "kw"), ("--substrate", "kg-fe")])
+def test_a_preset_of_the_other_role_is_refused(option, given):
+    for command in (["predict", "--lam", "1.4"], ["design", "--hl", "0.2", "--L", "40mm"]):
+        res = run(*command, option, given, code=EXIT_BAD_INPUT)
+        assert f"option {option}: {given!r} is a" in res.stderr
+
+
+def test_a_batch_column_takes_presets_of_its_role_only(tmp_path):
+    f = tmp_path / "b.csv"
+    f.write_text("substrate,kirigami,lam\nsubstrate,KG,1.4\nkw,kg,1.4\nsubstrate,kg,1.4\n")
+    res = run("batch", str(f), code=EXIT_BAD_ROWS)
+    assert "row 1, column kirigami" in res.stderr and "(did you mean 'kg'?)" in res.stderr
+    assert "row 2, column substrate" in res.stderr and "row 3" not in res.stderr
+
+
+@pytest.mark.parametrize("command", [["sweep", "--lam-range", "1:1.2:0.1"], ["batch", "BATCH"]])
+def test_json_and_another_format_together_are_refused(command, tmp_path):
+    f = tmp_path / "b.csv"
+    f.write_text("lam\n1.4\n")
+    command = [str(f) if c == "BATCH" else c for c in command]
+    res = run(*command, "--json", "--format", "csv", code=EXIT_BAD_INPUT)
+    assert "give --json or --format csv, not both" in res.stderr
+    # the same answer twice is no conflict
+    assert json.loads(run(*command, "--json", "--format", "json").stdout)["command"] == command[0]
+
+
+def test_materials_json_gives_each_preset_s_modulus():
+    for name, m in run_json("materials")["presets"].items():
+        assert m["E"] == k.mr_modulus(m["C1"], m["C2"]), name
