@@ -8,6 +8,7 @@ option's default; an empty cell too.
 from __future__ import annotations
 
 import csv
+import re
 import itertools
 from dataclasses import dataclass
 
@@ -59,15 +60,44 @@ def _canonical(name: str) -> str:
     return "L" if key in ("L", "l") else key
 
 
+_DECIMAL_COMMA = re.compile(r"^(\s*[-+]?\d+),(\d)")
+
+
 def read_csv(path) -> tuple[list[str], list[list[str]]]:
-    """Header and rows of a CSV file."""
-    with open(path, newline="") as fh:
-        reader = csv.reader(fh)
-        try:
-            header = next(reader)
-        except StopIteration:
-            raise ValueError(f"argument 'FILE' must be a CSV file with a header row; {path} is empty") from None
-        return header, [row for row in reader if row]
+    """Header and rows of a CSV file as spreadsheets write it: UTF-8 with or without a byte-order
+    mark, comma, semicolon or tab separated (read off the header line; with semicolons a
+    decimal comma, 1,4, is read as 1.4); ``-`` is standard input. Blank lines are skipped.
+
+    Raises
+    ------
+    ValueError
+        naming the file (and the line) when it is empty or not UTF-8 text.
+    OSError
+        when it cannot be read.
+    """
+    import io
+    import sys
+
+    name = "standard input" if path == "-" else repr(str(path))
+    data = sys.stdin.buffer.read() if path == "-" else open(path, "rb").read()
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        line = data[:err.start].count(b"\n") + 1
+        raise ValueError(f"argument 'FILE': {name} is not UTF-8 text (line {line}, byte {err.start}: "
+                         f"{data[err.start:err.start + 1]!r}); save it as CSV UTF-8") from None
+    first = text.split("\n", 1)[0]
+    delimiter = max((",", ";", "\t"), key=first.count) if first else ","
+    reader = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter)
+    try:
+        header = next(reader)
+    except StopIteration:
+        raise ValueError(f"argument 'FILE' must be a CSV file with a header row; {name} is empty") from None
+    rows = [row for row in reader if row and any(cell.strip() for cell in row)]
+    if delimiter == ";":
+        # a semicolon-separated sheet is a locale whose decimal mark is the comma: 1,4 is 1.4
+        rows = [[_DECIMAL_COMMA.sub(r"\1.\2", cell) for cell in row] for row in rows]
+    return header, rows
 
 
 def _numeric_column(name, cells, dimension):
@@ -124,7 +154,8 @@ def evaluate(header: list[str], rows: list[list[str]], model: str = "auto") -> B
             bad.append(BadCell(int(i) + 1, column, message(int(i))))
         rows_ok[mask] = False
 
-    flag(lengths > width, "(row)", lambda i: f"{lengths[i]} cells for {width} columns")
+    # a row with more or fewer cells than the header is misaligned: its cells cannot be trusted
+    flag(lengths != width, "(row)", lambda i: f"{lengths[i]} cells for {width} columns")
 
     numeric = {}
     for name, (dim, default) in NUMERIC.items():

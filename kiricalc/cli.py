@@ -198,6 +198,29 @@ def _material_json(m) -> dict:
     return dict(name=m.name, C1=m.C1, C2=m.C2, thickness=m.thickness, E=m.E)
 
 
+def _write_output(path: str, write, option: str) -> str:
+    """Write a file whole or not at all (a temporary file beside it, renamed into place; a
+    device such as /dev/stdout written directly); an OSError becomes one line naming the
+    option, the path and the reason. ``write(f)`` writes to the open binary file. Returns the
+    path written."""
+    import os
+
+    special = os.path.exists(path) and not os.path.isfile(path) and not os.path.isdir(path)
+    target = path if special else f"{path}.{os.getpid()}.part"
+    try:
+        if os.path.isdir(path):
+            raise IsADirectoryError(21, "Is a directory")
+        with open(target, "wb") as f:
+            write(f)
+        if not special:
+            os.replace(target, path)
+    except OSError as err:
+        if not special and os.path.exists(target):
+            os.remove(target)
+        raise Fail(f"option {option}: cannot write {path!r}: {err.strerror or err}") from None
+    return path
+
+
 def _output_format(as_json: bool, given, default, json_format):
     """--format and --json together: the same answer, or an error (never one silently winning)."""
     if as_json and given is not None and given is not json_format:
@@ -636,6 +659,11 @@ def _matplotlib():
 
 
 def _plot_sweep(path: str, rows: list[dict], title: str):
+    import os
+
+    if not os.path.splitext(path)[1]:
+        raise Fail(f"option --plot: {path!r} has no file extension; give one (e.g. {path}.png) so the "
+                   "format is not guessed")
     plt = _matplotlib()
     fig, ax = plt.subplots(figsize=(5.5, 4))
     groups = {}
@@ -650,8 +678,13 @@ def _plot_sweep(path: str, rows: list[dict], title: str):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    try:
+        _write_output(path, lambda f: fig.savefig(f, dpi=120, format=os.path.splitext(path)[1][1:]), "--plot")
+    except ValueError as err:        # a format matplotlib does not write
+        raise Fail(f"option --plot: {err}") from None
+    finally:
+        plt.close(fig)
+    typer.echo(f"kiricalc: plot written to {path}", err=True)
 
 
 class BatchFormat(str, Enum):
@@ -660,7 +693,7 @@ class BatchFormat(str, Enum):
 
 
 @_command
-def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row.")],
+def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row (- reads standard input).")],
           output: Annotated[Optional[str], typer.Option("--output", "-o", help="Write results here (default stdout).")] = None,
           format: Annotated[Optional[BatchFormat], typer.Option("--format", help="csv (default) or json.")] = None,
           model: ModelOpt = None, json: JsonOpt = False):
@@ -713,8 +746,7 @@ def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row
                          zip(rows, pad, zip(*cols, errors)))
         text = buf.getvalue().rstrip("\n")
     if output:
-        with open(output, "w") as fh:
-            fh.write(text + "\n")
+        _write_output(output, lambda f: f.write((text + "\n").encode()), "--output")
     else:
         typer.echo(text)
     for b in result.bad:
@@ -805,7 +837,12 @@ def _paper_plots(directory: str, stiff, heights, heights_n1) -> list[str]:
         plt = _matplotlib()
     except Fail:
         return []
-    os.makedirs(directory, exist_ok=True)
+    if os.path.exists(directory) and not os.path.isdir(directory):
+        raise Fail(f"option --plots: {directory!r} is a file, not a directory")
+    try:
+        os.makedirs(directory, exist_ok=True)
+    except OSError as err:
+        raise Fail(f"option --plots: cannot create {directory!r}: {err.strerror}") from None
     paths = []
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True)
     for ax, data, label in ((axes[0], heights, f"n = {heights[0]['n']:.3f} (cross)"), (axes[1], heights_n1, "n = 1")):
@@ -819,7 +856,7 @@ def _paper_plots(directory: str, stiff, heights, heights_n1) -> list[str]:
     axes[0].legend(fontsize=8)
     fig.tight_layout()
     paths.append(os.path.join(directory, "height_vs_lambda.png"))
-    fig.savefig(paths[-1], dpi=120)
+    _write_output(paths[-1], lambda f: fig.savefig(f, dpi=120, format="png"), "--plots")
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(5, 3.6))
     for name in ("kg", "kw"):
@@ -832,7 +869,7 @@ def _paper_plots(directory: str, stiff, heights, heights_n1) -> list[str]:
     ax.legend(fontsize=7)
     fig.tight_layout()
     paths.append(os.path.join(directory, "stiffness_ratio.png"))
-    fig.savefig(paths[-1], dpi=120)
+    _write_output(paths[-1], lambda f: fig.savefig(f, dpi=120, format="png"), "--plots")
     plt.close(fig)
     return paths
 

@@ -63,7 +63,9 @@ def table(headers: list[str], rows: list[list], title: str | None = None) -> str
 
 
 def to_jsonable(obj):
-    """numpy scalars, arrays and masked values to plain JSON types (masked -> null)."""
+    """numpy scalars, arrays and masked values to plain JSON types: masked and non-finite
+    values (an infinite bound: there is none) are null, so a number field holds a number or
+    null, never a string."""
     if isinstance(obj, dict):
         return {str(k): to_jsonable(val) for k, val in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -80,9 +82,7 @@ def to_jsonable(obj):
         return int(obj)
     if isinstance(obj, (float, np.floating)):
         value = float(obj)
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return value
+        return value if math.isfinite(value) else None
     return obj
 
 

@@ -442,3 +442,66 @@ def test_json_and_another_format_together_are_refused(command, tmp_path):
 def test_materials_json_gives_each_preset_s_modulus():
     for name, m in run_json("materials")["presets"].items():
         assert m["E"] == k.mr_modulus(m["C1"], m["C2"]), name
+
+
+# -- outputs that cannot be written; CSV as spreadsheets write it; JSON numbers -----------------
+
+def _one_design(tmp_path):
+    f = tmp_path / "one.csv"
+    f.write_text("lam,L\n1.4,40mm\n")
+    return str(f)
+
+
+@pytest.mark.parametrize("where", ["dir", "missing/x.csv", "/dev/full"])
+def test_an_output_that_cannot_be_written_is_one_line_and_nothing_half_written(tmp_path, where):
+    target = {"dir": str(tmp_path), "missing/x.csv": str(tmp_path / "missing" / "x.csv")}.get(where, where)
+    if where == "/dev/full" and not (sys.platform.startswith("linux") and __import__("os").path.exists(where)):
+        pytest.skip("no /dev/full here")
+    res = run("batch", _one_design(tmp_path), "-o", target, code=EXIT_BAD_INPUT)
+    assert f"kiricalc: error: option --output: cannot write {target!r}: " in res.stderr
+    assert "Traceback" not in res.output and not list(tmp_path.glob("*.part"))
+
+
+def test_plots_go_where_they_say_or_not_at_all(tmp_path):
+    pytest.importorskip("matplotlib")
+    res = run("sweep", "--lam-range", "1:1.2:0.1", "--plot", str(tmp_path / "none" / "p.png"), code=EXIT_BAD_INPUT)
+    assert "option --plot: cannot write" in res.stderr and "No such file or directory" in res.stderr
+    res = run("sweep", "--lam-range", "1:1.2:0.1", "--plot", str(tmp_path / "noext"), code=EXIT_BAD_INPUT)
+    assert "has no file extension" in res.stderr and not list(tmp_path.iterdir())
+    res = run("sweep", "--lam-range", "1:1.2:0.1", "--plot", str(tmp_path / "p.png"))
+    assert f"plot written to {tmp_path / 'p.png'}" in res.stderr and (tmp_path / "p.png").stat().st_size > 0
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    res = run("paper", "--plots", str(afile), code=EXIT_BAD_INPUT)
+    assert "option --plots" in res.stderr and "is a file, not a directory" in res.stderr
+
+
+def test_batch_reads_a_bom_semicolons_decimal_commas_and_standard_input(tmp_path):
+    expected = k.Design(SUB, KG, L=0.04, lam=1.4).predict().hl
+    bom = tmp_path / "excel.csv"
+    bom.write_bytes("\ufefflam;L\n1,4;40mm\n".encode())
+    assert run_json("batch", str(bom))["rows"][0]["hl"] == expected
+    tabs = tmp_path / "tabs.csv"
+    tabs.write_text("lam\tL\n1.4\t40mm\n")
+    assert run_json("batch", str(tabs))["rows"][0]["hl"] == expected
+    res = runner.invoke(app, ["batch", "-", "--json"], input="lam,L\n1.4,40mm\n")
+    assert res.exit_code == 0 and json.loads(res.stdout)["rows"][0]["hl"] == expected
+
+
+def test_batch_names_the_file_and_line_of_bytes_that_are_not_utf8_and_refuses_ragged_rows(tmp_path):
+    bad = tmp_path / "latin1.csv"
+    bad.write_bytes(b"lam,L\n1.4,40mm\n1.5,4\xb5m\n")
+    res = run("batch", str(bad), code=EXIT_BAD_INPUT)
+    assert "latin1.csv" in res.stderr and "is not UTF-8 text (line 3" in res.stderr
+    ragged = tmp_path / "ragged.csv"
+    ragged.write_text("lam,L,n\n1.4,40mm,0.5\n1.5,40mm\n1.6,40mm,0.5,9\n")
+    res = run("batch", str(ragged), code=EXIT_BAD_ROWS)
+    assert "row 2, column (row): 2 cells for 3 columns" in res.stderr
+    assert "row 3, column (row): 4 cells for 3 columns" in res.stderr
+
+
+def test_json_numbers_are_numbers_or_null_never_strings():
+    from kiricalc.output import to_jsonable
+
+    assert to_jsonable({"a": float("inf"), "b": np.float64(-np.inf), "c": [1.5, np.nan]}) == \
+        {"a": None, "b": None, "c": [1.5, None]}
