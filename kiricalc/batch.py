@@ -139,6 +139,10 @@ def evaluate(header: list[str], rows: list[list[str]], model: str = "auto") -> B
     unknown = [h for h, c in zip(header, names) if c not in COLUMNS]
     if unknown:
         raise ValueError(f"unknown column(s) {unknown}; columns must be among {list(COLUMNS)}")
+    twice = sorted({c for c in names if names.count(c) > 1})
+    if twice:
+        raise ValueError(f"column(s) {twice} appear more than once in the header {header}; each "
+                         "takes one value a row")
     count = len(rows)
     width = len(header)
     lengths = np.array([len(r) for r in rows], dtype=int)

@@ -12,6 +12,7 @@ from enum import Enum
 from typing import Annotated, Optional
 
 import typer
+import typer.core
 
 from . import __version__
 from .output import dumps, fmt, table
@@ -19,8 +20,44 @@ from .units import parse_quantity
 
 EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_BAD_ROWS, EXIT_FE_FAILED = 2, 3, 4, 5
 
+class _Commands(typer.core.TyperGroup):
+    """The command group: an option that takes one value, given twice, is a usage error (click
+    would silently keep the last one)."""
+
+    def resolve_command(self, ctx, args):
+        name, cmd, rest = super().resolve_command(ctx, args)
+        if cmd is not None:
+            _refuse_repeats(cmd, rest)
+        return name, cmd, rest
+
+
+def _refuse_repeats(cmd, args):
+    try:
+        from typer._click.exceptions import UsageError
+    except ImportError:  # typer releases that use the external click
+        from click.exceptions import UsageError
+
+    single = {}
+    for param in cmd.params:
+        if getattr(param, "param_type_name", "") == "option" and not param.multiple:
+            for opt in param.opts + param.secondary_opts:
+                single[opt] = param
+    seen: dict = {}
+    for arg in args:
+        if arg == "--":
+            break
+        opt = arg.split("=", 1)[0]
+        if opt in single:
+            seen.setdefault(single[opt].name, []).append(opt)
+    for name, given in seen.items():
+        if len(given) > 1:
+            shown = " and ".join(dict.fromkeys(given))
+            raise UsageError(f"option {shown} given {len(given)} times; it takes one value (give it "
+                             "once)")
+
+
 app = typer.Typer(
-    name="kiricalc", no_args_is_help=True, rich_markup_mode=None,
+    name="kiricalc", no_args_is_help=True, rich_markup_mode=None, cls=_Commands,
     context_settings={"help_option_names": ["-h", "--help"]},
     pretty_exceptions_enable=False,
     help="Design calculator for bistable kirigami laminates (Mungekar et al.). "
@@ -169,7 +206,7 @@ def _design(*, substrate, kirigami, lam, eps, L, n, nu, shape, stack, thinning, 
     from .design import Design
     if lam is not None and eps is not None:
         raise Fail(f"give one of --lam and --eps, not both; got --lam {lam} --eps {eps}")
-    return Design(
+    d = Design(
         _material("substrate", substrate, materials), _material("kirigami", kirigami, materials),
         L=parse_quantity(L, "length", "--L"),
         lam=None if lam is None else parse_quantity(lam, "dimensionless", "--lam"),
@@ -177,6 +214,31 @@ def _design(*, substrate, kirigami, lam, eps, L, n, nu, shape, stack, thinning, 
         n=parse_quantity(n, "dimensionless", "--n"), nu=parse_quantity(nu, "dimensionless", "--nu"),
         shape=shape.value, stack=stack.value, thinning=thinning, energy=energy.value,
         model="auto" if model is None else model.value)
+    _check_plausible(d, dict(L=L, t_s=materials.get("t_s"), t_k=materials.get("t_k")))
+    return d
+
+
+def _looks_like_metres(raw, value, option: str, limit: float, what: str):
+    """Warn (stderr) when a length is implausibly large: SI is kept, the likely intent said."""
+    import warnings
+
+    if raw is None or not value > limit:
+        return
+    plain = str(raw).strip().replace(".", "", 1).isdigit()
+    hint = f"; did you mean {str(raw).strip()}mm?" if plain else ""
+    warnings.warn(f"{option} {str(raw).strip()} is read as {value:g} m, {what}{hint}", UserWarning, stacklevel=2)
+
+
+def _check_plausible(d, raw: dict):
+    """The design's lengths against what a kirigami laminate is: L up to a metre, layers thinner
+    than L/5 (warnings, not errors: SI is the contract)."""
+    L = float(d.L) if d.L is not None and getattr(d.L, "ndim", 0) == 0 else None
+    _looks_like_metres(raw.get("L"), L or 0.0, "--L", 1.0, "over a metre")
+    for key, layer in (("t_s", d.substrate), ("t_k", d.kirigami)):
+        t = float(layer.thickness)
+        if L is not None and t > L / 5:
+            _looks_like_metres(raw.get(key) or f"{t:g}", t, "--" + key.replace("_", "-"), L / 5,
+                               f"a layer thicker than L/5 (L = {L:g} m)")
 
 
 def _verify_defaults(n, thinning, verify: bool):
@@ -523,6 +585,8 @@ def design(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     d = _design(**_design_options(scope))
     target = {"hl": parse_quantity(hl, "dimensionless", "--hl")} if hl is not None else \
         {"height": parse_quantity(height, "length", "--height")}
+    if "height" in target:
+        _looks_like_metres(height, target["height"], "--height", 1.0, "a height over a metre")
     if verify:
         return _design_verified(d, target, int(level) if level and level.isdigit() else (level or "quick"),
                                 json)

@@ -505,3 +505,45 @@ def test_json_numbers_are_numbers_or_null_never_strings():
 
     assert to_jsonable({"a": float("inf"), "b": np.float64(-np.inf), "c": [1.5, np.nan]}) == \
         {"a": None, "b": None, "c": [1.5, None]}
+
+
+# -- repeated options; implausible lengths --------------------------------------------------------
+
+@pytest.mark.parametrize("args, shown", [
+    (["predict", "--lam", "1.4", "--L", "40mm", "--L", "60mm"], "--L"),
+    (["predict", "--lam", "1.4", "--lam=1.5"], "--lam"),
+    (["predict", "--lam", "1.4", "-L", "40mm", "--L", "60mm"], "-L and --L"),
+    (["predict", "--lam", "1.4", "--thinning", "--no-thinning"], "--thinning and --no-thinning"),
+    (["design", "--hl", "0.2", "--hl", "0.3", "--L", "40mm"], "--hl"),
+    (["rescale", "--lam", "1.2", "--to-L", "40mm", "--to-L", "50mm"], "--to-L"),
+])
+def test_an_option_that_takes_one_value_given_twice_is_refused(args, shown):
+    res = run(*args, code=EXIT_BAD_INPUT)
+    assert f"option {shown} given 2 times; it takes one value" in res.stderr
+
+
+def test_options_that_take_lists_still_do():
+    rows = run_json("sweep", "--lam-range", "1:1.1:0.1", "--L", "40mm", "--L", "60mm")["rows"]
+    assert sorted({r["L"] for r in rows}) == [0.04, 0.06]
+
+
+def test_a_batch_header_with_a_column_twice_is_refused(tmp_path):
+    for header in ("lam,lam", "lam,--lam", "L,l"):
+        f = tmp_path / "d.csv"
+        f.write_text(f"{header}\n1.4,1.5\n")
+        res = run("batch", str(f), code=EXIT_BAD_INPUT)
+        assert "appear more than once in the header" in res.stderr
+
+
+@pytest.mark.parametrize("args, warning", [
+    (["predict", "--lam", "1.4", "--L", "40"], "--L 40 is read as 40 m, over a metre; did you mean 40mm?"),
+    (["predict", "--lam", "1.4", "--t-s", "1.1"], "--t-s 1.1 is read as 1.1 m, a layer thicker than L/5"),
+    (["predict", "--lam", "1.4", "--t-k", "9mm"], "--t-k 9mm is read as 0.009 m, a layer thicker than L/5"),
+    (["design", "--height", "15", "--lam", "1.5"], "--height 15 is read as 15 m, a height over a metre; did you mean 15mm?"),
+    (["sweep", "--lam-range", "1:1.1:0.1", "--L", "2"], "--L 2 is read as 2 m"),
+])
+def test_implausible_lengths_are_answered_in_si_with_the_likely_intent_on_stderr(args, warning):
+    res = runner.invoke(app, args + ["--model", "paper"])
+    assert warning in res.stderr and "warning" not in res.stdout
+    # a plausible design says nothing
+    assert runner.invoke(app, ["predict", "--lam", "1.4", "--model", "paper"]).stderr == ""
