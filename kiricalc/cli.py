@@ -218,6 +218,15 @@ def _design(*, substrate, kirigami, lam, eps, L, n, nu, shape, stack, thinning, 
     return d
 
 
+def _checked(raw: str, dim: str, option: str, *, lo: float, lo_open: bool = False, unit: str = ""):
+    """A command-line quantity in SI, checked against its lower bound under its own option name
+    (the library's own check would name its argument, not this option)."""
+    value = parse_quantity(raw, dim, option)
+    if not (value > lo if lo_open else value >= lo):
+        raise Fail(f"option {option} must be {'>' if lo_open else '>='} {lo:g}{unit}; got {raw}")
+    return value
+
+
 def _looks_like_metres(raw, value, option: str, limit: float, what: str):
     """Warn (stderr) when a length is implausibly large: SI is kept, the likely intent said."""
     import warnings
@@ -319,6 +328,10 @@ def _predict_payload(d):
     by_stack = {d.stack: p, other.stack: q}
     results = {s: {k: getattr(by_stack[s], k) for k, _, _ in PREDICTION_ROWS}
                | {"shape_valid": by_stack[s].shape_valid} for s in ("trilayer", "bilayer")}
+    for r in results.values():
+        if r["shape_valid"] is False:
+            # a cap past κL = 4 does not exist: no height, rather than one taller than L/2
+            r["hl"] = r["H"] = None
     from .threshold import threshold_estimate
 
     for stack in ("trilayer", "bilayer"):
@@ -373,10 +386,15 @@ def predict(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     text = table(["quantity", "unit", "trilayer", "bilayer"], rows,
                  title=f"{d.substrate.name} + {d.kirigami.name}, L = {fmt(d.L)} m, lambda = {fmt(d.lam)}, "
                        f"n = {fmt(d.n)}, {d.shape} law, {payload['model']} model (design: {d.stack})")
-    if d.shape == "cap" and not (res["trilayer"]["shape_valid"] and res["bilayer"]["shape_valid"]):
-        text += "\nwarning: kappa L > 4: no spherical cap is that tall; the cap law does not apply"
     text += f"\n{note}"
     _emit(json, payload, text)
+    impossible = [stack for stack in ("trilayer", "bilayer") if not res[stack]["shape_valid"]]
+    for stack in impossible:
+        typer.echo(f"kiricalc: warning: {stack}: kappa L = {fmt(res[stack]['kL'])} > 4: no spherical cap is "
+                   "that tall (H/L would exceed 1/2); the cap law does not apply (its H/L and H are "
+                   "left out)", err=True)
+    if d.stack in impossible:
+        raise typer.Exit(EXIT_INFEASIBLE)
 
 
 def _design_options(scope: dict) -> dict:
@@ -418,7 +436,7 @@ def stiffness(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg
         rows = [[f"layer {i + 1}", e, x] for i, (e, x) in enumerate(zip(E, t))]
         text = table(["layer (bottom to top)", "E [Pa]", "t [m]"], rows) + f"\n\nD = {fmt(D)} N m (about the neutral axis)"
         return _emit(json, payload, text)
-    lam = None if thinning_lam is None else parse_quantity(thinning_lam, "dimensionless", "--thinning-lam")
+    lam = None if thinning_lam is None else _checked(thinning_lam, "dimensionless", "--thinning-lam", lo=1.0)
     d = _design(substrate=substrate, kirigami=kirigami, c1_s=c1_s, c2_s=c2_s, t_s=t_s, c1_k=c1_k,
                 c2_k=c2_k, t_k=t_k, lam=lam if lam is not None else 1.0, eps=None, L="1", n=n, nu=nu,
                 shape=Shape.pyramid, stack=Stack.trilayer, thinning=lam is not None, energy=Energy.linear)
@@ -470,9 +488,9 @@ def rescale(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     d = _design(**_design_options(scope))
     kwargs = {}
     if to_L is not None:
-        kwargs["L"] = parse_quantity(to_L, "length", "--to-L")
+        kwargs["L"] = _checked(to_L, "length", "--to-L", lo=0.0, lo_open=True, unit=" m")
     if to_lam is not None:
-        kwargs["lam"] = parse_quantity(to_lam, "dimensionless", "--to-lam")
+        kwargs["lam"] = _checked(to_lam, "dimensionless", "--to-lam", lo=1.0)
     if len(kwargs) > 1:
         raise Fail("give one of --to-L and --to-lam, not both")
     r = rescale_to_trilayer(d, **kwargs)
@@ -660,6 +678,8 @@ def _lam_range(text: str):
     a, b, step = (parse_quantity(x, "dimensionless", "--lam-range") for x in parts)
     if not step > 0 or b < a:
         raise Fail(f"option --lam-range needs STEP > 0 and STOP >= START; got {text!r}")
+    if a < 1:
+        raise Fail(f"option --lam-range must start at a pre-stretch >= 1; got START = {parts[0]} in {text!r}")
     count = int(np.floor((b - a) / step + 1e-9)) + 1
     if count > 100_000:
         raise Fail(f"option --lam-range gives {count} values; at most 100000")
@@ -696,6 +716,11 @@ def sweep(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
                 rows.append(dict(L=base.L, n=base.n, lam=float(lm), kL=float(p.kL[i]),
                                  hl=float(p.hl[i]), H=float(p.H[i]), shape_valid=bool(np.asarray(p.shape_valid)[i]),
                                  model=str(used[i])))
+    bad = [r for r in rows if not r["shape_valid"]]
+    if bad:
+        typer.echo(f"kiricalc: warning: {len(bad)} of {len(rows)} rows have kappa L > 4, where no spherical "
+                   f"cap exists (from lambda = {fmt(bad[0]['lam'])} at L = {fmt(bad[0]['L'])} m): their H/L "
+                   "is the cap law's, not a shape's (shape_valid false)", err=True)
     if plot:
         _plot_sweep(plot, rows, f"{stack.value} {substrate} + {kirigami}, {shape.value} law")
     fmt_ = _output_format(json, format, SweepFormat.text, SweepFormat.json)

@@ -48,11 +48,17 @@ def test_predict_units_and_values_agree():
 
 def test_predict_options_reach_the_model():
     out = run_json("predict", "--lam", "1.6", "--thinning", "--energy", "exact", "--shape", "cap",
-                   "--stack", "bilayer", "--nu", "0.45", "--c1-k", "20kPa", "--c2-k", "80kPa", "--t-k", "1.5mm")
+                   "--stack", "bilayer", "--nu", "0.45", "--c1-k", "20kPa", "--c2-k", "80kPa", "--t-k", "1.5mm",
+                   code=EXIT_INFEASIBLE)
     kir = k.Material(20e3, 80e3, 1.5e-3)
     p = k.Design(SUB, kir, lam=1.6, thinning=True, energy="exact", shape="cap", stack="bilayer", nu=0.45).predict()
-    assert out["results"]["bilayer"]["hl"] == p.hl and out["stack"] == "bilayer"
-    assert out["results"]["bilayer"]["shape_valid"] is False
+    # past κL = 4 no cap exists: no H/L, status 3
+    assert out["results"]["bilayer"]["kL"] == p.kL and out["stack"] == "bilayer"
+    assert out["results"]["bilayer"]["hl"] is None and out["results"]["bilayer"]["shape_valid"] is False
+    out = run_json("predict", "--lam", "1.6", "--thinning", "--energy", "exact", "--shape", "cap",
+                   "--nu", "0.45", "--c1-k", "20kPa", "--c2-k", "80kPa", "--t-k", "1.5mm")
+    p = k.Design(SUB, kir, lam=1.6, thinning=True, energy="exact", shape="cap", nu=0.45).predict()
+    assert out["results"]["trilayer"]["hl"] == p.hl and out["results"]["trilayer"]["shape_valid"] is True
 
 
 def test_predict_table():
@@ -61,7 +67,8 @@ def test_predict_table():
 
 
 def test_predict_cap_warning():
-    assert "cap law does not apply" in run("predict", "--lam", "2", "--L", "80mm", "--shape", "cap").stdout
+    res = run("predict", "--lam", "2", "--L", "80mm", "--shape", "cap", code=EXIT_INFEASIBLE)
+    assert "cap law does not apply" in res.stderr and "cap law does not apply" not in res.stdout
 
 
 def test_stiffness_json_matches_api():
@@ -547,3 +554,30 @@ def test_implausible_lengths_are_answered_in_si_with_the_likely_intent_on_stderr
     assert warning in res.stderr and "warning" not in res.stdout
     # a plausible design says nothing
     assert runner.invoke(app, ["predict", "--lam", "1.4", "--model", "paper"]).stderr == ""
+
+
+# -- errors name the option the user gave; an impossible cap is not an answer -------------------
+
+@pytest.mark.parametrize("args, message", [
+    (["rescale", "--lam", "1.2", "--to-lam", "0.5"], "option --to-lam must be >= 1; got 0.5"),
+    (["rescale", "--lam", "1.2", "--to-L", "-1mm"], "option --to-L must be > 0 m; got -1mm"),
+    (["stiffness", "--thinning-lam", "0.5"], "option --thinning-lam must be >= 1; got 0.5"),
+    (["sweep", "--lam-range", "0.5:1.5:0.5"], "option --lam-range must start at a pre-stretch >= 1"),
+    (["design", "--hl", "0.2", "--lam", "0.5"], "option --lam must be >= 1; got 0.5"),
+])
+def test_an_error_names_the_option_that_was_given(args, message):
+    res = run(*args, code=EXIT_BAD_INPUT)
+    assert message in res.stderr and "--eps" not in res.stderr.replace("--eps)", "")
+
+
+def test_a_cap_taller_than_half_its_size_is_not_printed_as_an_answer():
+    res = run("predict", "--lam", "3", "--shape", "cap", "--model", "paper", code=EXIT_INFEASIBLE)
+    assert "no spherical cap is that tall" in res.stderr and "warning" not in res.stdout
+    out = json.loads(run("predict", "--lam", "3", "--shape", "cap", "--model", "paper", "--json",
+                         code=EXIT_INFEASIBLE).stdout)
+    assert out["results"]["trilayer"]["hl"] is None and out["results"]["trilayer"]["shape_valid"] is False
+    # the other stack's impossible cap is said, the design's own answer stands
+    res = run("predict", "--lam", "1.05", "--shape", "cap", "--model", "paper")
+    assert res.exit_code == 0
+    rows = runner.invoke(app, ["sweep", "--lam-range", "1:3:1", "--shape", "cap", "--model", "paper"])
+    assert rows.exit_code == 0 and "rows have kappa L > 4" in rows.stderr
