@@ -1028,7 +1028,17 @@ def _solve_with_progress(fe_verify, design, lams, options):
             raise Fail(str(err), EXIT_FE_FAILED) from None
 
     if not sys.stderr.isatty():
-        return run(None)
+        # a log, a pipe, CI: one line a converged continuation step
+        import time
+
+        t0, count = time.perf_counter(), [0]
+
+        def line(lam_now):
+            count[0] += 1
+            typer.echo(f"kiricalc: verify: step {count[0]}: lambda = {lam_now:.5f} of {lams[-1]:g} "
+                       f"({time.perf_counter() - t0:.1f} s)", err=True)
+
+        return run(line)
     steps = 1000
     with typer.progressbar(length=steps, label="solving", file=sys.stderr) as bar:
         done = [0]
@@ -1097,18 +1107,38 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     result = _solve_with_progress(fe_verify, d, lams, dict(level=level.value, pattern=pattern.value,
                                                            element=element.value, volumetric=volumetric.value,
                                                            vtu=vtu, **options))
-    payload = dict(command="verify", **result.as_dict())
-    rows = [[r.lam, r.hl_mid, r.hl_nodes, r.hl_closed_form, r.ratio, r.buckled, r.energy_full]
-            for r in result.results]
-    text = table(["lambda", "H/L mid-surface", "H/L all nodes", "H/L closed form", "FE/closed",
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")     # said below, in the footer, when outside its range
+        calibrated = np.atleast_1d(d.replace(model="calibrated").with_prestretch(
+            lam=np.array([r.lam for r in result.results])).predict().hl)
+    from .calibration import in_range
+
+    inside = bool(np.all(in_range(d.replace(model="calibrated").with_prestretch(
+        lam=np.array([r.lam for r in result.results])))[0]))
+    payload = dict(command="verify", **result.as_dict(), hl_calibrated=calibrated.tolist())
+    rows = [[r.lam, r.hl_mid, r.hl_nodes, r.hl_closed_form, r.ratio, float(c), r.buckled, r.energy_full]
+            for r, c in zip(result.results, calibrated)]
+    text = table(["lambda", "H/L mid-surface", "H/L all nodes", "H/L paper", "FE/paper", "H/L calibrated",
                   "buckled", "strain energy [J]"], rows,
                  title=f"FE check: {d.stack} {d.substrate.name} + {d.kirigami.name}, {pattern.value} "
                        f"L = {fmt(d.L)} m, level {result.level} ({result.dofs} dofs, "
                        f"{result.model} model, {result.scene.element}), "
                        f"{sum(s.iterations for s in result.path)} Newton iterations, "
                        f"{result.seconds['total']:.1f} s")
-    text += (f"\nclosed form with n = {fmt(d.n)}; H/L mid-surface: max z - min z of the substrate "
-             f"mid-surface over L (all nodes includes the stack thickness)")
+    thinned = "thinning" in result.scene.effects
+    t_sub = float(d.substrate.thickness) / (lams[-1] ** 2 if thinned else 1.0)
+    stack_t = t_sub + (2 if d.stack == "trilayer" else 1) * float(d.kirigami.thickness)
+    copies = {"eighth": 8, "quarter": 4, "full": 1}.get(result.model, 1)
+    text += (f"\nclosed forms with n = {fmt(d.n)}: the paper's (thinning {'on' if d.thinning else 'off'}) is "
+             f"14-98 % above the FE where the sheet buckles, and has no threshold; the calibrated law "
+             f"(docs/calibration.md, held-out rms error 8 %) is "
+             + ("inside its fitted range" if inside else "outside its fitted range here: an extrapolation"))
+    text += (f"\nH/L mid-surface: max z - min z of the substrate mid-surface over L; all nodes includes "
+             f"the stack's thickness (a flat sheet reads {stack_t / float(d.L):.3f} there); the FE's substrate "
+             f"is {'thinned to t_s/lambda^2' if thinned else 'not thinned'}; strain energy: the whole cross "
+             f"({copies} times the simulated {result.model})")
     text += "\n" + _threshold_line(result.branch, result.lam_c, result.threshold)
     if vtu:
         text += f"\nwrote {vtu}"

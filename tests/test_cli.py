@@ -232,12 +232,23 @@ def test_closed_form_commands_do_not_import_heavy_modules():
     assert res.stdout.strip().splitlines()[-1] == "HEAVY:"
 
 
+def d_calibrated_hl(lam):
+    return k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=lam, n=k.cross_area_fraction(),
+                    thinning=True, model="calibrated").predict().hl
+
+
 def test_verify_reproduces_a_buckled_cross(tmp_path):
     vtu = tmp_path / "cross.vtu"
     # λ = 1.4: buckled (tests/test_fe_scene.py has 1.6)
-    out = run_json("verify", "--lam", "1.4", "--L", "40mm", "--substrate", "substrate-fe",
-                   "--kirigami", "kg-fe", "--vtu", str(vtu))
+    res = run("verify", "--lam", "1.4", "--L", "40mm", "--substrate", "substrate-fe",
+              "--kirigami", "kg-fe", "--vtu", str(vtu), "--json")
+    out = json.loads(res.stdout)
     r = out["results"][0]
+    # stderr is not a terminal here: one line a converged continuation step, up to the target
+    steps = [line for line in res.stderr.splitlines() if line.startswith("kiricalc: verify: step ")]
+    assert len(steps) >= 2 and "lambda = 1.40000 of 1.4" in steps[-1]
+    # the calibrated law beside the paper's
+    assert out["hl_calibrated"][0] == pytest.approx(d_calibrated_hl(1.4), rel=1e-14)
     assert out["command"] == "verify" and out["model"] == "eighth" and out["level"] == 1
     assert out["volumetric"] == "point" and out["element"] == "hex"
     assert r["buckled"] and r["state"] == "positive" and r["stable"] is True
@@ -287,9 +298,9 @@ def test_verify_no_contact_and_the_overlap_warning(monkeypatch):
     assert "contact" not in seen["effects"] and "imperfection" in seen["effects"]
     assert seen["substrate_sublayers"] == 4
     assert json.loads(res.stdout)["trusted"] is False
-    warning = res.stderr.strip()
-    assert warning.startswith("kiricalc: warning: at lambda = 1.3") and "drop --no-contact" in warning
-    assert len(warning.splitlines()) == 1
+    warnings_ = [line for line in res.stderr.splitlines() if line.startswith("kiricalc: warning:")]
+    assert len(warnings_) == 1 and warnings_[0].startswith("kiricalc: warning: at lambda = 1.3")
+    assert "drop --no-contact" in warnings_[0]
 
 
 def test_verify_failure_is_one_line_and_status_5(monkeypatch):
