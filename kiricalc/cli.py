@@ -808,14 +808,29 @@ def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row
     good = result.good
     res = result.results
     if fmt_ is BatchFormat.json:
-        out_rows = []
-        for i, row in enumerate(rows):
-            rec = dict(zip(header, row))
-            rec.update({c: (bool(res[c][i]) if c == "shape_valid" else float(res[c][i])) if good[i] else None
-                        for c in RESULT_COLUMNS})
-            out_rows.append(rec)
-        text = dumps(dict(command="batch", rows=out_rows, good=int(good.sum()),
-                          bad=[dict(row=b.row, column=b.column, error=b.message) for b in result.bad]))
+        import json as json_mod
+
+        from .output import to_jsonable
+
+        def chunks():
+            # streamed a row at a time: 10^5 rows as one dict of lists would hold them all twice
+            yield '{\n  "command": "batch",\n  "rows": [\n'
+            values = {c: res[c].tolist() for c in RESULT_COLUMNS}
+            for i, row in enumerate(rows):
+                rec = dict(zip(header, row))
+                rec.update({c: ((bool(values[c][i]) if c == "shape_valid" else values[c][i])
+                                if good[i] else None) for c in RESULT_COLUMNS})
+                yield ("    " if i == 0 else ",\n    ") + json_mod.dumps(to_jsonable(rec), allow_nan=False)
+            bad = [dict(row=b.row, column=b.column, error=b.message) for b in result.bad]
+            yield f'\n  ],\n  "good": {int(good.sum())},\n  "bad": {json_mod.dumps(bad)}\n}}\n'
+
+        if output:
+            _write_output(output, lambda f: [f.write(c.encode()) for c in chunks()], "--output")
+        else:
+            for c in chunks():
+                sys.stdout.write(c)
+            sys.stdout.flush()
+        text = None
     else:
         buf = io.StringIO()
         writer = csv_mod.writer(buf, lineterminator="\n")
@@ -834,7 +849,9 @@ def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row
         writer.writerows(row + p_ + list(vals) for row, p_, vals in
                          zip(rows, pad, zip(*cols, errors)))
         text = buf.getvalue().rstrip("\n")
-    if output:
+    if text is None:
+        pass
+    elif output:
         _write_output(output, lambda f: f.write((text + "\n").encode()), "--output")
     else:
         typer.echo(text)
