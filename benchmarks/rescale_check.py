@@ -22,7 +22,8 @@ def main(lams):
     for item in lams:
         lam, _, size = item.partition("@")
         out = subprocess.run([sys.executable, "-m", "kiricalc", "rescale", "--lam", lam, "--L", size or "40mm",
-                              "--substrate", "substrate-fe", "--kirigami", "kg-fe", "--verify", "--json"],
+                              "--substrate", "substrate-fe", "--kirigami", "kg-fe", "--verify", "--json",
+                              "--model", "paper"],
                              capture_output=True, text=True)
         if out.returncode not in (0, 3):
             print(f"| {lam} | failed: {out.stderr.strip()} | | | | | | |")

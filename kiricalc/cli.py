@@ -538,7 +538,10 @@ def _rescale_verified(d, r, as_json) -> list[dict]:
     cases = [("bilayer", d.L, d.lam, "bilayer")]
     if r.same_L.feasible:
         cases.append(("trilayer, same L", r.same_L.L, r.same_L.lam, "trilayer"))
-    cases.append(("trilayer, same lambda", r.same_lam.L, r.same_lam.lam, "trilayer"))
+    # the paper's model always has a same-lambda route; the calibrated law may not (no size
+    # lets the trilayer at that lambda reach the bilayer's H/L)
+    if r.same_lam.feasible:
+        cases.append(("trilayer, same lambda", r.same_lam.L, r.same_lam.lam, "trilayer"))
     checks = []
     for label, L_, lam_, stack in cases:
         design = d.replace(lam=float(lam_), L=float(L_), stack=stack)

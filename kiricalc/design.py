@@ -638,9 +638,13 @@ def _rescale_calibrated(bi: Design, L=None, lam=None, eps=None) -> "Rescale":
         general = _prestretch_calibrated(tri, "trilayer", v.positive("L", L, "m"), hl)
     elif lam is not None or eps is not None:
         general = _size_calibrated(tri, "trilayer", v.prestrain(lam, eps), hl=hl)
+    def stamped(sol):
+        return None if sol is None else dataclasses.replace(
+            sol, model=_fill(np.shape(sol.feasible), "calibrated"))
+
     return Rescale(rho=v.scalar_or_array(rho), kL=v.scalar_or_array(x_bi), hl=v.scalar_or_array(hl),
-                   same_L=same_L, same_lam=same_lam, lam_bound=None, L_min=v.scalar_or_array(L_min),
-                   condition=None, general=general)
+                   same_L=stamped(same_L), same_lam=stamped(same_lam), lam_bound=None,
+                   L_min=v.scalar_or_array(L_min), condition=None, general=stamped(general))
 
 
 @dataclass(frozen=True)

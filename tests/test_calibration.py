@@ -182,6 +182,7 @@ def test_the_rescaling_under_the_calibrated_law_keeps_the_bilayer_s_height(law):
     r = k.rescale_to_trilayer(bi)
     hl = bi.predict().hl
     assert r.hl == pytest.approx(hl, rel=1e-14)
+    assert r.model == r.same_L.model == r.same_lam.model == "calibrated"
     tri = bi.replace(stack="trilayer")
     assert tri.replace(L=r.same_lam.L).predict().hl == pytest.approx(hl, rel=1e-11)
     if r.same_L.feasible:

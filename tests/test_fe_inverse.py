@@ -97,8 +97,15 @@ def test_rescale_verify_solves_the_bilayer_and_each_feasible_route():
     checks = out["verify"]
     assert checks[0]["design"] == "bilayer" and checks[0]["lam_c"] is None
     assert [c["design"] for c in checks[1:]] == (["trilayer, same L"] if out["same_L"]["feasible"] else []) \
-        + ["trilayer, same lambda"]
+        + (["trilayer, same lambda"] if out["same_lam"]["feasible"] else [])
     for c in checks:
         assert c["trusted"] and c["hl_fe"] >= 0 and c["hl_predicted"] == out["hl"]
-    same_lam = checks[-1]
-    assert same_lam["lam"] == 1.2 and same_lam["L"] == pytest.approx(out["same_lam"]["L"])
+    if out["same_lam"]["feasible"]:
+        same_lam = checks[-1]
+        assert same_lam["lam"] == 1.2 and same_lam["L"] == pytest.approx(out["same_lam"]["L"])
+    # the paper's model: both routes exist, and each is checked
+    res = CliRunner().invoke(app, ["rescale", "--lam", "1.2", "--L", "40mm", "--substrate", "substrate-fe",
+                                   "--kirigami", "kg-fe", "--verify", "--json", "--model", "paper"])
+    assert res.exit_code in (0, 3), res.output
+    paper = json.loads(res.stdout)
+    assert paper["model"] == "paper" and paper["verify"][-1]["design"] == "trilayer, same lambda"
