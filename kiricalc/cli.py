@@ -292,6 +292,10 @@ def _write_output(path: str, write, option: str) -> str:
     return path
 
 
+def _on(flag) -> str:
+    return "on" if flag else "off"
+
+
 def _output_format(as_json: bool, given, default, json_format):
     """--format and --json together: the same answer, or an error (never one silently winning)."""
     if as_json and given is not None and given is not json_format:
@@ -385,7 +389,8 @@ def predict(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     note = payload["threshold_note"]
     text = table(["quantity", "unit", "trilayer", "bilayer"], rows,
                  title=f"{d.substrate.name} + {d.kirigami.name}, L = {fmt(d.L)} m, lambda = {fmt(d.lam)}, "
-                       f"n = {fmt(d.n)}, {d.shape} law, {payload['model']} model (design: {d.stack})")
+                       f"n = {fmt(d.n)}, thinning {_on(d.thinning)}, {d.shape} law, {payload['model']} model "
+                       f"(design: {d.stack})")
     text += f"\n{note}"
     _emit(json, payload, text)
     impossible = [stack for stack in ("trilayer", "bilayer") if not res[stack]["shape_valid"]]
@@ -506,8 +511,8 @@ def rescale(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
         rows.append(["asked (--to-L / --to-lam)", r.general.feasible, r.general.L, r.general.lam])
     text = table(["route", "feasible", "L_tri [m]", "lambda_tri"], rows,
                  title=f"bilayer {d.substrate.name} + {d.kirigami.name}: L = {fmt(d.L)} m, lambda = "
-                       f"{fmt(d.lam)}, n = {fmt(d.n)} -> H/L = {fmt(r.hl)}, kappa L = {fmt(r.kL)}; "
-                       f"rho = {fmt(r.rho)} ({payload['model']} model)")
+                       f"{fmt(d.lam)}, n = {fmt(d.n)}, thinning {_on(d.thinning)} -> H/L = {fmt(r.hl)}, "
+                       f"kappa L = {fmt(r.kL)}; rho = {fmt(r.rho)} ({payload['model']} model)")
     notes = []
     if r.lam_bound is not None:
         notes.append(f"same-L bound: lambda_bi < rho/(rho-1) = {fmt(r.lam_bound)}")
@@ -620,7 +625,8 @@ def design(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     if sol.feasible:
         rows = [["lambda", "-", sol.lam], ["eps", "-", sol.eps], ["L", "m", sol.L], ["kappa L", "-", sol.kL]]
         text = table(["quantity", "unit", "value"], rows,
-                     title=f"{d.stack} {d.substrate.name} + {d.kirigami.name}, {d.shape} law, {used} model: "
+                     title=f"{d.stack} {d.substrate.name} + {d.kirigami.name}, n = {fmt(d.n)}, thinning "
+                           f"{_on(d.thinning)}, {d.shape} law, {used} model: "
                            f"{what} for {next(iter(target))} = {fmt(next(iter(target.values())))}")
     else:
         text = f"infeasible: {sol.reason}"
@@ -737,7 +743,8 @@ def sweep(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     else:
         typer.echo(table(["L [m]", "n", "lambda", "kappa L", "H/L", "H [m]", "model"],
                          [[r["L"], r["n"], r["lam"], r["kL"], r["hl"], r["H"], r["model"]] for r in rows],
-                         title=f"{stack.value} {substrate} + {kirigami}, {shape.value} law"))
+                         title=f"{stack.value} {substrate} + {kirigami}, thinning {_on(thinning)}, "
+                               f"{shape.value} law"))
 
 
 def _matplotlib():
