@@ -185,7 +185,7 @@ def _range_values(design, e, L):
                 E_k_over_E_s=np.asarray(design.kirigami.E / design.substrate.E))
 
 
-def in_range(design, e=None, L=None, *, keys=RANGE_KEYS, where=True):
+def in_range(design, *, keys=RANGE_KEYS, where=True):
     """Where ``design`` lies inside the fitted range, and what lies outside (a message).
 
     The range is the box of the campaign the law was fitted on (``calibration()["range"]``),
@@ -211,7 +211,7 @@ def in_range(design, e=None, L=None, *, keys=RANGE_KEYS, where=True):
     (True, 'L = 0.2 is outside the fitted 0.03')
     """
     box = calibration()["range"]
-    values = _range_values(design, design.eps if e is None else e, design.L if L is None else L)
+    values = _range_values(design, design.eps, design.L)
     inside = np.ones(np.broadcast_shapes(*(np.shape(values[k]) for k in keys)), dtype=bool)
     reason = ""
     if design.shape != "pyramid":

@@ -163,7 +163,7 @@ EnergyOpt = Annotated[Energy, typer.Option(help="Energy balance: linear (paper, 
 
 ModelOpt = Annotated[Optional[Model], typer.Option(
     "--model", help="paper (the paper's closed form) or calibrated (the height law fitted to the FE: "
-                    "threshold, pitchfork, thinned substrate; `kiricalc calibrate --show`). Default: "
+                    "threshold, pitchfork, thinned substrate; `kiricalc calibrate` shows it). Default: "
                     "calibrated inside its fitted range, the paper's outside it (with a warning).")]
 
 MATERIAL_FIELDS = (("substrate", "c1_s", "c2_s", "t_s"), ("kirigami", "c1_k", "c2_k", "t_k"))
@@ -342,11 +342,10 @@ def _predict_payload(d):
         lam_c = threshold_estimate(d.replace(stack=stack))
         # a bilayer bends at once (λ_c = 1); inf: the law has no threshold at any pre-stretch
         results[stack]["lam_c"] = float(lam_c) if math.isfinite(lam_c) else None
-    from .calibration import calibration
+    from .calibration import calibration, in_range
 
     lo, hi = calibration()["range"]["n"]
-    inside = lo * 0.98 <= float(d.n) <= hi * 1.02
-    outside = "" if inside else f"at n = {fmt(d.n)} it is an extrapolation; "
+    outside = "" if in_range(d, keys=("n",))[0] else f"at n = {fmt(d.n)} it is an extrapolation; "
     note = (f"buckling threshold: the plate law fitted to FE thresholds of the cross (n = {lo:.3f}-{hi:.3f}); "
             f"{outside}a bilayer bends at once (1)")
     used = _model_name(p.model)
@@ -834,13 +833,7 @@ def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row
             bad = [dict(row=b.row, column=b.column, error=b.message) for b in result.bad]
             yield f'\n  ],\n  "good": {int(good.sum())},\n  "bad": {json_mod.dumps(bad)}\n}}\n'
 
-        if output:
-            _write_output(output, lambda f: [f.write(c.encode()) for c in chunks()], "--output")
-        else:
-            for c in chunks():
-                sys.stdout.write(c)
-            sys.stdout.flush()
-        text = None
+        pieces = chunks()
     else:
         buf = io.StringIO()
         writer = csv_mod.writer(buf, lineterminator="\n")
@@ -858,13 +851,13 @@ def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row
             if any(len(r) < width for r in rows) else itertools.repeat([])
         writer.writerows(row + p_ + list(vals) for row, p_, vals in
                          zip(rows, pad, zip(*cols, errors)))
-        text = buf.getvalue().rstrip("\n")
-    if text is None:
-        pass
-    elif output:
-        _write_output(output, lambda f: f.write((text + "\n").encode()), "--output")
+        pieces = [buf.getvalue().rstrip("\n") + "\n"]
+    if output:
+        _write_output(output, lambda f: [f.write(c.encode()) for c in pieces], "--output")
     else:
-        typer.echo(text)
+        for c in pieces:
+            sys.stdout.write(c)
+        sys.stdout.flush()
     for b in result.bad:
         typer.echo(f"kiricalc: row {b.row}, column {b.column}: {b.message}", err=True)
     if output:
@@ -895,10 +888,10 @@ def materials(json: JsonOpt = False):
     """The material presets (the paper's table) with their constants."""
     from .materials import mr_modulus, presets
     table_ = presets()
-    rows = [[name, m["role"], m["C1"], m["C2"], m["thickness"], mr_modulus(m["C1"], m["C2"]),
-             m["description"]] for name, m in table_.items()]
     for m in table_.values():
         m["E"] = mr_modulus(m["C1"], m["C2"])
+    rows = [[name, m["role"], m["C1"], m["C2"], m["thickness"], m["E"], m["description"]]
+            for name, m in table_.items()]
     _emit(json, dict(command="materials", presets=table_),
           table(["name", "role", "C1 [Pa]", "C2 [Pa]", "t [m]", "E [Pa]", "description"], rows))
 
@@ -1136,14 +1129,13 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
                                                            vtu=vtu, **options))
     import warnings
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")     # said below, in the footer, when outside its range
-        calibrated = np.atleast_1d(d.replace(model="calibrated").with_prestretch(
-            lam=np.array([r.lam for r in result.results])).predict().hl)
     from .calibration import in_range
 
-    inside = bool(np.all(in_range(d.replace(model="calibrated").with_prestretch(
-        lam=np.array([r.lam for r in result.results])))[0]))
+    at_fe = d.replace(model="calibrated").with_prestretch(lam=np.array([r.lam for r in result.results]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")     # said below, in the footer, when outside its range
+        calibrated = np.atleast_1d(at_fe.predict().hl)
+    inside = bool(np.all(in_range(at_fe)[0]))
     payload = dict(command="verify", **result.as_dict(), hl_calibrated=calibrated.tolist())
     rows = [[r.lam, r.hl_mid, r.hl_nodes, r.hl_closed_form, r.ratio, float(c), r.buckled, r.energy_full]
             for r, c in zip(result.results, calibrated)]
@@ -1158,7 +1150,7 @@ def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
     t_sub = float(d.substrate.thickness) / (lams[-1] ** 2 if thinned else 1.0)
     stack_t = t_sub + (2 if d.stack == "trilayer" else 1) * float(d.kirigami.thickness)
     copies = {"eighth": 8, "quarter": 4, "full": 1}.get(result.model, 1)
-    text += (f"\nclosed forms with n = {fmt(d.n)}: the paper's (thinning {'on' if d.thinning else 'off'}) is "
+    text += (f"\nclosed forms with n = {fmt(d.n)}: the paper's (thinning {_on(d.thinning)}) is "
              f"14-98 % above the FE where the sheet buckles, and has no threshold; the calibrated law "
              f"(docs/calibration.md, held-out rms error 8 %) is "
              + ("inside its fitted range" if inside else "outside its fitted range here: an extrapolation"))
@@ -1342,15 +1334,7 @@ def calibrate(results: Annotated[Optional[str], typer.Argument(
         if out is not None:
             import json as json_mod
 
-            try:
-                tmp = f"{out}.tmp"
-                with open(tmp, "w") as f:
-                    json_mod.dump(doc, f, indent=1)
-                import os
-
-                os.replace(tmp, out)
-            except OSError as err:
-                raise Fail(f"option --out: cannot write {out!r}: {err.strerror}") from None
+            _write_output(out, lambda f: f.write(json_mod.dumps(doc, indent=1).encode()), "--out")
     c, cv, fitted = doc["constants"], doc["cross_validation"], doc["fit"]
     rows = [[k, v] for k, v in c.items()]
     rows += [["fit: designs (rows)", fitted["points"]], ["fit: worst |H/L error|", fitted["max_rel_error"]],

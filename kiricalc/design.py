@@ -175,20 +175,14 @@ class Design:
         C_s = E_s * t_s / ((1.0 - nu) * (1.0 + nu))
         return t_s, C_s, D_bi, dD, D_tri
 
-    def _curvature(self, e, stack, parts=None, L=None):
-        """κ at pre-strain e for ``stack`` [1/m]; the calibrated law's also depends on L."""
-        if self.model != "paper":
-            L = self.L if L is None else L
-            return self._calibrated(e, stack, L)[0] / L
-        return self._paper_curvature(e, stack, parts)
-
     def _calibrated(self, e, stack, L):
         """κL and H/L of the calibrated law (:mod:`kiricalc.calibration`)."""
         from .calibration import calibrated
 
         return calibrated(self, e, stack, L)
 
-    def _paper_curvature(self, e, stack, parts=None):
+    def _curvature(self, e, stack, parts=None):
+        """κ of the paper's model at pre-strain e for ``stack`` [1/m]."""
         t_s, C_s, D_bi, dD, D_tri = self._stiffnesses(e) if parts is None else parts
         D = D_tri if stack == "trilayer" else D_bi
         if self.energy == "linear":
@@ -409,7 +403,7 @@ def _prestrain_for_kL(design: Design, stack: str, L, target):
         reason = _format_each(reason, s)
         return eps, ok, reason, design._k0(stack) * L  # s -> 1 as λ -> ∞
     eps, ok, kL_max, eps_max = _first_crossing(
-        lambda e: design._curvature(e, stack, L=L) * L, target)
+        lambda e: design._curvature(e, stack) * L, target)
     reason = _format_each(np.where(ok, "", "the largest kL reachable at this L is %s "
                                    "(near lam = %s); the target needs more"),
                           kL_max, 1.0 + eps_max)
@@ -426,11 +420,15 @@ def _format_each(template, *values):
     return out
 
 
-def _target_kL(design: Design, hl, height, L):
-    """κL for a target H/L (or H at size L); infeasible targets flagged, not raised."""
+def _one_target(hl, height):
     if (hl is None) == (height is None):
         raise ValueError(f"give exactly one of 'hl' (target H/L) or 'height' (target H, m); "
                          f"got hl={hl!r}, height={height!r}")
+
+
+def _target_kL(design: Design, hl, height, L):
+    """κL for a target H/L (or H at size L); infeasible targets flagged, not raised."""
+    _one_target(hl, height)
     if hl is None:
         hl = v.positive("height", height, "m") / np.asarray(L)
     h = v.nonnegative("hl" if height is None else "height", hl)
@@ -478,7 +476,7 @@ def prestretch_for_height(design: Design, *, hl=None, height=None) -> Solution:
     """
     if design.model in ("calibrated", "auto"):
         return _resolved(design, lambda d: prestretch_for_height(d, hl=hl, height=height),
-                         lambda d, sol: d.replace(lam=_answer_or_inside(sol, sol.lam, "lam", d.lam)), "lam")
+                         lambda d, sol: d.replace(lam=_answer_or_inside(sol, sol.lam, "lam")), "lam")
     if design.model != "paper":
         return _prestretch_calibrated(design, design.stack, design.L, _target_hl(hl, height, design.L))
     x, ok_h, reason_h = _target_kL(design, hl, height, design.L)
@@ -515,7 +513,7 @@ def size_for_height(design: Design, *, hl=None, height=None) -> Solution:
     """
     if design.model in ("calibrated", "auto"):
         return _resolved(design, lambda d: size_for_height(d, hl=hl, height=height),
-                         lambda d, sol: d.replace(L=_answer_or_inside(sol, sol.L, "L", d.L)), "L")
+                         lambda d, sol: d.replace(L=_answer_or_inside(sol, sol.L, "L")), "L")
     e = np.asarray(design.eps)
     if design.model != "paper":
         return _size_calibrated(design, design.stack, design.eps, hl, height)
@@ -534,23 +532,21 @@ def size_for_height(design: Design, *, hl=None, height=None) -> Solution:
     return _solution(ok, reason, x / k_safe, np.broadcast_to(e, np.shape(x)), x)
 
 
-def _answer_or_inside(sol: Solution, value, key: str, given):
+def _answer_or_inside(sol: Solution, value, key: str):
     """The solved quantity where feasible; where not, a value inside the calibrated range, so
     that the range check of an infeasible answer looks at the design's given quantities only
     (an infeasible calibrated answer is an answer: the paper's is not put in its place)."""
     from .calibration import calibration
 
     inside = calibration()["range"][key][0]
-    filled = np.ma.filled(np.ma.masked_array(value, mask=np.ma.getmaskarray(value)), inside) \
-        if np.ndim(sol.feasible) else (value if sol.feasible else inside)
-    return filled
+    if np.ndim(sol.feasible):
+        return np.ma.filled(value, inside)
+    return value if sol.feasible else inside
 
 
 def _target_hl(hl, height, L):
     """The target H/L of an inverse design (given as H/L or as H at size L)."""
-    if (hl is None) == (height is None):
-        raise ValueError(f"give exactly one of 'hl' (target H/L) or 'height' (target H, m); "
-                         f"got hl={hl!r}, height={height!r}")
+    _one_target(hl, height)
     if hl is None:
         return v.positive("height", height, "m") / np.asarray(L, dtype=float)
     return v.nonnegative("hl", hl)
@@ -572,9 +568,7 @@ def _size_calibrated(design: Design, stack: str, e, hl=None, height=None) -> Sol
     pre-strain e: a scan in log L from 10 µm to 1 km, then bisection (the trilayer's H/L grows
     with L as its threshold falls; the bilayer's rises to its arms' maximum and falls)."""
     e = np.asarray(e, dtype=float)
-    if (hl is None) == (height is None):
-        raise ValueError(f"give exactly one of 'hl' (target H/L) or 'height' (target H, m); "
-                         f"got hl={hl!r}, height={height!r}")
+    _one_target(hl, height)
     if height is not None:
         target = np.asarray(v.positive("height", height, "m"), dtype=float)
 
@@ -591,20 +585,15 @@ def _size_calibrated(design: Design, stack: str, e, hl=None, height=None) -> Sol
     above = values >= target
     found = above.any(axis=0)
     first = np.argmax(above, axis=0)
-    lo = grid[np.maximum(first - 1, 0)]
-    hi = grid[first]
-    for _ in range(80):
-        mid = np.sqrt(lo * hi)
-        below = value(mid) < target
-        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+    L = _bisect_log(lambda L: value(L) - target, grid[np.maximum(first - 1, 0)], grid[first], 80)
     flat = np.broadcast_to(e <= 0, shape)
     ok = found & ~flat
     best = values.max(axis=0)
     reason = np.where(flat, "no pre-strain (lam = 1): the design stays flat at any L",
                       _format_each(np.where(found, "", "the calibrated law does not reach the target at "
                                             "this pre-stretch at any size (at most %s)"), best))
-    kL = design._calibrated(e, stack, hi)[0]
-    return _solution(ok, reason, hi, np.broadcast_to(e, shape), kL)
+    kL = design._calibrated(e, stack, L)[0]
+    return _solution(ok, reason, L, np.broadcast_to(e, shape), kL)
 
 
 def _rescale_calibrated(bi: Design, L=None, lam=None, eps=None) -> "Rescale":
@@ -631,9 +620,6 @@ def _rescale_calibrated(bi: Design, L=None, lam=None, eps=None) -> "Rescale":
     reason = np.char.add(np.asarray(same_L.reason, dtype=str), np.asarray(hint, dtype=str))
     same_L = dataclasses.replace(same_L, reason=str(reason) if reason.ndim == 0 else reason.astype(object))
     general = None
-    if L is not None and (lam is not None or eps is not None):
-        raise ValueError("give either 'L' (solve the pre-stretch) or 'lam'/'eps' (solve the "
-                         "size) for the general route, not both")
     if L is not None:
         general = _prestretch_calibrated(tri, "trilayer", v.positive("L", L, "m"), hl)
     elif lam is not None or eps is not None:
@@ -706,6 +692,9 @@ def rescale_to_trilayer(design_bilayer: Design, *, L=None, lam=None, eps=None) -
     >>> round(r.same_L.lam, 9), round(r.same_lam.L * 1e3, 9), round(r.lam_bound, 9)
     (1.919730509, 114.98245258, 1.533458144)
     """
+    if L is not None and (lam is not None or eps is not None):
+        raise ValueError("give either 'L' (solve the pre-stretch) or 'lam'/'eps' (solve the "
+                         "size) for the general route, not both")
     if design_bilayer.model in ("calibrated", "auto"):
         return _resolved(design_bilayer.replace(stack="bilayer"),
                          lambda d: rescale_to_trilayer(d, L=L, lam=lam, eps=eps))
@@ -749,9 +738,6 @@ def rescale_to_trilayer(design_bilayer: Design, *, L=None, lam=None, eps=None) -
         same_L = _solution(ok, reason, np.broadcast_to(bi.L, np.shape(eps_tri)), eps_tri, x_bi)
         condition = None
     general = None
-    if L is not None and (lam is not None or eps is not None):
-        raise ValueError("give either 'L' (solve the pre-stretch) or 'lam'/'eps' (solve the "
-                         "size) for the general route, not both")
     if L is not None:
         L_t = v.positive("L", L, "m")
         eps_g, ok_g, reason_g, _ = _prestrain_for_kL(tri, "trilayer", L_t, x_bi)
