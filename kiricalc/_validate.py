@@ -10,16 +10,45 @@ from __future__ import annotations
 import numpy as np
 
 
-def _describe(name: str, value: np.ndarray, bad: np.ndarray, rule: str, unit: str) -> str:
+class ArgumentError(ValueError):
+    """A bad argument: which one (``argument``) and what is wrong with it (``detail``).
+
+    ``str()`` is the sentence "argument 'L' must be > 0 m; got -1.0". A caller that exposes the
+    argument under another name (a command-line option, a file's column) says the same with
+    :meth:`phrased`, without parsing the text.
+
+    Examples
+    --------
+    >>> err = ArgumentError("L", "must be > 0 m; got -1.0")
+    >>> str(err)
+    "argument 'L' must be > 0 m; got -1.0"
+    >>> err.phrased("option --L")
+    'option --L must be > 0 m; got -1.0'
+    """
+
+    def __init__(self, argument: str, detail: str, *, element=None):
+        self.argument, self.detail, self.element = argument, detail, element
+        if " + " in argument:       # a condition on a sum: "arguments 'C1' + 'C2'"
+            subject = "arguments " + " + ".join(f"'{a}'" for a in argument.split(" + "))
+        else:
+            subject = f"argument '{argument if element is None else f'{argument}[{element}]'}'"
+        super().__init__(self.phrased(subject))
+
+    def phrased(self, subject: str) -> str:
+        """The message with ``subject`` (e.g. "option --L") in place of "argument 'L'"."""
+        return f"{subject}{'' if self.detail.startswith(':') else ' '}{self.detail}"
+
+
+def _describe(name: str, value: np.ndarray, bad: np.ndarray, rule: str, unit: str) -> ArgumentError:
     unit_txt = f" {unit}" if unit else ""
     if value.ndim == 0:
-        return f"argument '{name}' must be {rule}{unit_txt}; got {value.item()!r}"
+        return ArgumentError(name, f"must be {rule}{unit_txt}; got {value.item()!r}")
     index = np.unravel_index(int(np.argmax(bad)), bad.shape)
     idx = index[0] if len(index) == 1 else tuple(int(i) for i in index)
     count = int(np.count_nonzero(bad))
     more = f" ({count} bad elements)" if count > 1 else ""
-    return (f"argument '{name}' must be {rule}{unit_txt}; got {value[index].item()!r} "
-            f"at element [{idx}]{more}")
+    return ArgumentError(name, f"must be {rule}{unit_txt}; got {value[index].item()!r} "
+                               f"at element [{idx}]{more}")
 
 
 def as_float(name: str, value) -> np.ndarray:
@@ -27,8 +56,7 @@ def as_float(name: str, value) -> np.ndarray:
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"argument '{name}' must be a real number or array of them; "
-                         f"got {value!r}") from None
+        raise ArgumentError(name, f"must be a real number or array of them; got {value!r}") from None
     return arr
 
 
@@ -44,21 +72,21 @@ def check(name: str, value, *, lo: float | None = None, hi: float | None = None,
     arr = as_float(name, value)
     finite = np.isfinite(arr)
     if not finite.all():
-        raise ValueError(_describe(name, arr, ~finite, "finite (not NaN or inf)", ""))
+        raise _describe(name, arr, ~finite, "finite (not NaN or inf)", "")
     if lo is not None:
         bad = arr <= lo if lo_open else arr < lo
         if bad.any():
             rule = f"> {lo:g}" if lo_open else f">= {lo:g}"
             if hi is not None:
                 rule = _interval(lo, hi, lo_open, hi_open)
-            raise ValueError(_describe(name, arr, bad, rule, unit))
+            raise _describe(name, arr, bad, rule, unit)
     if hi is not None:
         bad = arr >= hi if hi_open else arr > hi
         if bad.any():
             rule = f"< {hi:g}" if hi_open else f"<= {hi:g}"
             if lo is not None:
                 rule = _interval(lo, hi, lo_open, hi_open)
-            raise ValueError(_describe(name, arr, bad, rule, unit))
+            raise _describe(name, arr, bad, rule, unit)
     return arr
 
 
@@ -91,9 +119,9 @@ def mooney_rivlin(C1, C2) -> tuple[np.ndarray, np.ndarray]:
     if bad.any():
         b = np.broadcast_to(bad, total.shape)
         if total.ndim == 0:
-            raise ValueError(f"arguments 'C1' + 'C2' must be > 0 Pa (positive shear modulus); "
-                             f"got C1 + C2 = {total.item()!r}")
-        raise ValueError(_describe("C1 + C2", total, b, "> 0", "Pa"))
+            raise ArgumentError("C1 + C2", "must be > 0 Pa (positive shear modulus); got "
+                                           f"C1 + C2 = {total.item()!r}")
+        raise _describe("C1 + C2", total, b, "> 0", "Pa")
     return c1, c2
 
 

@@ -18,6 +18,7 @@ from .design import ENERGIES, MODELS, STACKS, Design
 from .materials import Material, _did_you_mean, presets
 from .shapes import SHAPES
 from .units import parse_quantity
+from ._validate import ArgumentError
 
 __all__ = ["COLUMNS", "RESULT_COLUMNS", "BadCell", "BatchResult", "read_csv", "evaluate"]
 
@@ -84,7 +85,7 @@ def read_csv(path) -> tuple[list[str], list[list[str]]]:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
         line = data[:err.start].count(b"\n") + 1
-        raise ValueError(f"argument 'FILE': {name} is not UTF-8 text (line {line}, byte {err.start}: "
+        raise ArgumentError("FILE", f": {name} is not UTF-8 text (line {line}, byte {err.start}: "
                          f"{data[err.start:err.start + 1]!r}); save it as CSV UTF-8") from None
     first = text.split("\n", 1)[0]
     delimiter = max((",", ";", "\t"), key=first.count) if first else ","
@@ -92,7 +93,7 @@ def read_csv(path) -> tuple[list[str], list[list[str]]]:
     try:
         header = next(reader)
     except StopIteration:
-        raise ValueError(f"argument 'FILE' must be a CSV file with a header row; {name} is empty") from None
+        raise ArgumentError("FILE", f"must be a CSV file with a header row; {name} is empty") from None
     rows = [row for row in reader if row and any(cell.strip() for cell in row)]
     if delimiter == ";":
         # a semicolon-separated sheet is a locale whose decimal mark is the comma: 1,4 is 1.4

@@ -44,6 +44,7 @@ from functools import lru_cache
 import numpy as np
 
 from .laminate import stack_stiffnesses
+from ._validate import ArgumentError
 
 __all__ = ["calibration", "calibrated", "threshold_of", "in_range", "warn_outside", "fit",
            "cross_validate", "calibrate", "read_rows", "range_of", "RANGE_KEYS", "CalibrationWarning"]
@@ -472,7 +473,7 @@ def calibrate(rows, *, source: str = "", folds: int = 8, margin: float = 0.1) ->
     from . import __version__
 
     if not rows:
-        raise ValueError("argument 'rows' must hold converged campaign rows; got none")
+        raise ArgumentError("rows", "must hold converged campaign rows; got none")
     fitted = fit(rows, margin=margin)
     cv = cross_validate(rows, folds=folds, margin=margin)
     cv.pop("rows")

@@ -51,6 +51,7 @@ import math
 import os
 import sys
 import time
+from ._validate import ArgumentError
 from dataclasses import dataclass
 
 __all__ = ["Campaign", "COLUMNS", "GRID_KEYS", "code_fingerprint", "load_campaign", "run_campaign",
@@ -443,7 +444,7 @@ def run_campaign(campaign: Campaign, *, cache_dir: str | None = None, workers: i
     rows, solved : list of dict (:data:`COLUMNS`), int
     """
     if workers < 1:
-        raise ValueError(f"argument 'workers' must be at least 1; got {workers}")
+        raise ArgumentError("workers", f"must be at least 1; got {workers}")
     points = list(campaign.points)
     rows: list = [None] * len(points)
     todo = []

@@ -127,18 +127,18 @@ class Design:
     def __post_init__(self):
         for name, cls in (("substrate", Material), ("kirigami", Material)):
             if not isinstance(getattr(self, name), cls):
-                raise ValueError(f"argument '{name}' must be a kiricalc.Material; "
+                raise v.ArgumentError(name, f"must be a kiricalc.Material; "
                                  f"got {getattr(self, name)!r}")
         if self.shape not in SHAPES:
-            raise ValueError(f"argument 'shape' must be one of {SHAPES}; got {self.shape!r}")
+            raise v.ArgumentError("shape", f"must be one of {SHAPES}; got {self.shape!r}")
         if self.stack not in STACKS:
-            raise ValueError(f"argument 'stack' must be one of {STACKS}; got {self.stack!r}")
+            raise v.ArgumentError("stack", f"must be one of {STACKS}; got {self.stack!r}")
         if self.energy not in ENERGIES:
-            raise ValueError(f"argument 'energy' must be one of {ENERGIES}; got {self.energy!r}")
+            raise v.ArgumentError("energy", f"must be one of {ENERGIES}; got {self.energy!r}")
         if self.model not in MODELS + _INTERNAL:
-            raise ValueError(f"argument 'model' must be one of {MODELS}; got {self.model!r}")
+            raise v.ArgumentError("model", f"must be one of {MODELS}; got {self.model!r}")
         if not isinstance(self.thinning, (bool, np.bool_)):
-            raise ValueError(f"argument 'thinning' must be True or False; got {self.thinning!r}")
+            raise v.ArgumentError("thinning", f"must be True or False; got {self.thinning!r}")
         e = v.prestrain(self.lam, self.eps)
         set_ = object.__setattr__
         set_(self, "eps", v.scalar_or_array(e))

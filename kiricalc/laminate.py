@@ -281,9 +281,9 @@ def laminate_stiffness(E, t, nu=0.5):
     layers = len(E)
     nus = list(nu) if isinstance(nu, (list, tuple)) else [nu] * layers
     if len(nus) != layers:
-        raise ValueError(f"argument 'nu' must be one value or one per layer ({layers}); got {nu!r}")
-    Es = [v.positive(f"E[{i}]", e, "Pa") for i, e in enumerate(E)]
-    ts = [v.positive(f"t[{i}]", x, "m") for i, x in enumerate(t)]
+        raise v.ArgumentError("nu", f"must be one value or one per layer ({layers}); got {nu!r}")
+    Es = [_layer("E", i, e, "Pa") for i, e in enumerate(E)]
+    ts = [_layer("t", i, x, "m") for i, x in enumerate(t)]
     Qs = [e / ((1.0 - p) * (1.0 + p)) for e, p in zip(Es, (v.poisson(p) for p in nus))]
     a = [q * x for q, x in zip(Qs, ts)]
     own = sum(q * x ** 3 / 12.0 for q, x in zip(Qs, ts))
@@ -295,3 +295,11 @@ def laminate_stiffness(E, t, nu=0.5):
             gap = 0.5 * ts[i] + sum(ts[i + 1:j], 0.0) + 0.5 * ts[j]
             pairs = pairs + a[i] * a[j] * gap * gap
     return v.scalar_or_array(own + pairs / A)
+
+
+def _layer(name: str, index: int, value, unit: str):
+    """One layer's entry, > 0; an error names the argument and the layer (0-based)."""
+    try:
+        return v.positive(name, value, unit)
+    except v.ArgumentError as err:
+        raise v.ArgumentError(name, err.detail, element=index) from None

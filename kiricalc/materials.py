@@ -216,7 +216,7 @@ def preset(name: str) -> Material:
     """
     table = _table()
     if name not in table:
-        raise ValueError(f"argument 'name' must be one of {sorted(table)}; got {name!r}"
+        raise v.ArgumentError("name", f"must be one of {sorted(table)}; got {name!r}"
                          f"{_did_you_mean(name, table)}")
     row = table[name]
     return Material(row["C1"], row["C2"], row["thickness"], name=name)

@@ -20,7 +20,7 @@ CAP_LIMIT = 4.0
 
 def _shape(shape: str) -> str:
     if shape not in SHAPES:
-        raise ValueError(f"argument 'shape' must be one of {SHAPES}; got {shape!r}")
+        raise v.ArgumentError("shape", f"must be one of {SHAPES}; got {shape!r}")
     return shape
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import sympy as sp
+from ._validate import ArgumentError
 
 __all__ = ["Derivation", "derive", "NAMES", "symbols"]
 
@@ -275,5 +276,5 @@ def derive(name: str) -> Derivation:
         for an unknown name.
     """
     if name not in _BUILDERS:
-        raise ValueError(f"argument 'name' must be one of {list(NAMES)}; got {name!r}")
+        raise ArgumentError("name", f"must be one of {list(NAMES)}; got {name!r}")
     return _BUILDERS[name]()

@@ -17,6 +17,7 @@ from .geometry import Pattern, cross, full_cover
 from .report import FEResult, LamResult, ThresholdResult
 from .scene import DEFAULT_POISSON, EFFECTS, LEVELS, Scene
 from .solve import FESolveError
+from .._validate import ArgumentError
 
 __all__ = ["verify", "threshold", "ThresholdResult", "Scene", "FEResult", "LamResult", "FESolveError", "EFFECTS", "LEVELS",
            "DEFAULT_POISSON", "Pattern", "cross", "full_cover"]
@@ -101,7 +102,7 @@ def threshold(design, level="quick", *, lam_max: float = 3.0, vtu=None, progress
     from .report import run_threshold
 
     if not lam_max > 1:
-        raise ValueError(f"argument 'lam_max' must be > 1; got {lam_max!r}")
+        raise ArgumentError("lam_max", f"must be > 1; got {lam_max!r}")
     scene = Scene.from_design(design, level=level, **scene_options)
     result = run_threshold(scene, lam_max=lam_max, progress=progress)
     if vtu:

@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from .._validate import ArgumentError
 
 __all__ = ["Pattern", "cross", "full_cover", "PATTERNS", "MODELS"]
 
@@ -50,7 +51,7 @@ class Pattern:
 
     def __post_init__(self):
         if self.model not in MODELS:
-            raise ValueError(f"argument 'model' must be one of {MODELS}; got {self.model!r}")
+            raise ArgumentError("model", f"must be one of {MODELS}; got {self.model!r}")
 
     @property
     def copies(self) -> int:
@@ -72,11 +73,11 @@ def cross(L=0.04, w_over_L=1.0 / 12.0, substrate_scale=1.1, model="eighth") -> P
     ('eighth', 8, 0.263045)
     """
     if not 0 < w_over_L <= 2 ** -0.5:
-        raise ValueError(f"argument 'w_over_L' must be in (0, 0.707107]; got {w_over_L!r}")
+        raise ArgumentError("w_over_L", f"must be in (0, 0.707107]; got {w_over_L!r}")
     if not L > 0:
-        raise ValueError(f"argument 'L' must be > 0 m; got {L!r}")
+        raise ArgumentError("L", f"must be > 0 m; got {L!r}")
     if substrate_scale < 1:
-        raise ValueError(f"argument 'substrate_scale' must be >= 1; got {substrate_scale!r}")
+        raise ArgumentError("substrate_scale", f"must be >= 1; got {substrate_scale!r}")
     w = w_over_L * L
     a = 0.5 * substrate_scale * L
     tip = np.sqrt(max((0.5 * L) ** 2 - (0.5 * w) ** 2, 0.0))
@@ -104,7 +105,7 @@ def full_cover(L=0.04, model="eighth") -> Pattern:
     1.0
     """
     if not L > 0:
-        raise ValueError(f"argument 'L' must be > 0 m; got {L!r}")
+        raise ArgumentError("L", f"must be > 0 m; got {L!r}")
     h = 0.5 * L
     v = np.array([[0, 0], [h, 0], [h, h]], dtype=float)
     s = np.array([[0, 1], [1, 2], [2, 0]])

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from .._validate import ArgumentError
 from dataclasses import dataclass, field
 
 
@@ -134,15 +135,15 @@ def prestretch_for_fe_height(design, *, hl, rtol: float = 0.01, max_solves: int 
     from . import verify
 
     if not 0.0 < hl < 0.5:
-        raise ValueError(f"argument 'hl' must be in (0, 0.5); got {hl!r}")
+        raise ArgumentError("hl", f"must be in (0, 0.5); got {hl!r}")
     if not 0.0 < rtol < 1.0:
-        raise ValueError(f"argument 'rtol' must be in (0, 1); got {rtol!r}")
+        raise ArgumentError("rtol", f"must be in (0, 1); got {rtol!r}")
     if max_solves < 1:
-        raise ValueError(f"argument 'max_solves' must be at least 1; got {max_solves!r}")
+        raise ArgumentError("max_solves", f"must be at least 1; got {max_solves!r}")
     t0 = time.perf_counter()
     sol = prestretch_for_height(design.replace(model="_calibrated"), hl=hl)
     if not sol.feasible:
-        raise ValueError(f"argument 'hl': the calibrated closed form cannot reach H/L = {hl:g} ({sol.reason})")
+        raise ArgumentError("hl", f": the calibrated closed form cannot reach H/L = {hl:g} ({sol.reason})")
     lam_cf = float(sol.lam)
     lam = min(lam_cf, lam_max)
     solves, lam_c, result = [], None, None

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .geometry import Pattern
+from .._validate import ArgumentError
 
 __all__ = ["LayerSpec", "LaminateMesh", "triangulate_pattern", "mirror", "split_into_quads", "extrude",
            "extrude_hex", "build_mesh", "ELEMENTS"]
@@ -115,7 +116,7 @@ def triangulate_pattern(pattern: Pattern, h: float, edge: float | None = None):
     import triangle
 
     if edge is not None and not 0 < edge:
-        raise ValueError(f"argument 'edge' must be > 0 m; got {edge!r}")
+        raise ArgumentError("edge", f"must be > 0 m; got {edge!r}")
     vertices, segments = (pattern.vertices, pattern.segments) if edge is None else \
         _split_edges(pattern, edge)
     area = np.sqrt(3.0) / 4.0 * h * h
@@ -305,14 +306,14 @@ def build_mesh(pattern: Pattern, layers, h: float, edge: float | None = None,
     quadrilaterals (:func:`split_into_quads`), which halves all these lengths.
     """
     if element not in ELEMENTS:
-        raise ValueError(f"argument 'element' must be one of {ELEMENTS}; got {element!r}")
+        raise ArgumentError("element", f"must be one of {ELEMENTS}; got {element!r}")
     quads = quad_covered = None
     if strips is None:
         vertices, triangles, covered = triangulate_pattern(pattern, h, edge)
     else:
         from .strips import strip_cells, strip_triangulation
         if edge is None:
-            raise ValueError("argument 'edge' must be given (> 0 m) for a strip mesh; got None")
+            raise ArgumentError("edge", "must be given (> 0 m) for a strip mesh; got None")
         if element == "tet":
             vertices, triangles, covered = strip_triangulation(pattern, h, edge, *strips)
         else:

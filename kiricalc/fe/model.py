@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .mesh import LaminateMesh
+from .._validate import ArgumentError
 
 __all__ = ["Discretisation", "HyperelasticLayers", "BodyLoad", "prestretch_map", "VOLUMETRIC"]
 
@@ -123,7 +124,7 @@ class Discretisation:
             X[:, part[pt[first]]] = np.clip(ref[:, first], 0.0, 1.0)
         if np.any(cell < 0):
             i = int(np.flatnonzero(cell < 0)[0])
-            raise ValueError(f"argument 'points' must lie in the mesh; point {i} at "
+            raise ArgumentError("points", f"must lie in the mesh; point {i} at "
                              f"{P[:, i].tolist()} lies in no cell")
         values = np.stack([self.basis.elem.lbasis(X, a)[0] for a in range(self.nb)])  # (nb, n)
         rows = np.broadcast_to(np.arange(n), values.shape)
@@ -205,11 +206,11 @@ class HyperelasticLayers:
 
     def __post_init__(self):
         if self.volumetric not in VOLUMETRIC:
-            raise ValueError(f"argument 'volumetric' must be one of {VOLUMETRIC}; got {self.volumetric!r}")
+            raise ArgumentError("volumetric", f"must be one of {VOLUMETRIC}; got {self.volumetric!r}")
         if self.volumetric == "mean" and self.disc.lmesh.element != "tet":
             # one volume constraint per 27-node hexahedron leaves it deformation modes the
             # bulk term does not see: a free substrate then misses its natural state
-            raise ValueError("argument 'volumetric' must be 'point' on hexahedra ('mean' is for "
+            raise ArgumentError("volumetric", "must be 'point' on hexahedra ('mean' is for "
                              "tetrahedra); got 'mean'")
         self._volume = self.disc.dx.sum(axis=1)                               # (E,) mesh volumes
 

@@ -36,6 +36,7 @@ import numpy as np
 from ..design import Design
 from .mesh import ELEMENTS
 from .model import VOLUMETRIC
+from .._validate import ArgumentError
 
 __all__ = ["Scene", "LEVELS", "MeshLevel", "MeshPlan", "EFFECTS", "DEFAULT_POISSON"]
 
@@ -118,11 +119,11 @@ PATHS = ("auto", "bifurcation", "imperfection")
 def _level(level) -> int:
     if isinstance(level, str):
         if level not in LEVEL_NAMES:
-            raise ValueError(f"argument 'level' must be one of {sorted(LEVEL_NAMES)} or "
+            raise ArgumentError("level", f"must be one of {sorted(LEVEL_NAMES)} or "
                              f"{sorted(LEVELS)}; got {level!r}")
         return LEVEL_NAMES[level]
     if level not in LEVELS:
-        raise ValueError(f"argument 'level' must be one of {sorted(LEVEL_NAMES)} or "
+        raise ArgumentError("level", f"must be one of {sorted(LEVEL_NAMES)} or "
                          f"{sorted(LEVELS)}; got {level!r}")
     return int(level)
 
@@ -212,71 +213,71 @@ class Scene:
 
     def __post_init__(self):
         if not isinstance(self.design, Design):
-            raise ValueError(f"argument 'design' must be a kiricalc.Design; got {self.design!r}")
+            raise ArgumentError("design", f"must be a kiricalc.Design; got {self.design!r}")
         if np.ndim(self.design.L) or np.ndim(self.design.eps) or np.ndim(self.design.n):
-            raise ValueError("argument 'design' must be a single design (scalar fields) for an FE check")
+            raise ArgumentError("design", "must be a single design (scalar fields) for an FE check")
         lams = self.lams if len(self.lams) else (float(self.design.lam),)
         lams = tuple(float(x) for x in np.atleast_1d(lams))
         if any(not np.isfinite(x) or x < 1 for x in lams):
-            raise ValueError(f"argument 'lams' must hold pre-stretches >= 1; got {lams!r}")
+            raise ArgumentError("lams", f"must hold pre-stretches >= 1; got {lams!r}")
         if any(b <= a for a, b in zip(lams, lams[1:])):
-            raise ValueError(f"argument 'lams' must be strictly increasing; got {lams!r}")
+            raise ArgumentError("lams", f"must be strictly increasing; got {lams!r}")
         object.__setattr__(self, "lams", lams)
         object.__setattr__(self, "level", _level(self.level))
         effects = frozenset(self.effects)
         unknown = sorted(effects - set(EFFECTS))
         if unknown:
-            raise ValueError(f"argument 'effects' must be drawn from {list(EFFECTS)}; got {unknown}")
+            raise ArgumentError("effects", f"must be drawn from {list(EFFECTS)}; got {unknown}")
         object.__setattr__(self, "effects", effects)
         if self.pattern not in PATTERN_NAMES:
-            raise ValueError(f"argument 'pattern' must be one of {PATTERN_NAMES}; got {self.pattern!r}")
+            raise ArgumentError("pattern", f"must be one of {PATTERN_NAMES}; got {self.pattern!r}")
         if self.D1 is None and not -1.0 < self.poisson < 0.5:
-            raise ValueError(f"argument 'poisson' must be in (-1, 0.5) (0.5 would lock); got {self.poisson!r}")
+            raise ArgumentError("poisson", f"must be in (-1, 0.5) (0.5 would lock); got {self.poisson!r}")
         if self.D1 is not None and not self.D1 > 0:
-            raise ValueError(f"argument 'D1' must be > 0 1/Pa; got {self.D1!r}")
+            raise ArgumentError("D1", f"must be > 0 1/Pa; got {self.D1!r}")
         if self.mesh_size is not None and not 0 < self.mesh_size <= 0.5:
-            raise ValueError(f"argument 'mesh_size' must be in (0, 0.5] (a fraction of L); got {self.mesh_size!r}")
+            raise ArgumentError("mesh_size", f"must be in (0, 0.5] (a fraction of L); got {self.mesh_size!r}")
         if self.edge_size is not None and not 0 < self.edge_size <= 0.5:
-            raise ValueError(f"argument 'edge_size' must be in (0, 0.5] (a fraction of L); got {self.edge_size!r}")
+            raise ArgumentError("edge_size", f"must be in (0, 0.5] (a fraction of L); got {self.edge_size!r}")
         if self.sublayers is not None and not (int(self.sublayers) == self.sublayers >= 1):
-            raise ValueError(f"argument 'sublayers' must be a whole number >= 1; got {self.sublayers!r}")
+            raise ArgumentError("sublayers", f"must be a whole number >= 1; got {self.sublayers!r}")
         if self.substrate_sublayers is not None:
             n = self.substrate_sublayers
             if not (int(n) == n >= 1):
-                raise ValueError(f"argument 'substrate_sublayers' must be a whole number >= 1; got {n!r}")
+                raise ArgumentError("substrate_sublayers", f"must be a whole number >= 1; got {n!r}")
             if self.element == "tet" and int(n) % 2:
-                raise ValueError(f"argument 'substrate_sublayers' must be even with element='tet' (the "
+                raise ArgumentError("substrate_sublayers", f"must be even with element='tet' (the "
                                  f"tetrahedra split mirrored about the substrate's mid-plane); got {n!r}")
         if self.across is not None and not (int(self.across) == self.across >= 1):
-            raise ValueError(f"argument 'across' must be a whole number >= 1; got {self.across!r}")
+            raise ArgumentError("across", f"must be a whole number >= 1; got {self.across!r}")
         if self.rows is not None:
             rows = tuple(float(r) for r in self.rows)
             if any(not 0 < r < 1 for r in rows) or any(b <= a for a, b in zip(rows, rows[1:])):
-                raise ValueError(f"argument 'rows' must be increasing depths in (0, 1) (fractions of "
+                raise ArgumentError("rows", f"must be increasing depths in (0, 1) (fractions of "
                                  f"the substrate's thickness); got {self.rows!r}")
             object.__setattr__(self, "rows", rows)
         if self.mesh_kind not in MESH_KINDS:
-            raise ValueError(f"argument 'mesh_kind' must be one of {MESH_KINDS}; got {self.mesh_kind!r}")
+            raise ArgumentError("mesh_kind", f"must be one of {MESH_KINDS}; got {self.mesh_kind!r}")
         if self.element not in ELEMENTS:
-            raise ValueError(f"argument 'element' must be one of {ELEMENTS}; got {self.element!r}")
+            raise ArgumentError("element", f"must be one of {ELEMENTS}; got {self.element!r}")
         if self.volumetric not in VOLUMETRIC:
-            raise ValueError(f"argument 'volumetric' must be one of {VOLUMETRIC}; got {self.volumetric!r}")
+            raise ArgumentError("volumetric", f"must be one of {VOLUMETRIC}; got {self.volumetric!r}")
         if self.volumetric == "mean" and self.element != "tet":
-            raise ValueError("argument 'volumetric' must be 'point' with element='hex' ('mean' is "
+            raise ArgumentError("volumetric", "must be 'point' with element='hex' ('mean' is "
                              "for tetrahedra); got 'mean'")
         if self.symmetry_model not in ("eighth", "quarter"):
-            raise ValueError(f"argument 'symmetry_model' must be 'eighth' or 'quarter'; got {self.symmetry_model!r}")
+            raise ArgumentError("symmetry_model", f"must be 'eighth' or 'quarter'; got {self.symmetry_model!r}")
         if self.path not in PATHS:
-            raise ValueError(f"argument 'path' must be one of {PATHS}; got {self.path!r}")
+            raise ArgumentError("path", f"must be one of {PATHS}; got {self.path!r}")
         if self.path == "bifurcation" and not self.symmetric:
-            raise ValueError("argument 'path' can be 'bifurcation' only for a trilayer (a stack "
+            raise ArgumentError("path", "can be 'bifurcation' only for a trilayer (a stack "
                              "symmetric about the substrate's mid-plane); got a bilayer")
         if self.solver is not None:
             from .linear import SOLVERS
             if self.solver not in SOLVERS:
-                raise ValueError(f"argument 'solver' must be one of {list(SOLVERS)}; got {self.solver!r}")
+                raise ArgumentError("solver", f"must be one of {list(SOLVERS)}; got {self.solver!r}")
         if not self.imperfection >= 0:
-            raise ValueError(f"argument 'imperfection' must be >= 0; got {self.imperfection!r}")
+            raise ArgumentError("imperfection", f"must be >= 0; got {self.imperfection!r}")
 
     @property
     def symmetric(self) -> bool:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from .geometry import Pattern
+from .._validate import ArgumentError
 
 __all__ = ["strip_cells", "strip_triangulation", "room_beside_the_tip"]
 
@@ -112,21 +113,21 @@ def strip_cells(pattern: Pattern, h: float, along: float, across: int, offsets):
     import triangle
 
     if pattern.name != "cross":
-        raise ValueError(f"argument 'pattern' must be the cross for a strip mesh; got {pattern.name!r}")
+        raise ArgumentError("pattern", f"must be the cross for a strip mesh; got {pattern.name!r}")
     for name, value in (("h", h), ("along", along)):
         if not value > 0:
-            raise ValueError(f"argument '{name}' must be > 0 m; got {value!r}")
+            raise ArgumentError(name, f"must be > 0 m; got {value!r}")
     if not (int(across) == across >= 1):
-        raise ValueError(f"argument 'across' must be a whole number >= 1; got {across!r}")
+        raise ArgumentError("across", f"must be a whole number >= 1; got {across!r}")
     v = pattern.vertices
     tip, a, w2 = float(v[1, 0]), float(v[2, 0]), float(v[4, 0])
     offsets = np.asarray(offsets, float)
     if len(offsets) and (offsets[0] <= 0 or np.any(np.diff(offsets) <= 0)):
-        raise ValueError(f"argument 'offsets' must be positive and increasing; got {offsets.tolist()!r}")
+        raise ArgumentError("offsets", f"must be positive and increasing; got {offsets.tolist()!r}")
     depth = float(offsets[-1]) if len(offsets) else 0.0
     room = room_beside_the_tip(pattern)
     if depth >= room:
-        raise ValueError(f"argument 'offsets' must end inside the substrate beside the arm's tip "
+        raise ArgumentError("offsets", f"must end inside the substrate beside the arm's tip "
                          f"(< {room:.6g} m); got {depth!r}")
 
     # along the arm: even pieces, and the rows' offsets (where the rows meet the diagonal);
