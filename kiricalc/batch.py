@@ -14,30 +14,34 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._validate import ArgumentError
 from .design import ENERGIES, MODELS, STACKS, Design
 from .materials import Material, _did_you_mean, presets
+from .patterns import PATTERNS, area_fraction
 from .shapes import SHAPES
 from .units import parse_quantity
-from ._validate import ArgumentError
 
-__all__ = ["COLUMNS", "RESULT_COLUMNS", "BadCell", "BatchResult", "read_csv", "evaluate"]
+__all__ = ["COLUMNS", "RESULT_COLUMNS", "FLAG_COLUMNS", "BadCell", "BatchResult", "read_csv", "evaluate"]
 
 # column -> (dimension or kind, default)
 NUMERIC = {
     "c1_s": ("modulus", None), "c2_s": ("modulus", None), "t_s": ("length", None),
     "c1_k": ("modulus", None), "c2_k": ("modulus", None), "t_k": ("length", None),
     "lam": ("dimensionless", None), "eps": ("dimensionless", None),
-    "L": ("length", 0.04), "n": ("dimensionless", 1.0), "nu": ("dimensionless", 0.5),
+    "L": ("length", 0.04), "n": ("dimensionless", None), "nu": ("dimensionless", 0.5),
 }
 CHOICES = {
     "substrate": (None, "substrate"), "kirigami": (None, "kg"),
     "shape": (SHAPES, "pyramid"), "stack": (STACKS, "trilayer"),
-    "thinning": (("true", "false", "1", "0", "yes", "no"), "false"),
+    "pattern": (PATTERNS, "cross"),
+    "thinning": (("true", "false", "1", "0", "yes", "no"), "true"),
     "energy": (ENERGIES, "linear"),
     "model": (MODELS, "auto"),
 }
 COLUMNS = tuple(NUMERIC) + tuple(CHOICES)
-RESULT_COLUMNS = ("D", "C_s", "kappa", "kL", "hl", "H", "rho", "shape_valid")
+RESULT_COLUMNS = ("D", "C_s", "kappa", "kL", "hl", "H", "rho", "shape_valid", "valid")
+#: the result columns that are flags (1 true, 0 false)
+FLAG_COLUMNS = ("shape_valid", "valid")
 
 
 @dataclass(frozen=True)
@@ -130,11 +134,15 @@ def _lookup(names: np.ndarray, table: dict, key: str) -> np.ndarray:
     return np.array([table.get(u, fallback)[key] for u in uniq.tolist()], dtype=float)[inverse]
 
 
-def evaluate(header: list[str], rows: list[list[str]], model: str = "auto") -> BatchResult:
+def evaluate(header: list[str], rows: list[list[str]], model: str = "auto",
+             materials: dict | None = None) -> BatchResult:
     """Parse, validate and predict every row; one :class:`BadCell` per bad row.
 
     ``model`` is the closed form of rows whose ``model`` cell is empty or absent ("auto": the
-    calibrated law inside its fitted range, the paper's outside it).
+    calibrated law inside its fitted range, the paper's outside it). ``materials`` (as
+    :func:`kiricalc.materials.read_materials` returns them) may be named beside the presets.
+    A row without n takes its pattern's coverage (:func:`kiricalc.patterns.area_fraction`). The
+    ``valid`` result is 0 where the pre-stretch is beyond the substrate's fitted stretch range.
     """
     names = [_canonical(h) for h in header]
     unknown = [h for h, c in zip(header, names) if c not in COLUMNS]
@@ -181,7 +189,7 @@ def evaluate(header: list[str], rows: list[list[str]], model: str = "auto") -> B
         numeric[name] = values
 
     choice = {}
-    table = presets()
+    table = presets() | (materials or {})
     for name, (allowed, default) in CHOICES.items():
         default = model if name == "model" else default
         cells = cols.get(name)
@@ -220,6 +228,9 @@ def evaluate(header: list[str], rows: list[list[str]], model: str = "auto") -> B
              f"{float(b['C1'][i] + b['C2'][i]):g}")
         flag(~(base["thickness"] > 0), t,
              lambda i, b=base, t=t: f"column {t} must be > 0 m; got {float(b['thickness'][i]):g}")
+    # n: the row's own, or its pattern's coverage
+    cover = np.array([area_fraction(p) if p in PATTERNS else np.nan for p in choice["pattern"].tolist()])
+    numeric["n"] = cover if numeric["n"] is None else np.where(np.isnan(numeric["n"]), cover, numeric["n"])
     flag(~(numeric["L"] > 0), "L", lambda i: f"column L must be > 0 m; got {float(numeric['L'][i]):g}")
     n = numeric["n"]
     flag(~((n >= 0) & (n <= 1)), "n", lambda i: f"column n must be in [0, 1]; got {float(n[i]):g}")
@@ -241,7 +252,10 @@ def evaluate(header: list[str], rows: list[list[str]], model: str = "auto") -> B
                         shape=shape, stack=stack, thinning=thinning == "1", energy=energy,
                         model=model_)
         p = design.predict()
-        for c in RESULT_COLUMNS:
+        for c in RESULT_COLUMNS[:-1]:
             results[c][idx] = np.broadcast_to(getattr(p, c), idx.shape)
+    top = np.array([np.inf if (table.get(name) or {}).get("stretch_range") is None
+                    else table[name]["stretch_range"][1] for name in choice["substrate"].tolist()])
+    results["valid"] = np.where(rows_ok, (1.0 + strain <= top).astype(float), np.nan)
     bad.sort(key=lambda b: b.row)
     return BatchResult(header, rows, results, rows_ok, bad)

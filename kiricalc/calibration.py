@@ -43,8 +43,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from .laminate import stack_stiffnesses
 from ._validate import ArgumentError
+from .laminate import stack_stiffnesses
 
 __all__ = ["calibration", "calibrated", "threshold_of", "in_range", "warn_outside", "fit",
            "cross_validate", "calibrate", "read_rows", "range_of", "RANGE_KEYS", "CalibrationWarning"]

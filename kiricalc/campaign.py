@@ -49,10 +49,11 @@ import itertools
 import json
 import math
 import os
-import sys
 import time
-from ._validate import ArgumentError
 from dataclasses import dataclass
+
+from ._toml import toml_reader
+from ._validate import ArgumentError
 
 __all__ = ["Campaign", "COLUMNS", "GRID_KEYS", "code_fingerprint", "load_campaign", "run_campaign",
            "scene_key", "solve_path", "solve_point", "write_csv"]
@@ -93,14 +94,6 @@ class Campaign:
     def key(self, point: dict) -> str:
         """The content hash of ``point``'s scene with the package version (a hex string)."""
         return scene_key(point, self.fe_options)
-
-
-def _tomllib():
-    if sys.version_info >= (3, 11):
-        import tomllib
-    else:  # pragma: no cover
-        import tomli as tomllib
-    return tomllib
 
 
 def _value(key: str, raw, where: str):
@@ -152,10 +145,10 @@ def load_campaign(path: str) -> Campaign:
     """
     try:
         with open(path, "rb") as f:
-            doc = _tomllib().load(f)
+            doc = toml_reader().load(f)
     except OSError as err:
         raise ValueError(f"campaign file {path!r}: {err.strerror}") from None
-    except _tomllib().TOMLDecodeError as err:
+    except toml_reader().TOMLDecodeError as err:
         raise ValueError(f"campaign file {path!r} is not valid TOML: {err}") from None
     unknown = set(doc) - {"grid", "fe"}
     if unknown:

@@ -420,6 +420,32 @@ def _format_each(template, *values):
     return out
 
 
+def _join(*parts):
+    """Element-wise concatenation of string arrays (object arrays of str)."""
+    out = np.asarray(parts[0], dtype=object)
+    for p in parts[1:]:
+        out = out + np.asarray(p, dtype=object)
+    return np.asarray(out, dtype=object)
+
+
+def _size_hint(tri: Design, hl, L_min, ok):
+    """What an infeasible same-L route should try instead: the trilayer size that reaches ``hl``
+    at the top of the substrate's fitted stretch range (near the bare bound ``L_min`` the root
+    exists but at impractical stretches); only the bare bound when the range is not known."""
+    from .validity import stretch_limit
+
+    top = stretch_limit(tri)
+    bare = _format_each(np.where(ok, "", "use L > %s m"), L_min)
+    if top is None:
+        return bare
+    fit = size_for_height(tri.with_prestretch(lam=top), hl=hl)
+    practical = _format_each(np.where(ok | ~np.asarray(fit.feasible), "", "use L >= %s m, where "
+                                      "lambda_tri = %s, the top of the substrate's fitted stretch "
+                                      "range (every L > %s m has a pre-stretch, impractically "
+                                      "large near that bound)"), fit.L, top, L_min)
+    return np.where(practical != "", practical, bare)
+
+
 def _one_target(hl, height):
     if (hl is None) == (height is None):
         raise ValueError(f"give exactly one of 'hl' (target H/L) or 'height' (target H, m); "
@@ -559,6 +585,15 @@ def _prestretch_calibrated(design: Design, stack: str, L, target) -> Solution:
     eps, ok, hl_max, eps_max = _first_crossing(lambda e: design._calibrated(e, stack, L)[1], target)
     reason = _format_each(np.where(ok, "", "the largest H/L the calibrated law reaches at this L is %s "
                                    "(near lam = %s); the target needs more"), hl_max, 1.0 + eps_max)
+    from .validity import stretch_limit
+
+    top = stretch_limit(design)
+    if top is not None:
+        # what is reachable in practice: at the top of the substrate's fitted stretches
+        hl_top = design._calibrated(np.asarray(top - 1.0), stack, L)[1]
+        reason = _join(reason, _format_each(np.where(ok, "", " (%s at lam = %s, the top of the substrate's "
+                                                     "fitted stretch range; a larger L reaches more)"),
+                                            hl_top, top))
     kL = design._calibrated(np.where(ok, eps, 0.0), stack, L)[0]
     return _solution(ok, reason, np.broadcast_to(L, np.shape(eps)), eps, kL)
 
@@ -616,9 +651,9 @@ def _rescale_calibrated(bi: Design, L=None, lam=None, eps=None) -> "Rescale":
     gap = 1.0 - x_h * x_h / c["beta_trilayer"]
     q = _threshold_q(tri, c)
     L_min = np.where(gap > 0, np.sqrt(q / np.where(gap > 0, gap, 1.0)), np.inf)
-    hint = _format_each(np.where(same_L.feasible, "", "; use L > %s m"), L_min)
-    reason = np.char.add(np.asarray(same_L.reason, dtype=str), np.asarray(hint, dtype=str))
-    same_L = dataclasses.replace(same_L, reason=str(reason) if reason.ndim == 0 else reason.astype(object))
+    reason = _join(same_L.reason, np.where(same_L.feasible, "", "; "),
+                   _size_hint(tri, hl, L_min, same_L.feasible))
+    same_L = dataclasses.replace(same_L, reason=str(reason[()]) if reason.ndim == 0 else reason)
     general = None
     if L is not None:
         general = _prestretch_calibrated(tri, "trilayer", v.positive("L", L, "m"), hl)
@@ -723,8 +758,9 @@ def rescale_to_trilayer(design_bilayer: Design, *, L=None, lam=None, eps=None) -
         lam_bound = np.where(rm1 > 0, 1.0 + 1.0 / np.where(rm1 > 0, rm1, 1.0), np.inf)
         L_min = rho * (e / (1.0 + e)) * bi.L
         reason = _format_each(np.where(ok, "", "same L is infeasible: lam_bi must be < "
-                                       "rho/(rho-1) = %s; use L > %s m (the same-lam route "
-                                       "gives L = %s m)"), lam_bound, L_min, L_same)
+                                       "rho/(rho-1) = %s; "), lam_bound)
+        reason = _join(reason, _size_hint(tri, hl, L_min, ok),
+                       _format_each(np.where(ok, "", "; the same-lam route gives L = %s m"), L_same))
         same_L = _solution(ok, reason, np.broadcast_to(bi.L, np.shape(eps_tri)), eps_tri, x_bi)
         condition = np.where(ok, 1.0 + eps_tri, np.inf)
     else:
@@ -733,8 +769,9 @@ def rescale_to_trilayer(design_bilayer: Design, *, L=None, lam=None, eps=None) -
         lam_bound = None
         L_min = x_bi * bi.L / kL_max
         reason = _format_each(np.where(ok, "", "same L is infeasible: no pre-stretch reaches "
-                                       "kL = %s; use L > %s m (the same-lam route gives "
-                                       "L = %s m)"), x_bi, L_min, L_same)
+                                       "kL = %s; "), x_bi)
+        reason = _join(reason, _size_hint(tri, hl, L_min, ok),
+                       _format_each(np.where(ok, "", "; the same-lam route gives L = %s m"), L_same))
         same_L = _solution(ok, reason, np.broadcast_to(bi.L, np.shape(eps_tri)), eps_tri, x_bi)
         condition = None
     general = None

@@ -14,7 +14,11 @@ from functools import lru_cache
 
 from . import _validate as v
 
-__all__ = ["mr_modulus", "mr_energy", "mr_stress", "Material", "preset", "presets"]
+__all__ = ["mr_modulus", "mr_energy", "mr_stress", "Material", "preset", "presets",
+           "read_materials", "ROLES"]
+
+#: what a sheet is in a laminate: the pre-stretched substrate or a kirigami layer
+ROLES = ("substrate", "kirigami")
 
 
 def mr_modulus(C1, C2):
@@ -147,6 +151,12 @@ class Material:
         Sheet thickness before any stretch [m], > 0.
     name : str
         A label (the preset's name, or "custom").
+    density : float, optional
+        Mass density [kg/m³], > 0; None when not known (no closed form uses it).
+    stretch_range : (float, float), optional
+        The stretches over which C1 and C2 were fitted, 1 <= low < high; None when not
+        known. A design pre-stretching this sheet beyond it is outside the model's
+        validity (:func:`kiricalc.validity.validity`).
 
     Examples
     --------
@@ -155,12 +165,16 @@ class Material:
     614400.0
     >>> kg.thickness
     0.0016
+    >>> kg.stretch_range
+    (1.0, 2.0)
     """
 
     C1: object
     C2: object
     thickness: object
     name: str = "custom"
+    density: object = None
+    stretch_range: object = None
 
     def __post_init__(self):
         c1, c2 = v.mooney_rivlin(self.C1, self.C2)
@@ -168,6 +182,10 @@ class Material:
         object.__setattr__(self, "C1", v.scalar_or_array(c1))
         object.__setattr__(self, "C2", v.scalar_or_array(c2))
         object.__setattr__(self, "thickness", v.scalar_or_array(t))
+        if self.density is not None:
+            object.__setattr__(self, "density", float(v.positive("density", self.density, "kg/m3")))
+        if self.stretch_range is not None:
+            object.__setattr__(self, "stretch_range", _stretch_range(self.stretch_range))
 
     @property
     def E(self):
@@ -183,15 +201,21 @@ def _table() -> dict:
     return {k: val for k, val in json.loads(text).items() if not k.startswith("_")}
 
 
-def presets() -> dict[str, dict]:
-    """The shipped material presets: name -> {C1, C2, thickness, role, description}.
+def presets(path=None) -> dict[str, dict]:
+    """The material presets: name -> {C1, C2, thickness, role, description, stretch_range}.
+
+    Parameters
+    ----------
+    path : str or os.PathLike, optional
+        A materials file (:func:`read_materials`) whose entries join the shipped ones.
 
     Examples
     --------
     >>> sorted(presets())
     ['kg', 'kg-fe', 'kw', 'substrate', 'substrate-fe']
     """
-    return {k: dict(val) for k, val in _table().items()}
+    shipped = {k: dict(val) | {"stretch_range": tuple(val["stretch_range"])} for k, val in _table().items()}
+    return shipped if path is None else shipped | read_materials(path)
 
 
 def _did_you_mean(name, table) -> str:
@@ -206,17 +230,123 @@ def _did_you_mean(name, table) -> str:
     return f" (did you mean {folded[close[0]]!r}?)" if close else ""
 
 
-def preset(name: str) -> Material:
+def preset(name: str, table: dict | None = None) -> Material:
     """The named preset as a :class:`Material` (SI units).
+
+    Parameters
+    ----------
+    name : str
+        A shipped preset, or an entry of ``table``.
+    table : dict, optional
+        Materials beside the presets, as :func:`read_materials` returns them.
 
     Examples
     --------
     >>> preset("kw")
-    Material(C1=-2600.0, C2=185800.0, thickness=0.0014, name='kw')
+    Material(C1=-2600.0, C2=185800.0, thickness=0.0014, name='kw', density=None, stretch_range=(1.0, 2.0))
     """
-    table = _table()
+    table = _table() | (table or {})
     if name not in table:
         raise v.ArgumentError("name", f"must be one of {sorted(table)}; got {name!r}"
-                         f"{_did_you_mean(name, table)}")
+                                      f"{_did_you_mean(name, table)}")
     row = table[name]
-    return Material(row["C1"], row["C2"], row["thickness"], name=name)
+    return Material(row["C1"], row["C2"], row["thickness"], name=name, density=row.get("density"),
+                    stretch_range=row.get("stretch_range"))
+
+
+def _stretch_range(value) -> tuple[float, float]:
+    try:
+        lo, hi = (float(x) for x in value)
+    except (TypeError, ValueError):
+        raise v.ArgumentError("stretch_range", f"must be two stretches [low, high]; got {value!r}") from None
+    if not (1.0 <= lo < hi < float("inf")):
+        raise v.ArgumentError("stretch_range", f"must satisfy 1 <= low < high (finite); got [{lo:g}, {hi:g}]")
+    return lo, hi
+
+
+#: the keys of a materials file's [[material]] entry: key -> dimension (None: text or a pair)
+MATERIAL_KEYS = {"name": None, "role": None, "C1": "modulus", "C2": "modulus", "thickness": "length",
+                 "density": "density", "stretch_range": None, "description": None}
+
+
+def read_materials(path) -> dict[str, dict]:
+    """The materials of a TOML file, in the form :func:`presets` gives (SI units).
+
+    The file holds one ``[[material]]`` table a material::
+
+        [[material]]
+        name = "mysil"
+        role = "kirigami"            # or "substrate"
+        C1 = "30kPa"                 # a number (SI) or a quantity with a unit
+        C2 = "5kPa"
+        thickness = "1.2mm"
+        density = "1070kg/m3"        # optional
+        stretch_range = [1.0, 2.5]   # optional: where C1 and C2 were fitted
+        description = "..."          # optional
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+
+    Returns
+    -------
+    dict
+        name -> {C1, C2, thickness, role, description, density, stretch_range}.
+
+    Raises
+    ------
+    ValueError
+        naming the file, the material (by position and name) and the key when an entry is
+        bad: a key not listed above, a missing one, a value of the wrong unit or out of
+        range, a name given twice or the name of a shipped preset.
+    OSError
+        when the file cannot be read.
+    """
+    from ._toml import toml_reader
+    from .units import parse_quantity
+
+    reader = toml_reader()
+    with open(path, "rb") as f:
+        try:
+            doc = reader.load(f)
+        except reader.TOMLDecodeError as err:
+            raise ValueError(f"materials file {str(path)!r} is not valid TOML: {err}") from None
+    entries = doc.get("material")
+    other = sorted(set(doc) - {"material"})
+    if other or not isinstance(entries, list) or not entries:
+        raise ValueError(f"materials file {str(path)!r} must hold [[material]] tables (one a "
+                         f"material){f'; unknown top-level key(s) {other}' if other else ''}")
+    shipped, out = _table(), {}
+    for i, entry in enumerate(entries, start=1):
+        where = f"materials file {str(path)!r}, material {i}"
+        if "name" in entry:
+            where += f" ({entry['name']!r})"
+        unknown = sorted(set(entry) - set(MATERIAL_KEYS))
+        if unknown:
+            raise ValueError(f"{where}: unknown key(s) {unknown}; keys are {list(MATERIAL_KEYS)}")
+        missing = [k for k in ("name", "role", "C1", "C2", "thickness") if k not in entry]
+        if missing:
+            raise ValueError(f"{where}: missing key(s) {missing}")
+        name = entry["name"]
+        if not isinstance(name, str) or not name.strip() or name != name.strip():
+            raise ValueError(f"{where}: key name must be a non-empty name without surrounding "
+                             f"spaces; got {name!r}")
+        if name in shipped:
+            raise ValueError(f"{where}: {name!r} is a shipped preset; give the material another name")
+        if name in out:
+            raise ValueError(f"{where}: the name {name!r} is given twice")
+        if entry["role"] not in ROLES:
+            raise ValueError(f"{where}: key role must be one of {list(ROLES)}; got {entry['role']!r}")
+        row = {"role": entry["role"], "description": str(entry.get("description", f"from {path}"))}
+        for key in ("C1", "C2", "thickness", "density"):
+            if key in entry:
+                row[key] = parse_quantity(entry[key], MATERIAL_KEYS[key], key,
+                                          subject=f"{where}: key {key}")
+        try:
+            m = Material(row["C1"], row["C2"], row["thickness"], name=name, density=row.get("density"),
+                         stretch_range=entry.get("stretch_range"))
+        except v.ArgumentError as err:
+            raise ValueError(err.phrased(f"{where}: key {err.argument}")) from None
+        out[name] = row | {"density": m.density, "stretch_range": m.stretch_range}
+    return out

@@ -6,7 +6,10 @@ import numpy as np
 
 from . import _validate as v
 
-__all__ = ["cross_area_fraction"]
+__all__ = ["cross_area_fraction", "area_fraction", "PATTERNS"]
+
+#: the patterns a design can name: the paper's cross, or kirigami over the whole substrate
+PATTERNS = ("cross", "full")
 
 
 def cross_area_fraction(w_over_L=1.0 / 12.0, substrate_scale=1.1):
@@ -40,3 +43,27 @@ def cross_area_fraction(w_over_L=1.0 / 12.0, substrate_scale=1.1):
     scale = v.check("substrate_scale", substrate_scale, lo=1.0)
     cross = 2.0 * w * np.sqrt((1.0 - w) * (1.0 + w)) - w * w
     return v.scalar_or_array(cross / (0.5 * scale * scale))
+
+
+def area_fraction(pattern: str = "cross") -> float:
+    """The coverage n of a named pattern at the paper's proportions.
+
+    Parameters
+    ----------
+    pattern : {"cross", "full"}
+        The paper's cross (arms of width L/12 on the diamond substrate of scale 1.1, as its FE
+        model has them), or kirigami over the whole substrate.
+
+    Returns
+    -------
+    n : float
+        Covered area fraction [-].
+
+    Examples
+    --------
+    >>> round(area_fraction("cross"), 12), area_fraction("full")
+    (0.263045471605, 1.0)
+    """
+    if pattern not in PATTERNS:
+        raise v.ArgumentError("pattern", f"must be one of {list(PATTERNS)}; got {pattern!r}")
+    return float(cross_area_fraction()) if pattern == "cross" else 1.0

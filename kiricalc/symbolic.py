@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import sympy as sp
+
 from ._validate import ArgumentError
 
 __all__ = ["Derivation", "derive", "NAMES", "symbols"]

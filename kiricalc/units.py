@@ -16,6 +16,7 @@ __all__ = ["parse_quantity", "UNITS", "DIMENSIONS"]
 UNITS = {
     "length": {"m": 0, "cm": -2, "mm": -3, "um": -6, "µm": -6, "μm": -6},
     "modulus": {"Pa": 0, "kPa": 3, "MPa": 6, "GPa": 9},
+    "density": {"kg/m3": 0, "kg/m^3": 0, "g/cm3": 3, "g/cm^3": 3},
     "dimensionless": {},
 }
 DIMENSIONS = tuple(UNITS)
@@ -30,7 +31,7 @@ def _unit_dimension(unit: str) -> str | None:
     return None
 
 
-def parse_quantity(text, dimension: str, option: str) -> float:
+def parse_quantity(text, dimension: str, option: str, *, subject: str | None = None) -> float:
     """Parse ``text`` as a quantity of ``dimension``; SI float back.
 
     Parameters
@@ -40,6 +41,8 @@ def parse_quantity(text, dimension: str, option: str) -> float:
     dimension : {"length", "modulus", "dimensionless"}
     option : str
         The option's name, for the error message (e.g. "--t-s").
+    subject : str, optional
+        What the error message names instead of "option OPTION" (e.g. a file's key).
 
     Raises
     ------
@@ -58,13 +61,14 @@ def parse_quantity(text, dimension: str, option: str) -> float:
     ...
     ValueError: option --t-s takes a length (m, cm, mm, um); got '3kPa', a modulus
     """
-    if isinstance(text, (int, float)):
+    if isinstance(text, (int, float)) and not isinstance(text, bool):
         return float(text)
     match = _QUANTITY.match(str(text))
-    allowed = [u for u in UNITS[dimension] if u not in ("µm", "μm")]
+    allowed = [u for u in UNITS[dimension] if u not in ("µm", "μm", "kg/m^3", "g/cm^3")]
     kind = f"a {dimension} ({', '.join(allowed)})" if allowed else "a plain number"
+    named = subject or f"option {option}"
     if not match:
-        raise ValueError(f"option {option} takes {kind}; got {text!r}")
+        raise ValueError(f"{named} takes {kind}; got {text!r}")
     number, unit = match.group(1), match.group(2)
     if not unit:
         return float(number)
@@ -73,5 +77,5 @@ def parse_quantity(text, dimension: str, option: str) -> float:
         return float(Decimal(number).scaleb(UNITS[dimension][unit]))
     other = _unit_dimension(unit)
     if other is not None:
-        raise ValueError(f"option {option} takes {kind}; got {text!r}, a {other}")
-    raise ValueError(f"option {option} takes {kind}; got {text!r}, unknown unit {unit!r}")
+        raise ValueError(f"{named} takes {kind}; got {text!r}, a {other}")
+    raise ValueError(f"{named} takes {kind}; got {text!r}, unknown unit {unit!r}")

@@ -9,10 +9,12 @@ import pytest
 from typer.testing import CliRunner
 
 import kiricalc as k
-from kiricalc.cli import EXIT_BAD_INPUT, EXIT_BAD_ROWS, EXIT_INFEASIBLE, app
+from kiricalc.cli import EXIT_BAD_INPUT, EXIT_BAD_ROWS, EXIT_INFEASIBLE, EXIT_OUTSIDE_VALIDITY, app
 
 runner = CliRunner()
 SUB, KG, KW = k.preset("substrate"), k.preset("kg"), k.preset("kw")
+#: the Python API's defaults on the command line: the paper's closed form, full cover, natural t_s
+PAPER = ("--model", "paper", "--pattern", "full", "--no-thinning")
 
 
 def run(*args, code=0):
@@ -30,14 +32,16 @@ def test_version():
 
 
 def test_predict_json_matches_api_field_by_field():
-    out = run_json("predict", "--lam", "1.4", "--L", "60mm", "--n", "0.5", "--kirigami", "kw")
+    out = run_json("predict", "--lam", "1.4", "--L", "60mm", "--n", "0.5", "--kirigami", "kw", *PAPER)
     for stack in ("trilayer", "bilayer"):
         p = k.Design(SUB, KW, L=0.06, lam=1.4, n=0.5, stack=stack).predict()
         got = out["results"][stack]
         for field in ("D", "C_s", "kappa", "kL", "hl", "H", "shape_valid"):
             assert got[field] == getattr(p, field), (stack, field)
         assert out["rho"] == p.rho
-    assert out["design"]["kirigami"] == {"name": "kw", "C1": -2600.0, "C2": 185800.0, "thickness": 0.0014, "E": KW.E}
+    assert out["design"]["kirigami"] == {"name": "kw", "C1": -2600.0, "C2": 185800.0, "thickness": 0.0014,
+                                         "E": KW.E, "density": None, "stretch_range": [1.0, 2.0]}
+    assert out["design"]["pattern"] == "full" and out["valid"] is True and out["validity"] is None
 
 
 def test_predict_units_and_values_agree():
@@ -49,20 +53,21 @@ def test_predict_units_and_values_agree():
 def test_predict_options_reach_the_model():
     out = run_json("predict", "--lam", "1.6", "--thinning", "--energy", "exact", "--shape", "cap",
                    "--stack", "bilayer", "--nu", "0.45", "--c1-k", "20kPa", "--c2-k", "80kPa", "--t-k", "1.5mm",
-                   code=EXIT_INFEASIBLE)
+                   "--model", "paper", "--pattern", "full", code=EXIT_INFEASIBLE)
     kir = k.Material(20e3, 80e3, 1.5e-3)
     p = k.Design(SUB, kir, lam=1.6, thinning=True, energy="exact", shape="cap", stack="bilayer", nu=0.45).predict()
     # past κL = 4 no cap exists: no H/L, status 3
     assert out["results"]["bilayer"]["kL"] == p.kL and out["stack"] == "bilayer"
     assert out["results"]["bilayer"]["hl"] is None and out["results"]["bilayer"]["shape_valid"] is False
     out = run_json("predict", "--lam", "1.6", "--thinning", "--energy", "exact", "--shape", "cap",
-                   "--nu", "0.45", "--c1-k", "20kPa", "--c2-k", "80kPa", "--t-k", "1.5mm")
+                   "--nu", "0.45", "--c1-k", "20kPa", "--c2-k", "80kPa", "--t-k", "1.5mm", "--model", "paper",
+                   "--pattern", "full")
     p = k.Design(SUB, kir, lam=1.6, thinning=True, energy="exact", shape="cap", nu=0.45).predict()
     assert out["results"]["trilayer"]["hl"] == p.hl and out["results"]["trilayer"]["shape_valid"] is True
 
 
 def test_predict_table():
-    text = run("predict", "--lam", "1.4").stdout
+    text = run("predict", "--lam", "1.4", *PAPER).stdout
     assert "trilayer" in text and "bilayer" in text and "0.24592" in text
 
 
@@ -89,40 +94,45 @@ def test_stiffness_layers():
 
 
 def test_rescale_routes_and_infeasible_status():
-    out = run_json("rescale", "--lam", "1.3", "--n", "0.5")
+    # the same-L route needs lambda_tri = 2.97: an answer, but beyond the substrate's fitted stretches
+    out = run_json("rescale", "--lam", "1.3", "--n", "0.5", *PAPER, code=EXIT_OUTSIDE_VALIDITY)
     r = k.rescale_to_trilayer(k.Design(SUB, KG, lam=1.3, n=0.5, stack="bilayer"))
     assert out["same_L"]["lam"] == r.same_L.lam and out["same_lam"]["L"] == r.same_lam.L
-    assert out["lam_bound"] == r.lam_bound and out["feasible"] is True
-    bad = run_json("rescale", "--lam", "1.6", "--n", "0.5", code=EXIT_INFEASIBLE)
+    assert out["lam_bound"] == r.lam_bound and out["feasible"] is True and out["valid"] is False
+    assert out["same_L"]["valid"] is False and "2.97053 is beyond" in out["same_L"]["validity"]
+    bad = run_json("rescale", "--lam", "1.6", "--n", "0.5", *PAPER, code=EXIT_INFEASIBLE)
     assert bad["feasible"] is False and bad["same_L"]["lam"] is None and "rho/(rho-1)" in bad["same_L"]["reason"]
-    text = run("rescale", "--lam", "1.6", "--n", "0.5", code=EXIT_INFEASIBLE).stdout
-    assert "infeasible" in text and "use L >" in text
-    gen = run_json("rescale", "--lam", "1.6", "--n", "0.5", "--to-L", "60mm")
-    assert gen["general"]["feasible"] and gen["feasible"]
-    gen2 = run_json("rescale", "--lam", "1.3", "--to-lam", "1.5")
+    text = run("rescale", "--lam", "1.6", "--n", "0.5", *PAPER, code=EXIT_INFEASIBLE).stdout
+    assert "infeasible" in text and "use L >= 0.0862368 m, where lambda_tri = 2" in text
+    gen = run_json("rescale", "--lam", "1.6", "--n", "0.5", "--to-L", "90mm", *PAPER)
+    assert gen["general"]["feasible"] and gen["feasible"] and gen["valid"] and gen["general"]["lam"] < 2
+    # below the hint's size a pre-stretch exists, beyond the substrate's fitted stretches
+    gen = run_json("rescale", "--lam", "1.6", "--n", "0.5", "--to-L", "60mm", *PAPER, code=EXIT_OUTSIDE_VALIDITY)
+    assert gen["general"]["feasible"] and not gen["valid"] and gen["general"]["lam"] > 2
+    gen2 = run_json("rescale", "--lam", "1.3", "--to-lam", "1.5", *PAPER)
     r2 = k.rescale_to_trilayer(k.Design(SUB, KG, lam=1.3, stack="bilayer"), lam=1.5)
     assert gen2["general"]["L"] == r2.general.L
 
 
 def test_design_both_directions():
-    out = run_json("design", "--hl", "0.3", "--L", "40mm")
+    out = run_json("design", "--hl", "0.3", "--L", "40mm", *PAPER)
     sol = k.prestretch_for_height(k.Design(SUB, KG, L=0.04, lam=1.0), hl=0.3)
     assert out["lam"] == sol.lam and out["solve"] == "lam"
-    out = run_json("design", "--height", "12mm", "--lam", "1.4", "--stack", "bilayer")
+    out = run_json("design", "--height", "12mm", "--lam", "1.4", "--stack", "bilayer", *PAPER)
     sol = k.size_for_height(k.Design(SUB, KG, lam=1.4, stack="bilayer"), height=0.012)
     assert out["L"] == sol.L and out["solve"] == "L"
-    inf = run_json("design", "--hl", "0.5", "--L", "40mm", code=EXIT_INFEASIBLE)
+    inf = run_json("design", "--hl", "0.5", "--L", "40mm", *PAPER, code=EXIT_INFEASIBLE)
     assert inf["feasible"] is False and "1/2" in inf["reason"] and inf["lam"] is None
-    assert "infeasible" in run("design", "--hl", "0.45", "--L", "5mm", code=EXIT_INFEASIBLE).stdout
+    assert "infeasible" in run("design", "--hl", "0.45", "--L", "5mm", *PAPER, code=EXIT_INFEASIBLE).stdout
 
 
 def test_sweep_formats(tmp_path):
-    out = run_json("sweep", "--lam-range", "1:2:0.25", "--L", "40mm", "--L", "80mm", "--n", "0.5")
+    out = run_json("sweep", "--lam-range", "1:2:0.25", "--L", "40mm", "--L", "80mm", "--n", "0.5", *PAPER)
     assert len(out["rows"]) == 10
     p = k.Design(SUB, KG, L=0.08, eps=np.array([0.0, 0.25, 0.5, 0.75, 1.0]), n=0.5).predict()
     assert [r["hl"] for r in out["rows"][5:]] == p.hl.tolist()
     csv = run("sweep", "--lam-range", "1:1.2:0.1", "--format", "csv").stdout.splitlines()
-    assert csv[0] == "L,n,lam,kL,hl,H,shape_valid,model" and len(csv) == 4
+    assert csv[0] == "L,n,lam,kL,hl,H,shape_valid,model,valid" and len(csv) == 4
     assert "H/L" in run("sweep").stdout
     png = tmp_path / "hl.png"
     run("sweep", "--plot", str(png))
@@ -136,19 +146,20 @@ def test_batch_good_and_bad_rows(tmp_path):
                  "kw,1.2,0.06,0.5,bilayer,1.2mm\n"
                  "kg,0.9,40mm,1,trilayer,\n"
                  "kg,1.3,40kPa,1,trilayer,\n")
-    res = runner.invoke(app, ["batch", str(f), "--json"])
+    res = runner.invoke(app, ["batch", str(f), "--json", "--model", "paper"])
     assert res.exit_code == EXIT_BAD_ROWS
     out = json.loads(res.stdout)
     assert out["good"] == 2
     assert [(b["row"], b["column"]) for b in out["bad"]] == [(3, "lam"), (4, "L")]
     assert "row 3, column lam" in res.stderr and "row 4, column L" in res.stderr
-    p = k.Design(k.Material(SUB.C1, SUB.C2, 1.2e-3), KW, L=0.06, lam=1.2, n=0.5, stack="bilayer").predict()
+    p = k.Design(k.Material(SUB.C1, SUB.C2, 1.2e-3), KW, L=0.06, lam=1.2, n=0.5, stack="bilayer",
+                 thinning=True).predict()
     assert out["rows"][1]["hl"] == p.hl and out["rows"][2]["hl"] is None
     target = tmp_path / "out.csv"
     res = runner.invoke(app, ["batch", str(f), "-o", str(target)])
     assert res.exit_code == EXIT_BAD_ROWS
     lines = target.read_text().splitlines()
-    assert lines[0].endswith("D,C_s,kappa,kL,hl,H,rho,shape_valid,error") and len(lines) == 5
+    assert lines[0].endswith("D,C_s,kappa,kL,hl,H,rho,shape_valid,valid,error") and len(lines) == 5
     assert lines[3].endswith("lam: column lam must be >= 1; got 0.9")
 
 
@@ -325,7 +336,7 @@ def test_verify_bad_options():
     assert res.exit_code == EXIT_BAD_INPUT and "--volumetric" in res.stderr
     # mean dilatation is for tetrahedra; the default element is the hexahedron
     res = runner.invoke(app, ["verify", "--lam", "1.6", "--substrate-layers", "0"])
-    assert res.exit_code == EXIT_BAD_INPUT and "'substrate_sublayers' must be a whole number >= 1; got 0" in res.stderr
+    assert res.exit_code == EXIT_BAD_INPUT and "option --substrate-layers must be a whole number >= 1; got 0" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
     res = runner.invoke(app, ["verify", "--lam", "1.6", "--volumetric", "mean"])
     assert res.exit_code == EXIT_BAD_INPUT and "'volumetric'" in res.stderr
@@ -334,7 +345,7 @@ def test_verify_bad_options():
 
 # -- the closed form's model: --model, its default, calibrate -----------------------------------
 
-CROSS = ("--substrate", "substrate-fe", "--kirigami", "kg-fe", "--n", "0.25", "--L", "45mm")
+CROSS = ("--substrate", "substrate-fe", "--kirigami", "kg-fe", "--n", "0.25", "--L", "45mm", "--no-thinning")
 
 
 def test_the_default_model_is_the_calibrated_law_inside_its_range():
@@ -351,13 +362,13 @@ def test_the_default_model_is_the_calibrated_law_inside_its_range():
 
 
 def test_outside_its_range_the_default_is_the_paper_s_with_a_warning():
-    res = run("predict", "--lam", "1.4", "--L", "40mm", "--json")
+    res = run("predict", "--lam", "1.4", "--L", "40mm", "--json", "--pattern", "full", "--no-thinning")
     out = json.loads(res.stdout)
     assert out["model"] == "paper"
     assert out["results"]["trilayer"]["hl"] == k.Design(SUB, KG, L=0.04, lam=1.4).predict().hl
     assert res.stderr.startswith("kiricalc: warning: n = 1 is outside the fitted")
     # --model calibrated extrapolates, also with a warning
-    res = run("predict", "--lam", "1.4", "--L", "40mm", "--model", "calibrated")
+    res = run("predict", "--lam", "1.4", "--L", "40mm", "--model", "calibrated", "--pattern", "full")
     assert "calibrated model" in res.stdout and "extrapolates" in res.stderr
 
 
@@ -372,8 +383,8 @@ def test_design_sweep_rescale_and_batch_take_the_model(tmp_path):
     r = run_json("rescale", "--lam", "1.3", *CROSS)
     assert r["model"] == "calibrated" and r["same_lam"]["feasible"]
     csv_file = tmp_path / "d.csv"
-    csv_file.write_text("substrate,kirigami,lam,L,n,model\nsubstrate-fe,kg-fe,1.6,45mm,0.25,\n"
-                        "substrate-fe,kg-fe,1.6,45mm,0.25,paper\n")
+    csv_file.write_text("substrate,kirigami,lam,L,n,model,thinning\nsubstrate-fe,kg-fe,1.6,45mm,0.25,,no\n"
+                        "substrate-fe,kg-fe,1.6,45mm,0.25,paper,no\n")
     got = run_json("batch", str(csv_file))["rows"]
     assert got[0]["hl"] == d.replace(lam=1.6).predict().hl
     assert got[1]["hl"] == d.replace(lam=1.6, model="paper").predict().hl
@@ -495,7 +506,8 @@ def test_plots_go_where_they_say_or_not_at_all(tmp_path):
 
 
 def test_batch_reads_a_bom_semicolons_decimal_commas_and_standard_input(tmp_path):
-    expected = k.Design(SUB, KG, L=0.04, lam=1.4).predict().hl
+    expected = k.Design(SUB, KG, L=0.04, lam=1.4, n=k.cross_area_fraction(), thinning=True,
+                        model="auto").predict().hl
     bom = tmp_path / "excel.csv"
     bom.write_bytes("\ufefflam;L\n1,4;40mm\n".encode())
     assert run_json("batch", str(bom))["rows"][0]["hl"] == expected

@@ -67,9 +67,9 @@ def test_energy_increases_with_stretch_for_kw(e1, e2):
 
 
 def test_presets_are_the_paper_table():
-    assert k.preset("substrate") == k.Material(22.1e3, 1.7e3, 1.1e-3, name="substrate")
-    assert k.preset("kg") == k.Material(17.9e3, 84.5e3, 1.6e-3, name="kg")
-    assert k.preset("kw") == k.Material(-2.6e3, 185.8e3, 1.4e-3, name="kw")
+    assert k.preset("substrate") == k.Material(22.1e3, 1.7e3, 1.1e-3, name="substrate", stretch_range=(1.0, 2.0))
+    assert k.preset("kg") == k.Material(17.9e3, 84.5e3, 1.6e-3, name="kg", stretch_range=(1.0, 2.0))
+    assert k.preset("kw") == k.Material(-2.6e3, 185.8e3, 1.4e-3, name="kw", stretch_range=(1.0, 2.0))
     assert {"substrate", "kg", "kw"} <= set(k.presets())
 
 

@@ -13,11 +13,11 @@ Examples
 0.26
 """
 
+from .._validate import ArgumentError
 from .geometry import Pattern, cross, full_cover
 from .report import FEResult, LamResult, ThresholdResult
 from .scene import DEFAULT_POISSON, EFFECTS, LEVELS, Scene
 from .solve import FESolveError
-from .._validate import ArgumentError
 
 __all__ = ["verify", "threshold", "ThresholdResult", "Scene", "FEResult", "LamResult", "FESolveError", "EFFECTS", "LEVELS",
            "DEFAULT_POISSON", "Pattern", "cross", "full_cover"]

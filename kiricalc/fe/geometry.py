@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from .._validate import ArgumentError
 
 __all__ = ["Pattern", "cross", "full_cover", "PATTERNS", "MODELS"]

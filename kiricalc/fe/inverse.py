@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from .._validate import ArgumentError
 from dataclasses import dataclass, field
 
+from .._validate import ArgumentError
 
 __all__ = ["VerifiedDesign", "prestretch_for_fe_height"]
 

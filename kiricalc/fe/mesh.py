@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import Pattern
 from .._validate import ArgumentError
+from .geometry import Pattern
 
 __all__ = ["LayerSpec", "LaminateMesh", "triangulate_pattern", "mirror", "split_into_quads", "extrude",
            "extrude_hex", "build_mesh", "ELEMENTS"]

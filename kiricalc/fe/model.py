@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .mesh import LaminateMesh
 from .._validate import ArgumentError
+from .mesh import LaminateMesh
 
 __all__ = ["Discretisation", "HyperelasticLayers", "BodyLoad", "prestretch_map", "VOLUMETRIC"]
 

@@ -33,10 +33,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._validate import ArgumentError
 from ..design import Design
 from .mesh import ELEMENTS
 from .model import VOLUMETRIC
-from .._validate import ArgumentError
 
 __all__ = ["Scene", "LEVELS", "MeshLevel", "MeshPlan", "EFFECTS", "DEFAULT_POISSON"]
 

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import Pattern
 from .._validate import ArgumentError
+from .geometry import Pattern
 
 __all__ = ["strip_cells", "strip_triangulation", "room_beside_the_tip"]
 

@@ -1,0 +1,88 @@
+"""Figures of the closed form's tables (matplotlib, optional: ``pip install 'kiricalc[plot]'``).
+
+Each function returns its matplotlib figure; the caller saves and closes it.
+"""
+
+from __future__ import annotations
+
+__all__ = ["pyplot", "sweep_figure", "paper_figures"]
+
+
+def pyplot():
+    """``matplotlib.pyplot`` on the non-interactive Agg backend.
+
+    Raises
+    ------
+    ImportError
+        when matplotlib is not installed.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def sweep_figure(rows: list[dict], title: str):
+    """H/L against λ, one line per (L, n) of ``rows`` (``kiricalc sweep``'s rows: L [m], n, lam, hl).
+
+    Examples
+    --------
+    >>> fig = sweep_figure([dict(L=0.04, n=1.0, lam=1.2, hl=0.1), dict(L=0.04, n=1.0, lam=1.4, hl=0.2)],
+    ...                    "a sweep")
+    >>> len(fig.axes[0].lines)
+    1
+    >>> pyplot().close(fig)
+    """
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    groups: dict = {}
+    for r in rows:
+        groups.setdefault((r["L"], r["n"]), []).append(r)
+    for (size, cover), rs in groups.items():
+        ax.plot([r["lam"] for r in rs], [r["hl"] for r in rs], marker="o", ms=3,
+                label=f"L = {size * 1e3:g} mm, n = {cover:.3g}")
+    ax.set_xlabel("pre-stretch λ")
+    ax.set_ylabel("H/L")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def paper_figures(stiffness_rows: list[dict], heights: list[dict], heights_full: list[dict]) -> dict:
+    """The figures of ``kiricalc paper``: file name -> figure.
+
+    ``height_vs_lambda.png``: H/L of the trilayer kg cross against λ at the cross's coverage
+    and at full cover (rows of :func:`kiricalc.paper.height_sweep`);
+    ``stiffness_ratio.png``: D_tri/D_bi against λ (rows of
+    :func:`kiricalc.paper.stiffness_table`).
+    """
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True)
+    for ax, data, label in ((axes[0], heights, f"n = {heights[0]['n']:.3f} (cross)"),
+                            (axes[1], heights_full, "n = 1")):
+        for size in sorted({r["L"] for r in data}):
+            rs = [r for r in data if r["L"] == size]
+            ax.plot([r["lam"] for r in rs], [r["hl"] for r in rs], marker="o", ms=3,
+                    label=f"L = {size * 1e3:g} mm")
+        ax.set_xlabel("pre-stretch λ")
+        ax.set_title(f"trilayer kg cross, {label}", fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("H/L (pyramid law)")
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    ratio, ax = plt.subplots(figsize=(5, 3.6))
+    for name in sorted({r["kirigami"] for r in stiffness_rows}):
+        for nn in sorted({r["n"] for r in stiffness_rows}):
+            rs = [r for r in stiffness_rows if r["kirigami"] == name and r["n"] == nn]
+            ax.plot([r["lam"] for r in rs], [r["ratio"] for r in rs], marker="o", ms=3,
+                    label=f"{name}, n = {nn:.3g}")
+    ax.set_xlabel("λ (substrate thinned to t_s/λ²)")
+    ax.set_ylabel("D_tri / D_bi")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ratio.tight_layout()
+    return {"height_vs_lambda.png": fig, "stiffness_ratio.png": ratio}
