@@ -185,8 +185,8 @@ def load_campaign(path: str) -> Campaign:
             keys.append(_key_of(_scene(p, fe)))
         except ValueError as err:
             values = ", ".join(f"{k} = {v!r}" for k, v in p.items() if v is not None)
-            raise ValueError(f"campaign file {path!r}, point {i + 1} ({values}): "
-                             f"{str(err).replace('argument ', '')}") from None
+            said = err.phrased(repr(err.argument)) if isinstance(err, ArgumentError) else str(err)
+            raise ValueError(f"campaign file {path!r}, point {i + 1} ({values}): {said}") from None
     return Campaign(points, dict(fe), tuple(keys))
 
 

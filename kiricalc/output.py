@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 
 import numpy as np
 
@@ -21,7 +22,7 @@ def fmt(value, digits: int = 6) -> str:
     >>> fmt(0.123456789), fmt(1234567.0), fmt(None), fmt(True)
     ('0.123457', '1.23457e+06', '-', 'yes')
     """
-    if value is None or value is np.ma.masked:
+    if value is None:
         return "-"
     if isinstance(value, (bool, np.bool_)):
         return "yes" if value else "no"
@@ -70,9 +71,13 @@ def to_jsonable(obj):
         return {str(k): to_jsonable(val) for k, val in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [to_jsonable(x) for x in obj]
-    if obj is np.ma.masked or obj is None:
+    if obj is None:
         return None
-    if isinstance(obj, np.ma.MaskedArray):
+    # a masked value can only exist once numpy.ma is loaded: importing it costs the CLI 30 ms
+    ma = sys.modules.get("numpy.ma")
+    if ma is not None and obj is ma.masked:
+        return None
+    if ma is not None and isinstance(obj, ma.MaskedArray):
         return [to_jsonable(x) for x in obj.tolist()]
     if isinstance(obj, np.ndarray):
         return to_jsonable(obj.tolist())

@@ -258,6 +258,10 @@ def test_verify_reproduces_a_buckled_cross(tmp_path):
     # stderr is not a terminal here: one line a converged continuation step, up to the target
     steps = [line for line in res.stderr.splitlines() if line.startswith("kiricalc: verify: step ")]
     assert len(steps) >= 2 and "lambda = 1.40000 of 1.4" in steps[-1]
+    # with an estimate up front: none before the first check of its kind, then the record's
+    assert res.stderr.startswith("kiricalc: verify: no estimate yet")
+    again = run("verify", "--lam", "1.4", "--L", "40mm", "--substrate", "substrate-fe", "--kirigami", "kg-fe")
+    assert again.stderr.startswith("kiricalc: verify: estimate ") and "on this machine" in again.stderr.splitlines()[0]
     # the calibrated law beside the paper's
     assert out["hl_calibrated"][0] == pytest.approx(d_calibrated_hl(1.4), rel=1e-14)
     assert out["command"] == "verify" and out["model"] == "eighth" and out["level"] == 1
@@ -323,8 +327,11 @@ def test_verify_failure_is_one_line_and_status_5(monkeypatch):
     monkeypatch.setattr(fe, "verify", starved)
     res = runner.invoke(app, ["verify", "--lam", "1.6"])
     assert res.exit_code == EXIT_FE_FAILED
-    assert res.stderr.strip().startswith("kiricalc: error: FE solve failed at lam = 1.5")
-    assert "last converged lam = 1.43" in res.stderr and len(res.stderr.strip().splitlines()) == 1
+    # the estimate said up front, then the failure as one line
+    lines = res.stderr.strip().splitlines()
+    assert lines[0].startswith("kiricalc: verify: no estimate yet") and len(lines) == 2
+    assert lines[1].startswith("kiricalc: error: FE solve failed at lam = 1.5")
+    assert "last converged lam = 1.43" in lines[1]
 
 
 def test_verify_bad_options():

@@ -76,3 +76,71 @@ def test_presets_are_the_paper_table():
 def test_unknown_preset():
     with pytest.raises(ValueError, match="'name' must be one of"):
         k.preset("steel")
+
+
+# -- materials files -------------------------------------------------------------------------
+
+MYSIL = '''
+[[material]]
+name = "mysil"
+role = "kirigami"
+C1 = "30kPa"
+C2 = "5kPa"
+thickness = "1.2mm"
+density = "1.07g/cm3"
+stretch_range = [1.0, 2.5]
+
+[[material]]
+name = "soft-sub"
+role = "substrate"
+C1 = 20000
+C2 = 1500
+thickness = 0.001
+'''
+
+
+def test_a_materials_file_reads_into_si_beside_the_presets(tmp_path):
+    f = tmp_path / "m.toml"
+    f.write_text(MYSIL)
+    table = k.read_materials(f)
+    assert table["mysil"]["C1"] == 30e3 and table["mysil"]["thickness"] == 1.2e-3
+    assert table["mysil"]["density"] == pytest.approx(1070.0, rel=1e-15)
+    assert table["mysil"]["stretch_range"] == (1.0, 2.5) and table["soft-sub"]["stretch_range"] is None
+    m = k.preset("mysil", table)
+    assert m == k.Material(30e3, 5e3, 1.2e-3, name="mysil", density=1070.0, stretch_range=(1.0, 2.5))
+    assert m.E == pytest.approx(6 * 35e3, rel=1e-15)
+    both = k.presets(f)
+    assert {"kg", "substrate", "mysil", "soft-sub"} <= set(both) and both["soft-sub"]["role"] == "substrate"
+
+
+@pytest.mark.parametrize("entry, message", [
+    ('name = "x"\nrole = "kirigami"\nC1 = 1\nC2 = 1\nthickness = 1\ncolour = "red"', "unknown key(s) ['colour']"),
+    ('name = "x"\nrole = "kirigami"\nC1 = 1\nC2 = 1', "missing key(s) ['thickness']"),
+    ('name = "x"\nrole = "kirigami"\nC1 = "3mm"\nC2 = 1\nthickness = 1', "key C1 takes a modulus"),
+    ('name = "x"\nrole = "both"\nC1 = 1\nC2 = 1\nthickness = 1', "key role must be one of ['substrate', 'kirigami']"),
+    ('name = "kg"\nrole = "kirigami"\nC1 = 1\nC2 = 1\nthickness = 1', "'kg' is a shipped preset"),
+    ('name = "x"\nrole = "kirigami"\nC1 = -2\nC2 = 1\nthickness = 1', "key C1 + C2 must be > 0 Pa"),
+    ('name = "x"\nrole = "kirigami"\nC1 = 1\nC2 = 1\nthickness = "-1mm"', "key thickness must be > 0 m"),
+    ('name = "x"\nrole = "kirigami"\nC1 = 1\nC2 = 1\nthickness = 1\nstretch_range = [2, 1]',
+     "key stretch_range must satisfy 1 <= low < high"),
+    ('name = "x"\nrole = "kirigami"\nC1 = 1\nC2 = 1\nthickness = 1\ndensity = "1kPa"', "key density takes a density"),
+])
+def test_a_bad_materials_entry_names_the_file_the_material_and_the_key(tmp_path, entry, message):
+    f = tmp_path / "bad.toml"
+    f.write_text("[[material]]\n" + entry + "\n")
+    with pytest.raises(ValueError) as err:
+        k.read_materials(f)
+    assert message in str(err.value) and "bad.toml" in str(err.value) and "material 1" in str(err.value)
+
+
+def test_a_materials_file_that_is_not_one(tmp_path):
+    f = tmp_path / "m.toml"
+    f.write_text("name = 'x'\n")
+    with pytest.raises(ValueError, match=r"must hold \[\[material\]\] tables"):
+        k.read_materials(f)
+    f.write_text("[[material\n")
+    with pytest.raises(ValueError, match="is not valid TOML"):
+        k.read_materials(f)
+    f.write_text(MYSIL + MYSIL)
+    with pytest.raises(ValueError, match="material 3 \\('mysil'\\): the name 'mysil' is given twice"):
+        k.read_materials(f)
