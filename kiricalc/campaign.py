@@ -96,8 +96,9 @@ class Campaign:
         return scene_key(point, self.fe_options)
 
 
-def _value(key: str, raw, where: str):
-    """One grid value in SI (a quantity) or as given (a name or a flag)."""
+def _value(key: str, raw, where: str, names: dict | None = None):
+    """One grid value in SI (a quantity) or as given (a name or a flag); ``names``: the
+    materials a substrate or kirigami may name (the presets by default)."""
     from .units import parse_quantity
 
     dim, _ = GRID_KEYS[key]
@@ -113,7 +114,7 @@ def _value(key: str, raw, where: str):
         if key in ("substrate", "kirigami"):
             from .materials import presets
 
-            names = presets()
+            names = names if names is not None else presets()
             if raw not in names:
                 raise ValueError(f"{where}: {key!r} must be a preset, one of {sorted(names)}; got "
                                  f"{raw!r}{_did_you_mean({raw}, names)}")
@@ -125,8 +126,13 @@ def _value(key: str, raw, where: str):
     return parse_quantity(raw, dim, f"{where} {key!r}")
 
 
-def load_campaign(path: str) -> Campaign:
+def load_campaign(path: str, materials: str | None = None) -> Campaign:
     """Read a campaign file (module text) into its points.
+
+    ``materials`` (or the file's own top-level ``materials = "FILE"`` key, a path relative to
+    the campaign file) is a materials file (:func:`kiricalc.materials.read_materials`) whose
+    names the grid's substrate and kirigami may use; a point carries the constants of the
+    materials it names from it (``point["materials"]``), so a worker needs no file.
 
     Raises
     ------
@@ -150,10 +156,22 @@ def load_campaign(path: str) -> Campaign:
         raise ValueError(f"campaign file {path!r}: {err.strerror}") from None
     except toml_reader().TOMLDecodeError as err:
         raise ValueError(f"campaign file {path!r} is not valid TOML: {err}") from None
-    unknown = set(doc) - {"grid", "fe"}
+    unknown = set(doc) - {"grid", "fe", "materials"}
     if unknown:
         raise ValueError(f"campaign file {path!r}: unknown table(s) {sorted(unknown)}; "
-                         "expected [grid] and optionally [fe]")
+                         "expected [grid] and optionally [fe] and materials = \"FILE\"")
+    from .materials import presets
+
+    if materials is None and "materials" in doc:
+        if not isinstance(doc["materials"], str):
+            raise ValueError(f"campaign file {path!r}: materials must be a file name; got {doc['materials']!r}")
+        materials = os.path.join(os.path.dirname(os.path.abspath(path)), doc["materials"])
+    try:
+        extra = {} if materials is None else presets(materials)
+    except OSError as err:
+        raise ValueError(f"campaign file {path!r}: materials file {materials!r}: {err.strerror}") from None
+    names = extra or None
+    own = {k: v for k, v in extra.items() if k not in presets()}
     grid = doc.get("grid")
     if not isinstance(grid, dict) or not grid:
         raise ValueError(f"campaign file {path!r} has no [grid] table")
@@ -170,9 +188,9 @@ def load_campaign(path: str) -> Campaign:
         values = raw if isinstance(raw, list) else [raw]
         if not values:
             raise ValueError(f"campaign file {path!r}: [grid] {key!r} is an empty list")
-        axes.append([(key, None if v is None else _value(key, v, f"campaign file {path!r}"))
+        axes.append([(key, None if v is None else _value(key, v, f"campaign file {path!r}", names))
                      for v in values])
-    points = tuple(dict(combo) for combo in itertools.product(*axes))
+    points = tuple(_with_materials(dict(combo), own) for combo in itertools.product(*axes))
     fe = doc.get("fe", {})
     if not isinstance(fe, dict):
         raise ValueError(f"campaign file {path!r}: [fe] must be a table")
@@ -188,6 +206,15 @@ def load_campaign(path: str) -> Campaign:
             said = err.phrased(repr(err.argument)) if isinstance(err, ArgumentError) else str(err)
             raise ValueError(f"campaign file {path!r}, point {i + 1} ({values}): {said}") from None
     return Campaign(points, dict(fe), tuple(keys))
+
+
+def _with_materials(point: dict, own: dict) -> dict:
+    """The point, carrying the constants of the materials-file entries it names."""
+    used = {point[k]: own[point[k]] for k in ("substrate", "kirigami") if point.get(k) in own}
+    if used:
+        point["materials"] = {name: dict(row, stretch_range=None if row.get("stretch_range") is None
+                                         else list(row["stretch_range"])) for name, row in used.items()}
+    return point
 
 
 def _did_you_mean(bad, known) -> str:
@@ -218,7 +245,8 @@ def _design(point: dict):
     from .materials import Material, preset
     from .patterns import cross_area_fraction
 
-    sub, kir = preset(point["substrate"]), preset(point["kirigami"])
+    own = point.get("materials")
+    sub, kir = preset(point["substrate"], own), preset(point["kirigami"], own)
     if point.get("t_s") is not None:
         sub = Material(sub.C1, sub.C2, point["t_s"], name=f"{sub.name}*")
     if point.get("t_k") is not None:

@@ -190,3 +190,39 @@ def test_points_that_differ_in_lam_share_one_path_and_keep_what_it_reached(small
     assert rows[0]["error"] is None and rows[0]["state"] == "flat" and rows[0]["trusted"] is True
     assert rows[1]["error"].startswith("FESolveError") and rows[1]["hl_mid"] is None
     assert rows[1]["trusted"] is False and rows[1]["hl_closed_form"] > 0
+
+
+MATS = """[[material]]
+name = "mysil"
+role = "kirigami"
+C1 = "30kPa"
+C2 = "5kPa"
+thickness = "1.2mm"
+stretch_range = [1.0, 2.5]
+"""
+
+
+def test_a_campaign_names_materials_of_a_file_and_its_points_carry_their_constants(tmp_path):
+    from kiricalc.campaign import _design
+
+    (tmp_path / "mats.toml").write_text(MATS)
+    grid = tmp_path / "g.toml"
+    grid.write_text('materials = "mats.toml"\n[grid]\nlam = 1.5\nL = "40mm"\nkirigami = ["kg-fe", "mysil"]\n')
+    plan = load_campaign(str(grid))
+    kg, mine = plan.points
+    assert "materials" not in kg and mine["materials"]["mysil"]["C1"] == 30e3
+    d = _design(mine)
+    assert (d.kirigami.C1, d.kirigami.C2, d.kirigami.thickness) == (30e3, 5e3, 1.2e-3)
+    assert d.kirigami.stretch_range == (1.0, 2.5)
+    assert plan.keys[0] != plan.keys[1]
+    # the points are plain data: a worker needs no file
+    assert json.loads(json.dumps(mine)) == mine
+    # the command-line option names the file instead
+    other = tmp_path / "g2.toml"
+    other.write_text('[grid]\nlam = 1.5\nL = "40mm"\nkirigami = "mysil"\n')
+    with pytest.raises(ValueError, match="must be a preset"):
+        load_campaign(str(other))
+    assert load_campaign(str(other), materials=str(tmp_path / "mats.toml")).points[0]["kirigami"] == "mysil"
+    res = CliRunner().invoke(app, ["campaign", str(other), "--out", str(tmp_path / "o.csv"),
+                                   "--materials", str(tmp_path / "none.toml")])
+    assert res.exit_code == EXIT_BAD_INPUT and "none.toml" in res.stderr

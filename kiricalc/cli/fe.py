@@ -290,6 +290,7 @@ def campaign(file: Annotated[str, typer.Argument(help="Campaign TOML file: a [gr
                                  "$KIRICALC_CACHE or .kiricalc-cache).")] = None,
              retry_failed: Annotated[bool, typer.Option(
                  "--retry-failed", help="Solve again the points the cache holds as failed.")] = False,
+             materials: MaterialsOpt = None,
              json: JsonOpt = False):
     """FE campaign: the FE check over every design of a grid, in parallel on Dask, cached.
 
@@ -304,7 +305,7 @@ def campaign(file: Annotated[str, typer.Argument(help="Campaign TOML file: a [gr
     if workers < 1:
         raise Fail(f"option --workers must be at least 1; got {workers}")
     try:
-        plan = load_campaign(file)
+        plan = load_campaign(file, materials=materials)
     except ValueError as err:
         raise Fail(str(err)) from None     # its own wording: the file's keys, not options
     cache_dir = cache or os.environ.get("KIRICALC_CACHE") or ".kiricalc-cache"
