@@ -35,11 +35,17 @@ def main(rows=1_000_000):
             dst = os.path.join(tmp, "out.csv")
             make_csv(src, rows, units)
             t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "kiricalc", "batch", src, "-o", dst], check=True,
-                           stderr=subprocess.DEVNULL)
+            subprocess.run(
+                [sys.executable, "-m", "kiricalc", "batch", src, "-o", dst],
+                check=True,
+                stderr=subprocess.DEVNULL,
+            )
             dt = time.perf_counter() - t0
             label = "unit-suffixed L cells" if units else "plain SI cells"
-            print(f"kiricalc batch, {rows:,} rows, {label:22s}: {dt:6.2f} s -> {rows / dt:10.4g} rows/s")
+            print(
+                f"kiricalc batch, {rows:,} rows, {label:22s}: {dt:6.2f} s -> {rows / dt:10.4g} "
+                "rows/s"
+            )
 
 
 if __name__ == "__main__":

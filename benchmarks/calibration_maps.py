@@ -7,7 +7,8 @@ calibrated law's error is the held-out one (each design predicted by the law fit
 kiricalc.calibration.cross_validate). Trilayer cells below lambda_c + 0.1 of the FE (where
 H/L is a small square root) are blank; the threshold has its own line.
 
-Run:  python benchmarks/calibration_maps.py [OUT.png]   (default docs/calibration.png; needs matplotlib)
+Run:  python benchmarks/calibration_maps.py [OUT.png]   (default docs/calibration.png; needs
+matplotlib)
 """
 
 import os
@@ -58,14 +59,22 @@ def main(out):
                 i, j = sizes.index(r["L"]), lams.index(r["lam"])
                 grid[i, j] = e if np.isnan(grid[i, j]) else max(grid[i, j], e)
             maps[stack, model] = grid
-    print(f"campaign: {len(rows)} converged rows ({doc['provenance']['source']}); held out in "
-          f"{cv['folds']} groups of designs")
+    print(
+        f"campaign: {len(rows)} converged rows ({doc['provenance']['source']}); held out in "
+        f"{cv['folds']} groups of designs"
+    )
     for (stack, model), grid in maps.items():
-        print(f"  {stack:9s} {model:10s}: worst {np.nanmax(grid):6.1%}, median cell {np.nanmedian(grid):6.1%}")
+        print(
+            f"  {stack:9s} {model:10s}: worst {np.nanmax(grid):6.1%}, median cell "
+            f"{np.nanmedian(grid):6.1%}"
+        )
     print(f"  threshold law, held out: worst |lambda_c - FE| = {cv['threshold_max_abs_error']:.4f}")
     exps = free_exponents(rows)
-    print("  free fit of (kappa L)^2/(s - s_c) over the trilayers (FE kappa L from H/L by the pyramid, "
-          "FE s_c): exponents " + ", ".join(f"{k} {v:+.3f}" for k, v in exps.items()))
+    print(
+        "  free fit of (kappa L)^2/(s - s_c) over the trilayers (FE kappa L from H/L by the "
+        "pyramid, "
+        "FE s_c): exponents " + ", ".join(f"{k} {v:+.3f}" for k, v in exps.items())
+    )
     try:
         import matplotlib
 
@@ -76,13 +85,27 @@ def main(out):
         return
     fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), constrained_layout=True)
     for ax, ((stack, model), grid) in zip(axes.flat, maps.items()):
-        im = ax.imshow(100 * grid, origin="lower", aspect="auto", cmap="magma_r", vmin=0, vmax=50,
-                       extent=(-0.5, len(lams) - 0.5, -0.5, len(sizes) - 0.5))
+        im = ax.imshow(
+            100 * grid,
+            origin="lower",
+            aspect="auto",
+            cmap="magma_r",
+            vmin=0,
+            vmax=50,
+            extent=(-0.5, len(lams) - 0.5, -0.5, len(sizes) - 0.5),
+        )
         for i in range(len(sizes)):
             for j in range(len(lams)):
                 if not np.isnan(grid[i, j]):
-                    ax.text(j, i, f"{100 * grid[i, j]:.0f}", ha="center", va="center", fontsize=8,
-                            color="white" if grid[i, j] > 0.3 else "black")
+                    ax.text(
+                        j,
+                        i,
+                        f"{100 * grid[i, j]:.0f}",
+                        ha="center",
+                        va="center",
+                        fontsize=8,
+                        color="white" if grid[i, j] > 0.3 else "black",
+                    )
         ax.set_xticks(range(len(lams)), [f"{x:g}" for x in lams])
         ax.set_yticks(range(len(sizes)), [f"{1e3 * x:g}" for x in sizes])
         ax.set_xlabel("pre-stretch lambda")

@@ -11,8 +11,21 @@ import sys
 import time
 
 BASELINE = [sys.executable, "-c", "import numpy, typer"]
-PREDICT = ["predict", "--lam", "1.4", "--L", "40mm", "--t-s", "1.1mm", "--c1-s", "22.1kPa",
-           "--c2-s", "1.7kPa", "--n", "0.5"]
+PREDICT = [
+    "predict",
+    "--lam",
+    "1.4",
+    "--L",
+    "40mm",
+    "--t-s",
+    "1.1mm",
+    "--c1-s",
+    "22.1kPa",
+    "--c2-s",
+    "1.7kPa",
+    "--n",
+    "0.5",
+]
 
 
 def median_time(cmd, repeats):
@@ -31,6 +44,7 @@ def compile_package():
     import os
 
     import kiricalc
+
     compileall.compile_dir(os.path.dirname(kiricalc.__file__), quiet=1)
 
 

@@ -39,18 +39,30 @@ def main(n_designs=1_000_000, n_loop=20_000):
 
     def loop():
         for i in range(n_loop):
-            k.Design(sub, kg, L=float(L[i]), eps=float(eps[i]), n=float(n[i]),
-                     stack="trilayer" if i % 2 else "bilayer").predict()
+            k.Design(
+                sub,
+                kg,
+                L=float(L[i]),
+                eps=float(eps[i]),
+                n=float(n[i]),
+                stack="trilayer" if i % 2 else "bilayer",
+            ).predict()
 
     t_vec = best_of(vectorised, 5)
     t_loop = best_of(loop, 1)
     rate_vec = n_designs / t_vec
     rate_loop = n_loop / t_loop
-    print(f"designs (vectorised)        : {n_designs:,} ({half:,} trilayer + {n_designs - half:,} bilayer)")
+    print(
+        f"designs (vectorised)        : {n_designs:,} ({half:,} trilayer + {n_designs - half:,} "
+        "bilayer)"
+    )
     print(f"vectorised Design.predict   : {t_vec * 1e3:8.1f} ms  -> {rate_vec:12.4g} designs/s")
     print(f"per-design loop ({n_loop:,})  : {t_loop * 1e3:8.1f} ms  -> {rate_loop:12.4g} designs/s")
     print(f"speed-up vectorised / loop  : {rate_vec / rate_loop:8.0f}x")
-    print(f"aim: >= 1e7 designs/s and >= 300x  ->  {'met' if rate_vec >= 1e7 and rate_vec / rate_loop >= 300 else 'NOT met'}")
+    print(
+        "aim: >= 1e7 designs/s and >= 300x  ->  "
+        f"{'met' if rate_vec >= 1e7 and rate_vec / rate_loop >= 300 else 'NOT met'}"
+    )
 
 
 if __name__ == "__main__":

@@ -36,8 +36,14 @@ DOCS = os.path.join(HERE, "..", "docs")
 
 
 def reference_design():
-    return k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.6,
-                    n=k.cross_area_fraction(), thinning=True)
+    return k.Design(
+        k.preset("substrate-fe"),
+        k.preset("kg-fe"),
+        L=0.04,
+        lam=1.6,
+        n=k.cross_area_fraction(),
+        thinning=True,
+    )
 
 
 #: the levels meant for a check get a single-λ run too; 3 and 4 only make the reference
@@ -52,22 +58,38 @@ def run_level(label):
     """One level's (or variant's) sweep and single check: a row of the table. A sweep that
     fails is recorded with its error; the single check then still runs."""
     from kiricalc.fe import FESolveError, Scene
+
     level, options = VARIANTS.get(label, (label, {}))
     d = reference_design()
     m = LEVELS[level]
     plan = Scene.from_design(d, level=level, **options).mesh_plan()
-    row = dict(level=label, h_over_L=m.h, edge_over_L=m.edge, sublayers=plan.sublayers,
-               substrate_layers=plan.substrate_sublayers, rows=len(m.rows), element="hex")
+    row = dict(
+        level=label,
+        h_over_L=m.h,
+        edge_over_L=m.edge,
+        sublayers=plan.sublayers,
+        substrate_layers=plan.substrate_sublayers,
+        rows=len(m.rows),
+        element="hex",
+    )
     t0 = time.perf_counter()
     try:
         sweep = verify(d, level=level, lams=LAMS, **options)
-        row.update(dofs=sweep.dofs, elements=sweep.elements, effects=sorted(sweep.scene.effects),
-                   element=sweep.scene.element,
-                   hl=[r.hl_mid for r in sweep.results], hl_nodes=[r.hl_nodes for r in sweep.results],
-                   overlap=[r.surface_overlap for r in sweep.results],
-                   states=[r.state for r in sweep.results],
-                   iterations=sum(s.iterations for s in sweep.path), memory_mb=sweep.peak_memory_mb,
-                   lam_c=sweep.lam_c, factorizations=sweep.factorizations, solver=sweep.solver)
+        row.update(
+            dofs=sweep.dofs,
+            elements=sweep.elements,
+            effects=sorted(sweep.scene.effects),
+            element=sweep.scene.element,
+            hl=[r.hl_mid for r in sweep.results],
+            hl_nodes=[r.hl_nodes for r in sweep.results],
+            overlap=[r.surface_overlap for r in sweep.results],
+            states=[r.state for r in sweep.results],
+            iterations=sum(s.iterations for s in sweep.path),
+            memory_mb=sweep.peak_memory_mb,
+            lam_c=sweep.lam_c,
+            factorizations=sweep.factorizations,
+            solver=sweep.solver,
+        )
     except FESolveError as err:
         row.update(failed=str(err), lam_converged=err.lam_converged, memory_mb=0.0)
     row["t_sweep"] = time.perf_counter() - t0
@@ -75,10 +97,14 @@ def run_level(label):
     if level in CHECK_LEVELS:
         t0 = time.perf_counter()
         single = verify(d, level=level, lams=[1.6], **options)
-        row.update(t_single=time.perf_counter() - t0, hl_single=single.results[0].hl_mid,
-                   overlap_single=single.results[0].surface_overlap, dofs=single.dofs,
-                   factorizations_single=single.factorizations,
-                   memory_mb=max(row["memory_mb"], single.peak_memory_mb))
+        row.update(
+            t_single=time.perf_counter() - t0,
+            hl_single=single.results[0].hl_mid,
+            overlap_single=single.results[0].surface_overlap,
+            dofs=single.dofs,
+            factorizations_single=single.factorizations,
+            memory_mb=max(row["memory_mb"], single.peak_memory_mb),
+        )
     return row
 
 
@@ -99,7 +125,7 @@ def reference(by):
     if 3 in by:
         f3 = np.array(by[3]["hl"])
         ratio = by[2]["edge_over_L"] / by[3]["edge_over_L"]
-        along = (f3 - f2) / (ratio ** ORDER - 1)
+        along = (f3 - f2) / (ratio**ORDER - 1)
         ref, how = f3 + along, [f"level 3 {a:+.4f} (along the arm, order {ORDER})" for a in along]
     else:
         ref, how = f2.copy(), ["level 2 (level 3's sweep not solved)"] * len(LAMS)
@@ -114,7 +140,11 @@ def reference(by):
 
 
 def _name(label):
-    return f"level {label}" if label in LEVELS else f"{label} (level {VARIANTS[label][0]}, {VARIANTS[label][1]})"
+    return (
+        f"level {label}"
+        if label in LEVELS
+        else f"{label} (level {VARIANTS[label][0]}, {VARIANTS[label][1]})"
+    )
 
 
 def _fmt(x, spec):
@@ -133,8 +163,12 @@ def main(levels):
         if level not in done:
             print(f"running level {level} ...", flush=True)
             # a process of its own: the peak memory reported is the process's peak resident size
-            out = subprocess.run([sys.executable, __file__, "--one", str(level)], check=True,
-                                 capture_output=True, text=True).stdout
+            out = subprocess.run(
+                [sys.executable, __file__, "--one", str(level)],
+                check=True,
+                capture_output=True,
+                text=True,
+            ).stdout
             done[level] = json.loads(out.strip().splitlines()[-1])
             if os.path.exists(cache):  # levels may run in parallel processes: merge
                 done = {r["level"]: r for r in json.load(open(cache))} | done
@@ -144,82 +178,125 @@ def main(levels):
     by = {r["level"]: r for r in solved if r["level"] in LEVELS or r["level"] in VARIANTS}
     ref, how = reference(by)
     ncol = 8 + len(LAMS) + 9
-    lines = ["# FE accuracy against time", "",
-             "The paper's reference cross (trilayer, kg kirigami, L = 40 mm, its Abaqus constants",
-             "`substrate-fe`/`kg-fe`, substrate thinned by the stretch, n = 0.263), measured by",
-             f"`benchmarks/fe_accuracy.py` on this machine (2 cores) on {time.strftime('%Y-%m-%d')}",
-             "with the default effects, contact included. Other work (tests, a second benchmark) ran",
-             "on the other core, so every wall time is that of a loaded machine. Lengths are those of",
-             "the planar mesh before it is cut into quadrilaterals (halved); rows: thin rows of bare",
-             "substrate beside the arm; element layers: kirigami / substrate (docs/fe.md, \"Mesh",
-             "levels\"). H/L is the substrate mid-surface's max z − min z over L (docs/fe.md). The",
-             "reference for the errors is the extrapolation below; level 0 is the closed form (eq50).",
-             "Levels 3 and 4 make the reference and get no single check; 1d is level 1 with two",
-             "element layers through the substrate instead of one.", "",
-             "| level | element | h/L | along the arm | rows | element layers | DOFs | "
-             + " | ".join(f"H/L λ={x}" for x in LAMS)
-             + " | overlapping | max rel. error (λ ≥ 1.4) | error at λ=1.6 | sweep time [s] "
-               "| single λ=1.6: H/L | single λ=1.6 [s] | Newton iterations | factorisations (sweep / single) "
-               "| λ_c | peak memory [MB] |",
-             "|" + "---|" * ncol]
+    lines = [
+        "# FE accuracy against time",
+        "",
+        "The paper's reference cross (trilayer, kg kirigami, L = 40 mm, its Abaqus constants",
+        "`substrate-fe`/`kg-fe`, substrate thinned by the stretch, n = 0.263), measured by",
+        f"`benchmarks/fe_accuracy.py` on this machine (2 cores) on {time.strftime('%Y-%m-%d')}",
+        "with the default effects, contact included. Other work (tests, a second benchmark) ran",
+        "on the other core, so every wall time is that of a loaded machine. Lengths are those of",
+        "the planar mesh before it is cut into quadrilaterals (halved); rows: thin rows of bare",
+        'substrate beside the arm; element layers: kirigami / substrate (docs/fe.md, "Mesh',
+        "levels\"). H/L is the substrate mid-surface's max z − min z over L (docs/fe.md). The",
+        "reference for the errors is the extrapolation below; level 0 is the closed form (eq50).",
+        "Levels 3 and 4 make the reference and get no single check; 1d is level 1 with two",
+        "element layers through the substrate instead of one.",
+        "",
+        "| level | element | h/L | along the arm | rows | element layers | DOFs | "
+        + " | ".join(f"H/L λ={x}" for x in LAMS)
+        + " | overlapping | max rel. error (λ ≥ 1.4) | error at λ=1.6 | sweep time [s] "
+        "| single λ=1.6: H/L | single λ=1.6 [s] | Newton iterations | factorisations (sweep / "
+        "single) "
+        "| λ_c | peak memory [MB] |",
+        "|" + "---|" * ncol,
+    ]
     err0 = np.abs(closed - ref) / ref
-    lines.append("| 0 (closed form) | - | - | - | - | - | - | " + " | ".join(f"{x:.4f}" for x in closed)
-                 + f" | - | {err0[1:].max():.1%} | {err0[2]:.1%} | < 0.001 | {closed[2]:.4f} | < 0.001 | - | - | none | - |")
+    lines.append(
+        "| 0 (closed form) | - | - | - | - | - | - | "
+        + " | ".join(f"{x:.4f}" for x in closed)
+        + f" | - | {err0[1:].max():.1%} | {err0[2]:.1%} | < 0.001 | {closed[2]:.4f} | < 0.001 | - "
+        "| - | none | - |"
+    )
     failures = []
     for r in rows:
         e_single = None if r["hl_single"] is None else abs(r["hl_single"] - ref[2]) / ref[2]
-        head = (f"| {r['level']} | {r['element']} | 1/{round(1 / r['h_over_L'])} | "
-                f"1/{round(1 / r['edge_over_L'])} | {r['rows']} | {r['sublayers']} / {r['substrate_layers']} | "
-                f"{r.get('dofs', '-')} | ")
-        single = (f"{_fmt(r['hl_single'], '.4f')}" + ("" if e_single is None else f" ({e_single:.1%})")
-                  + f" | {_fmt(r['t_single'], '.1f')}")
+        head = (
+            f"| {r['level']} | {r['element']} | 1/{round(1 / r['h_over_L'])} | "
+            f"1/{round(1 / r['edge_over_L'])} | {r['rows']} | {r['sublayers']} / "
+            f"{r['substrate_layers']} | "
+            f"{r.get('dofs', '-')} | "
+        )
+        single = (
+            f"{_fmt(r['hl_single'], '.4f')}"
+            + ("" if e_single is None else f" ({e_single:.1%})")
+            + f" | {_fmt(r['t_single'], '.1f')}"
+        )
         if "failed" in r:
-            failures.append(f"- {r['level']}: the sweep failed after {r['t_sweep']:.0f} s: {r['failed']}")
-            lines.append(head + " | ".join(["failed"] * len(LAMS)) + f" | - | - | - | {r['t_sweep']:.1f} | "
-                         + single + f" | - | - / {r.get('factorizations_single', '-')} | - | {r['memory_mb']:.0f} |")
+            failures.append(
+                f"- {r['level']}: the sweep failed after {r['t_sweep']:.0f} s: {r['failed']}"
+            )
+            lines.append(
+                head
+                + " | ".join(["failed"] * len(LAMS))
+                + f" | - | - | - | {r['t_sweep']:.1f} | "
+                + single
+                + f" | - | - / {r.get('factorizations_single', '-')} | - | {r['memory_mb']:.0f} |"
+            )
             continue
         e = np.abs(np.array(r["hl"]) - ref) / ref
         over = [x for x, o in zip(LAMS, r["overlap"]) if o]
-        lines.append(head + " | ".join(f"{x:.4f}" for x in r["hl"])
-                     + f" | {', '.join(map(str, over)) if over else 'none'} | {e[1:].max():.1%} | {e[2]:.1%} | "
-                     f"{r['t_sweep']:.1f} | " + single + f" | {r['iterations']} | "
-                     f"{r.get('factorizations', '-')} / {r.get('factorizations_single', '-')} | "
-                     f"{_fmt(r.get('lam_c'), '.4f')} | {r['memory_mb']:.0f} |")
-    lines.append("| reference | | | | | | | " + " | ".join(f"{x:.4f}" for x in ref) + " |" * (ncol - 7 - len(LAMS) + 1))
-    lines += ["", "λ_c: the buckling threshold of each level's sweep (its flat branch, docs/fe.md \"The",
-              "path\"); below it the sheet is flat. Factorisations count every sparse factorisation of",
-              "the run, failed Newton attempts included."]
+        lines.append(
+            head
+            + " | ".join(f"{x:.4f}" for x in r["hl"])
+            + f" | {', '.join(map(str, over)) if over else 'none'} | {e[1:].max():.1%} | "
+            f"{e[2]:.1%} | "
+            f"{r['t_sweep']:.1f} | " + single + f" | {r['iterations']} | "
+            f"{r.get('factorizations', '-')} / {r.get('factorizations_single', '-')} | "
+            f"{_fmt(r.get('lam_c'), '.4f')} | {r['memory_mb']:.0f} |"
+        )
+    lines.append(
+        "| reference | | | | | | | "
+        + " | ".join(f"{x:.4f}" for x in ref)
+        + " |" * (ncol - 7 - len(LAMS) + 1)
+    )
+    lines += [
+        "",
+        "λ_c: the buckling threshold of each level's sweep (its flat branch, docs/fe.md \"The",
+        'path"); below it the sheet is flat. Factorisations count every sparse factorisation of',
+        "the run, failed Newton attempts included.",
+    ]
     lines += [""] + failures + ([""] if failures else [])
     lines += ["Reference per λ: " + "; ".join(f"λ = {x}: {h}" for x, h in zip(LAMS, how)), ""]
-    lines += ["The error at λ = 1.2 is left out of the maximum: that is the buckling onset, where the",
-              "coarse levels are still flat (H/L ≈ 0) and the finer ones have just buckled, so a",
-              "relative error there measures the discretised threshold, not the shape (the closed",
-              "form has no threshold at all). The single check at λ = 1.6 runs its own path (the flat",
-              "branch to λ_c, then its own steps to 1.6), so its H/L differs from the sweep's in the",
-              "last digits.", ""]
+    lines += [
+        "The error at λ = 1.2 is left out of the maximum: that is the buckling onset, where the",
+        "coarse levels are still flat (H/L ≈ 0) and the finer ones have just buckled, so a",
+        "relative error there measures the discretised threshold, not the shape (the closed",
+        "form has no threshold at all). The single check at λ = 1.6 runs its own path (the flat",
+        "branch to λ_c, then its own steps to 1.6), so its H/L differs from the sweep's in the",
+        "last digits.",
+        "",
+    ]
     if all(lv in by for lv in ("1d", 4)):
         corr = (np.array(by[4]["hl"]) - np.array(by["1d"]["hl"])) / ref
-        lines += ["The through-thickness correction (level 4 − 1d) is "
-                  + ", ".join(f"{c:+.1%} at λ = {x}" for x, c in zip(LAMS[1:], corr[1:]))
-                  + " of the reference. It is one step, not an extrapolation: where it is large the",
-                  "reference is uncertain by about as much, and near the onset it is largest, because",
-                  "thinner element layers let the sheet buckle a little earlier. docs/fe.md says how to",
-                  "read the table.", ""]
+        lines += [
+            "The through-thickness correction (level 4 − 1d) is "
+            + ", ".join(f"{c:+.1%} at λ = {x}" for x, c in zip(LAMS[1:], corr[1:]))
+            + " of the reference. It is one step, not an extrapolation: where it is large the",
+            "reference is uncertain by about as much, and near the onset it is largest, because",
+            "thinner element layers let the sheet buckle a little earlier. docs/fe.md says how to",
+            "read the table.",
+            "",
+        ]
     aims = []
     for r in rows:
         if r["hl_single"] is not None:
             e_single = abs(r["hl_single"] - ref[2]) / ref[2]
             ok = e_single <= 0.03 and r["t_single"] <= 5
-            aims.append(f"- single λ, {_name(r['level'])}: {e_single:.1%} from the reference in "
-                        f"{r['t_single']:.1f} s: {'meets' if ok else 'misses'} the aim (3 % in ≤ 5 s)")
+            aims.append(
+                f"- single λ, {_name(r['level'])}: {e_single:.1%} from the reference in "
+                f"{r['t_single']:.1f} s: {'meets' if ok else 'misses'} the aim (3 % in ≤ 5 s)"
+            )
         if "failed" in r:
             aims.append(f"- five-λ sweep, {_name(r['level'])}: failed (above)")
         elif r["hl_single"] is not None:
             e = np.abs(np.array(r["hl"]) - ref) / ref
             ok = e[2:].max() <= 0.03 and e[1] <= 0.06 and r["t_sweep"] <= 20
-            aims.append(f"- five-λ sweep, {_name(r['level'])}: {e[1]:.1%} at λ = 1.4, worst "
-                        f"{e[2:].max():.1%} at λ ≥ 1.6, in {r['t_sweep']:.1f} s: "
-                        f"{'meets' if ok else 'misses'} the aim (6 % at 1.4, 3 % above, in ≤ 20 s)")
+            aims.append(
+                f"- five-λ sweep, {_name(r['level'])}: {e[1]:.1%} at λ = 1.4, worst "
+                f"{e[2:].max():.1%} at λ ≥ 1.6, in {r['t_sweep']:.1f} s: "
+                f"{'meets' if ok else 'misses'} the aim (6 % at 1.4, 3 % above, in ≤ 20 s)"
+            )
     if aims:
         lines += ["Against the aims (wall times of the loaded machine):", ""] + aims + [""]
     lines += ["![error against time](accuracy.png)", ""]
@@ -228,11 +305,15 @@ def main(levels):
     print(text)
     try:
         import matplotlib
+
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+
         fig, ax = plt.subplots(figsize=(5.5, 4))
-        for key, label, marker in (("t_sweep", "five-λ sweep (worst λ ≥ 1.4)", "o"),
-                                   ("t_single", "single λ = 1.6", "s")):
+        for key, label, marker in (
+            ("t_sweep", "five-λ sweep (worst λ ≥ 1.4)", "o"),
+            ("t_single", "single λ = 1.6", "s"),
+        ):
             pts = []
             for r in rows:
                 if r[key] is None or (key == "t_sweep" and "failed" in r):
@@ -244,13 +325,16 @@ def main(levels):
                 if err > 0:
                     pts.append((r[key], err, r["level"]))
             if pts:
-                ax.loglog([p[0] for p in pts], [p[1] for p in pts], marker=marker, ls="", label=label)
+                ax.loglog(
+                    [p[0] for p in pts], [p[1] for p in pts], marker=marker, ls="", label=label
+                )
                 for t, err, lv in pts:
                     ax.annotate(f"L{lv}", (t, err), fontsize=8)
         ax.axhline(0.03, color="gray", ls=":", label="3 %")
         ax.axvline(5, color="tab:orange", ls=":", lw=0.8, label="5 s, 20 s")
         ax.axvline(20, color="tab:blue", ls=":", lw=0.8)
         from matplotlib.ticker import NullFormatter
+
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_title("difference from the reference (docs/accuracy.md)", fontsize=8)
         ax.set_xlabel("wall time [s]")

@@ -19,24 +19,49 @@ import time
 import kiricalc as k
 from kiricalc.fe import verify
 
-ROWS = [("point", 1 / 12, 1), ("point", 1 / 20, 1), ("point", 1 / 30, 1), ("point", 1 / 12, 2),
-        ("mean", 1 / 12, 2), ("mean", 1 / 20, 2), ("mean", 1 / 12, 4)]
+ROWS = [
+    ("point", 1 / 12, 1),
+    ("point", 1 / 20, 1),
+    ("point", 1 / 30, 1),
+    ("point", 1 / 12, 2),
+    ("mean", 1 / 12, 2),
+    ("mean", 1 / 20, 2),
+    ("mean", 1 / 12, 4),
+]
 
 
 def main(quick):
-    d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.6,
-                 n=k.cross_area_fraction(), thinning=True)
+    d = k.Design(
+        k.preset("substrate-fe"),
+        k.preset("kg-fe"),
+        L=0.04,
+        lam=1.6,
+        n=k.cross_area_fraction(),
+        thinning=True,
+    )
     print("| bulk term | h/L | element layers | DOFs | H/L at λ = 1.6 | time [s] |")
     print("|---|---|---|---|---|---|")
     for volumetric, h, sub in ROWS:
         if quick and h < 1 / 20:
             continue
         t0 = time.perf_counter()
-        # a graded mesh with edge_size = mesh_size: uniform, no refinement along the kirigami's edges
-        r = verify(d, lams=[1.6], volumetric=volumetric, element="tet", mesh_kind="graded",
-                   mesh_size=h, edge_size=h, sublayers=sub)
-        print(f"| {volumetric} | 1/{round(1 / h)} | {sub} | {r.dofs} | {r.results[0].hl_mid:.4f} | "
-              f"{time.perf_counter() - t0:.1f} |", flush=True)
+        # a graded mesh with edge_size = mesh_size: uniform, no refinement along the kirigami's
+        # edges
+        r = verify(
+            d,
+            lams=[1.6],
+            volumetric=volumetric,
+            element="tet",
+            mesh_kind="graded",
+            mesh_size=h,
+            edge_size=h,
+            sublayers=sub,
+        )
+        print(
+            f"| {volumetric} | 1/{round(1 / h)} | {sub} | {r.dofs} | {r.results[0].hl_mid:.4f} | "
+            f"{time.perf_counter() - t0:.1f} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

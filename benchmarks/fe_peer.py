@@ -38,8 +38,10 @@ def felupe_model(built):
     # mirrored so that the cells keep a positive volume
     flip = np.array([-1.0, 1.0, 1.0])
     ref = ElementHex2().doflocs
-    perm = [int(np.argmin(np.linalg.norm(2 * ref - 1 - p * flip, axis=1)))
-            for p in fem.TriQuadraticHexahedron().points]
+    perm = [
+        int(np.argmin(np.linalg.norm(2 * ref - 1 - p * flip, axis=1)))
+        for p in fem.TriQuadraticHexahedron().points
+    ]
     cells = disc.edofs[perm].T
     mesh = fem.Mesh(disc.nodes.T.copy(), cells, cell_type="hexahedron27")
     field = fem.FieldContainer([fem.Field(fem.RegionTriQuadraticHexahedron(mesh), dim=3)])
@@ -56,7 +58,11 @@ def _material(fem, hyper, layer, law):
     from kiricalc.fe.model import prestretch_map
 
     def scaling():
-        m = prestretch_map(hyper.lam, hyper.thinning) if layer == hyper.substrate_layer else np.ones(3)
+        m = (
+            prestretch_map(hyper.lam, hyper.thinning)
+            if layer == hyper.substrate_layer
+            else np.ones(3)
+        )
         return m, 1.0 / np.prod(m)
 
     def stress(x, **kwargs):
@@ -94,9 +100,18 @@ def main():
     import kiricalc as k
     from kiricalc.fe import verify
     from kiricalc.fe.report import _build
-    d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.6,
-                 n=k.cross_area_fraction(), thinning=True)
-    options = dict(symmetry_model="quarter", effects=frozenset({"prestretch", "thinning", "symmetry"}))
+
+    d = k.Design(
+        k.preset("substrate-fe"),
+        k.preset("kg-fe"),
+        L=0.04,
+        lam=1.6,
+        n=k.cross_area_fraction(),
+        thinning=True,
+    )
+    options = dict(
+        symmetry_model="quarter", effects=frozenset({"prestretch", "thinning", "symmetry"})
+    )
     t0 = time.perf_counter()
     ours = verify(d, lams=[1.6], **options)
     t_ours = time.perf_counter() - t0
@@ -111,11 +126,18 @@ def main():
     R_f, K_f = felupe_system(field, bodies, u)
     R_k, K_k = problem.residual_tangent(u)
     r_f, K_fr = T.T @ R_f, (T.T @ K_f @ T).tocsr()
-    print("1. agreement at the converged state, lambda = 1.6 (quarter, no contact, "
-          f"{problem.unknowns} unknowns)")
-    print(f"   residual: max |felupe - kiricalc| = {np.abs(r_f - R_k).max():.3e} N "
-          f"(the force scale mu t^2 is {problem.force_scale:.3e} N)")
-    print(f"   tangent:  max |felupe - kiricalc| / max |K| = {abs(K_fr - K_k).max() / abs(K_k).max():.3e}")
+    print(
+        "1. agreement at the converged state, lambda = 1.6 (quarter, no contact, "
+        f"{problem.unknowns} unknowns)"
+    )
+    print(
+        f"   residual: max |felupe - kiricalc| = {np.abs(r_f - R_k).max():.3e} N "
+        f"(the force scale mu t^2 is {problem.force_scale:.3e} N)"
+    )
+    print(
+        "   tangent:  max |felupe - kiricalc| / max |K| = "
+        f"{abs(K_fr - K_k).max() / abs(K_k).max():.3e}"
+    )
 
     # 2. one iteration
     t_asm_k, _ = timed(lambda: problem.residual_tangent(u))
@@ -131,23 +153,33 @@ def main():
     except ImportError:
         t_sol_p = None
     print("\n2. one Newton iteration [ms]")
-    print(f"   assembly: kiricalc {1e3 * t_asm_k:.0f}, felupe {1e3 * t_asm_f:.0f} "
-          f"(ratio {t_asm_k / t_asm_f:.2f})")
-    print(f"   solve:    kiricalc ({problem.linear.name}) {1e3 * t_sol_k:.0f}, felupe spsolve "
-          f"{1e3 * t_sol_f:.0f}" + ("" if t_sol_p is None else f", pypardiso {1e3 * t_sol_p:.0f}"))
+    print(
+        f"   assembly: kiricalc {1e3 * t_asm_k:.0f}, felupe {1e3 * t_asm_f:.0f} "
+        f"(ratio {t_asm_k / t_asm_f:.2f})"
+    )
+    print(
+        f"   solve:    kiricalc ({problem.linear.name}) {1e3 * t_sol_k:.0f}, felupe spsolve "
+        f"{1e3 * t_sol_f:.0f}" + ("" if t_sol_p is None else f", pypardiso {1e3 * t_sol_p:.0f}")
+    )
     per_k, per_f = t_asm_k + t_sol_k, t_asm_f + t_sol_f
-    print(f"   iteration: kiricalc {1e3 * per_k:.0f}, felupe (defaults) {1e3 * per_f:.0f} "
-          f"(ratio {per_k / per_f:.2f})")
+    print(
+        f"   iteration: kiricalc {1e3 * per_k:.0f}, felupe (defaults) {1e3 * per_f:.0f} "
+        f"(ratio {per_k / per_f:.2f})"
+    )
 
     # 3. the whole check
     print("\n3. the check at lambda = 1.6")
-    print(f"   kiricalc verify: {t_ours:.1f} s, {its_ours} Newton iterations, "
-          f"{ours.factorizations} factorisations, H/L {ours.results[0].hl_mid:.4f}")
+    print(
+        f"   kiricalc verify: {t_ours:.1f} s, {its_ours} Newton iterations, "
+        f"{ours.factorizations} factorisations, H/L {ours.results[0].hl_mid:.4f}"
+    )
     fixed = ours.seconds["setup"]
     estimate = fixed + ours.factorizations * per_f
-    print(f"   felupe on the same path (kiricalc's set-up, then its {ours.factorizations} "
-          f"factorisations at felupe's cost per iteration): {estimate:.1f} s; "
-          f"ratio {t_ours / estimate:.2f} (aim: at most 0.25)")
+    print(
+        f"   felupe on the same path (kiricalc's set-up, then its {ours.factorizations} "
+        f"factorisations at felupe's cost per iteration): {estimate:.1f} s; "
+        f"ratio {t_ours / estimate:.2f} (aim: at most 0.25)"
+    )
     if "--felupe-path" in sys.argv:
         felupe_path(fem, built, bodies, field, ours, problem)
 
@@ -169,12 +201,17 @@ def felupe_path(fem, built, bodies, field, ours, problem):
         try:
             res = fem.newtonraphson(field, items=bodies, dof1=dof1, dof0=dof0, verbose=0, tol=1e-8)
         except fem.NewtonConvergenceError as err:
-            print(f"   felupe newtonraphson from the last state: failed at lambda = {step.lam:.4f} "
-                  f"after {time.perf_counter() - t0:.1f} s ({err})")
+            print(
+                f"   felupe newtonraphson from the last state: failed at lambda = {step.lam:.4f} "
+                f"after {time.perf_counter() - t0:.1f} s ({err})"
+            )
             return
         its += res.iterations
-    print(f"   felupe newtonraphson from the last state: {time.perf_counter() - t0:.1f} s, "
-          f"{its} Newton iterations")
+    print(
+        f"   felupe newtonraphson from the last state: {time.perf_counter() - t0:.1f} s, "
+        f"{its} Newton iterations"
+    )
+
 
 if __name__ == "__main__":
     main()

@@ -26,8 +26,10 @@ STACKS = ("trilayer", "bilayer")
 
 
 def grid():
-    return [dict(lam=lam, L=L, kirigami=kg, stack=stack)
-            for stack, kg, L, lam in product(STACKS, KIRIGAMI, SIZES, LAMS)]
+    return [
+        dict(lam=lam, L=L, kirigami=kg, stack=stack)
+        for stack, kg, L, lam in product(STACKS, KIRIGAMI, SIZES, LAMS)
+    ]
 
 
 def check(point):
@@ -35,18 +37,33 @@ def check(point):
     import kiricalc as k
     from kiricalc.fe import FESolveError, verify
 
-    d = k.Design(k.preset("substrate-fe"), k.preset(point["kirigami"]), L=point["L"], lam=point["lam"],
-                 n=k.cross_area_fraction(), stack=point["stack"], thinning=True)
+    d = k.Design(
+        k.preset("substrate-fe"),
+        k.preset(point["kirigami"]),
+        L=point["L"],
+        lam=point["lam"],
+        n=k.cross_area_fraction(),
+        stack=point["stack"],
+        thinning=True,
+    )
     t0 = time.perf_counter()
     row = dict(point)
     try:
         res = verify(d, lams=[point["lam"]])
         r = res.results[0]
-        row.update(ok=True, trusted=res.trusted, state=r.state, stable=r.stable, hl=r.hl_mid,
-                   lam_c=res.lam_c, branch=res.branch, iterations=sum(s.iterations for s in res.path),
-                   factorizations=res.factorizations,
-                   # the quick level solves again with two substrate layers where one fails
-                   substrate_layers=res.mesh.substrate_sublayers)
+        row.update(
+            ok=True,
+            trusted=res.trusted,
+            state=r.state,
+            stable=r.stable,
+            hl=r.hl_mid,
+            lam_c=res.lam_c,
+            branch=res.branch,
+            iterations=sum(s.iterations for s in res.path),
+            factorizations=res.factorizations,
+            # the quick level solves again with two substrate layers where one fails
+            substrate_layers=res.mesh.substrate_sublayers,
+        )
     except FESolveError as err:
         row.update(ok=False, error=str(err), lam_converged=err.lam_converged)
     row["seconds"] = time.perf_counter() - t0
@@ -60,32 +77,48 @@ def main(workers):
     with ProcessPoolExecutor(workers) as pool:
         for r in pool.map(check, points):
             rows.append(r)
-            print(f"{len(rows)}/{len(points)} {r['stack']} {r['kirigami']} L = {1e3 * r['L']:.0f} mm "
-                  f"λ = {r['lam']}: {'ok' if r['ok'] else 'FAILED'} in {r['seconds']:.1f} s", flush=True)
+            print(
+                f"{len(rows)}/{len(points)} {r['stack']} {r['kirigami']} L = {1e3 * r['L']:.0f} mm "
+                f"λ = {r['lam']}: {'ok' if r['ok'] else 'FAILED'} in {r['seconds']:.1f} s",
+                flush=True,
+            )
     wall = time.perf_counter() - t0
     json.dump(rows, open(os.path.join(HERE, "fe_robustness.json"), "w"), indent=1)
-    print("| stack | kirigami | L [mm] | λ | converged | trusted | state | H/L | λ_c | iterations "
-          "| factorisations | substrate layers | time [s] |")
+    print(
+        "| stack | kirigami | L [mm] | λ | converged | trusted | state | H/L | λ_c | iterations "
+        "| factorisations | substrate layers | time [s] |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         if r["ok"]:
             lam_c = "-" if r["lam_c"] is None else f"{r['lam_c']:.4f}"
-            print(f"| {r['stack']} | {r['kirigami']} | {1e3 * r['L']:.0f} | {r['lam']} | yes | "
-                  f"{'yes' if r['trusted'] else 'NO'} | {r['state']} | {r['hl']:.4f} | {lam_c} | "
-                  f"{r['iterations']} | {r['factorizations']} | {r['substrate_layers']} | {r['seconds']:.1f} |")
+            print(
+                f"| {r['stack']} | {r['kirigami']} | {1e3 * r['L']:.0f} | {r['lam']} | yes | "
+                f"{'yes' if r['trusted'] else 'NO'} | {r['state']} | {r['hl']:.4f} | {lam_c} | "
+                f"{r['iterations']} | {r['factorizations']} | {r['substrate_layers']} | "
+                f"{r['seconds']:.1f} |"
+            )
         else:
-            print(f"| {r['stack']} | {r['kirigami']} | {1e3 * r['L']:.0f} | {r['lam']} | NO | - | - | - | - "
-                  f"| - | - | - | {r['seconds']:.1f} |")
+            print(
+                f"| {r['stack']} | {r['kirigami']} | {1e3 * r['L']:.0f} | {r['lam']} | NO | - | - "
+                "| - | - "
+                f"| - | - | - | {r['seconds']:.1f} |"
+            )
     ok = [r for r in rows if r["ok"]]
     trusted = [r for r in ok if r["trusted"]]
     times = sorted(r["seconds"] for r in ok)
-    print(f"\n{len(ok)} of {len(rows)} converged, {len(trusted)} trusted; "
-          f"time per design: median {times[len(times) // 2]:.1f} s, max {times[-1]:.1f} s; "
-          f"{wall:.0f} s wall on {workers} processes; "
-          f"{sum(r.get('substrate_layers') == 2 for r in ok)} solved again with two substrate layers")
+    print(
+        f"\n{len(ok)} of {len(rows)} converged, {len(trusted)} trusted; "
+        f"time per design: median {times[len(times) // 2]:.1f} s, max {times[-1]:.1f} s; "
+        f"{wall:.0f} s wall on {workers} processes; "
+        f"{sum(r.get('substrate_layers') == 2 for r in ok)} solved again with two substrate layers"
+    )
     for r in rows:
         if not r["ok"]:
-            print(f"- {r['stack']} {r['kirigami']} L = {1e3 * r['L']:.0f} mm λ = {r['lam']}: {r['error']}")
+            print(
+                f"- {r['stack']} {r['kirigami']} L = {1e3 * r['L']:.0f} mm λ = {r['lam']}: "
+                f"{r['error']}"
+            )
 
 
 if __name__ == "__main__":

@@ -11,11 +11,24 @@ by the modules that need them (:mod:`kiricalc.symbolic`, :mod:`kiricalc.fe`).
 """
 
 from .balance import curvature, curvature_from_energy, mismatch_strain
-from .design import (Design, Prediction, Rescale, Solution, prestretch_for_height,
-                     rescale_to_trilayer, size_for_height)
-from .laminate import (bending_stiffness_bilayer, bending_stiffness_trilayer,
-                       laminate_stiffness, membrane_stiffness, neutral_axis,
-                       stiffness_ratio_sqrt, trilayer_excess_stiffness)
+from .design import (
+    Design,
+    Prediction,
+    Rescale,
+    Solution,
+    prestretch_for_height,
+    rescale_to_trilayer,
+    size_for_height,
+)
+from .laminate import (
+    bending_stiffness_bilayer,
+    bending_stiffness_trilayer,
+    laminate_stiffness,
+    membrane_stiffness,
+    neutral_axis,
+    stiffness_ratio_sqrt,
+    trilayer_excess_stiffness,
+)
 from .materials import Material, mr_energy, mr_modulus, mr_stress, preset, presets, read_materials
 from .patterns import area_fraction, cross_area_fraction
 from .shapes import curvature_length, curvature_length_for_height, height_deficit, height_ratio
@@ -25,11 +38,37 @@ from .validity import validity
 __version__ = "0.1.0"
 
 __all__ = [
-    "Design", "Material", "Prediction", "Rescale", "Solution", "area_fraction",
-    "bending_stiffness_bilayer", "bending_stiffness_trilayer", "cross_area_fraction",
-    "curvature", "curvature_from_energy", "curvature_length", "curvature_length_for_height",
-    "height_deficit", "height_ratio", "laminate_stiffness", "membrane_stiffness",
-    "mismatch_strain", "mr_energy", "mr_modulus", "mr_stress", "neutral_axis", "preset",
-    "presets", "prestretch_for_height", "read_materials", "validity", "rescale_to_trilayer", "size_for_height",
-    "stiffness_ratio_sqrt", "trilayer_excess_stiffness", "critical_mismatch", "threshold_estimate",
+    "Design",
+    "Material",
+    "Prediction",
+    "Rescale",
+    "Solution",
+    "area_fraction",
+    "bending_stiffness_bilayer",
+    "bending_stiffness_trilayer",
+    "cross_area_fraction",
+    "curvature",
+    "curvature_from_energy",
+    "curvature_length",
+    "curvature_length_for_height",
+    "height_deficit",
+    "height_ratio",
+    "laminate_stiffness",
+    "membrane_stiffness",
+    "mismatch_strain",
+    "mr_energy",
+    "mr_modulus",
+    "mr_stress",
+    "neutral_axis",
+    "preset",
+    "presets",
+    "prestretch_for_height",
+    "read_materials",
+    "validity",
+    "rescale_to_trilayer",
+    "size_for_height",
+    "stiffness_ratio_sqrt",
+    "trilayer_excess_stiffness",
+    "critical_mismatch",
+    "threshold_estimate",
 ]

@@ -28,7 +28,7 @@ class ArgumentError(ValueError):
 
     def __init__(self, argument: str, detail: str, *, element=None):
         self.argument, self.detail, self.element = argument, detail, element
-        if " + " in argument:       # a condition on a sum: "arguments 'C1' + 'C2'"
+        if " + " in argument:  # a condition on a sum: "arguments 'C1' + 'C2'"
             subject = "arguments " + " + ".join(f"'{a}'" for a in argument.split(" + "))
         else:
             subject = f"argument '{argument if element is None else f'{argument}[{element}]'}'"
@@ -47,8 +47,9 @@ def _describe(name: str, value: np.ndarray, bad: np.ndarray, rule: str, unit: st
     idx = index[0] if len(index) == 1 else tuple(int(i) for i in index)
     count = int(np.count_nonzero(bad))
     more = f" ({count} bad elements)" if count > 1 else ""
-    return ArgumentError(name, f"must be {rule}{unit_txt}; got {value[index].item()!r} "
-                               f"at element [{idx}]{more}")
+    return ArgumentError(
+        name, f"must be {rule}{unit_txt}; got {value[index].item()!r} at element [{idx}]{more}"
+    )
 
 
 def as_float(name: str, value) -> np.ndarray:
@@ -56,12 +57,22 @@ def as_float(name: str, value) -> np.ndarray:
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ArgumentError(name, f"must be a real number or array of them; got {value!r}") from None
+        raise ArgumentError(
+            name, f"must be a real number or array of them; got {value!r}"
+        ) from None
     return arr
 
 
-def check(name: str, value, *, lo: float | None = None, hi: float | None = None,
-          lo_open: bool = False, hi_open: bool = False, unit: str = "") -> np.ndarray:
+def check(
+    name: str,
+    value,
+    *,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    unit: str = "",
+) -> np.ndarray:
     """Return ``value`` as a finite float64 array inside the given interval.
 
     Raises
@@ -119,8 +130,10 @@ def mooney_rivlin(C1, C2) -> tuple[np.ndarray, np.ndarray]:
     if bad.any():
         b = np.broadcast_to(bad, total.shape)
         if total.ndim == 0:
-            raise ArgumentError("C1 + C2", "must be > 0 Pa (positive shear modulus); got "
-                                           f"C1 + C2 = {total.item()!r}")
+            raise ArgumentError(
+                "C1 + C2",
+                f"must be > 0 Pa (positive shear modulus); got C1 + C2 = {total.item()!r}",
+            )
         raise _describe("C1 + C2", total, b, "> 0", "Pa")
     return c1, c2
 
@@ -132,8 +145,10 @@ def prestrain(lam, eps) -> np.ndarray:
     formed from a double λ has already lost digits.
     """
     if (lam is None) == (eps is None):
-        raise ValueError("give exactly one of 'lam' (stretch, >= 1) or 'eps' (pre-strain "
-                         f"lam - 1, >= 0); got lam={lam!r}, eps={eps!r}")
+        raise ValueError(
+            "give exactly one of 'lam' (stretch, >= 1) or 'eps' (pre-strain "
+            f"lam - 1, >= 0); got lam={lam!r}, eps={eps!r}"
+        )
     if eps is not None:
         return check("eps", eps, lo=0.0)
     return check("lam", lam, lo=1.0) - 1.0

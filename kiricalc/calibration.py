@@ -44,10 +44,21 @@ from functools import lru_cache
 import numpy as np
 
 from ._validate import ArgumentError
-from .laminate import stack_stiffnesses
 
-__all__ = ["calibration", "calibrated", "threshold_of", "in_range", "warn_outside", "fit",
-           "cross_validate", "calibrate", "read_rows", "range_of", "RANGE_KEYS", "CalibrationWarning"]
+__all__ = [
+    "calibration",
+    "calibrated",
+    "threshold_of",
+    "in_range",
+    "warn_outside",
+    "fit",
+    "cross_validate",
+    "calibrate",
+    "read_rows",
+    "range_of",
+    "RANGE_KEYS",
+    "CalibrationWarning",
+]
 
 _DATA = os.path.join(os.path.dirname(__file__), "data")
 _DEFAULT = os.path.join(_DATA, "calibration.json")
@@ -71,7 +82,9 @@ def _load(path: str) -> dict:
         with open(path) as f:
             return json.load(f)
     except OSError as err:
-        raise ValueError(f"calibration file {path!r} (KIRICALC_CALIBRATION): {err.strerror}") from None
+        raise ValueError(
+            f"calibration file {path!r} (KIRICALC_CALIBRATION): {err.strerror}"
+        ) from None
     except ValueError as err:
         raise ValueError(f"calibration file {path!r} is not valid JSON: {err}") from None
 
@@ -100,8 +113,11 @@ def _threshold_q(design, constants):
     from .threshold import stiffness_ratio
 
     n = np.asarray(design.n, dtype=float)
-    return (constants["threshold_constant"] * n ** constants["threshold_coverage_exponent"]
-            * np.asarray(stiffness_ratio(design.replace(stack="trilayer"))))
+    return (
+        constants["threshold_constant"]
+        * n ** constants["threshold_coverage_exponent"]
+        * np.asarray(stiffness_ratio(design.replace(stack="trilayer")))
+    )
 
 
 def threshold_of(design, L, constants=None):
@@ -175,15 +191,20 @@ def calibrated(design, e, stack, L, constants=None):
     s = e / (1.0 + e)
     L = np.asarray(L, dtype=float)
     if stack == "trilayer":
-        return _law(stack, s, _threshold_q(design, c) / L ** 2, c)
+        return _law(stack, s, _threshold_q(design, c) / L**2, c)
     return _law(stack, s, 0.0, c, L / np.asarray(design.kirigami.thickness, dtype=float))
 
 
 def _range_values(design, e, L):
     lam = 1.0 + np.asarray(e, dtype=float)
-    return dict(lam=lam, L=np.asarray(L, dtype=float), t_s=np.asarray(design.substrate.thickness),
-                t_k=np.asarray(design.kirigami.thickness), n=np.asarray(design.n),
-                E_k_over_E_s=np.asarray(design.kirigami.E / design.substrate.E))
+    return dict(
+        lam=lam,
+        L=np.asarray(L, dtype=float),
+        t_s=np.asarray(design.substrate.thickness),
+        t_k=np.asarray(design.kirigami.thickness),
+        n=np.asarray(design.n),
+        E_k_over_E_s=np.asarray(design.kirigami.E / design.substrate.E),
+    )
 
 
 def in_range(design, *, keys=RANGE_KEYS, where=True):
@@ -216,7 +237,9 @@ def in_range(design, *, keys=RANGE_KEYS, where=True):
     inside = np.ones(np.broadcast_shapes(*(np.shape(values[k]) for k in keys)), dtype=bool)
     reason = ""
     if design.shape != "pyramid":
-        return np.zeros(inside.shape, dtype=bool), "the calibrated law is the pyramid's; shape is 'cap'"
+        return np.zeros(
+            inside.shape, dtype=bool
+        ), "the calibrated law is the pyramid's; shape is 'cap'"
     for key in keys:
         lo, hi = box[key]
         x = values[key]
@@ -224,8 +247,10 @@ def in_range(design, *, keys=RANGE_KEYS, where=True):
         if not np.all(ok) and not reason:
             xb, okb = np.broadcast_arrays(np.asarray(x, dtype=float), ok)
             bad = xb[~okb]
-            reason = (f"{key} = {float(np.ravel(bad)[0]):.6g} is outside the fitted "
-                      f"{lo:.6g}-{hi:.6g} (+-{100 * _MARGIN:g} %)")
+            reason = (
+                f"{key} = {float(np.ravel(bad)[0]):.6g} is outside the fitted "
+                f"{lo:.6g}-{hi:.6g} (+-{100 * _MARGIN:g} %)"
+            )
         inside = inside & ok
     return (bool(inside) if inside.ndim == 0 else inside), reason
 
@@ -239,8 +264,11 @@ def warn_outside(design, *, keys=RANGE_KEYS, where=True):
     inside, reason = in_range(design, keys=keys, where=where)
     if np.all(inside):
         return ""
-    msg = (f"{reason}: the calibrated law extrapolates there" if design.model == "calibrated"
-           else f"{reason}: the paper's model is used there (outside the calibrated range)")
+    msg = (
+        f"{reason}: the calibrated law extrapolates there"
+        if design.model == "calibrated"
+        else f"{reason}: the paper's model is used there (outside the calibrated range)"
+    )
     warnings.warn(msg, CalibrationWarning, stacklevel=4)
     return msg
 
@@ -261,8 +289,9 @@ def read_rows(path: str) -> list[dict]:
         raise ValueError(f"campaign results {path!r}: {err.strerror}") from None
     need = {"lam", "L", "substrate", "kirigami", "stack", "hl_mid", "lam_c", "trusted", "error"}
     if not raw or not need <= set(raw[0]):
-        raise ValueError(f"campaign results {path!r} must be a campaign's CSV with columns "
-                         f"{sorted(need)}")
+        raise ValueError(
+            f"campaign results {path!r} must be a campaign's CSV with columns {sorted(need)}"
+        )
     rows = []
     for r in raw:
         if r["error"] or r["trusted"] != "True" or r["hl_mid"] == "":
@@ -290,24 +319,48 @@ def _features(rows):
     out = []
     for r in rows:
         d = _design_of(r)
-        out.append((r["stack"] == "trilayer", r["lam"],
-                    float(stiffness_ratio(d.replace(stack="trilayer"))) / r["L"] ** 2, r["hl_mid"],
-                    r["lam_c"], _geometry(r), float(d.n), r["L"] / float(d.kirigami.thickness)))
+        out.append(
+            (
+                r["stack"] == "trilayer",
+                r["lam"],
+                float(stiffness_ratio(d.replace(stack="trilayer"))) / r["L"] ** 2,
+                r["hl_mid"],
+                r["lam_c"],
+                _geometry(r),
+                float(d.n),
+                r["L"] / float(d.kirigami.thickness),
+            )
+        )
     return out
 
 
 def _geometry(r) -> str:
-    return "|".join(str(r.get(k)) for k in ("substrate", "kirigami", "stack", "t_s", "t_k", "w_over_L", "L"))
+    return "|".join(
+        str(r.get(k)) for k in ("substrate", "kirigami", "stack", "t_s", "t_k", "w_over_L", "L")
+    )
 
 
-_HEIGHT_KEYS = ("beta_trilayer", "q_trilayer", "beta_bilayer", "q_bilayer", "r_bilayer", "m_bilayer")
+_HEIGHT_KEYS = (
+    "beta_trilayer",
+    "q_trilayer",
+    "beta_bilayer",
+    "q_bilayer",
+    "r_bilayer",
+    "m_bilayer",
+)
 
 
 def _height_constants(params) -> dict:
     """The fit's parameters (log β so that β stays positive) as the law's constants."""
     log_bt, q_t, log_bb, q_b, r_b, m_b = params
-    return dict(beta_trilayer=float(np.exp(log_bt)), q_trilayer=float(q_t), beta_bilayer=float(np.exp(log_bb)),
-                q_bilayer=float(q_b), r_bilayer=float(r_b), m_bilayer=float(m_b))
+    return dict(
+        beta_trilayer=float(np.exp(log_bt)),
+        q_trilayer=float(q_t),
+        beta_bilayer=float(np.exp(log_bb)),
+        q_bilayer=float(q_b),
+        r_bilayer=float(r_b),
+        m_bilayer=float(m_b),
+    )
 
 
 def _predict(params, threshold, cols):
@@ -341,13 +394,23 @@ def _used(feats, margin):
     """Rows the heights are fitted and judged on: bilayers, and trilayers at λ >= λ_c + margin
     (their FE λ_c); near the threshold H/L is a square root of a small difference and its
     relative error means little."""
-    return np.array([(not tri) or (lam_c is not None and lam >= lam_c + margin)
-                     for tri, lam, _, _, lam_c, _, _, _ in feats])
+    return np.array(
+        [
+            (not tri) or (lam_c is not None and lam >= lam_c + margin)
+            for tri, lam, _, _, lam_c, _, _, _ in feats
+        ]
+    )
 
 
 def _columns(feats):
     tri, lam, ratio, hl, _, _, n, slender = zip(*feats)
-    return (np.array(tri, dtype=bool), np.array(lam), np.array(ratio), np.array(n), np.array(slender)), np.array(hl)
+    return (
+        np.array(tri, dtype=bool),
+        np.array(lam),
+        np.array(ratio),
+        np.array(n),
+        np.array(slender),
+    ), np.array(hl)
 
 
 def _fit_heights(feats, threshold, use):
@@ -359,7 +422,9 @@ def _fit_heights(feats, threshold, use):
     def residual(params):
         return _predict(params, threshold, args) / hl[use] - 1.0
 
-    res = least_squares(residual, [4.5, 0.4, 1.5, 0.75, 0.3, 0.85], xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    res = least_squares(
+        residual, [4.5, 0.4, 1.5, 0.75, 0.3, 0.85], xtol=1e-15, ftol=1e-15, gtol=1e-15
+    )
     return [float(x) for x in res.x]
 
 
@@ -389,13 +454,23 @@ def fit(rows, *, margin=0.1) -> dict:
     params = _fit_heights(feats, threshold, use)
     err = _relative_errors(params, threshold, feats, use)[use]
     lam_err = _threshold_errors(feats, threshold)
-    constants = dict(_height_constants(params), threshold_constant=threshold[0],
-                     threshold_coverage_exponent=threshold[1])
-    return dict(constants=constants,
-                fit=dict(points=int(use.sum()), max_rel_error=float(np.max(np.abs(err))),
-                         rms_rel_error=float(np.sqrt(np.mean(err ** 2))), margin=margin,
-                         threshold_geometries=geometries, threshold_exponent=exponent,
-                         threshold_max_abs_error=float(np.max(np.abs(lam_err))) if len(lam_err) else None))
+    constants = dict(
+        _height_constants(params),
+        threshold_constant=threshold[0],
+        threshold_coverage_exponent=threshold[1],
+    )
+    return dict(
+        constants=constants,
+        fit=dict(
+            points=int(use.sum()),
+            max_rel_error=float(np.max(np.abs(err))),
+            rms_rel_error=float(np.sqrt(np.mean(err**2))),
+            margin=margin,
+            threshold_geometries=geometries,
+            threshold_exponent=exponent,
+            threshold_max_abs_error=float(np.max(np.abs(lam_err))) if len(lam_err) else None,
+        ),
+    )
 
 
 def _threshold_errors(feats, threshold):
@@ -403,7 +478,7 @@ def _threshold_errors(feats, threshold):
     seen = {}
     for tri, _, ratio, _, lam_c, g, n, _ in feats:
         if tri and lam_c:
-            seen[g] = 1.0 / (1.0 - min(c * n ** b * ratio, 1.0 - 1e-12)) - lam_c
+            seen[g] = 1.0 / (1.0 - min(c * n**b * ratio, 1.0 - 1e-12)) - lam_c
     return np.array(list(seen.values()))
 
 
@@ -440,19 +515,41 @@ def cross_validate(rows, *, folds=8, margin=0.1, seed=0) -> dict:
     hl = np.array([f[3] for f in feats])
     tri = np.array([f[0] for f in feats])
     err = np.where(use, predicted / np.where(use, hl, 1.0) - 1.0, 0.0)
-    out = dict(folds=folds, margin=margin, seed=seed, points=int(use.sum()),
-               max_rel_error=float(np.max(np.abs(err[use]))), rms_rel_error=float(np.sqrt(np.mean(err[use] ** 2))),
-               threshold_max_abs_error=float(np.max(np.abs(lam_c_err))) if lam_c_err else None)
+    out = dict(
+        folds=folds,
+        margin=margin,
+        seed=seed,
+        points=int(use.sum()),
+        max_rel_error=float(np.max(np.abs(err[use]))),
+        rms_rel_error=float(np.sqrt(np.mean(err[use] ** 2))),
+        threshold_max_abs_error=float(np.max(np.abs(lam_c_err))) if lam_c_err else None,
+    )
     for stack, mask in (("trilayer", tri), ("bilayer", ~tri)):
         m = use & mask
         if m.any():
-            out[stack] = dict(points=int(m.sum()), max_rel_error=float(np.max(np.abs(err[m]))),
-                              rms_rel_error=float(np.sqrt(np.mean(err[m] ** 2))))
-    out["rows"] = [dict(lam=r["lam"], L=r["L"], stack=r["stack"], kirigami=r["kirigami"], t_k=r["t_k"],
-                        w_over_L=r["w_over_L"], lam_c=r["lam_c"], hl_fe=r["hl_mid"],
-                        hl_calibrated=float(p), hl_paper=float(r["hl_closed_form"])
-                        if r.get("hl_closed_form") not in (None, "") else None, judged=bool(u))
-                   for r, p, u in zip(rows, predicted, use)]
+            out[stack] = dict(
+                points=int(m.sum()),
+                max_rel_error=float(np.max(np.abs(err[m]))),
+                rms_rel_error=float(np.sqrt(np.mean(err[m] ** 2))),
+            )
+    out["rows"] = [
+        dict(
+            lam=r["lam"],
+            L=r["L"],
+            stack=r["stack"],
+            kirigami=r["kirigami"],
+            t_k=r["t_k"],
+            w_over_L=r["w_over_L"],
+            lam_c=r["lam_c"],
+            hl_fe=r["hl_mid"],
+            hl_calibrated=float(p),
+            hl_paper=float(r["hl_closed_form"])
+            if r.get("hl_closed_form") not in (None, "")
+            else None,
+            judged=bool(u),
+        )
+        for r, p, u in zip(rows, predicted, use)
+    ]
     return out
 
 
@@ -464,6 +561,7 @@ def range_of(rows) -> dict:
         for k, x in _range_values(d, r["lam"] - 1.0, r["L"]).items():
             values[k].append(float(x))
     return {k: [min(v), max(v)] for k, v in values.items()}
+
 
 def calibrate(rows, *, source: str = "", folds: int = 8, margin: float = 0.1) -> dict:
     """The whole calibration document of a campaign's rows: the fit, its held-out error, the
@@ -479,13 +577,23 @@ def calibrate(rows, *, source: str = "", folds: int = 8, margin: float = 0.1) ->
     cv.pop("rows")
     levels = sorted({str(r.get("level")) for r in rows})
     return dict(
-        law="trilayer: (kappa L)^2 = beta_t s^q_t (s - s_c), H/L = kappa L/(2 sqrt((kappa L)^2 + 16)); "
-            "bilayer: kappa L = beta_b s^q_b (L/t_k)^r_b, H/L = m_b (1 - cos(kappa L/2))/(kappa L); "
-            "s = 1 - 1/lam, s_c = c n^b D/(Y L^2)",
-        constants=fitted["constants"], fit=fitted["fit"],
+        law="trilayer: (kappa L)^2 = beta_t s^q_t (s - s_c), "
+        "H/L = kappa L/(2 sqrt((kappa L)^2 + 16)); "
+        "bilayer: kappa L = beta_b s^q_b (L/t_k)^r_b, H/L = m_b (1 - cos(kappa L/2))/(kappa L); "
+        "s = 1 - 1/lam, s_c = c n^b D/(Y L^2)",
+        constants=fitted["constants"],
+        fit=fitted["fit"],
         cross_validation=cv,
-        range=range_of(rows), range_margin=_MARGIN,
-        provenance=dict(source=os.path.basename(source), rows=len(rows), fe_level=levels,
-                        package_version=__version__, date=datetime.date.today().isoformat(),
-                        pattern="cross", thinning=True, height="mid-surface (max z - min z of the "
-                        "substrate's mid-surface)"))
+        range=range_of(rows),
+        range_margin=_MARGIN,
+        provenance=dict(
+            source=os.path.basename(source),
+            rows=len(rows),
+            fe_level=levels,
+            package_version=__version__,
+            date=datetime.date.today().isoformat(),
+            pattern="cross",
+            thinning=True,
+            height="mid-surface (max z - min z of the substrate's mid-surface)",
+        ),
+    )

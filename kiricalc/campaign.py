@@ -55,8 +55,18 @@ from dataclasses import dataclass
 from ._toml import toml_reader
 from ._validate import ArgumentError
 
-__all__ = ["Campaign", "COLUMNS", "GRID_KEYS", "code_fingerprint", "load_campaign", "run_campaign",
-           "scene_key", "solve_path", "solve_point", "write_csv"]
+__all__ = [
+    "Campaign",
+    "COLUMNS",
+    "GRID_KEYS",
+    "code_fingerprint",
+    "load_campaign",
+    "run_campaign",
+    "scene_key",
+    "solve_path",
+    "solve_point",
+    "write_csv",
+]
 
 #: the keys of ``[grid]``: name -> (dimension for units or None for a name, default)
 GRID_KEYS = {
@@ -74,10 +84,39 @@ GRID_KEYS = {
 }
 
 #: the columns of a campaign's rows, in order
-COLUMNS = ("key", "lam", "L", "substrate", "kirigami", "stack", "t_s", "t_k", "w_over_L", "thinning",
-           "pattern", "level", "n", "hl_mid", "hl_nodes", "lam_c", "energy_full", "state", "stable",
-           "trusted", "branch", "dofs", "iterations", "factorizations", "seconds",
-           "path_points", "hl_closed_form", "lam_c_estimate", "fe_over_closed", "error", "cached")
+COLUMNS = (
+    "key",
+    "lam",
+    "L",
+    "substrate",
+    "kirigami",
+    "stack",
+    "t_s",
+    "t_k",
+    "w_over_L",
+    "thinning",
+    "pattern",
+    "level",
+    "n",
+    "hl_mid",
+    "hl_nodes",
+    "lam_c",
+    "energy_full",
+    "state",
+    "stable",
+    "trusted",
+    "branch",
+    "dofs",
+    "iterations",
+    "factorizations",
+    "seconds",
+    "path_points",
+    "hl_closed_form",
+    "lam_c_estimate",
+    "fe_over_closed",
+    "error",
+    "cached",
+)
 
 
 @dataclass(frozen=True)
@@ -89,7 +128,7 @@ class Campaign:
 
     points: tuple
     fe_options: dict
-    keys: tuple = ()         # each point's scene_key, in the same order (load_campaign fills it)
+    keys: tuple = ()  # each point's scene_key, in the same order (load_campaign fills it)
 
     def key(self, point: dict) -> str:
         """The content hash of ``point``'s scene with the package version (a hex string)."""
@@ -116,13 +155,17 @@ def _value(key: str, raw, where: str, names: dict | None = None):
 
             names = names if names is not None else presets()
             if raw not in names:
-                raise ValueError(f"{where}: {key!r} must be a preset, one of {sorted(names)}; got "
-                                 f"{raw!r}{_did_you_mean({raw}, names)}")
+                raise ValueError(
+                    f"{where}: {key!r} must be a preset, one of {sorted(names)}; got "
+                    f"{raw!r}{_did_you_mean({raw}, names)}"
+                )
             if names[raw].get("role") not in (None, key):
                 raise ValueError(f"{where}: {key!r} is {raw!r}, a {names[raw]['role']} preset")
         return raw
     if isinstance(raw, bool):
-        raise ValueError(f"{where}: {key!r} must be a number or a quantity with a unit; got {raw!r}")
+        raise ValueError(
+            f"{where}: {key!r} must be a number or a quantity with a unit; got {raw!r}"
+        )
     return parse_quantity(raw, dim, f"{where} {key!r}")
 
 
@@ -144,7 +187,8 @@ def load_campaign(path: str, materials: str | None = None) -> Campaign:
     --------
     >>> import os, tempfile
     >>> path = os.path.join(tempfile.mkdtemp(), "grid.toml")
-    >>> _ = open(path, "w").write('[grid]\\nlam = [1.4, 1.6]\\nL = "40mm"\\nkirigami = ["kg-fe", "kw"]\\n')
+    >>> text = '[grid]\\nlam = [1.4, 1.6]\\nL = "40mm"\\nkirigami = ["kg-fe", "kw"]\\n'
+    >>> _ = open(path, "w").write(text)
     >>> c = load_campaign(path)
     >>> [(p["lam"], p["L"], p["kirigami"]) for p in c.points]
     [(1.4, 0.04, 'kg-fe'), (1.4, 0.04, 'kw'), (1.6, 0.04, 'kg-fe'), (1.6, 0.04, 'kw')]
@@ -158,18 +202,24 @@ def load_campaign(path: str, materials: str | None = None) -> Campaign:
         raise ValueError(f"campaign file {path!r} is not valid TOML: {err}") from None
     unknown = set(doc) - {"grid", "fe", "materials"}
     if unknown:
-        raise ValueError(f"campaign file {path!r}: unknown table(s) {sorted(unknown)}; "
-                         "expected [grid] and optionally [fe] and materials = \"FILE\"")
+        raise ValueError(
+            f"campaign file {path!r}: unknown table(s) {sorted(unknown)}; "
+            'expected [grid] and optionally [fe] and materials = "FILE"'
+        )
     from .materials import presets
 
     if materials is None and "materials" in doc:
         if not isinstance(doc["materials"], str):
-            raise ValueError(f"campaign file {path!r}: materials must be a file name; got {doc['materials']!r}")
+            raise ValueError(
+                f"campaign file {path!r}: materials must be a file name; got {doc['materials']!r}"
+            )
         materials = os.path.join(os.path.dirname(os.path.abspath(path)), doc["materials"])
     try:
         extra = {} if materials is None else presets(materials)
     except OSError as err:
-        raise ValueError(f"campaign file {path!r}: materials file {materials!r}: {err.strerror}") from None
+        raise ValueError(
+            f"campaign file {path!r}: materials file {materials!r}: {err.strerror}"
+        ) from None
     names = extra or None
     own = {k: v for k, v in extra.items() if k not in presets()}
     grid = doc.get("grid")
@@ -177,8 +227,10 @@ def load_campaign(path: str, materials: str | None = None) -> Campaign:
         raise ValueError(f"campaign file {path!r} has no [grid] table")
     bad = set(grid) - set(GRID_KEYS)
     if bad:
-        raise ValueError(f"campaign file {path!r}: unknown [grid] key(s) {sorted(bad)}"
-                         f"{_did_you_mean(bad, GRID_KEYS)}; known: {list(GRID_KEYS)}")
+        raise ValueError(
+            f"campaign file {path!r}: unknown [grid] key(s) {sorted(bad)}"
+            f"{_did_you_mean(bad, GRID_KEYS)}; known: {list(GRID_KEYS)}"
+        )
     for needed in ("lam", "L"):
         if needed not in grid:
             raise ValueError(f"campaign file {path!r}: [grid] needs {needed!r}")
@@ -188,8 +240,12 @@ def load_campaign(path: str, materials: str | None = None) -> Campaign:
         values = raw if isinstance(raw, list) else [raw]
         if not values:
             raise ValueError(f"campaign file {path!r}: [grid] {key!r} is an empty list")
-        axes.append([(key, None if v is None else _value(key, v, f"campaign file {path!r}", names))
-                     for v in values])
+        axes.append(
+            [
+                (key, None if v is None else _value(key, v, f"campaign file {path!r}", names))
+                for v in values
+            ]
+        )
     points = tuple(_with_materials(dict(combo), own) for combo in itertools.product(*axes))
     fe = doc.get("fe", {})
     if not isinstance(fe, dict):
@@ -212,32 +268,52 @@ def _with_materials(point: dict, own: dict) -> dict:
     """The point, carrying the constants of the materials-file entries it names."""
     used = {point[k]: own[point[k]] for k in ("substrate", "kirigami") if point.get(k) in own}
     if used:
-        point["materials"] = {name: dict(row, stretch_range=None if row.get("stretch_range") is None
-                                         else list(row["stretch_range"])) for name, row in used.items()}
+        point["materials"] = {
+            name: dict(
+                row,
+                stretch_range=None
+                if row.get("stretch_range") is None
+                else list(row["stretch_range"]),
+            )
+            for name, row in used.items()
+        }
     return point
 
 
 def _did_you_mean(bad, known) -> str:
     import difflib
 
-    hints = [f"{m[0]!r} for {b!r}" for b in sorted(bad) if (m := difflib.get_close_matches(b, list(known), 1))]
+    hints = [
+        f"{m[0]!r} for {b!r}"
+        for b in sorted(bad)
+        if (m := difflib.get_close_matches(b, list(known), 1))
+    ]
     return f" (did you mean {', '.join(hints)}?)" if hints else ""
 
 
 def _check_fe_options(fe: dict, path: str):
     from .fe.scene import Scene
 
-    fields = {f.name for f in dataclasses.fields(Scene)} - {"design", "lams", "level", "pattern",
-                                                             "w_over_L"}
+    fields = {f.name for f in dataclasses.fields(Scene)} - {
+        "design",
+        "lams",
+        "level",
+        "pattern",
+        "w_over_L",
+    }
     bad = set(fe) - fields
     if bad:
-        raise ValueError(f"campaign file {path!r}: unknown [fe] key(s) {sorted(bad)}"
-                         f"{_did_you_mean(bad, fields | set(GRID_KEYS))}; known: {sorted(fields)} "
-                         "(level, pattern and w_over_L belong in [grid])")
+        raise ValueError(
+            f"campaign file {path!r}: unknown [fe] key(s) {sorted(bad)}"
+            f"{_did_you_mean(bad, fields | set(GRID_KEYS))}; known: {sorted(fields)} "
+            "(level, pattern and w_over_L belong in [grid])"
+        )
     for key, value in fe.items():
         if not isinstance(value, (int, float, str, bool)):
-            raise ValueError(f"campaign file {path!r}: [fe] {key!r} must be a number, a string "
-                             f"or a flag; got {value!r}")
+            raise ValueError(
+                f"campaign file {path!r}: [fe] {key!r} must be a number, a string "
+                f"or a flag; got {value!r}"
+            )
 
 
 def _design(point: dict):
@@ -252,8 +328,15 @@ def _design(point: dict):
     if point.get("t_k") is not None:
         kir = Material(kir.C1, kir.C2, point["t_k"], name=f"{kir.name}*")
     n = 1.0 if point["pattern"] == "full" else cross_area_fraction(point["w_over_L"])
-    return Design(sub, kir, L=point["L"], lam=point["lam"], n=n, stack=point["stack"],
-                  thinning=point["thinning"])
+    return Design(
+        sub,
+        kir,
+        L=point["L"],
+        lam=point["lam"],
+        n=n,
+        stack=point["stack"],
+        thinning=point["thinning"],
+    )
 
 
 def _canonical(obj):
@@ -269,15 +352,21 @@ def _canonical(obj):
     if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):
         return obj.item()
     if isinstance(obj, float):
-        return repr(obj)          # every bit of the double
+        return repr(obj)  # every bit of the double
     return obj
 
 
 def _scene(point: dict, fe_options: dict):
     from .fe.scene import Scene
 
-    return Scene.from_design(_design(point), level=point["level"], lams=(float(point["lam"]),),
-                             pattern=point["pattern"], w_over_L=point["w_over_L"], **fe_options)
+    return Scene.from_design(
+        _design(point),
+        level=point["level"],
+        lams=(float(point["lam"]),),
+        pattern=point["pattern"],
+        w_over_L=point["w_over_L"],
+        **fe_options,
+    )
 
 
 @functools.lru_cache(maxsize=1)
@@ -310,8 +399,10 @@ def scene_key(point: dict, fe_options: dict) -> str:
 def _key_of(scene) -> str:
     from . import __version__
 
-    text = json.dumps({"kiricalc": __version__, "code": code_fingerprint(), "scene": _canonical(scene)},
-                      sort_keys=True)
+    text = json.dumps(
+        {"kiricalc": __version__, "code": code_fingerprint(), "scene": _canonical(scene)},
+        sort_keys=True,
+    )
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
@@ -331,8 +422,13 @@ def _fill_design_columns(row: dict, design):
     row["hl_closed_form"] = float(design.predict().hl)
 
 
-def solve_point(point: dict, fe_options: dict, cache_dir: str | None = None,
-                retry_failed: bool = False, key: str | None = None) -> dict:
+def solve_point(
+    point: dict,
+    fe_options: dict,
+    cache_dir: str | None = None,
+    retry_failed: bool = False,
+    key: str | None = None,
+) -> dict:
     """One point's row: from the cache, else solved (and stored there).
 
     Runs in a Dask worker (one thread: MKL is held to one thread unless the environment says
@@ -341,8 +437,13 @@ def solve_point(point: dict, fe_options: dict, cache_dir: str | None = None,
     return solve_path([point], fe_options, cache_dir, retry_failed, [key])[0]
 
 
-def solve_path(points: list, fe_options: dict, cache_dir: str | None = None,
-               retry_failed: bool = False, keys: list | None = None) -> list:
+def solve_path(
+    points: list,
+    fe_options: dict,
+    cache_dir: str | None = None,
+    retry_failed: bool = False,
+    keys: list | None = None,
+) -> list:
     """The rows of points that differ only in λ, solved along one continuation path.
 
     The path is the one a single check of the largest λ walks (:meth:`kiricalc.fe.Scene.run`
@@ -382,7 +483,7 @@ def solve_path(points: list, fe_options: dict, cache_dir: str | None = None,
             results = {r.lam: r for r in result.results}
         except ValueError as err:
             error = f"invalid point: {err}"
-        except Exception as err:       # noqa: BLE001 - a failed point is recorded, never dropped
+        except Exception as err:  # noqa: BLE001 - a failed point is recorded, never dropped
             error, failure = f"{type(err).__name__}: {err}", err
             results = {r.lam: r for r in getattr(err, "results", [])}
         seconds = time.perf_counter() - t0
@@ -396,12 +497,23 @@ def solve_path(points: list, fe_options: dict, cache_dir: str | None = None,
                 continue
             # a point the path reached converged there and passed the state's checks, also
             # when the path failed further on: it is the single check's answer
-            row.update(hl_mid=r.hl_mid, hl_nodes=r.hl_nodes, energy_full=r.energy_full, state=r.state,
-                       stable=r.stable, trusted=not r.surface_overlap, fe_over_closed=r.ratio,
-                       iterations=sum(s.iterations for s in steps if s.lam <= lam))
+            row.update(
+                hl_mid=r.hl_mid,
+                hl_nodes=r.hl_nodes,
+                energy_full=r.energy_full,
+                state=r.state,
+                stable=r.stable,
+                trusted=not r.surface_overlap,
+                fe_over_closed=r.ratio,
+                iterations=sum(s.iterations for s in steps if s.lam <= lam),
+            )
             if result is not None:
-                row.update(lam_c=result.lam_c, branch=result.branch, dofs=result.dofs,
-                           factorizations=result.factorizations)
+                row.update(
+                    lam_c=result.lam_c,
+                    branch=result.branch,
+                    dofs=result.dofs,
+                    factorizations=result.factorizations,
+                )
             else:
                 row.update(lam_c=getattr(failure, "lam_c", None), branch=scene.branch)
     for i in todo:
@@ -440,12 +552,19 @@ def _write_cached(cache_dir, key, row):
     tmp = f"{path}.{os.getpid()}.tmp"
     with open(tmp, "w") as f:
         json.dump(row, f)
-    os.replace(tmp, path)           # a reader never sees half a row
+    os.replace(tmp, path)  # a reader never sees half a row
 
 
-def run_campaign(campaign: Campaign, *, cache_dir: str | None = None, workers: int = 2,
-                 scheduler: str | None = None, retry_failed: bool = False, progress=None,
-                 connect_timeout: float = 5.0):
+def run_campaign(
+    campaign: Campaign,
+    *,
+    cache_dir: str | None = None,
+    workers: int = 2,
+    scheduler: str | None = None,
+    retry_failed: bool = False,
+    progress=None,
+    connect_timeout: float = 5.0,
+):
     """Every point's row, in the grid's order, and how many were solved (not looked up).
 
     Points found in ``cache_dir`` are not sent to the cluster. Points that differ only in λ are
@@ -485,21 +604,33 @@ def run_campaign(campaign: Campaign, *, cache_dir: str | None = None, workers: i
 
         cluster = None
         if scheduler is None:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None)
+            cluster = LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+            )
         try:
             client = Client(cluster if cluster is not None else scheduler, timeout=connect_timeout)
         except (OSError, TimeoutError) as err:
             if cluster is not None:
                 cluster.close()
-            raise ConnectionError(f"cannot reach the Dask scheduler {scheduler or 'of the local cluster'} "
-                                  f"within {connect_timeout:g} s ({err})") from None
+            raise ConnectionError(
+                f"cannot reach the Dask scheduler {scheduler or 'of the local cluster'} "
+                f"within {connect_timeout:g} s ({err})"
+            ) from None
         try:
             # the largest paths first: the longest tasks do not end up alone at the end
             paths = sorted(_paths(points, todo), key=lambda g: -max(points[i]["lam"] for i in g))
-            futures = {client.submit(solve_path, [points[i] for i in group], campaign.fe_options,
-                                     cache_dir, retry_failed, [keys[i] for i in group], pure=False): group
-                       for group in paths}
+            futures = {
+                client.submit(
+                    solve_path,
+                    [points[i] for i in group],
+                    campaign.fe_options,
+                    cache_dir,
+                    retry_failed,
+                    [keys[i] for i in group],
+                    pure=False,
+                ): group
+                for group in paths
+            }
             for future in as_completed(futures):
                 for i, row in zip(futures[future], future.result()):
                     rows[i] = row
@@ -517,7 +648,9 @@ def _paths(points, indices):
     """``indices`` grouped by everything but λ: the points of one group share a path."""
     groups: dict = {}
     for i in indices:
-        rest = json.dumps({k: v for k, v in points[i].items() if k != "lam"}, sort_keys=True, default=str)
+        rest = json.dumps(
+            {k: v for k, v in points[i].items() if k != "lam"}, sort_keys=True, default=str
+        )
         groups.setdefault(rest, []).append(i)
     return list(groups.values())
 

@@ -17,8 +17,18 @@ from .laminate import rho_minus_one, stack_stiffnesses
 from .materials import Material, mr_energy
 from .shapes import CAP_LIMIT, SHAPES, curvature_length_for_height
 
-__all__ = ["Design", "Prediction", "Solution", "Rescale", "rescale_to_trilayer",
-           "prestretch_for_height", "size_for_height", "STACKS", "ENERGIES", "MODELS"]
+__all__ = [
+    "Design",
+    "Prediction",
+    "Solution",
+    "Rescale",
+    "rescale_to_trilayer",
+    "prestretch_for_height",
+    "size_for_height",
+    "STACKS",
+    "ENERGIES",
+    "MODELS",
+]
 
 STACKS = ("trilayer", "bilayer")
 #: "linear": the paper's ½C_sε²; "exact": the Mooney-Rivlin W·t_s.
@@ -127,8 +137,9 @@ class Design:
     def __post_init__(self):
         for name, cls in (("substrate", Material), ("kirigami", Material)):
             if not isinstance(getattr(self, name), cls):
-                raise v.ArgumentError(name, f"must be a kiricalc.Material; "
-                                 f"got {getattr(self, name)!r}")
+                raise v.ArgumentError(
+                    name, f"must be a kiricalc.Material; got {getattr(self, name)!r}"
+                )
         if self.shape not in SHAPES:
             raise v.ArgumentError("shape", f"must be one of {SHAPES}; got {self.shape!r}")
         if self.stack not in STACKS:
@@ -169,8 +180,9 @@ class Design:
     def _stiffnesses(self, e):
         t_s = self._substrate_thickness(e)
         E_s, E_k = self.substrate.E, self.kirigami.E
-        D_bi, dD, D_tri = stack_stiffnesses(E_s, t_s, E_k, self.kirigami.thickness,
-                                            np.asarray(self.n), np.asarray(self.nu))
+        D_bi, dD, D_tri = stack_stiffnesses(
+            E_s, t_s, E_k, self.kirigami.thickness, np.asarray(self.n), np.asarray(self.nu)
+        )
         nu = np.asarray(self.nu)
         C_s = E_s * t_s / ((1.0 - nu) * (1.0 + nu))
         return t_s, C_s, D_bi, dD, D_tri
@@ -190,9 +202,11 @@ class Design:
         W = mr_energy(self.substrate.C1, self.substrate.C2, eps=e)
         U = np.asarray(W) * t_s
         if np.any(U < 0):
-            raise ValueError("the exact Mooney-Rivlin energy of the substrate is negative at "
-                             "this pre-stretch (C2 < 0 makes it non-convex); argument 'energy' "
-                             "must be 'linear' for it")
+            raise ValueError(
+                "the exact Mooney-Rivlin energy of the substrate is negative at "
+                "this pre-stretch (C2 < 0 makes it non-convex); argument 'energy' "
+                "must be 'linear' for it"
+            )
         return np.sqrt(2.0 * U / D) / (1.0 + e)
 
     def _height(self, kL):
@@ -226,11 +240,25 @@ class Design:
             kL, hl = self._calibrated(e, self.stack, self.L)
             kappa = kL / np.asarray(self.L)
         valid = (kL <= CAP_LIMIT) if self.shape == "cap" else np.ones_like(kL, dtype=bool)
-        out = dict(D=D_tri if self.stack == "trilayer" else D_bi, D_bi=D_bi, D_tri=D_tri,
-                   rho=1.0 + rho_minus_one(D_bi, dD), C_s=C_s, t_s=t_s, kappa=kappa, kL=kL,
-                   hl=hl, H=hl * self.L, shape_valid=valid)
-        return Prediction(**{k: (bool(x) if k == "shape_valid" and np.ndim(x) == 0
-                                 else v.scalar_or_array(x)) for k, x in out.items()})
+        out = dict(
+            D=D_tri if self.stack == "trilayer" else D_bi,
+            D_bi=D_bi,
+            D_tri=D_tri,
+            rho=1.0 + rho_minus_one(D_bi, dD),
+            C_s=C_s,
+            t_s=t_s,
+            kappa=kappa,
+            kL=kL,
+            hl=hl,
+            H=hl * self.L,
+            shape_valid=valid,
+        )
+        return Prediction(
+            **{
+                k: (bool(x) if k == "shape_valid" and np.ndim(x) == 0 else v.scalar_or_array(x))
+                for k, x in out.items()
+            }
+        )
 
     # -- closed-form shortcut: κ = k0·s with k0 independent of ε
 
@@ -255,7 +283,9 @@ def _resolved(design: Design, answer, design_of_answer=None, solved=None):
 
     keys = tuple(k for k in calibration.RANGE_KEYS if k != solved)
     cal = answer(design.replace(model="_calibrated"))
-    cal = dataclasses.replace(cal, model=_fill(np.shape(getattr(cal, _SHAPED[type(cal).__name__])), "calibrated"))
+    cal = dataclasses.replace(
+        cal, model=_fill(np.shape(getattr(cal, _SHAPED[type(cal).__name__])), "calibrated")
+    )
     if design.model == "calibrated":
         inside = True
     else:
@@ -268,7 +298,9 @@ def _resolved(design: Design, answer, design_of_answer=None, solved=None):
         cal = _select(inside, cal, paper)
     if design_of_answer is not None:
         # the answer itself (a solved λ or L) may lie outside: kept, and said
-        calibration.warn_outside(design_of_answer(design, cal).replace(model="calibrated"), where=inside)
+        calibration.warn_outside(
+            design_of_answer(design, cal).replace(model="calibrated"), where=inside
+        )
     elif design.model == "calibrated":
         calibration.warn_outside(design, keys=keys)
     return cal
@@ -285,8 +317,12 @@ def _fill(shape, value):
 def _select(mask, a, b):
     """Field by field: ``a`` where ``mask``, ``b`` elsewhere (dataclasses of arrays)."""
     if dataclasses.is_dataclass(a):
-        return type(a)(**{f.name: _select(mask, getattr(a, f.name), getattr(b, f.name))
-                          for f in dataclasses.fields(a)})
+        return type(a)(
+            **{
+                f.name: _select(mask, getattr(a, f.name), getattr(b, f.name))
+                for f in dataclasses.fields(a)
+            }
+        )
     if a is None or b is None:
         return a if a is not None else b
     if isinstance(a, np.ma.MaskedArray) or isinstance(b, np.ma.MaskedArray):
@@ -402,11 +438,16 @@ def _prestrain_for_kL(design: Design, stack: str, L, target):
         reason = np.where(ok, "", "needs eps/(1+eps) = %s >= 1: no pre-stretch is enough at this L")
         reason = _format_each(reason, s)
         return eps, ok, reason, design._k0(stack) * L  # s -> 1 as λ -> ∞
-    eps, ok, kL_max, eps_max = _first_crossing(
-        lambda e: design._curvature(e, stack) * L, target)
-    reason = _format_each(np.where(ok, "", "the largest kL reachable at this L is %s "
-                                   "(near lam = %s); the target needs more"),
-                          kL_max, 1.0 + eps_max)
+    eps, ok, kL_max, eps_max = _first_crossing(lambda e: design._curvature(e, stack) * L, target)
+    reason = _format_each(
+        np.where(
+            ok,
+            "",
+            "the largest kL reachable at this L is %s (near lam = %s); the target needs more",
+        ),
+        kL_max,
+        1.0 + eps_max,
+    )
     return eps, ok, reason, kL_max
 
 
@@ -439,17 +480,28 @@ def _size_hint(tri: Design, hl, L_min, ok):
     if top is None:
         return bare
     fit = size_for_height(tri.with_prestretch(lam=top), hl=hl)
-    practical = _format_each(np.where(ok | ~np.asarray(fit.feasible), "", "use L >= %s m, where "
-                                      "lambda_tri = %s, the top of the substrate's fitted stretch "
-                                      "range (every L > %s m has a pre-stretch, impractically "
-                                      "large near that bound)"), fit.L, top, L_min)
+    practical = _format_each(
+        np.where(
+            ok | ~np.asarray(fit.feasible),
+            "",
+            "use L >= %s m, where "
+            "lambda_tri = %s, the top of the substrate's fitted stretch "
+            "range (every L > %s m has a pre-stretch, impractically "
+            "large near that bound)",
+        ),
+        fit.L,
+        top,
+        L_min,
+    )
     return np.where(practical != "", practical, bare)
 
 
 def _one_target(hl, height):
     if (hl is None) == (height is None):
-        raise ValueError(f"give exactly one of 'hl' (target H/L) or 'height' (target H, m); "
-                         f"got hl={hl!r}, height={height!r}")
+        raise ValueError(
+            f"give exactly one of 'hl' (target H/L) or 'height' (target H, m); "
+            f"got hl={hl!r}, height={height!r}"
+        )
 
 
 def _target_kL(design: Design, hl, height, L):
@@ -464,9 +516,11 @@ def _target_kL(design: Design, hl, height, L):
         x = 8.0 * safe
     else:
         x = 8.0 * safe / np.sqrt((1.0 - 2.0 * safe) * (1.0 + 2.0 * safe))
-    why = ("H/L must be < 1/2 for the pyramid (its law saturates at 1/2); got %s"
-           if design.shape == "pyramid" else
-           "H/L must be <= 1/2 for the cap (kL <= 4); got %s")
+    why = (
+        "H/L must be < 1/2 for the pyramid (its law saturates at 1/2); got %s"
+        if design.shape == "pyramid"
+        else "H/L must be <= 1/2 for the cap (kL <= 4); got %s"
+    )
     return x, limit_ok, _format_each(np.where(limit_ok, "", why), h)
 
 
@@ -501,10 +555,16 @@ def prestretch_for_height(design: Design, *, hl=None, height=None) -> Solution:
     'H/L must be < 1/2 for the pyramid (its law saturates at 1/2); got 0.5'
     """
     if design.model in ("calibrated", "auto"):
-        return _resolved(design, lambda d: prestretch_for_height(d, hl=hl, height=height),
-                         lambda d, sol: d.replace(lam=_answer_or_inside(sol, sol.lam, "lam")), "lam")
+        return _resolved(
+            design,
+            lambda d: prestretch_for_height(d, hl=hl, height=height),
+            lambda d, sol: d.replace(lam=_answer_or_inside(sol, sol.lam, "lam")),
+            "lam",
+        )
     if design.model != "paper":
-        return _prestretch_calibrated(design, design.stack, design.L, _target_hl(hl, height, design.L))
+        return _prestretch_calibrated(
+            design, design.stack, design.L, _target_hl(hl, height, design.L)
+        )
     x, ok_h, reason_h = _target_kL(design, hl, height, design.L)
     eps, ok_e, reason_e, _ = _prestrain_for_kL(design, design.stack, design.L, x)
     ok = ok_h & ok_e
@@ -538,8 +598,12 @@ def size_for_height(design: Design, *, hl=None, height=None) -> Solution:
     53.107779405
     """
     if design.model in ("calibrated", "auto"):
-        return _resolved(design, lambda d: size_for_height(d, hl=hl, height=height),
-                         lambda d, sol: d.replace(L=_answer_or_inside(sol, sol.L, "L")), "L")
+        return _resolved(
+            design,
+            lambda d: size_for_height(d, hl=hl, height=height),
+            lambda d, sol: d.replace(L=_answer_or_inside(sol, sol.L, "L")),
+            "L",
+        )
     e = np.asarray(design.eps)
     if design.model != "paper":
         return _size_calibrated(design, design.stack, design.eps, hl, height)
@@ -583,17 +647,35 @@ def _prestretch_calibrated(design: Design, stack: str, L, target) -> Solution:
     (a scan in log ε and bisection: the bilayer's H/L has a maximum, the trilayer's a plateau)."""
     L = np.asarray(L, dtype=float)
     eps, ok, hl_max, eps_max = _first_crossing(lambda e: design._calibrated(e, stack, L)[1], target)
-    reason = _format_each(np.where(ok, "", "the largest H/L the calibrated law reaches at this L is %s "
-                                   "(near lam = %s); the target needs more"), hl_max, 1.0 + eps_max)
+    reason = _format_each(
+        np.where(
+            ok,
+            "",
+            "the largest H/L the calibrated law reaches at this L is %s "
+            "(near lam = %s); the target needs more",
+        ),
+        hl_max,
+        1.0 + eps_max,
+    )
     from .validity import stretch_limit
 
     top = stretch_limit(design)
     if top is not None:
         # what is reachable in practice: at the top of the substrate's fitted stretches
         hl_top = design._calibrated(np.asarray(top - 1.0), stack, L)[1]
-        reason = _join(reason, _format_each(np.where(ok, "", " (%s at lam = %s, the top of the substrate's "
-                                                     "fitted stretch range; a larger L reaches more)"),
-                                            hl_top, top))
+        reason = _join(
+            reason,
+            _format_each(
+                np.where(
+                    ok,
+                    "",
+                    " (%s at lam = %s, the top of the substrate's "
+                    "fitted stretch range; a larger L reaches more)",
+                ),
+                hl_top,
+                top,
+            ),
+        )
     kL = design._calibrated(np.where(ok, eps, 0.0), stack, L)[0]
     return _solution(ok, reason, np.broadcast_to(L, np.shape(eps)), eps, kL)
 
@@ -614,6 +696,7 @@ def _size_calibrated(design: Design, stack: str, e, hl=None, height=None) -> Sol
 
         def value(L):
             return design._calibrated(e, stack, L)[1]
+
     shape = np.broadcast_shapes(np.shape(e), np.shape(target))
     grid = np.logspace(-5.0, 3.0, 321)
     values = np.stack([np.broadcast_to(value(np.full(shape, g)), shape) for g in grid])
@@ -624,9 +707,19 @@ def _size_calibrated(design: Design, stack: str, e, hl=None, height=None) -> Sol
     flat = np.broadcast_to(e <= 0, shape)
     ok = found & ~flat
     best = values.max(axis=0)
-    reason = np.where(flat, "no pre-strain (lam = 1): the design stays flat at any L",
-                      _format_each(np.where(found, "", "the calibrated law does not reach the target at "
-                                            "this pre-stretch at any size (at most %s)"), best))
+    reason = np.where(
+        flat,
+        "no pre-strain (lam = 1): the design stays flat at any L",
+        _format_each(
+            np.where(
+                found,
+                "",
+                "the calibrated law does not reach the target at "
+                "this pre-stretch at any size (at most %s)",
+            ),
+            best,
+        ),
+    )
     kL = design._calibrated(e, stack, L)[0]
     return _solution(ok, reason, L, np.broadcast_to(e, shape), kL)
 
@@ -651,21 +744,36 @@ def _rescale_calibrated(bi: Design, L=None, lam=None, eps=None) -> "Rescale":
     gap = 1.0 - x_h * x_h / c["beta_trilayer"]
     q = _threshold_q(tri, c)
     L_min = np.where(gap > 0, np.sqrt(q / np.where(gap > 0, gap, 1.0)), np.inf)
-    reason = _join(same_L.reason, np.where(same_L.feasible, "", "; "),
-                   _size_hint(tri, hl, L_min, same_L.feasible))
+    reason = _join(
+        same_L.reason,
+        np.where(same_L.feasible, "", "; "),
+        _size_hint(tri, hl, L_min, same_L.feasible),
+    )
     same_L = dataclasses.replace(same_L, reason=str(reason[()]) if reason.ndim == 0 else reason)
     general = None
     if L is not None:
         general = _prestretch_calibrated(tri, "trilayer", v.positive("L", L, "m"), hl)
     elif lam is not None or eps is not None:
         general = _size_calibrated(tri, "trilayer", v.prestrain(lam, eps), hl=hl)
-    def stamped(sol):
-        return None if sol is None else dataclasses.replace(
-            sol, model=_fill(np.shape(sol.feasible), "calibrated"))
 
-    return Rescale(rho=v.scalar_or_array(rho), kL=v.scalar_or_array(x_bi), hl=v.scalar_or_array(hl),
-                   same_L=stamped(same_L), same_lam=stamped(same_lam), lam_bound=None,
-                   L_min=v.scalar_or_array(L_min), condition=None, general=stamped(general))
+    def stamped(sol):
+        return (
+            None
+            if sol is None
+            else dataclasses.replace(sol, model=_fill(np.shape(sol.feasible), "calibrated"))
+        )
+
+    return Rescale(
+        rho=v.scalar_or_array(rho),
+        kL=v.scalar_or_array(x_bi),
+        hl=v.scalar_or_array(hl),
+        same_L=stamped(same_L),
+        same_lam=stamped(same_lam),
+        lam_bound=None,
+        L_min=v.scalar_or_array(L_min),
+        condition=None,
+        general=stamped(general),
+    )
 
 
 @dataclass(frozen=True)
@@ -728,11 +836,15 @@ def rescale_to_trilayer(design_bilayer: Design, *, L=None, lam=None, eps=None) -
     (1.919730509, 114.98245258, 1.533458144)
     """
     if L is not None and (lam is not None or eps is not None):
-        raise ValueError("give either 'L' (solve the pre-stretch) or 'lam'/'eps' (solve the "
-                         "size) for the general route, not both")
+        raise ValueError(
+            "give either 'L' (solve the pre-stretch) or 'lam'/'eps' (solve the "
+            "size) for the general route, not both"
+        )
     if design_bilayer.model in ("calibrated", "auto"):
-        return _resolved(design_bilayer.replace(stack="bilayer"),
-                         lambda d: rescale_to_trilayer(d, L=L, lam=lam, eps=eps))
+        return _resolved(
+            design_bilayer.replace(stack="bilayer"),
+            lambda d: rescale_to_trilayer(d, L=L, lam=lam, eps=eps),
+        )
     bi = design_bilayer.replace(stack="bilayer")
     if bi.model != "paper":
         return _rescale_calibrated(bi, L=L, lam=lam, eps=eps)
@@ -748,8 +860,13 @@ def rescale_to_trilayer(design_bilayer: Design, *, L=None, lam=None, eps=None) -
     flat = x_bi <= 0
     # same λ: L_tri = κL_bi / κ_tri(ε_bi)
     L_same = x_bi / np.where(flat, 1.0, kappa_tri_same)
-    same_lam = _solution(~flat, np.where(flat, "the bilayer is flat (lam = 1)", ""),
-                         np.where(flat, 0.0, L_same), e, x_bi)
+    same_lam = _solution(
+        ~flat,
+        np.where(flat, "the bilayer is flat (lam = 1)", ""),
+        np.where(flat, 0.0, L_same),
+        e,
+        x_bi,
+    )
     if bi._linear_unthinned:
         # ε_tri = ρε/(1 − (ρ−1)ε): its denominator vanishes at λ_bi = ρ/(ρ−1)
         denom = 1.0 - rm1 * e
@@ -757,10 +874,14 @@ def rescale_to_trilayer(design_bilayer: Design, *, L=None, lam=None, eps=None) -
         eps_tri = np.where(ok, rho * e / np.where(ok, denom, 1.0), 0.0)
         lam_bound = np.where(rm1 > 0, 1.0 + 1.0 / np.where(rm1 > 0, rm1, 1.0), np.inf)
         L_min = rho * (e / (1.0 + e)) * bi.L
-        reason = _format_each(np.where(ok, "", "same L is infeasible: lam_bi must be < "
-                                       "rho/(rho-1) = %s; "), lam_bound)
-        reason = _join(reason, _size_hint(tri, hl, L_min, ok),
-                       _format_each(np.where(ok, "", "; the same-lam route gives L = %s m"), L_same))
+        reason = _format_each(
+            np.where(ok, "", "same L is infeasible: lam_bi must be < rho/(rho-1) = %s; "), lam_bound
+        )
+        reason = _join(
+            reason,
+            _size_hint(tri, hl, L_min, ok),
+            _format_each(np.where(ok, "", "; the same-lam route gives L = %s m"), L_same),
+        )
         same_L = _solution(ok, reason, np.broadcast_to(bi.L, np.shape(eps_tri)), eps_tri, x_bi)
         condition = np.where(ok, 1.0 + eps_tri, np.inf)
     else:
@@ -768,10 +889,14 @@ def rescale_to_trilayer(design_bilayer: Design, *, L=None, lam=None, eps=None) -
         eps_tri, ok, _, kL_max = _prestrain_for_kL(tri, "trilayer", bi.L, x_bi)
         lam_bound = None
         L_min = x_bi * bi.L / kL_max
-        reason = _format_each(np.where(ok, "", "same L is infeasible: no pre-stretch reaches "
-                                       "kL = %s; "), x_bi)
-        reason = _join(reason, _size_hint(tri, hl, L_min, ok),
-                       _format_each(np.where(ok, "", "; the same-lam route gives L = %s m"), L_same))
+        reason = _format_each(
+            np.where(ok, "", "same L is infeasible: no pre-stretch reaches kL = %s; "), x_bi
+        )
+        reason = _join(
+            reason,
+            _size_hint(tri, hl, L_min, ok),
+            _format_each(np.where(ok, "", "; the same-lam route gives L = %s m"), L_same),
+        )
         same_L = _solution(ok, reason, np.broadcast_to(bi.L, np.shape(eps_tri)), eps_tri, x_bi)
         condition = None
     general = None
@@ -783,11 +908,21 @@ def rescale_to_trilayer(design_bilayer: Design, *, L=None, lam=None, eps=None) -
         e_t = v.prestrain(lam, eps)
         k_t = tri._curvature(e_t, "trilayer")
         flat_t = k_t <= 0
-        general = _solution(~flat_t, np.where(flat_t, "lam = 1 gives no curvature", ""),
-                            x_bi / np.where(flat_t, 1.0, k_t), e_t, x_bi)
-    return Rescale(rho=v.scalar_or_array(rho), kL=v.scalar_or_array(x_bi),
-                   hl=v.scalar_or_array(hl), same_L=same_L, same_lam=same_lam,
-                   lam_bound=None if lam_bound is None else v.scalar_or_array(lam_bound),
-                   L_min=v.scalar_or_array(L_min),
-                   condition=None if condition is None else v.scalar_or_array(condition),
-                   general=general)
+        general = _solution(
+            ~flat_t,
+            np.where(flat_t, "lam = 1 gives no curvature", ""),
+            x_bi / np.where(flat_t, 1.0, k_t),
+            e_t,
+            x_bi,
+        )
+    return Rescale(
+        rho=v.scalar_or_array(rho),
+        kL=v.scalar_or_array(x_bi),
+        hl=v.scalar_or_array(hl),
+        same_L=same_L,
+        same_lam=same_lam,
+        lam_bound=None if lam_bound is None else v.scalar_or_array(lam_bound),
+        L_min=v.scalar_or_array(L_min),
+        condition=None if condition is None else v.scalar_or_array(condition),
+        general=general,
+    )

@@ -16,9 +16,15 @@ import numpy as np
 
 from . import _validate as v
 
-__all__ = ["membrane_stiffness", "neutral_axis", "bending_stiffness_bilayer",
-           "bending_stiffness_trilayer", "trilayer_excess_stiffness", "stiffness_ratio_sqrt",
-           "laminate_stiffness"]
+__all__ = [
+    "membrane_stiffness",
+    "neutral_axis",
+    "bending_stiffness_bilayer",
+    "bending_stiffness_trilayer",
+    "trilayer_excess_stiffness",
+    "stiffness_ratio_sqrt",
+    "laminate_stiffness",
+]
 
 
 def membrane_stiffness(E, t, nu=0.5):
@@ -54,8 +60,12 @@ def membrane_stiffness(E, t, nu=0.5):
 
 
 def _bilayer_inputs(E_s, t_s, E_k, t_k):
-    return (v.positive("E_s", E_s, "Pa"), v.positive("t_s", t_s, "m"),
-            v.positive("E_k", E_k, "Pa"), v.positive("t_k", t_k, "m"))
+    return (
+        v.positive("E_s", E_s, "Pa"),
+        v.positive("t_s", t_s, "m"),
+        v.positive("E_k", E_k, "Pa"),
+        v.positive("t_k", t_k, "m"),
+    )
 
 
 def neutral_axis(E_s, t_s, E_k, t_k):
@@ -107,8 +117,8 @@ def stack_stiffnesses(E_s, t_s, E_k, t_k, n, nu):
     plate = 1.0 / ((1.0 - nu) * (1.0 + nu))
     d = 0.5 * (t_s + t_k)  # distance between the two layers' mid-planes
     a_s, a_k = E_s * t_s, E_k * t_k
-    bare = E_s * t_s ** 3 / 12.0
-    own_k = E_k * t_k ** 3 / 12.0
+    bare = E_s * t_s**3 / 12.0
+    own_k = E_k * t_k**3 / 12.0
     shift = a_k * d * d
     ratio_k = 1.0 / (1.0 + a_s / a_k)  # a_k/(a_s + a_k), in [0, 1]
     # bilayer parallel-axis term a_s a_k d^2/(a_s + a_k) = shift * a_s/(a_s + a_k)
@@ -273,11 +283,15 @@ def laminate_stiffness(E, t, nu=0.5):
     5.357933466667e-03
     """
     if not (hasattr(E, "__len__") and hasattr(t, "__len__")):
-        raise ValueError("arguments 'E' and 't' must be sequences, one entry per layer "
-                         f"bottom to top; got E={E!r}, t={t!r}")
+        raise ValueError(
+            "arguments 'E' and 't' must be sequences, one entry per layer "
+            f"bottom to top; got E={E!r}, t={t!r}"
+        )
     if len(E) != len(t) or len(E) == 0:
-        raise ValueError(f"arguments 'E' and 't' must have the same, non-zero number of layers; "
-                         f"got {len(E)} and {len(t)}")
+        raise ValueError(
+            f"arguments 'E' and 't' must have the same, non-zero number of layers; "
+            f"got {len(E)} and {len(t)}"
+        )
     layers = len(E)
     nus = list(nu) if isinstance(nu, (list, tuple)) else [nu] * layers
     if len(nus) != layers:
@@ -286,13 +300,13 @@ def laminate_stiffness(E, t, nu=0.5):
     ts = [_layer("t", i, x, "m") for i, x in enumerate(t)]
     Qs = [e / ((1.0 - p) * (1.0 + p)) for e, p in zip(Es, (v.poisson(p) for p in nus))]
     a = [q * x for q, x in zip(Qs, ts)]
-    own = sum(q * x ** 3 / 12.0 for q, x in zip(Qs, ts))
+    own = sum(q * x**3 / 12.0 for q, x in zip(Qs, ts))
     A = sum(a)
     pairs = 0.0
     for i in range(layers):
         for j in range(i + 1, layers):
             # mid-plane gap summed from thicknesses, not as z_j - z_i (no cancellation)
-            gap = 0.5 * ts[i] + sum(ts[i + 1:j], 0.0) + 0.5 * ts[j]
+            gap = 0.5 * ts[i] + sum(ts[i + 1 : j], 0.0) + 0.5 * ts[j]
             pairs = pairs + a[i] * a[j] * gap * gap
     return v.scalar_or_array(own + pairs / A)
 

@@ -11,11 +11,18 @@ import os
 from dataclasses import dataclass
 from functools import lru_cache
 
-
 from . import _validate as v
 
-__all__ = ["mr_modulus", "mr_energy", "mr_stress", "Material", "preset", "presets",
-           "read_materials", "ROLES"]
+__all__ = [
+    "mr_modulus",
+    "mr_energy",
+    "mr_stress",
+    "Material",
+    "preset",
+    "presets",
+    "read_materials",
+    "ROLES",
+]
 
 #: what a sheet is in a laminate: the pre-stretched substrate or a kirigami layer
 ROLES = ("substrate", "kirigami")
@@ -214,12 +221,14 @@ def presets(path=None) -> dict[str, dict]:
     >>> sorted(presets())
     ['kg', 'kg-fe', 'kw', 'substrate', 'substrate-fe']
     """
-    shipped = {k: dict(val) | {"stretch_range": tuple(val["stretch_range"])} for k, val in _table().items()}
+    shipped = {
+        k: dict(val) | {"stretch_range": tuple(val["stretch_range"])} for k, val in _table().items()
+    }
     return shipped if path is None else shipped | read_materials(path)
 
 
 def _did_you_mean(name, table) -> str:
-    """" (did you mean 'kg'?)" for a near miss: another case, _ for -, a typo."""
+    """ " (did you mean 'kg'?)" for a near miss: another case, _ for -, a typo."""
     import difflib
 
     folded = {k.lower().replace("_", "-"): k for k in table}
@@ -242,31 +251,51 @@ def preset(name: str, table: dict | None = None) -> Material:
 
     Examples
     --------
-    >>> preset("kw")
-    Material(C1=-2600.0, C2=185800.0, thickness=0.0014, name='kw', density=None, stretch_range=(1.0, 2.0))
+    >>> kw = preset("kw")
+    >>> kw.C1, kw.C2, kw.thickness, kw.stretch_range
+    (-2600.0, 185800.0, 0.0014, (1.0, 2.0))
     """
     table = _table() | (table or {})
     if name not in table:
-        raise v.ArgumentError("name", f"must be one of {sorted(table)}; got {name!r}"
-                                      f"{_did_you_mean(name, table)}")
+        raise v.ArgumentError(
+            "name", f"must be one of {sorted(table)}; got {name!r}{_did_you_mean(name, table)}"
+        )
     row = table[name]
-    return Material(row["C1"], row["C2"], row["thickness"], name=name, density=row.get("density"),
-                    stretch_range=row.get("stretch_range"))
+    return Material(
+        row["C1"],
+        row["C2"],
+        row["thickness"],
+        name=name,
+        density=row.get("density"),
+        stretch_range=row.get("stretch_range"),
+    )
 
 
 def _stretch_range(value) -> tuple[float, float]:
     try:
         lo, hi = (float(x) for x in value)
     except (TypeError, ValueError):
-        raise v.ArgumentError("stretch_range", f"must be two stretches [low, high]; got {value!r}") from None
+        raise v.ArgumentError(
+            "stretch_range", f"must be two stretches [low, high]; got {value!r}"
+        ) from None
     if not (1.0 <= lo < hi < float("inf")):
-        raise v.ArgumentError("stretch_range", f"must satisfy 1 <= low < high (finite); got [{lo:g}, {hi:g}]")
+        raise v.ArgumentError(
+            "stretch_range", f"must satisfy 1 <= low < high (finite); got [{lo:g}, {hi:g}]"
+        )
     return lo, hi
 
 
 #: the keys of a materials file's [[material]] entry: key -> dimension (None: text or a pair)
-MATERIAL_KEYS = {"name": None, "role": None, "C1": "modulus", "C2": "modulus", "thickness": "length",
-                 "density": "density", "stretch_range": None, "description": None}
+MATERIAL_KEYS = {
+    "name": None,
+    "role": None,
+    "C1": "modulus",
+    "C2": "modulus",
+    "thickness": "length",
+    "density": "density",
+    "stretch_range": None,
+    "description": None,
+}
 
 
 def read_materials(path) -> dict[str, dict]:
@@ -315,8 +344,10 @@ def read_materials(path) -> dict[str, dict]:
     entries = doc.get("material")
     other = sorted(set(doc) - {"material"})
     if other or not isinstance(entries, list) or not entries:
-        raise ValueError(f"materials file {str(path)!r} must hold [[material]] tables (one a "
-                         f"material){f'; unknown top-level key(s) {other}' if other else ''}")
+        raise ValueError(
+            f"materials file {str(path)!r} must hold [[material]] tables (one a "
+            f"material){f'; unknown top-level key(s) {other}' if other else ''}"
+        )
     shipped, out = _table(), {}
     for i, entry in enumerate(entries, start=1):
         where = f"materials file {str(path)!r}, material {i}"
@@ -330,22 +361,35 @@ def read_materials(path) -> dict[str, dict]:
             raise ValueError(f"{where}: missing key(s) {missing}")
         name = entry["name"]
         if not isinstance(name, str) or not name.strip() or name != name.strip():
-            raise ValueError(f"{where}: key name must be a non-empty name without surrounding "
-                             f"spaces; got {name!r}")
+            raise ValueError(
+                f"{where}: key name must be a non-empty name without surrounding "
+                f"spaces; got {name!r}"
+            )
         if name in shipped:
-            raise ValueError(f"{where}: {name!r} is a shipped preset; give the material another name")
+            raise ValueError(
+                f"{where}: {name!r} is a shipped preset; give the material another name"
+            )
         if name in out:
             raise ValueError(f"{where}: the name {name!r} is given twice")
         if entry["role"] not in ROLES:
-            raise ValueError(f"{where}: key role must be one of {list(ROLES)}; got {entry['role']!r}")
+            raise ValueError(
+                f"{where}: key role must be one of {list(ROLES)}; got {entry['role']!r}"
+            )
         row = {"role": entry["role"], "description": str(entry.get("description", f"from {path}"))}
         for key in ("C1", "C2", "thickness", "density"):
             if key in entry:
-                row[key] = parse_quantity(entry[key], MATERIAL_KEYS[key], key,
-                                          subject=f"{where}: key {key}")
+                row[key] = parse_quantity(
+                    entry[key], MATERIAL_KEYS[key], key, subject=f"{where}: key {key}"
+                )
         try:
-            m = Material(row["C1"], row["C2"], row["thickness"], name=name, density=row.get("density"),
-                         stretch_range=entry.get("stretch_range"))
+            m = Material(
+                row["C1"],
+                row["C2"],
+                row["thickness"],
+                name=name,
+                density=row.get("density"),
+                stretch_range=entry.get("stretch_range"),
+            )
         except v.ArgumentError as err:
             raise ValueError(err.phrased(f"{where}: key {err.argument}")) from None
         out[name] = row | {"density": m.density, "stretch_range": m.stretch_range}

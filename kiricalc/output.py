@@ -47,9 +47,16 @@ def table(headers: list[str], rows: list[list], title: str | None = None) -> str
     rho      2
     """
     cells = [[fmt(c) for c in row] for row in rows]
-    numeric = [all(isinstance(r[i], (int, float, np.floating, np.integer)) and
-                   not isinstance(r[i], (bool, np.bool_)) for r in rows) if rows else False
-               for i in range(len(headers))]
+    numeric = [
+        all(
+            isinstance(r[i], (int, float, np.floating, np.integer))
+            and not isinstance(r[i], (bool, np.bool_))
+            for r in rows
+        )
+        if rows
+        else False
+        for i in range(len(headers))
+    ]
     widths = [max([len(h)] + [len(r[i]) for r in cells]) for i, h in enumerate(headers)]
 
     def line(items):

@@ -22,7 +22,9 @@ PAPER_LAMBDAS = (1.2, 1.4, 1.6, 1.8, 2.0)
 PAPER_SIZES = (0.04, 0.06, 0.08)
 
 
-def stiffness_table(kirigami=("kg", "kw"), n=None, lam=(1.0, 1.2, 1.4, 1.6, 1.8, 2.0)) -> list[dict]:
+def stiffness_table(
+    kirigami=("kg", "kw"), n=None, lam=(1.0, 1.2, 1.4, 1.6, 1.8, 2.0)
+) -> list[dict]:
     """Rows of D_bi, D_tri, D_tri/D_bi and ρ with the substrate thinned to t_s/λ².
 
     λ = 1 is the unthinned paper formula.
@@ -42,9 +44,18 @@ def stiffness_table(kirigami=("kg", "kw"), n=None, lam=(1.0, 1.2, 1.4, 1.6, 1.8,
             d = Design(sub, kir, L=0.04, lam=np.asarray(lam, dtype=float), n=nn, thinning=True)
             p = d.predict()
             for i, lm in enumerate(lam):
-                rows.append(dict(kirigami=name, n=float(nn), lam=float(lm), t_s=float(p.t_s[i]),
-                                 D_bi=float(p.D_bi[i]), D_tri=float(p.D_tri[i]),
-                                 ratio=float(p.D_tri[i] / p.D_bi[i]), rho=float(p.rho[i])))
+                rows.append(
+                    dict(
+                        kirigami=name,
+                        n=float(nn),
+                        lam=float(lm),
+                        t_s=float(p.t_s[i]),
+                        D_bi=float(p.D_bi[i]),
+                        D_tri=float(p.D_tri[i]),
+                        ratio=float(p.D_tri[i] / p.D_bi[i]),
+                        rho=float(p.rho[i]),
+                    )
+                )
     return rows
 
 
@@ -61,11 +72,20 @@ def height_sweep(sizes=PAPER_SIZES, lam=None, kirigami="kg", n=None, thinning=Fa
     nn = cross_area_fraction() if n is None else n
     rows = []
     for L in sizes:
-        p = Design(preset("substrate"), preset(kirigami), L=L, lam=lam, n=nn,
-                   thinning=thinning).predict()
+        p = Design(
+            preset("substrate"), preset(kirigami), L=L, lam=lam, n=nn, thinning=thinning
+        ).predict()
         for i, lm in enumerate(lam):
-            rows.append(dict(L=float(L), lam=float(lm), n=float(nn), kL=float(p.kL[i]),
-                             hl=float(p.hl[i]), H=float(p.H[i])))
+            rows.append(
+                dict(
+                    L=float(L),
+                    lam=float(lm),
+                    n=float(nn),
+                    kL=float(p.kL[i]),
+                    hl=float(p.hl[i]),
+                    H=float(p.H[i]),
+                )
+            )
     return rows
 
 
@@ -84,8 +104,21 @@ def rescale_examples(L=0.04, lam_bi=(1.2, 1.4, 1.6), kirigami=("kg", "kw"), n=No
         for lb in lam_bi:
             bi = Design(preset("substrate"), preset(name), L=L, lam=lb, n=nn, stack="bilayer")
             r = rescale_to_trilayer(bi)
-            rows.append(dict(kirigami=name, n=float(nn), L_bi=L, lam_bi=lb, hl=r.hl, rho=r.rho,
-                             lam_bound=r.lam_bound, same_L_feasible=r.same_L.feasible,
-                             lam_tri=r.same_L.lam, L_tri=r.same_lam.L, L_min=r.L_min,
-                             reason=r.same_L.reason, condition=r.condition))
+            rows.append(
+                dict(
+                    kirigami=name,
+                    n=float(nn),
+                    L_bi=L,
+                    lam_bi=lb,
+                    hl=r.hl,
+                    rho=r.rho,
+                    lam_bound=r.lam_bound,
+                    same_L_feasible=r.same_L.feasible,
+                    lam_tri=r.same_L.lam,
+                    L_tri=r.same_lam.L,
+                    L_min=r.L_min,
+                    reason=r.same_L.reason,
+                    condition=r.condition,
+                )
+            )
     return rows

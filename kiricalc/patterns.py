@@ -39,7 +39,7 @@ def cross_area_fraction(w_over_L=1.0 / 12.0, substrate_scale=1.1):
     >>> round(cross_area_fraction(), 12)
     0.263045471605
     """
-    w = v.check("w_over_L", w_over_L, lo=0.0, hi=2 ** -0.5, lo_open=True)
+    w = v.check("w_over_L", w_over_L, lo=0.0, hi=2**-0.5, lo_open=True)
     scale = v.check("substrate_scale", substrate_scale, lo=1.0)
     cross = 2.0 * w * np.sqrt((1.0 - w) * (1.0 + w)) - w * w
     return v.scalar_or_array(cross / (0.5 * scale * scale))

@@ -25,12 +25,12 @@ def pyplot():
 
 
 def sweep_figure(rows: list[dict], title: str):
-    """H/L against λ, one line per (L, n) of ``rows`` (``kiricalc sweep``'s rows: L [m], n, lam, hl).
+    """H/L against λ, a line per (L, n) of ``rows`` (``kiricalc sweep``'s: L [m], n, lam, hl).
 
     Examples
     --------
-    >>> fig = sweep_figure([dict(L=0.04, n=1.0, lam=1.2, hl=0.1), dict(L=0.04, n=1.0, lam=1.4, hl=0.2)],
-    ...                    "a sweep")
+    >>> rows = [dict(L=0.04, n=1.0, lam=1.2, hl=0.1), dict(L=0.04, n=1.0, lam=1.4, hl=0.2)]
+    >>> fig = sweep_figure(rows, "a sweep")
     >>> len(fig.axes[0].lines)
     1
     >>> pyplot().close(fig)
@@ -41,8 +41,13 @@ def sweep_figure(rows: list[dict], title: str):
     for r in rows:
         groups.setdefault((r["L"], r["n"]), []).append(r)
     for (size, cover), rs in groups.items():
-        ax.plot([r["lam"] for r in rs], [r["hl"] for r in rs], marker="o", ms=3,
-                label=f"L = {size * 1e3:g} mm, n = {cover:.3g}")
+        ax.plot(
+            [r["lam"] for r in rs],
+            [r["hl"] for r in rs],
+            marker="o",
+            ms=3,
+            label=f"L = {size * 1e3:g} mm, n = {cover:.3g}",
+        )
     ax.set_xlabel("pre-stretch λ")
     ax.set_ylabel("H/L")
     ax.set_title(title, fontsize=9)
@@ -52,7 +57,9 @@ def sweep_figure(rows: list[dict], title: str):
     return fig
 
 
-def paper_figures(stiffness_rows: list[dict], heights: list[dict], heights_full: list[dict]) -> dict:
+def paper_figures(
+    stiffness_rows: list[dict], heights: list[dict], heights_full: list[dict]
+) -> dict:
     """The figures of ``kiricalc paper``: file name -> figure.
 
     ``height_vs_lambda.png``: H/L of the trilayer kg cross against λ at the cross's coverage
@@ -62,12 +69,19 @@ def paper_figures(stiffness_rows: list[dict], heights: list[dict], heights_full:
     """
     plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True)
-    for ax, data, label in ((axes[0], heights, f"n = {heights[0]['n']:.3f} (cross)"),
-                            (axes[1], heights_full, "n = 1")):
+    for ax, data, label in (
+        (axes[0], heights, f"n = {heights[0]['n']:.3f} (cross)"),
+        (axes[1], heights_full, "n = 1"),
+    ):
         for size in sorted({r["L"] for r in data}):
             rs = [r for r in data if r["L"] == size]
-            ax.plot([r["lam"] for r in rs], [r["hl"] for r in rs], marker="o", ms=3,
-                    label=f"L = {size * 1e3:g} mm")
+            ax.plot(
+                [r["lam"] for r in rs],
+                [r["hl"] for r in rs],
+                marker="o",
+                ms=3,
+                label=f"L = {size * 1e3:g} mm",
+            )
         ax.set_xlabel("pre-stretch λ")
         ax.set_title(f"trilayer kg cross, {label}", fontsize=9)
         ax.grid(alpha=0.3)
@@ -78,8 +92,13 @@ def paper_figures(stiffness_rows: list[dict], heights: list[dict], heights_full:
     for name in sorted({r["kirigami"] for r in stiffness_rows}):
         for nn in sorted({r["n"] for r in stiffness_rows}):
             rs = [r for r in stiffness_rows if r["kirigami"] == name and r["n"] == nn]
-            ax.plot([r["lam"] for r in rs], [r["ratio"] for r in rs], marker="o", ms=3,
-                    label=f"{name}, n = {nn:.3g}")
+            ax.plot(
+                [r["lam"] for r in rs],
+                [r["ratio"] for r in rs],
+                marker="o",
+                ms=3,
+                label=f"{name}, n = {nn:.3g}",
+            )
     ax.set_xlabel("λ (substrate thinned to t_s/λ²)")
     ax.set_ylabel("D_tri / D_bi")
     ax.grid(alpha=0.3)

@@ -10,8 +10,14 @@ import numpy as np
 
 from . import _validate as v
 
-__all__ = ["SHAPES", "height_ratio", "height_deficit", "curvature_length",
-           "curvature_length_for_height", "CAP_LIMIT"]
+__all__ = [
+    "SHAPES",
+    "height_ratio",
+    "height_deficit",
+    "curvature_length",
+    "curvature_length_for_height",
+    "CAP_LIMIT",
+]
 
 SHAPES = ("pyramid", "cap")
 #: κL beyond which the spherical cap cannot exist (H/L would exceed ½).
@@ -64,7 +70,8 @@ def height_ratio(kL, shape="pyramid"):
 def height_deficit(kL):
     r"""½ − H/L of the pyramid law, accurate where H/L rounds to ½.
 
-    .. math:: \frac12 - \frac{H}{L} = \frac{8}{h\,(h + \kappa L)},\qquad h = \sqrt{(\kappa L)^2 + 16}
+    .. math:: \frac12 - \frac{H}{L} = \frac{8}{h\,(h + \kappa L)},\qquad h = \sqrt{(\kappa L)^2 +
+    16}
 
     Parameters
     ----------

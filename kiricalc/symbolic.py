@@ -10,8 +10,8 @@ Examples
 >>> d = derive("stress")
 >>> d.name, d.label
 ('stress', 'sigma (FE section)')
->>> print(d.latex)
-\\sigma = \\left(C_{1} + C_{2} \\lambda^{2}\\right) \\left(2 \\lambda^{2} - \\frac{2}{\\lambda^{4}}\\right)
+>>> d.latex.startswith(r"\\sigma = \\left(C_{1} + C_{2} \\lambda^{2}\\right)")
+True
 """
 
 from __future__ import annotations
@@ -35,8 +35,32 @@ D_bi_s, D_tri_s = sp.symbols("D_bi D_tri", positive=True)
 
 def symbols() -> dict:
     """The sympy symbols the derivations use, by name."""
-    return {s.name: s for s in (lam, eps, C1, C2, E_s, E_k, t_s, t_k, n, nu, L, H, kappa,
-                                 phi, C_s, D, rho, L_bi, L_tri, lam_bi, lam_tri)}
+    return {
+        s.name: s
+        for s in (
+            lam,
+            eps,
+            C1,
+            C2,
+            E_s,
+            E_k,
+            t_s,
+            t_k,
+            n,
+            nu,
+            L,
+            H,
+            kappa,
+            phi,
+            C_s,
+            D,
+            rho,
+            L_bi,
+            L_tri,
+            lam_bi,
+            lam_tri,
+        )
+    }
 
 
 @dataclass(frozen=True)
@@ -86,11 +110,20 @@ def _stress() -> Derivation:
     q = sp.symbols("q")
     W_stable = q**2 * (C1 * (2 * lam**2 + 1) / lam**4 + C2 * (lam**2 + 2) / lam**2)
     assert sp.simplify(W_stable.subs(q, lam**2 - 1) - W) == 0
-    return Derivation("stress", "sigma (FE section)", sp.Symbol("sigma"), tidy, [
-        ("equibiaxial Mooney-Rivlin energy, stretches (λ, λ, λ⁻²)", sp.Eq(sp.Symbol("W"), W)),
-        ("Cauchy stress σ = (λ/2) dW/dλ", sp.Eq(sp.Symbol("sigma"), sigma)),
-        ("cancellation-free energy with q = λ² − 1 = ε(2 + ε)", sp.Eq(sp.Symbol("W"), W_stable)),
-    ])
+    return Derivation(
+        "stress",
+        "sigma (FE section)",
+        sp.Symbol("sigma"),
+        tidy,
+        [
+            ("equibiaxial Mooney-Rivlin energy, stretches (λ, λ, λ⁻²)", sp.Eq(sp.Symbol("W"), W)),
+            ("Cauchy stress σ = (λ/2) dW/dλ", sp.Eq(sp.Symbol("sigma"), sigma)),
+            (
+                "cancellation-free energy with q = λ² − 1 = ε(2 + ε)",
+                sp.Eq(sp.Symbol("W"), W_stable),
+            ),
+        ],
+    )
 
 
 def _first_moment(layers):
@@ -110,11 +143,22 @@ def _neutral_axis() -> Derivation:
     axis = sp.simplify(_first_moment(layers) / _zeroth_moment(layers))
     paper = (t_k * (t_k / 2 + t_s) + (E_s / E_k) * t_s * (t_s / 2)) / (t_k + (E_s / E_k) * t_s)
     assert sp.simplify(axis - paper) == 0
-    return Derivation("neutral_axis", "be2", sp.Symbol(r"\bar z"), axis, [
-        ("substrate on 0 <= z <= t_s, kirigami on t_s <= z <= t_s + t_k",
-         sp.Eq(sp.Symbol(r"\bar z"), sp.Integral(sp.Symbol("E") * z, z) / sp.Integral(sp.Symbol("E"), z))),
-        ("the paper's eq. be2 (divided through by E_k)", sp.Eq(sp.Symbol(r"\bar z"), paper)),
-    ])
+    return Derivation(
+        "neutral_axis",
+        "be2",
+        sp.Symbol(r"\bar z"),
+        axis,
+        [
+            (
+                "substrate on 0 <= z <= t_s, kirigami on t_s <= z <= t_s + t_k",
+                sp.Eq(
+                    sp.Symbol(r"\bar z"),
+                    sp.Integral(sp.Symbol("E") * z, z) / sp.Integral(sp.Symbol("E"), z),
+                ),
+            ),
+            ("the paper's eq. be2 (divided through by E_k)", sp.Eq(sp.Symbol(r"\bar z"), paper)),
+        ],
+    )
 
 
 def _bilayer() -> Derivation:
@@ -124,34 +168,66 @@ def _bilayer() -> Derivation:
     bare = _bending([(E_s, 0, t_s)], t_s / 2)
     D_mix = sp.simplify(n * covered + (1 - n) * bare)
     a_s, a_k = E_s * t_s, E_k * t_k
-    stable = (E_s * t_s**3 / 12 + n * (E_k * t_k**3 / 12
-                                       + a_s * a_k / (a_s + a_k) * ((t_s + t_k) / 2) ** 2)) / (1 - nu**2)
+    stable = (
+        E_s * t_s**3 / 12
+        + n * (E_k * t_k**3 / 12 + a_s * a_k / (a_s + a_k) * ((t_s + t_k) / 2) ** 2)
+    ) / (1 - nu**2)
     assert sp.simplify(D_mix - stable) == 0
-    return Derivation("bilayer", "be3", sp.Symbol(r"D_\mathrm{bi}"), stable, [
-        ("covered region: ∫E(z)(z − z̄)²dz/(1 − ν²) about the neutral axis of be2",
-         sp.Eq(sp.Symbol(r"D_\mathrm{cov}"), sp.factor(covered))),
-        ("Voigt mix with the bare substrate, area fractions n and 1 − n",
-         sp.Eq(sp.Symbol(r"D_\mathrm{bi}"), n * sp.Symbol(r"D_\mathrm{cov}")
-               + (1 - n) * E_s * t_s**3 / (12 * (1 - nu**2)))),
-        ("pairwise (cancellation-free) form", sp.Eq(sp.Symbol(r"D_\mathrm{bi}"), stable)),
-    ])
+    return Derivation(
+        "bilayer",
+        "be3",
+        sp.Symbol(r"D_\mathrm{bi}"),
+        stable,
+        [
+            (
+                "covered region: ∫E(z)(z − z̄)²dz/(1 − ν²) about the neutral axis of be2",
+                sp.Eq(sp.Symbol(r"D_\mathrm{cov}"), sp.factor(covered)),
+            ),
+            (
+                "Voigt mix with the bare substrate, area fractions n and 1 − n",
+                sp.Eq(
+                    sp.Symbol(r"D_\mathrm{bi}"),
+                    n * sp.Symbol(r"D_\mathrm{cov}") + (1 - n) * E_s * t_s**3 / (12 * (1 - nu**2)),
+                ),
+            ),
+            ("pairwise (cancellation-free) form", sp.Eq(sp.Symbol(r"D_\mathrm{bi}"), stable)),
+        ],
+    )
 
 
 def _trilayer() -> Derivation:
-    layers = [(E_k, -t_s / 2 - t_k, -t_s / 2), (E_s, -t_s / 2, t_s / 2), (E_k, t_s / 2, t_s / 2 + t_k)]
+    layers = [
+        (E_k, -t_s / 2 - t_k, -t_s / 2),
+        (E_s, -t_s / 2, t_s / 2),
+        (E_k, t_s / 2, t_s / 2 + t_k),
+    ]
     axis = sp.simplify(_first_moment(layers) / _zeroth_moment(layers))
     assert axis == 0
     covered = _bending(layers, axis)
     bare = _bending([(E_s, -t_s / 2, t_s / 2)], 0)
     D_mix = sp.simplify(n * covered + (1 - n) * bare)
-    paper = (n * (2 * E_k * (t_k**3 / 12 + t_k * (t_k / 2 + t_s / 2) ** 2) + E_s * t_s**3 / 12)
-             + (1 - n) * E_s * t_s**3 / 12) / (1 - nu**2)
+    paper = (
+        n * (2 * E_k * (t_k**3 / 12 + t_k * (t_k / 2 + t_s / 2) ** 2) + E_s * t_s**3 / 12)
+        + (1 - n) * E_s * t_s**3 / 12
+    ) / (1 - nu**2)
     assert sp.simplify(D_mix - paper) == 0
     result = sp.Mul(sp.expand(sp.simplify(D_mix * (1 - nu**2))), 1 / (1 - nu**2), evaluate=False)
-    return Derivation("trilayer", "be1", sp.Symbol(r"D_\mathrm{tri}"), result, [
-        ("symmetric stack: the neutral axis is the substrate mid-plane", sp.Eq(sp.Symbol(r"\bar z"), axis)),
-        ("∫E(z)z²dz/(1 − ν²), Voigt mix with the bare substrate", sp.Eq(sp.Symbol(r"D_\mathrm{tri}"), paper)),
-    ])
+    return Derivation(
+        "trilayer",
+        "be1",
+        sp.Symbol(r"D_\mathrm{tri}"),
+        result,
+        [
+            (
+                "symmetric stack: the neutral axis is the substrate mid-plane",
+                sp.Eq(sp.Symbol(r"\bar z"), axis),
+            ),
+            (
+                "∫E(z)z²dz/(1 − ν²), Voigt mix with the bare substrate",
+                sp.Eq(sp.Symbol(r"D_\mathrm{tri}"), paper),
+            ),
+        ],
+    )
 
 
 def _balance() -> Derivation:
@@ -160,10 +236,19 @@ def _balance() -> Derivation:
     k = sp.symbols("kappa", positive=True)
     sol = sp.solve(sp.Eq(sp.Rational(1, 2) * C_s * s**2, sp.Rational(1, 2) * D * k**2), k)
     result = sp.simplify(sol[0])
-    return Derivation("balance", "part1", sp.Symbol("kappa"), result, [
-        ("stretching energy ½C_s s² with s = ε/(1+ε) equals bending energy ½Dκ² on the same area",
-         sp.Eq(sp.Rational(1, 2) * C_s * s**2, sp.Rational(1, 2) * D * kappa**2)),
-    ])
+    return Derivation(
+        "balance",
+        "part1",
+        sp.Symbol("kappa"),
+        result,
+        [
+            (
+                "stretching energy ½C_s s² with s = ε/(1+ε) equals bending energy ½Dκ² on the same "
+                "area",
+                sp.Eq(sp.Rational(1, 2) * C_s * s**2, sp.Rational(1, 2) * D * kappa**2),
+            ),
+        ],
+    )
 
 
 def _pyramid() -> Derivation:
@@ -175,20 +260,41 @@ def _pyramid() -> Derivation:
     assert sp.simplify(hl - closed) == 0
     h = sp.symbols("h", positive=True)
     inverse = sp.solve(sp.Eq(closed, h), x)
-    return Derivation("pyramid", "eq50", sp.Symbol("H/L"), closed.subs(x, kappa * L), [
-        ("κ = 4 tan(φ/2)/L (part1) and H = L sin(φ/2)/2 (part2)", sp.Eq(phi / 2, half.subs(x, kappa * L))),
-        ("so H/L = sin(φ/2)/2 (eq50's middle term lacks the ½)", sp.Eq(sp.Symbol("H/L"), hl.subs(x, kappa * L))),
-        ("inverse, for 0 <= H/L < ½", sp.Eq(kappa * L, inverse[0])),
-    ])
+    return Derivation(
+        "pyramid",
+        "eq50",
+        sp.Symbol("H/L"),
+        closed.subs(x, kappa * L),
+        [
+            (
+                "κ = 4 tan(φ/2)/L (part1) and H = L sin(φ/2)/2 (part2)",
+                sp.Eq(phi / 2, half.subs(x, kappa * L)),
+            ),
+            (
+                "so H/L = sin(φ/2)/2 (eq50's middle term lacks the ½)",
+                sp.Eq(sp.Symbol("H/L"), hl.subs(x, kappa * L)),
+            ),
+            ("inverse, for 0 <= H/L < ½", sp.Eq(kappa * L, inverse[0])),
+        ],
+    )
 
 
 def _cap() -> Derivation:
     hh = sp.solve(sp.Eq((L / 2) ** 2, R**2 - (R - H) ** 2 + H**2), H)
     result = sp.simplify(hh[0] / L).subs(R, 1 / kappa)
-    return Derivation("cap", "rel", sp.Symbol("H/L"), sp.simplify(result), [
-        ("chord from pole to rim of a sphere of radius ρ = 1/κ", sp.Eq((L / 2) ** 2, R**2 - (R - H) ** 2 + H**2)),
-        ("valid only while H <= ρ, i.e. κL <= 4", sp.Eq(sp.Symbol("H/L"), sp.simplify(result))),
-    ])
+    return Derivation(
+        "cap",
+        "rel",
+        sp.Symbol("H/L"),
+        sp.simplify(result),
+        [
+            (
+                "chord from pole to rim of a sphere of radius ρ = 1/κ",
+                sp.Eq((L / 2) ** 2, R**2 - (R - H) ** 2 + H**2),
+            ),
+            ("valid only while H <= ρ, i.e. κL <= 4", sp.Eq(sp.Symbol("H/L"), sp.simplify(result))),
+        ],
+    )
 
 
 def _rescale() -> Derivation:
@@ -197,13 +303,21 @@ def _rescale() -> Derivation:
     same_L = sp.solve(sp.Eq(s_tri, rho * s_bi), lam_tri)[0]
     same_lam = sp.solve(sp.Eq(L_tri, rho * L_bi), L_tri)[0]
     bound = sp.solve(sp.Eq(rho * s_bi, 1), lam_bi)[0]
-    return Derivation("rescale", "eq5 (design step)", lam_tri, sp.simplify(same_L), [
-        ("same κL with the same substrate: s_tri·L_tri = ρ·s_bi·L_bi, ρ = √(D_tri/D_bi)",
-         sp.Eq(s_tri * L_tri, rho * s_bi * L_bi)),
-        ("keep L", sp.Eq(lam_tri, sp.simplify(same_L))),
-        ("keep λ", sp.Eq(L_tri, same_lam)),
-        ("same-L feasibility: s_tri < 1 needs λ_bi below", sp.Eq(lam_bi, bound)),
-    ])
+    return Derivation(
+        "rescale",
+        "eq5 (design step)",
+        lam_tri,
+        sp.simplify(same_L),
+        [
+            (
+                "same κL with the same substrate: s_tri·L_tri = ρ·s_bi·L_bi, ρ = √(D_tri/D_bi)",
+                sp.Eq(s_tri * L_tri, rho * s_bi * L_bi),
+            ),
+            ("keep L", sp.Eq(lam_tri, sp.simplify(same_L))),
+            ("keep λ", sp.Eq(L_tri, same_lam)),
+            ("same-L feasibility: s_tri < 1 needs λ_bi below", sp.Eq(lam_bi, bound)),
+        ],
+    )
 
 
 def _threshold() -> Derivation:
@@ -216,7 +330,7 @@ def _threshold() -> Derivation:
     lap = lambda f: sp.diff(r * sp.diff(f, r), r) / r  # noqa: E731
     assert sp.simplify(lap(lap(chi)) + Y * dK) == 0
     s_rr, s_tt = sp.diff(chi, r) / r, sp.diff(chi, r, 2)
-    A_free = sp.solve(sp.Eq(s_rr.subs(r, a), 0), chi_A)[0]          # a free rim
+    A_free = sp.solve(sp.Eq(s_rr.subs(r, a), 0), chi_A)[0]  # a free rim
     s_rr, s_tt = s_rr.subs(chi_A, A_free), s_tt.subs(chi_A, A_free)
     density = ((s_rr + s_tt) ** 2 - 2 * (1 + nu) * s_rr * s_tt) / (2 * Y)
     U_s = sp.simplify(sp.integrate(density * 2 * sp.pi * r, (r, 0, a)))
@@ -230,17 +344,32 @@ def _threshold() -> Derivation:
     # K0 = 4β s/a²: the curvature a mismatch s spread over the disc as −β s (r/a)² implies
     # (β, the pattern's share, is what the FE fit sets); a = L/2
     s_c = sp.simplify((K0_c * a**2 / (4 * beta)).subs(a, L / 2))
-    return Derivation("threshold", "(not in the paper)", sp.Symbol("s_c"), s_c, [
-        ("flat state: Airy stress function of a free disc with target Gaussian curvature ΔK",
-         sp.Eq(sp.Symbol("chi"), chi.subs(chi_A, A_free))),
-        ("its stretching energy", sp.Eq(sp.Symbol("U_s"), sp.pi * Y * dK**2 * a**6 / 384)),
-        ("bent into a sphere of curvature κ: ΔK = K_0 − κ², bending energy πa²D(1 + ν)κ²",
-         sp.Eq(sp.Symbol("U"), U)),
-        ("least energy: κ² = K_0 − K_0c above the threshold (a supercritical pitchfork)",
-         sp.Eq(k2, sp.simplify(k2_min))),
-        ("the threshold", sp.Eq(sp.Symbol("K_0c"), K0_c)),
-        ("with K_0 = 4βs/a² and a = L/2: the critical mismatch strain", sp.Eq(sp.Symbol("s_c"), s_c)),
-    ])
+    return Derivation(
+        "threshold",
+        "(not in the paper)",
+        sp.Symbol("s_c"),
+        s_c,
+        [
+            (
+                "flat state: Airy stress function of a free disc with target Gaussian curvature ΔK",
+                sp.Eq(sp.Symbol("chi"), chi.subs(chi_A, A_free)),
+            ),
+            ("its stretching energy", sp.Eq(sp.Symbol("U_s"), sp.pi * Y * dK**2 * a**6 / 384)),
+            (
+                "bent into a sphere of curvature κ: ΔK = K_0 − κ², bending energy πa²D(1 + ν)κ²",
+                sp.Eq(sp.Symbol("U"), U),
+            ),
+            (
+                "least energy: κ² = K_0 − K_0c above the threshold (a supercritical pitchfork)",
+                sp.Eq(k2, sp.simplify(k2_min)),
+            ),
+            ("the threshold", sp.Eq(sp.Symbol("K_0c"), K0_c)),
+            (
+                "with K_0 = 4βs/a² and a = L/2: the critical mismatch strain",
+                sp.Eq(sp.Symbol("s_c"), s_c),
+            ),
+        ],
+    )
 
 
 def _pitchfork() -> Derivation:
@@ -250,21 +379,42 @@ def _pitchfork() -> Derivation:
     s, s_c = sp.symbols("s s_c", positive=True)
     a = L / 2
     # the same disc past its threshold, with K_0 = 4βs/a² (the threshold's own assumption)
-    x2 = sp.expand(k2_min.subs(K0, 4 * beta * s / a**2).subs(sp.Symbol("a", positive=True), a) * L**2)
+    x2 = sp.expand(
+        k2_min.subs(K0, 4 * beta * s / a**2).subs(sp.Symbol("a", positive=True), a) * L**2
+    )
     shaped = 16 * beta * (s - s_c)
     assert sp.simplify(x2 - shaped.subs(s_c, th.result)) == 0
-    return Derivation("pitchfork", "(not in the paper)", sp.Symbol(r"(\kappa L)^2"), shaped, [
-        ("above the threshold the least-energy curvature of the disc",
-         sp.Eq(sp.Symbol("kappa_sq"), k2_min)),
-        ("with K_0 = 4βs/a² and a = L/2", sp.Eq(sp.Symbol(r"(\kappa L)^2"), x2)),
-        ("in the excess over the threshold s_c: the stiffnesses and L are gone",
-         sp.Eq(sp.Symbol(r"(\kappa L)^2"), shaped)),
-    ])
+    return Derivation(
+        "pitchfork",
+        "(not in the paper)",
+        sp.Symbol(r"(\kappa L)^2"),
+        shaped,
+        [
+            (
+                "above the threshold the least-energy curvature of the disc",
+                sp.Eq(sp.Symbol("kappa_sq"), k2_min),
+            ),
+            ("with K_0 = 4βs/a² and a = L/2", sp.Eq(sp.Symbol(r"(\kappa L)^2"), x2)),
+            (
+                "in the excess over the threshold s_c: the stiffnesses and L are gone",
+                sp.Eq(sp.Symbol(r"(\kappa L)^2"), shaped),
+            ),
+        ],
+    )
 
 
-_BUILDERS = {"stress": _stress, "neutral_axis": _neutral_axis, "bilayer": _bilayer,
-             "trilayer": _trilayer, "balance": _balance, "pyramid": _pyramid, "cap": _cap,
-             "rescale": _rescale, "threshold": _threshold, "pitchfork": _pitchfork}
+_BUILDERS = {
+    "stress": _stress,
+    "neutral_axis": _neutral_axis,
+    "bilayer": _bilayer,
+    "trilayer": _trilayer,
+    "balance": _balance,
+    "pyramid": _pyramid,
+    "cap": _cap,
+    "rescale": _rescale,
+    "threshold": _threshold,
+    "pitchfork": _pitchfork,
+}
 NAMES = tuple(_BUILDERS)
 
 

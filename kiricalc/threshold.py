@@ -27,8 +27,14 @@ import numpy as np
 from . import _validate as v
 from .laminate import stack_stiffnesses
 
-__all__ = ["threshold_estimate", "critical_mismatch", "stiffness_ratio", "threshold_constant",
-           "coverage_exponent"]
+__all__ = [
+    "threshold_estimate",
+    "critical_mismatch",
+    "stiffness_ratio",
+    "threshold_constant",
+    "coverage_exponent",
+]
+
 
 def threshold_constant() -> float:
     """The fitted constant c of s_c = c n^b D/(Y L²) [-] (``kiricalc/data/calibration.json``).
@@ -100,7 +106,7 @@ def critical_mismatch(design, *, constant=None, exponent=None):
     c = threshold_constant() if constant is None else float(v.positive("constant", constant))
     b = coverage_exponent() if exponent is None else float(v.check("exponent", exponent, lo=0.0))
     n = np.asarray(design.n, dtype=float)
-    return v.scalar_or_array(c * n ** b * _ratio(design) / np.asarray(design.L, dtype=float) ** 2)
+    return v.scalar_or_array(c * n**b * _ratio(design) / np.asarray(design.L, dtype=float) ** 2)
 
 
 def threshold_estimate(design, *, constant=None, exponent=None):

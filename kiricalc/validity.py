@@ -59,7 +59,14 @@ def validity(design, lam=None):
         reasons = np.full(lam.shape, "", dtype=object)
     else:
         lo, hi = span
-        reasons = np.array([f"lambda = {x:.6g} is beyond the substrate's fitted stretch range "
-                            f"({lo:g} - {hi:g}; material {design.substrate.name!r})" if x > hi else ""
-                            for x in lam.ravel().tolist()], dtype=object).reshape(lam.shape)
+        reasons = np.array(
+            [
+                f"lambda = {x:.6g} is beyond the substrate's fitted stretch range "
+                f"({lo:g} - {hi:g}; material {design.substrate.name!r})"
+                if x > hi
+                else ""
+                for x in lam.ravel().tolist()
+            ],
+            dtype=object,
+        ).reshape(lam.shape)
     return str(reasons) if reasons.ndim == 0 else reasons

@@ -29,7 +29,6 @@ def assert_rel(got, ref, tol=1e-13, where=""):
         assert err <= tol, f"{where}: got {g!r}, ref {mpmath.nstr(r, 20)}, rel err {err:.3e}"
 
 
-
 F = mpf
 
 
@@ -51,8 +50,9 @@ def zbar(Es, ts, Ek, tk):
 def D_bi(Es, ts, Ek, tk, n=1, nu=0.5):
     Es, ts, Ek, tk, n, nu = map(F, (Es, ts, Ek, tk, n, nu))
     z = zbar(Es, ts, Ek, tk)
-    cov = (Ek * (tk**3 / 12 + tk * (tk / 2 + ts - z) ** 2)
-           + Es * (ts**3 / 12 + ts * (ts / 2 - z) ** 2)) / (1 - nu**2)
+    cov = (
+        Ek * (tk**3 / 12 + tk * (tk / 2 + ts - z) ** 2) + Es * (ts**3 / 12 + ts * (ts / 2 - z) ** 2)
+    ) / (1 - nu**2)
     return n * cov + (1 - n) * Es * ts**3 / 12 / (1 - nu**2)
 
 

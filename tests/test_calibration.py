@@ -6,9 +6,9 @@ import json
 import os
 import warnings
 
+import mpmath as mp
 import numpy as np
 import pytest
-import mpmath as mp
 from refs import D_tri, F, assert_rel, pyramid
 
 import kiricalc as k
@@ -20,10 +20,24 @@ pytestmark = pytest.mark.filterwarnings("ignore::kiricalc.calibration.Calibratio
 SUB, KG, KW = k.preset("substrate-fe"), k.preset("kg-fe"), k.preset("kw")
 N = k.cross_area_fraction(1 / 16)
 #: a law with round constants, so that the tests do not depend on the shipped fit
-LAW = dict(beta_trilayer=90.0, q_trilayer=0.5, beta_bilayer=4.0, q_bilayer=0.75, r_bilayer=0.3,
-           m_bilayer=0.85, threshold_constant=600.0, threshold_coverage_exponent=0.8)
-RANGE = dict(lam=[1.1, 2.0], L=[0.03, 0.08], t_s=[0.0011, 0.0011], t_k=[0.001, 0.0016],
-             n=[0.19, 0.32], E_k_over_E_s=[4.3, 7.8])
+LAW = dict(
+    beta_trilayer=90.0,
+    q_trilayer=0.5,
+    beta_bilayer=4.0,
+    q_bilayer=0.75,
+    r_bilayer=0.3,
+    m_bilayer=0.85,
+    threshold_constant=600.0,
+    threshold_coverage_exponent=0.8,
+)
+RANGE = dict(
+    lam=[1.1, 2.0],
+    L=[0.03, 0.08],
+    t_s=[0.0011, 0.0011],
+    t_k=[0.001, 0.0016],
+    n=[0.19, 0.32],
+    E_k_over_E_s=[4.3, 7.8],
+)
 
 
 @pytest.fixture
@@ -46,14 +60,25 @@ def _reference(d, lam, stack, L, c=LAW):
     lam = F(lam)
     s = 1 - 1 / lam
     if stack == "bilayer":
-        x = F(c["beta_bilayer"]) * s ** F(c["q_bilayer"]) * (F(L) / F(d.kirigami.thickness)) ** F(c["r_bilayer"])
+        x = (
+            F(c["beta_bilayer"])
+            * s ** F(c["q_bilayer"])
+            * (F(L) / F(d.kirigami.thickness)) ** F(c["r_bilayer"])
+        )
         curl = (1 - mp.cos(x / 2)) / x if x <= 2 * mp.pi else 2 / x
         return x, F(c["m_bilayer"]) * curl
     # the threshold's stiffness ratio: the unstretched trilayer, D about its mid-plane, Y
-    E_s, t0, E_k, t_k, n = map(F, (d.substrate.E, d.substrate.thickness, d.kirigami.E, d.kirigami.thickness, d.n))
+    E_s, t0, E_k, t_k, n = map(
+        F, (d.substrate.E, d.substrate.thickness, d.kirigami.E, d.kirigami.thickness, d.n)
+    )
     D0 = D_tri(E_s, t0, E_k, t_k, n)
     Y0 = E_s * t0 + 2 * n * E_k * t_k
-    s_c = F(c["threshold_constant"]) * n ** F(c["threshold_coverage_exponent"]) * D0 / (Y0 * F(L) ** 2)
+    s_c = (
+        F(c["threshold_constant"])
+        * n ** F(c["threshold_coverage_exponent"])
+        * D0
+        / (Y0 * F(L) ** 2)
+    )
     if s <= s_c:
         return F(0), F(0)
     x = mp.sqrt(F(c["beta_trilayer"]) * s ** F(c["q_trilayer"]) * (s - s_c))
@@ -84,7 +109,7 @@ def test_below_the_threshold_the_trilayer_is_flat_and_above_it_grows_as_a_pitchf
     for ds in (1e-7, 4e-7):
         s = s_c + ds
         kL, _ = cal.calibrated(d, 1 / (1 - s) - 1, "trilayer", 0.04, LAW)
-        ratios.append(kL ** 2 / ds)
+        ratios.append(kL**2 / ds)
     assert ratios[0] == pytest.approx(ratios[1], rel=1e-5)
     # a bilayer has no threshold: it bends at any pre-stretch
     assert cal.calibrated(d, 1e-6, "bilayer", 0.04, LAW)[1] > 0
@@ -99,13 +124,13 @@ def test_the_bilayer_s_height_peaks_where_its_arms_curl_most_and_falls_beyond():
     x = mp.findroot(lambda x: x * mp.sin(x / 2) - 2 * (1 - mp.cos(x / 2)), 4.6)
     assert kL[peak] == pytest.approx(float(x), abs=0.01)
     assert hl[peak] == pytest.approx(float(0.85 * (1 - mp.cos(x / 2)) / x), rel=1e-6)
-    assert np.all(np.diff(hl[:peak]) > 0) and np.all(np.diff(hl[peak + 1:]) < 0)
+    assert np.all(np.diff(hl[:peak]) > 0) and np.all(np.diff(hl[peak + 1 :]) < 0)
 
 
 def test_the_trilayer_s_curvature_depends_on_the_size_only_through_its_threshold():
     d = design()
     big = cal.calibrated(d, 0.6, "trilayer", 1e3, LAW)[0]
-    assert big ** 2 == pytest.approx(LAW["beta_trilayer"] * 0.375 ** 1.5, rel=1e-9)
+    assert big**2 == pytest.approx(LAW["beta_trilayer"] * 0.375**1.5, rel=1e-9)
     # the bilayer's κL grows as (L/t_k)^r
     a, b = (cal.calibrated(d, 0.6, "bilayer", L, LAW)[0] for L in (0.03, 0.06))
     assert b / a == pytest.approx(2 ** LAW["r_bilayer"], rel=1e-14)
@@ -214,10 +239,24 @@ def _synthetic_rows():
                     lam_c = float(cal.threshold_of(d, L, LAW)) if stack == "trilayer" else None
                     for lam in (1.1, 1.3, 1.5, 1.7, 2.0):
                         _, h = cal.calibrated(d, lam - 1, stack, L, LAW)
-                        rows.append(dict(lam=lam, L=L, substrate="substrate-fe", kirigami=name, stack=stack,
-                                         t_k=kir.thickness, w_over_L=w, n=n, level="quick",
-                                         hl_mid=float(h), lam_c=lam_c,
-                                         trusted=True, hl_closed_form=0.3, error=None))
+                        rows.append(
+                            dict(
+                                lam=lam,
+                                L=L,
+                                substrate="substrate-fe",
+                                kirigami=name,
+                                stack=stack,
+                                t_k=kir.thickness,
+                                w_over_L=w,
+                                n=n,
+                                level="quick",
+                                hl_mid=float(h),
+                                lam_c=lam_c,
+                                trusted=True,
+                                hl_closed_form=0.3,
+                                error=None,
+                            )
+                        )
     return rows
 
 
@@ -266,7 +305,9 @@ def test_the_shipped_calibration_states_its_provenance_range_and_held_out_error(
 def test_the_shipped_law_is_near_the_fe_on_the_reference_cross():
     # the reference cross is not in the campaign (w/L = 1/12 lies between its 1/16 and 1/10):
     # the FE's converged H/L (docs/accuracy.md) at λ = 1.6 and 2.0
-    d = k.Design(SUB, KG, L=0.04, lam=np.array([1.6, 2.0]), n=k.cross_area_fraction(), model="calibrated")
+    d = k.Design(
+        SUB, KG, L=0.04, lam=np.array([1.6, 2.0]), n=k.cross_area_fraction(), model="calibrated"
+    )
     hl = d.predict().hl
     assert hl[0] == pytest.approx(0.2799, rel=0.06)
     assert hl[1] == pytest.approx(0.349, rel=0.06)

@@ -1,4 +1,4 @@
-"""FE campaigns: the grid file, the content-hash cache, a real run on a LocalCluster of 2 workers."""
+"""FE campaigns: the grid file, the content-hash cache, a real run on a 2-worker LocalCluster."""
 
 import csv
 import json
@@ -40,20 +40,26 @@ def test_the_grid_is_every_combination_in_SI_with_the_defaults(tmp_path):
     assert first["t_s"] is None and c.fe_options == {}
 
 
-@pytest.mark.parametrize("text, message", [
-    ("[grid]\nL = 0.04\n", "needs 'lam'"),
-    ("[grid]\nlam = 1.5\nL = 0.04\nwidth = 2\n", "unknown \\[grid\\] key\\(s\\) \\['width'\\]"),
-    ("[grid]\nlam = 1.5\nL = '40kPa'\n", "'L'"),
-    ("[grid]\nlam = 1.5\nL = 0.04\nthinning = 'yes'\n", "'thinning' must be true or false"),
-    ("[grid]\nlam = []\nL = 0.04\n", "'lam' is an empty list"),
-    ("[grid]\nlam = 1.5\nL = 0.04\n[fe]\nmesh_sise = 0.1\n", "unknown \\[fe\\] key\\(s\\) \\['mesh_sise'\\]"),
-    ("[grid]\nlam = 1.5\nL = 0.04\n[solver]\n", "unknown table"),
-    ("[grid\nlam = 1.5\n", "not valid TOML"),
-    ("[grid]\nlam = [1.5, 0.9]\nL = 0.04\n", "point 2 .*'lam' must be >= 1; got 0.9"),
-    ("[grid]\nlam = 1.5\nL = 0.04\nkirigami = 'kgg'\n", "did you mean 'kg'"),
-    ("[grid]\nlam = 1.5\nL = 0.04\nkirigmi = 'kw'\n", "did you mean 'kirigami' for 'kirigmi'"),
-    ("[grid]\nlam = 1.5\nL = 0.04\nkirigami = 'substrate'\n", "a substrate preset"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("[grid]\nL = 0.04\n", "needs 'lam'"),
+        ("[grid]\nlam = 1.5\nL = 0.04\nwidth = 2\n", "unknown \\[grid\\] key\\(s\\) \\['width'\\]"),
+        ("[grid]\nlam = 1.5\nL = '40kPa'\n", "'L'"),
+        ("[grid]\nlam = 1.5\nL = 0.04\nthinning = 'yes'\n", "'thinning' must be true or false"),
+        ("[grid]\nlam = []\nL = 0.04\n", "'lam' is an empty list"),
+        (
+            "[grid]\nlam = 1.5\nL = 0.04\n[fe]\nmesh_sise = 0.1\n",
+            "unknown \\[fe\\] key\\(s\\) \\['mesh_sise'\\]",
+        ),
+        ("[grid]\nlam = 1.5\nL = 0.04\n[solver]\n", "unknown table"),
+        ("[grid\nlam = 1.5\n", "not valid TOML"),
+        ("[grid]\nlam = [1.5, 0.9]\nL = 0.04\n", "point 2 .*'lam' must be >= 1; got 0.9"),
+        ("[grid]\nlam = 1.5\nL = 0.04\nkirigami = 'kgg'\n", "did you mean 'kg'"),
+        ("[grid]\nlam = 1.5\nL = 0.04\nkirigmi = 'kw'\n", "did you mean 'kirigami' for 'kirigmi'"),
+        ("[grid]\nlam = 1.5\nL = 0.04\nkirigami = 'substrate'\n", "a substrate preset"),
+    ],
+)
 def test_a_bad_campaign_file_is_an_error_naming_the_file_and_the_key(tmp_path, text, message):
     path = _write(tmp_path, text)
     with pytest.raises(ValueError, match=message) as err:
@@ -94,8 +100,9 @@ def small(tmp_path_factory):
     cache = str(tmp / "cache")
     seen = []
     c = load_campaign(str(good))
-    rows, solved = run_campaign(c, cache_dir=cache, workers=2,
-                                progress=lambda done, total, row: seen.append((done, total)))
+    rows, solved = run_campaign(
+        c, cache_dir=cache, workers=2, progress=lambda done, total, row: seen.append((done, total))
+    )
     c_bad = load_campaign(str(bad))
     bad_rows, bad_solved = run_campaign(c_bad, cache_dir=cache, workers=2)
     assert solved == 2 and bad_solved == 1
@@ -107,7 +114,9 @@ def test_a_campaign_runs_on_two_workers_and_records_a_failed_point(small):
     flat, buckled, failed = small["rows"]
     # below the threshold the sheet is flat; above it buckled, both beside their closed forms
     assert flat["error"] is None and flat["state"] == "flat" and flat["hl_mid"] < 1e-9
-    assert buckled["state"] == "positive" and buckled["stable"] is True and buckled["trusted"] is True
+    assert (
+        buckled["state"] == "positive" and buckled["stable"] is True and buckled["trusted"] is True
+    )
     assert buckled["hl_mid"] == pytest.approx(0.1612, rel=5e-3)
     for r in (flat, buckled):
         assert r["lam_c"] == pytest.approx(1.3167, abs=1e-3)
@@ -125,7 +134,9 @@ def test_a_repeated_campaign_solves_nothing(small):
     again, solved = run_campaign(small["c"], cache_dir=small["cache"], workers=2)
     assert solved == 0 and all(r["cached"] for r in again)
     for a, b in zip(small["rows"], again):
-        assert {k: v for k, v in a.items() if k != "cached"} == {k: v for k, v in b.items() if k != "cached"}
+        assert {k: v for k, v in a.items() if k != "cached"} == {
+            k: v for k, v in b.items() if k != "cached"
+        }
     again, solved = run_campaign(small["c_bad"], cache_dir=small["cache"], workers=2)
     assert solved == 0 and again[0]["error"] == small["rows"][2]["error"]
 
@@ -133,13 +144,17 @@ def test_a_repeated_campaign_solves_nothing(small):
 def test_retry_failed_solves_only_the_failed_points_again(small):
     _, solved = run_campaign(small["c"], cache_dir=small["cache"], workers=1, retry_failed=True)
     assert solved == 0
-    again, solved = run_campaign(small["c_bad"], cache_dir=small["cache"], workers=1, retry_failed=True)
+    again, solved = run_campaign(
+        small["c_bad"], cache_dir=small["cache"], workers=1, retry_failed=True
+    )
     assert solved == 1 and not again[0]["cached"] and again[0]["error"].startswith("FESolveError")
 
 
 def test_an_unreachable_scheduler_is_an_error_within_seconds(small):
     with pytest.raises(ConnectionError, match="tcp://127.0.0.1:9"):
-        run_campaign(small["c_bad"], cache_dir=None, scheduler="tcp://127.0.0.1:9", connect_timeout=1.0)
+        run_campaign(
+            small["c_bad"], cache_dir=None, scheduler="tcp://127.0.0.1:9", connect_timeout=1.0
+        )
 
 
 def test_the_csv_has_one_row_per_point_and_every_column(small, tmp_path):
@@ -163,13 +178,19 @@ def test_the_command_writes_the_csv_and_says_what_it_solved(small, tmp_path):
     # the same two scenes as the fixture's: lookups
     assert payload["points"] == 2 and payload["solved"] == 0 and payload["cached"] == 2
     assert out.exists() and len(out.read_text().splitlines()) == 3
-    bad = _write(tmp_path, '[grid]\nlam = 1.6\nL = "40mm"\n[fe]\nmax_iter = 1\nmin_step = 0.05\n', "bad.toml")
+    bad = _write(
+        tmp_path, '[grid]\nlam = 1.6\nL = "40mm"\n[fe]\nmax_iter = 1\nmin_step = 0.05\n', "bad.toml"
+    )
     res = CliRunner().invoke(app, ["campaign", bad, "--out", str(out), "--cache", cache])
     assert res.exit_code == EXIT_FE_FAILED and "FESolveError" in res.stderr
-    assert len(out.read_text().splitlines()) == 2          # the failed point's row is written
+    assert len(out.read_text().splitlines()) == 2  # the failed point's row is written
     invalid = _write(tmp_path, '[grid]\nlam = [1.5, 0.9]\nL = "40mm"\n', "invalid.toml")
     res = CliRunner().invoke(app, ["campaign", invalid, "--out", str(tmp_path / "no.csv")])
-    assert res.exit_code == EXIT_BAD_INPUT and "point 2" in res.stderr and "'lam' must be >= 1" in res.stderr
+    assert (
+        res.exit_code == EXIT_BAD_INPUT
+        and "point 2" in res.stderr
+        and "'lam' must be >= 1" in res.stderr
+    )
     assert not (tmp_path / "no.csv").exists()
     res = CliRunner().invoke(app, ["campaign", str(tmp_path / "missing.toml"), "--out", str(out)])
     assert res.exit_code == EXIT_BAD_INPUT and "missing.toml" in res.stderr
@@ -184,8 +205,11 @@ def test_points_that_differ_in_lam_share_one_path_and_keep_what_it_reached(small
     assert flat["seconds"] == buckled["seconds"] and 0 < flat["iterations"] < buckled["iterations"]
     # a path that fails on its way to λ = 1.6 (Newton held to one iteration a step) still
     # answers for λ = 1.2, which it reached, and records the failure for 1.6
-    c = load_campaign(_write(tmp_path, '[grid]\nlam = [1.2, 1.6]\nL = "40mm"\n[fe]\nmax_iter = 1\n'
-                                       'min_step = 0.05\n'))
+    c = load_campaign(
+        _write(
+            tmp_path, '[grid]\nlam = [1.2, 1.6]\nL = "40mm"\n[fe]\nmax_iter = 1\nmin_step = 0.05\n'
+        )
+    )
     rows = solve_path(list(c.points), c.fe_options, keys=list(c.keys))
     assert rows[0]["error"] is None and rows[0]["state"] == "flat" and rows[0]["trusted"] is True
     assert rows[1]["error"].startswith("FESolveError") and rows[1]["hl_mid"] is None
@@ -207,7 +231,9 @@ def test_a_campaign_names_materials_of_a_file_and_its_points_carry_their_constan
 
     (tmp_path / "mats.toml").write_text(MATS)
     grid = tmp_path / "g.toml"
-    grid.write_text('materials = "mats.toml"\n[grid]\nlam = 1.5\nL = "40mm"\nkirigami = ["kg-fe", "mysil"]\n')
+    grid.write_text(
+        'materials = "mats.toml"\n[grid]\nlam = 1.5\nL = "40mm"\nkirigami = ["kg-fe", "mysil"]\n'
+    )
     plan = load_campaign(str(grid))
     kg, mine = plan.points
     assert "materials" not in kg and mine["materials"]["mysil"]["C1"] == 30e3
@@ -222,7 +248,19 @@ def test_a_campaign_names_materials_of_a_file_and_its_points_carry_their_constan
     other.write_text('[grid]\nlam = 1.5\nL = "40mm"\nkirigami = "mysil"\n')
     with pytest.raises(ValueError, match="must be a preset"):
         load_campaign(str(other))
-    assert load_campaign(str(other), materials=str(tmp_path / "mats.toml")).points[0]["kirigami"] == "mysil"
-    res = CliRunner().invoke(app, ["campaign", str(other), "--out", str(tmp_path / "o.csv"),
-                                   "--materials", str(tmp_path / "none.toml")])
+    assert (
+        load_campaign(str(other), materials=str(tmp_path / "mats.toml")).points[0]["kirigami"]
+        == "mysil"
+    )
+    res = CliRunner().invoke(
+        app,
+        [
+            "campaign",
+            str(other),
+            "--out",
+            str(tmp_path / "o.csv"),
+            "--materials",
+            str(tmp_path / "none.toml"),
+        ],
+    )
     assert res.exit_code == EXIT_BAD_INPUT and "none.toml" in res.stderr

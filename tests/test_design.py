@@ -1,10 +1,10 @@
 import mpmath
 import numpy as np
 import pytest
-
-import kiricalc as k
 import refs
 from refs import assert_rel
+
+import kiricalc as k
 
 SUB, KG, KW = k.preset("substrate"), k.preset("kg"), k.preset("kw")
 
@@ -30,8 +30,11 @@ def _ref_prediction(sub, kir, L, eps, n, stack, shape="pyramid", thinning=False,
 @pytest.mark.parametrize("kir", [KG, KW], ids=["kg", "kw"])
 @pytest.mark.parametrize("stack", ["trilayer", "bilayer"])
 @pytest.mark.parametrize("eps", [1e-12, 1e-7, 0.2, 0.4, 1.0, 9.0])
-@pytest.mark.parametrize("options", [{}, {"thinning": True}, {"energy": "exact"}, {"shape": "cap"}],
-                         ids=["paper", "thinning", "exact", "cap"])
+@pytest.mark.parametrize(
+    "options",
+    [{}, {"thinning": True}, {"energy": "exact"}, {"shape": "cap"}],
+    ids=["paper", "thinning", "exact", "cap"],
+)
 def test_predict_matches_reference_chain(kir, stack, eps, options):
     d = k.Design(SUB, kir, L=0.06, eps=eps, n=0.4, stack=stack, **options)
     p = d.predict()
@@ -69,6 +72,7 @@ def test_design_lam_eps_both_set():
 
 
 # --- inverse design
+
 
 @pytest.mark.parametrize("stack", ["trilayer", "bilayer"])
 @pytest.mark.parametrize("h", [1e-9, 0.05, 0.2, 0.3, 0.4])
@@ -120,7 +124,8 @@ def test_size_infeasible():
 def test_thinning_inverse_finds_first_root_and_max():
     d = k.Design(SUB, KG, L=0.04, lam=1.0, thinning=True)
     sol = k.prestretch_for_height(d, hl=np.array([0.1, 0.2, 0.27, 0.3]))
-    # with thinning κL(λ) peaks (C_s ∝ 1/λ² while D tends to the kirigami's): H/L 0.3 is out of reach
+    # with thinning κL(λ) peaks (C_s ∝ 1/λ² while D tends to the kirigami's): H/L 0.3 is out of
+    # reach
     assert sol.feasible.tolist() == [True, True, True, False]
     assert "largest kL reachable" in sol.reason[3]
     for e, h in zip(sol.eps.compressed(), [0.1, 0.2, 0.27]):
@@ -133,11 +138,14 @@ def test_thinning_inverse_finds_first_root_and_max():
 
 # --- rescaling
 
+
 def _rho_ref(kir, n, eps=0.0, thinning=False):
     with mpmath.workdps(50):
         ts = mpmath.mpf(SUB.thickness) / ((1 + mpmath.mpf(eps)) ** 2 if thinning else 1)
         Es, Ek = refs.E_mr(SUB.C1, SUB.C2), refs.E_mr(kir.C1, kir.C2)
-        return mpmath.sqrt(refs.D_tri(Es, ts, Ek, kir.thickness, n) / refs.D_bi(Es, ts, Ek, kir.thickness, n))
+        return mpmath.sqrt(
+            refs.D_tri(Es, ts, Ek, kir.thickness, n) / refs.D_bi(Es, ts, Ek, kir.thickness, n)
+        )
 
 
 @pytest.mark.parametrize("lam_bi", [1.0 + 1e-10, 1.1, 1.3, 1.5])
@@ -156,7 +164,9 @@ def test_same_L_rescale_matches_reference(lam_bi, n):
         if feasible:
             eps_tri = rho * e / (1 - (rho - 1) * e)
             # the problem's own condition number is ≈ λ_tri (docs/theory.md, "Conditioning")
-            assert_rel(r.same_L.eps, eps_tri, tol=1e-13 * float(1 + eps_tri), where=f"eps_tri n={n}")
+            assert_rel(
+                r.same_L.eps, eps_tri, tol=1e-13 * float(1 + eps_tri), where=f"eps_tri n={n}"
+            )
             # both routes keep κL (so H/L)
             tri = bi.replace(stack="trilayer", eps=r.same_L.eps).predict()
             assert tri.kL == pytest.approx(r.kL, rel=1e-13 * float(1 + eps_tri))

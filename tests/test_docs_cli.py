@@ -21,15 +21,28 @@ def _same(got: str, expected: str) -> bool:
     if got == expected:
         return True
     g_num, e_num = NUMBER.findall(got), NUMBER.findall(expected)
-    if NUMBER.sub("#", got).split() != NUMBER.sub("#", expected).split() or len(g_num) != len(e_num):
+    if NUMBER.sub("#", got).split() != NUMBER.sub("#", expected).split() or len(g_num) != len(
+        e_num
+    ):
         return False
-    return all(float(a) == pytest.approx(float(b), rel=1e-12, abs=1e-300) for a, b in zip(g_num, e_num))
+    return all(
+        float(a) == pytest.approx(float(b), rel=1e-12, abs=1e-300) for a, b in zip(g_num, e_num)
+    )
 
 
 def test_the_page_has_an_example_of_every_command():
     shown = {blk.split()[2] for blk in EXAMPLES}
-    assert {"predict", "stiffness", "rescale", "design", "sweep", "batch", "derive", "materials",
-            "paper"} <= shown
+    assert {
+        "predict",
+        "stiffness",
+        "rescale",
+        "design",
+        "sweep",
+        "batch",
+        "derive",
+        "materials",
+        "paper",
+    } <= shown
 
 
 @pytest.mark.parametrize("block", EXAMPLES, ids=[b.splitlines()[0][2:60] for b in EXAMPLES])
@@ -42,7 +55,7 @@ def test_example(block, tmp_path, monkeypatch):
     assert command.startswith("$ kiricalc ")
     expected_status = 0
     if lines[-1].startswith("[exit status "):
-        expected_status = int(lines[-1][len("[exit status "):-1])
+        expected_status = int(lines[-1][len("[exit status ") : -1])
         lines = lines[:-1]
     expected = "\n".join(lines[1:])
     result = CliRunner().invoke(app, shlex.split(command)[2:])

@@ -2,13 +2,12 @@
 
 import numpy as np
 import pytest
+from test_fe_overlap import TRI, _disc, _fold
 
 from kiricalc.fe.contact import EdgeContact
 from kiricalc.fe.geometry import full_cover
 from kiricalc.fe.mesh import build_mesh
 from kiricalc.fe.model import Discretisation
-
-from test_fe_overlap import TRI, _disc, _fold
 
 MU = 47.4e3
 
@@ -122,7 +121,7 @@ def test_a_frozen_pairing_s_tangent_is_its_residual_s_derivative(term):
         assert np.linalg.norm(K @ du - fd) <= 1e-5 * np.linalg.norm(fd)
         assert abs(K - K.T).max() <= 1e-12 * abs(K).max()
         # Gauss-Newton alone misses a part as large as itself on these thin triangles
-        c_gn = (c._gap_gradient(c._pairs(u)))
+        c_gn = c._gap_gradient(c._pairs(u))
         gn = c_gn.T @ (c.k * c._area[c._pairs(u)[0]] * (c_gn @ du))
         assert np.linalg.norm(gn - fd) > 0.1 * np.linalg.norm(fd)
     finally:
@@ -134,12 +133,12 @@ def test_a_pairing_is_stale_once_the_surfaces_have_moved_a_quarter_of_its_reach(
     # freeze can have come into contact
     c, disc = term
     u = _fold(disc, 3e-4, 2e-4)
-    assert c.stale(u)                       # nothing frozen yet
+    assert c.stale(u)  # nothing frozen yet
     c.freeze(u)
     try:
         limit = 0.25 * c.reach * c.spacing * c._t_s
         shift = np.zeros((disc.n_nodes, 3))
-        shift[:, 2] = 0.9 * limit           # a rigid lift: every grid point moves by as much
+        shift[:, 2] = 0.9 * limit  # a rigid lift: every grid point moves by as much
         assert not c.stale(u) and not c.stale(u + shift.ravel())
         shift[:, 2] = 1.1 * limit
         assert c.stale(u + shift.ravel())

@@ -48,20 +48,24 @@ def test_the_model_is_the_calibrated_law_with_the_fe_threshold_and_has_no_root_a
     x = math.sqrt(c["beta_trilayer"] * s ** c["q_trilayer"] * (s - s_c))
     assert _shape(d, 1.6, lam_c) == pytest.approx(x / (2 * math.hypot(x, 4)), rel=1e-12)
     # without an FE threshold yet, the law's own
-    assert _shape(d, 1.6, None) == pytest.approx(float(d.replace(model="calibrated").with_prestretch(lam=1.6)
-                                                       .predict().hl), rel=1e-12)
+    assert _shape(d, 1.6, None) == pytest.approx(
+        float(d.replace(model="calibrated").with_prestretch(lam=1.6).predict().hl), rel=1e-12
+    )
     root = _model_root(d, 0.2, 1.0, lam_c, lam_c + 1e-6, 2.5)
     assert _shape(d, root, lam_c) == pytest.approx(0.2, rel=1e-9)
     # the pyramid saturates below ½: no λ up to 2.5 reaches 0.49 with c = 0.8
     assert _model_root(d, 0.49, 0.8, lam_c, lam_c + 1e-6, 2.5) is None
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(hl=0.5), "argument 'hl' must be in \\(0, 0.5\\); got 0.5"),
-    (dict(hl=0.0), "argument 'hl'"),
-    (dict(hl=0.2, rtol=0.0), "argument 'rtol'"),
-    (dict(hl=0.2, max_solves=0), "argument 'max_solves'"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(hl=0.5), "argument 'hl' must be in \\(0, 0.5\\); got 0.5"),
+        (dict(hl=0.0), "argument 'hl'"),
+        (dict(hl=0.2, rtol=0.0), "argument 'rtol'"),
+        (dict(hl=0.2, max_solves=0), "argument 'max_solves'"),
+    ],
+)
 def test_bad_arguments_are_named(kwargs, match):
     with pytest.raises(ValueError, match=match):
         prestretch_for_fe_height(reference(), **kwargs)
@@ -75,13 +79,29 @@ def test_a_search_out_of_solves_says_so_with_its_last_check():
 
 def test_design_verify_on_the_command_line(verified):
     runner = CliRunner()
-    res = runner.invoke(app, ["design", "--hl", "0.25", "--L", "40mm", "--substrate", "substrate-fe",
-                              "--kirigami", "kg-fe", "--verify", "--json"])
+    res = runner.invoke(
+        app,
+        [
+            "design",
+            "--hl",
+            "0.25",
+            "--L",
+            "40mm",
+            "--substrate",
+            "substrate-fe",
+            "--kirigami",
+            "kg-fe",
+            "--verify",
+            "--json",
+        ],
+    )
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout)
     assert out["converged"] and out["lam"] == pytest.approx(verified.lam, rel=1e-12)
     # the design it evaluated: the cross's coverage and the FE's thinning
-    assert out["design"]["n"] == pytest.approx(k.cross_area_fraction()) and out["design"]["thinning"]
+    assert (
+        out["design"]["n"] == pytest.approx(k.cross_area_fraction()) and out["design"]["thinning"]
+    )
     res = runner.invoke(app, ["design", "--hl", "0.25", "--lam", "1.5", "--verify"])
     assert res.exit_code == EXIT_BAD_INPUT and "--verify solves the pre-stretch" in res.stderr
     res = runner.invoke(app, ["design", "--hl", "0.25", "--L", "40mm", "--level", "2"])
@@ -90,22 +110,53 @@ def test_design_verify_on_the_command_line(verified):
 
 @pytest.mark.slow
 def test_rescale_verify_solves_the_bilayer_and_each_feasible_route():
-    res = CliRunner().invoke(app, ["rescale", "--lam", "1.2", "--L", "40mm", "--substrate", "substrate-fe",
-                                   "--kirigami", "kg-fe", "--verify", "--json"])
+    res = CliRunner().invoke(
+        app,
+        [
+            "rescale",
+            "--lam",
+            "1.2",
+            "--L",
+            "40mm",
+            "--substrate",
+            "substrate-fe",
+            "--kirigami",
+            "kg-fe",
+            "--verify",
+            "--json",
+        ],
+    )
     assert res.exit_code in (0, 3), res.output
     out = json.loads(res.stdout)
     checks = out["verify"]
     assert checks[0]["design"] == "bilayer" and checks[0]["lam_c"] is None
-    assert [c["design"] for c in checks[1:]] == (["trilayer, same L"] if out["same_L"]["feasible"] else []) \
-        + (["trilayer, same lambda"] if out["same_lam"]["feasible"] else [])
+    assert [c["design"] for c in checks[1:]] == (
+        ["trilayer, same L"] if out["same_L"]["feasible"] else []
+    ) + (["trilayer, same lambda"] if out["same_lam"]["feasible"] else [])
     for c in checks:
         assert c["trusted"] and c["hl_fe"] >= 0 and c["hl_predicted"] == out["hl"]
     if out["same_lam"]["feasible"]:
         same_lam = checks[-1]
         assert same_lam["lam"] == 1.2 and same_lam["L"] == pytest.approx(out["same_lam"]["L"])
     # the paper's model: both routes exist, and each is checked
-    res = CliRunner().invoke(app, ["rescale", "--lam", "1.2", "--L", "40mm", "--substrate", "substrate-fe",
-                                   "--kirigami", "kg-fe", "--verify", "--json", "--model", "paper"])
+    res = CliRunner().invoke(
+        app,
+        [
+            "rescale",
+            "--lam",
+            "1.2",
+            "--L",
+            "40mm",
+            "--substrate",
+            "substrate-fe",
+            "--kirigami",
+            "kg-fe",
+            "--verify",
+            "--json",
+            "--model",
+            "paper",
+        ],
+    )
     assert res.exit_code in (0, 3), res.output
     paper = json.loads(res.stdout)
     assert paper["model"] == "paper" and paper["verify"][-1]["design"] == "trilayer, same lambda"

@@ -3,8 +3,11 @@ import pytest
 
 from kiricalc.fe.material import MooneyRivlin, bulk_modulus_for_poisson
 
-LAWS = [MooneyRivlin(22.06e3, 1.656e3, 2e5), MooneyRivlin(-2.6e3, 185.8e3, 4e6),
-        MooneyRivlin(17.88e3, 84.45e3, bulk_modulus_for_poisson(17.88e3, 84.45e3, 0.475))]
+LAWS = [
+    MooneyRivlin(22.06e3, 1.656e3, 2e5),
+    MooneyRivlin(-2.6e3, 185.8e3, 4e6),
+    MooneyRivlin(17.88e3, 84.45e3, bulk_modulus_for_poisson(17.88e3, 84.45e3, 0.475)),
+]
 rng = np.random.default_rng(7)
 F = np.eye(3)[:, :, None] + 0.25 * rng.standard_normal((3, 3, 6))
 
@@ -14,11 +17,11 @@ def test_stress_is_energy_gradient(law):
     h = 1e-6
     P = law.stress(F)
     for k in range(3):
-        for l in range(3):
+        for m in range(3):
             dF = np.zeros_like(F)
-            dF[k, l] = h
+            dF[k, m] = h
             fd = (law.energy(F + dF) - law.energy(F - dF)) / (2 * h)
-            np.testing.assert_allclose(P[k, l], fd, rtol=1e-6, atol=1e-6 * np.abs(P).max())
+            np.testing.assert_allclose(P[k, m], fd, rtol=1e-6, atol=1e-6 * np.abs(P).max())
 
 
 @pytest.mark.parametrize("law", LAWS)
@@ -27,18 +30,18 @@ def test_tangent_is_stress_gradient(law):
     P, A = law.stress_and_tangent(F)
     np.testing.assert_allclose(P, law.stress(F), rtol=1e-13)
     for k in range(3):
-        for l in range(3):
+        for m in range(3):
             dF = np.zeros_like(F)
-            dF[k, l] = h
+            dF[k, m] = h
             fd = (law.stress(F + dF) - law.stress(F - dF)) / (2 * h)
-            np.testing.assert_allclose(A[:, :, k, l], fd, rtol=1e-6, atol=1e-6 * np.abs(A).max())
+            np.testing.assert_allclose(A[:, :, k, m], fd, rtol=1e-6, atol=1e-6 * np.abs(A).max())
 
 
 def test_natural_state_is_stress_free_and_small_strain_constants():
     law = LAWS[0]
-    I = np.eye(3)[:, :, None]
-    assert law.energy(I)[0] == 0.0
-    assert np.abs(law.stress(I)).max() == 0.0
+    eye = np.eye(3)[:, :, None]
+    assert law.energy(eye)[0] == 0.0
+    assert np.abs(law.stress(eye)).max() == 0.0
     # uniaxial small strain: σ_xx / ε_xx under free lateral contraction -> E = 2μ(1+ν)
     nu = law.poisson
     eps = 1e-7
@@ -63,10 +66,12 @@ def test_isochoric_equibiaxial_state_matches_the_closed_form(name, lam):
 
     m = preset(name)
     law = MooneyRivlin(float(m.C1), float(m.C2), 1e7)
-    F = np.diag([lam, lam, lam ** -2])[:, :, None]
+    F = np.diag([lam, lam, lam**-2])[:, :, None]
     W = float(law.energy(F)[0])
     P = law.stress(F)[:, :, 0]
-    sigma = P @ F[:, :, 0].T                       # J = 1: Cauchy = P Fᵀ
+    sigma = P @ F[:, :, 0].T  # J = 1: Cauchy = P Fᵀ
     assert W == pytest.approx(float(mr_energy(m.C1, m.C2, lam=lam)), rel=1e-13)
-    assert sigma[0, 0] - sigma[2, 2] == pytest.approx(float(mr_stress(m.C1, m.C2, lam=lam)), rel=1e-12)
+    assert sigma[0, 0] - sigma[2, 2] == pytest.approx(
+        float(mr_stress(m.C1, m.C2, lam=lam)), rel=1e-12
+    )
     assert sigma[0, 0] == pytest.approx(sigma[1, 1], rel=1e-14)

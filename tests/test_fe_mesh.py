@@ -5,15 +5,24 @@ import kiricalc as k
 from kiricalc.fe.geometry import cross, full_cover
 from kiricalc.fe.mesh import LayerSpec, build_mesh, split_into_quads, triangulate_pattern
 
-TRI = (LayerSpec("kirigami_bottom", 1.6e-3, True), LayerSpec("substrate", 1.1e-3, False),
-       LayerSpec("kirigami_top", 1.6e-3, True))
+TRI = (
+    LayerSpec("kirigami_bottom", 1.6e-3, True),
+    LayerSpec("substrate", 1.1e-3, False),
+    LayerSpec("kirigami_top", 1.6e-3, True),
+)
 
 
 def _volumes(m):
     p = m.points[:, m.cells]
     if m.element == "tet":
-        return np.einsum("ij,ij->j", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], axis=0),
-                         p[:, 3] - p[:, 0]) / 6
+        return (
+            np.einsum(
+                "ij,ij->j",
+                np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], axis=0),
+                p[:, 3] - p[:, 0],
+            )
+            / 6
+        )
     # extruded hexahedra: right prisms over a planar quadrilateral, corners a, b, c, d of the
     # bottom face at scikit-fem's positions 0, 2, 4, 1, and 3 right above 0
     x, y = p[0][[0, 2, 4, 1]], p[1][[0, 2, 4, 1]]
@@ -40,8 +49,10 @@ def test_cross_area_fraction_and_volumes(model, element):
 
 
 #: the faces of each cell, as corner positions (scikit-fem's hexahedron order)
-FACES = {"tet": [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]],
-         "hex": [[0, 2, 4, 1], [3, 6, 7, 5], [0, 2, 6, 3], [1, 4, 7, 5], [0, 1, 5, 3], [2, 4, 7, 6]]}
+FACES = {
+    "tet": [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]],
+    "hex": [[0, 2, 4, 1], [3, 6, 7, 5], [0, 2, 6, 3], [1, 4, 7, 5], [0, 1, 5, 3], [2, 4, 7, 6]],
+}
 
 
 @pytest.mark.parametrize("element", ["hex", "tet"])
@@ -50,21 +61,24 @@ def test_mesh_is_conforming(sublayers, element):
     layers = tuple(LayerSpec(s.name, s.thickness, s.covered_only, sublayers) for s in TRI)
     m = build_mesh(cross(0.04), layers, 0.04 / 10, element=element)
     assert (_volumes(m) > 0).all()
-    corners = np.vstack([m.cells[f].T for f in FACES[element]])          # (faces, k)
+    corners = np.vstack([m.cells[f].T for f in FACES[element]])  # (faces, k)
     owner = np.tile(np.arange(m.cells.shape[1]), len(FACES[element]))
-    _, first, inverse, counts = np.unique(np.sort(corners, axis=1), axis=0, return_index=True,
-                                          return_inverse=True, return_counts=True)
+    _, first, inverse, counts = np.unique(
+        np.sort(corners, axis=1), axis=0, return_index=True, return_inverse=True, return_counts=True
+    )
     assert counts.max() == 2  # no face shared by three cells; each interior face by exactly two
     assert len(np.unique(m.points[2])) == 3 * sublayers + 1
     # the boundary faces close: by the divergence theorem for the field (0, 0, z), the sum over
     # them of z n_z dA is the volume, which a hanging face or a hole would spoil
     boundary = first[counts[inverse[first]] == 1]
-    P = m.points[:, corners[boundary]]                                    # (3, faces, k)
+    P = m.points[:, corners[boundary]]  # (3, faces, k)
     k = P.shape[2]
-    normal = 0.5 * sum(np.cross(P[:, :, i] - P[:, :, 0], P[:, :, i + 1] - P[:, :, 0], axis=0)
-                       for i in range(1, k - 1))
+    normal = 0.5 * sum(
+        np.cross(P[:, :, i] - P[:, :, 0], P[:, :, i + 1] - P[:, :, 0], axis=0)
+        for i in range(1, k - 1)
+    )
     centroid = m.points[:, m.cells[:, owner[boundary]]].mean(axis=1)
-    normal *= np.sign(np.einsum("ij,ij->j", normal, P.mean(axis=2) - centroid))   # outward
+    normal *= np.sign(np.einsum("ij,ij->j", normal, P.mean(axis=2) - centroid))  # outward
     # the extruded faces are horizontal (z constant) or vertical (n_z = 0)
     flux = np.sum(normal[2] * P[2].mean(axis=1))
     assert flux == pytest.approx(_volumes(m).sum(), rel=1e-12)
@@ -83,11 +97,16 @@ def test_full_cover_and_bad_geometry():
 def test_edge_refinement_cuts_the_kirigami_edges_and_keeps_the_geometry():
     L, edge = 0.04, 0.04 / 48
     pat = cross(L)
-    coarse, fine = build_mesh(pat, TRI, L / 12, element="tet"), build_mesh(pat, TRI, L / 12, edge, element="tet")
+    coarse, fine = (
+        build_mesh(pat, TRI, L / 12, element="tet"),
+        build_mesh(pat, TRI, L / 12, edge, element="tet"),
+    )
     vol = _volumes(fine)
     assert (vol > 0).all() and vol.sum() == pytest.approx(_volumes(coarse).sum(), rel=1e-12)
     for li in range(3):
-        assert vol[fine.layer == li].sum() == pytest.approx(_volumes(coarse)[coarse.layer == li].sum(), rel=1e-12)
+        assert vol[fine.layer == li].sum() == pytest.approx(
+            _volumes(coarse)[coarse.layer == li].sum(), rel=1e-12
+        )
     # bottom-face edges of the kirigami lying on the arm's long side y = w/2: none longer than edge
     w2 = L / 24
     p = fine.points
@@ -97,9 +116,19 @@ def test_edge_refinement_cuts_the_kirigami_edges_and_keeps_the_geometry():
     assert np.diff(xs).max() <= edge * (1 + 1e-9)
     # the bare substrate far from the kirigami keeps the coarse size: refinement is local
     assert fine.n_triangles < 6 * coarse.n_triangles
-    assert np.diff(np.sort(coarse.points[0, (np.abs(coarse.points[2]) < 1e-12)
-                                            & (np.abs(coarse.points[1] - w2) < 1e-12)
-                                            & (coarse.points[0] > w2 - 1e-12)])).max() > 2 * edge
+    assert (
+        np.diff(
+            np.sort(
+                coarse.points[
+                    0,
+                    (np.abs(coarse.points[2]) < 1e-12)
+                    & (np.abs(coarse.points[1] - w2) < 1e-12)
+                    & (coarse.points[0] > w2 - 1e-12),
+                ]
+            )
+        ).max()
+        > 2 * edge
+    )
 
 
 @pytest.mark.parametrize("element", ["hex", "tet"])
@@ -116,7 +145,7 @@ def test_larger_models_are_exact_mirror_images_of_the_eighth(model, element):
         maps += [np.diag([-1, 1, 1]), np.diag([1, -1, 1])]
 
     def tet_keys(points):
-        p = np.round(points[:, m.cells] / (1e-9 * L)).astype(np.int64)   # (3, corners, E)
+        p = np.round(points[:, m.cells] / (1e-9 * L)).astype(np.int64)  # (3, corners, E)
         return {tuple(sorted(map(tuple, p[:, :, e].T))) for e in range(p.shape[2])}
 
     keys = tet_keys(m.points)
@@ -130,8 +159,11 @@ def test_split_into_quads_keeps_the_area_and_conforms():
     qv, q, qc = split_into_quads(v, t, c)
     assert len(q) == 3 * len(t) and qc.sum() == 3 * c.sum()
     p = qv[q]
-    area = 0.5 * np.sum(p[:, :, 0] * np.roll(p[:, :, 1], -1, axis=1) - np.roll(p[:, :, 0], -1, axis=1) * p[:, :, 1], axis=1)
-    assert (area > 0).all()   # counter-clockwise
+    area = 0.5 * np.sum(
+        p[:, :, 0] * np.roll(p[:, :, 1], -1, axis=1) - np.roll(p[:, :, 0], -1, axis=1) * p[:, :, 1],
+        axis=1,
+    )
+    assert (area > 0).all()  # counter-clockwise
     a = 0.55 * L
     assert area.sum() == pytest.approx(a * a / 4, rel=1e-13)
     assert_a_partition_of_convex_cells(qv, q)
@@ -142,26 +174,42 @@ def assert_a_partition_of_convex_cells(points, cells):
 
     With the total area right, that makes the cells a partition of the domain: no overlaps.
     """
-    p = points[cells]                                        # (C, k, 2)
+    p = points[cells]  # (C, k, 2)
     d_in, d_out = p - np.roll(p, 1, axis=1), np.roll(p, -1, axis=1) - p
     turn = d_in[:, :, 0] * d_out[:, :, 1] - d_in[:, :, 1] * d_out[:, :, 0]
     scale = np.linalg.norm(d_in, axis=2) * np.linalg.norm(d_out, axis=2)
-    assert (turn > 1e-6 * scale).all()                       # no straight or reflex corner
+    assert (turn > 1e-6 * scale).all()  # no straight or reflex corner
     directed = np.stack([cells, np.roll(cells, -1, axis=1)], axis=2).reshape(-1, 2)
     _, count = np.unique(directed, axis=0, return_counts=True)
-    assert count.max() == 1                                  # neighbours traverse an edge oppositely
+    assert count.max() == 1  # neighbours traverse an edge oppositely
     _, count = np.unique(np.sort(directed, axis=1), axis=0, return_counts=True)
     assert count.max() == 2
 
 
 def test_split_into_quads_cuts_a_quadrilateral_into_its_four_quarters():
-    # a regression test: the corners of edge (i, i+1) were once paired as (0,1), (2,3), (1,2), (3,0),
+    # a regression test: the corners of edge (i, i+1) were once paired as (0,1), (2,3), (1,2),
+    # (3,0),
     # which cut quadrilaterals into overlapping cells of the right total area
     square = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]])
-    qv, q, _ = split_into_quads(square, np.zeros((0, 3), dtype=int), np.zeros(0, bool),
-                                np.array([[0, 1, 2, 3]]), np.array([True]))
+    qv, q, _ = split_into_quads(
+        square,
+        np.zeros((0, 3), dtype=int),
+        np.zeros(0, bool),
+        np.array([[0, 1, 2, 3]]),
+        np.array([True]),
+    )
     quarters = {tuple(sorted(map(tuple, qv[c].tolist()))) for c in q}
-    expected = {tuple(sorted(map(tuple, (np.array([[0, 0], [1, 0], [1, 1], [0, 1]]) + [x, y]).astype(float).tolist())))
-                for x in (0, 1) for y in (0, 1)}
+    expected = {
+        tuple(
+            sorted(
+                map(
+                    tuple,
+                    (np.array([[0, 0], [1, 0], [1, 1], [0, 1]]) + [x, y]).astype(float).tolist(),
+                )
+            )
+        )
+        for x in (0, 1)
+        for y in (0, 1)
+    }
     assert quarters == expected
     assert_a_partition_of_convex_cells(qv, q)

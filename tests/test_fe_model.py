@@ -32,14 +32,16 @@ def _large_smooth_deformation(d, rng):
     """A bent, stretched and sheared state (strains of 5-20 %) with a small random part, which
     inverts no element even where they are small."""
     X, Y, Z = d.nodes
-    u = np.vstack([0.1 * X + 0.05 * Y + 0.02 * Z, -0.05 * Y + 0.03 * X, 2.0 * (X ** 2 + Y ** 2) / L])
+    u = np.vstack([0.1 * X + 0.05 * Y + 0.02 * Z, -0.05 * Y + 0.03 * X, 2.0 * (X**2 + Y**2) / L])
     return u.T.ravel() + 1e-6 * L * rng.standard_normal(d.ndof)
 
 
 @pytest.mark.parametrize("volumetric, element", FORMULATIONS)
 @pytest.mark.parametrize("thinning", [False, True])
 @pytest.mark.parametrize("lam", [1.3, 2.0])
-def test_free_prestretched_substrate_contracts_to_its_natural_state(lam, thinning, volumetric, element):
+def test_free_prestretched_substrate_contracts_to_its_natural_state(
+    lam, thinning, volumetric, element
+):
     m, d, hyper, problem = _bare_substrate(thinning, volumetric, element)
 
     def set_lam(x):
@@ -50,23 +52,28 @@ def test_free_prestretched_substrate_contracts_to_its_natural_state(lam, thinnin
     X = d.nodes
     # back to the natural state: in plane by exactly 1/λ; through the thickness by λ² (no
     # thinning: the mesh is the thinned reference) or 1 (thinning: the mesh is natural)
-    stretch_z = 1.0 if thinning else lam ** 2
-    expected = np.vstack([(1 / lam - 1) * X[0], (1 / lam - 1) * X[1],
-                          (stretch_z - 1) * (X[2] - m.substrate_mid)]).T.ravel()
+    stretch_z = 1.0 if thinning else lam**2
+    expected = np.vstack(
+        [(1 / lam - 1) * X[0], (1 / lam - 1) * X[1], (stretch_z - 1) * (X[2] - m.substrate_mid)]
+    ).T.ravel()
     assert np.abs(u - expected).max() <= 1e-9 * L
     # stress-free: zero energy and zero residual
-    assert abs(problem.energy(u)) <= 1e-12 * SUB.mu * L ** 3
+    assert abs(problem.energy(u)) <= 1e-12 * SUB.mu * L**3
     assert np.linalg.norm(hyper.residual(u)) <= 1e-9 * SUB.mu * L * L
 
 
 @pytest.mark.parametrize("volumetric, element", FORMULATIONS)
 def test_patch_test_homogeneous_deformation_has_zero_interior_residual(volumetric, element):
-    layers = (LayerSpec("kirigami_bottom", 1.6e-3, True), LayerSpec("substrate", 1.1e-3, False),
-              LayerSpec("kirigami_top", 1.6e-3, True))
+    layers = (
+        LayerSpec("kirigami_bottom", 1.6e-3, True),
+        LayerSpec("substrate", 1.1e-3, False),
+        LayerSpec("kirigami_top", 1.6e-3, True),
+    )
     m = build_mesh(full_cover(L), layers, L / 5, element=element)
     d = Discretisation(m)
-    hyper = HyperelasticLayers(d, {0: KIR, 1: KIR, 2: KIR}, 1, thinning=False, lam=1.0,
-                               volumetric=volumetric)
+    hyper = HyperelasticLayers(
+        d, {0: KIR, 1: KIR, 2: KIR}, 1, thinning=False, lam=1.0, volumetric=volumetric
+    )
     G = np.array([[1.1, 0.05, -0.02], [0.03, 0.95, 0.04], [-0.01, 0.02, 1.08]])
     u = ((G - np.eye(3)) @ d.nodes).T.ravel()
     R = hyper.residual(u).reshape(-1, 3)
@@ -74,8 +81,13 @@ def test_patch_test_homogeneous_deformation_has_zero_interior_residual(volumetri
     tol = 1e-9 * L
     top = X[2].max()
     # off the eighth's outline: y = 0, x = L/2 and the diagonal x = y
-    inside = (X[0] < L / 2 - tol) & (X[1] > tol) & (X[0] - X[1] > tol) & \
-        (X[2] > tol) & (X[2] < top - tol)
+    inside = (
+        (X[0] < L / 2 - tol)
+        & (X[1] > tol)
+        & (X[0] - X[1] > tol)
+        & (X[2] > tol)
+        & (X[2] < top - tol)
+    )
     assert inside.sum() > 10
     scale = np.abs(R).max()
     assert np.abs(R[inside]).max() <= 1e-10 * scale
@@ -88,7 +100,9 @@ def test_tangent_matches_finite_difference_of_residual(volumetric, element):
     layers = (LayerSpec("kirigami_bottom", 1.6e-3, True), LayerSpec("substrate", 1.1e-3, False))
     m = build_mesh(cross(L), layers, L / 6, element=element)
     d = Discretisation(m)
-    hyper = HyperelasticLayers(d, {0: KIR, 1: SUB}, 1, thinning=True, lam=1.4, volumetric=volumetric)
+    hyper = HyperelasticLayers(
+        d, {0: KIR, 1: SUB}, 1, thinning=True, lam=1.4, volumetric=volumetric
+    )
     rng = np.random.default_rng(3)
     u = _large_smooth_deformation(d, rng)
     free = np.ones(d.ndof, dtype=bool)
@@ -114,8 +128,13 @@ def test_eighth_ties_the_diagonal_and_its_reduced_tangent_matches_finite_differe
     rng = np.random.default_rng(5)
     # a large state with the eighth's symmetries (u_y = 0 on y = 0, u_x = u_y on x = y)
     X, Y, _ = d.nodes
-    u_full = np.vstack([0.1 * X + 0.05 * X * Y ** 2 / L ** 2, 0.1 * Y + 0.05 * Y * X ** 2 / L ** 2,
-                        2.0 * (X ** 2 + Y ** 2) / L]).T.ravel() + 1e-6 * L * rng.standard_normal(d.ndof)
+    u_full = np.vstack(
+        [
+            0.1 * X + 0.05 * X * Y**2 / L**2,
+            0.1 * Y + 0.05 * Y * X**2 / L**2,
+            2.0 * (X**2 + Y**2) / L,
+        ]
+    ).T.ravel() + 1e-6 * L * rng.standard_normal(d.ndof)
     q = np.zeros(problem.unknowns)
     kept = problem.index >= 0
     q[problem.index[kept]] = u_full[kept]
@@ -130,23 +149,33 @@ def test_eighth_ties_the_diagonal_and_its_reduced_tangent_matches_finite_differe
     R, K = problem.residual_tangent(u.ravel())
     v = rng.standard_normal(problem.unknowns)
     h = 1e-8 * L
-    fd = (problem.residual(u.ravel() + h * problem.expand(v))
-          - problem.residual(u.ravel() - h * problem.expand(v))) / (2 * h)
+    fd = (
+        problem.residual(u.ravel() + h * problem.expand(v))
+        - problem.residual(u.ravel() - h * problem.expand(v))
+    ) / (2 * h)
     assert np.linalg.norm(K @ v - fd) <= 1e-6 * np.linalg.norm(fd)
-    e_fd = (problem.energy(u.ravel() + h * problem.expand(v))
-            - problem.energy(u.ravel() - h * problem.expand(v))) / (2 * h)
+    e_fd = (
+        problem.energy(u.ravel() + h * problem.expand(v))
+        - problem.energy(u.ravel() - h * problem.expand(v))
+    ) / (2 * h)
     assert e_fd == pytest.approx(float(R @ v), rel=1e-6)
 
 
 def test_mean_dilatation_energy_equals_pointwise_for_homogeneous_deformation():
     # J is then the same at every point, so J̄ = J and the two formulations coincide
-    m = build_mesh(cross(L), (LayerSpec("kirigami_bottom", 1.6e-3, True),
-                              LayerSpec("substrate", 1.1e-3, False)), L / 5, element="tet")
+    m = build_mesh(
+        cross(L),
+        (LayerSpec("kirigami_bottom", 1.6e-3, True), LayerSpec("substrate", 1.1e-3, False)),
+        L / 5,
+        element="tet",
+    )
     d = Discretisation(m)
     G = np.array([[1.05, 0.02, 0.0], [0.01, 0.97, 0.03], [0.0, -0.02, 0.9]])
     u = ((G - np.eye(3)) @ d.nodes).T.ravel()
-    e = [HyperelasticLayers(d, {0: KIR, 1: SUB}, 1, thinning=True, lam=1.3, volumetric=v).energy(u)
-         for v in VOLUMETRIC]
+    e = [
+        HyperelasticLayers(d, {0: KIR, 1: SUB}, 1, thinning=True, lam=1.3, volumetric=v).energy(u)
+        for v in VOLUMETRIC
+    ]
     assert e[0] == pytest.approx(e[1], rel=1e-13)
     # a bulk-only law: the energy is exactly V K/2 (J - 1)² summed over the (natural) volumes
     bulk = MooneyRivlin(0.0, 0.0, 1e5)
@@ -186,7 +215,12 @@ def _bilayer_plate_curvature(lam):
     E1, E2 = (4 * (float(m.C1) + float(m.C2)) * (1 + nu) for m in (sub, kg))
     m, n = float(sub.thickness) / float(kg.thickness), E1 / E2
     h = float(sub.thickness) + float(kg.thickness)
-    timoshenko = 6 * (1 - 1 / lam) * (1 + m) ** 2 / (h * (3 * (1 + m) ** 2 + (1 + m * n) * (m ** 2 + 1 / (m * n))))
+    timoshenko = (
+        6
+        * (1 - 1 / lam)
+        * (1 + m) ** 2
+        / (h * (3 * (1 + m) ** 2 + (1 + m * n) * (m**2 + 1 / (m * n))))
+    )
     return kappa, timoshenko
 
 
@@ -208,8 +242,8 @@ def test_bilayer_plate_bends_as_classical_laminate_theory_says():
 def test_probes_agree_with_scikit_fems_own_search():
     # kiricalc's hexahedron search against scikit-fem's general one, at points placed at random
     # reference coordinates in random cells of the cross's laminate (some on cell faces)
-    from kiricalc.fe.report import _layers
     import kiricalc as k
+    from kiricalc.fe.report import _layers
 
     d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.6, n=0.263)
     m = build_mesh(cross(0.04), _layers(d), 0.008, 0.0033)
@@ -217,9 +251,14 @@ def test_probes_agree_with_scikit_fems_own_search():
     rng = np.random.default_rng(3)
     cells = rng.integers(0, m.cells.shape[1], 60)
     ref = rng.uniform(0, 1, (3, 60))
-    ref[0, :10] = 1.0                                   # on a face shared with a neighbour
-    P = np.stack([disc.basis.mapping.F(ref[:, [i]], tind=np.array([c]))[:, 0, 0]
-                  for i, c in enumerate(cells)], axis=1)
+    ref[0, :10] = 1.0  # on a face shared with a neighbour
+    P = np.stack(
+        [
+            disc.basis.mapping.F(ref[:, [i]], tind=np.array([c]))[:, 0, 0]
+            for i, c in enumerate(cells)
+        ],
+        axis=1,
+    )
     ours, theirs = disc.probes(P), disc.basis.probes(P)
     f = rng.standard_normal(disc.n_nodes)
     np.testing.assert_allclose(ours @ f, theirs @ f, atol=1e-12 * np.abs(f).max())

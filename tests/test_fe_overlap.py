@@ -9,11 +9,14 @@ from kiricalc.fe.model import Discretisation
 from kiricalc.fe.overlap import check_edges, crossings, winding_numbers
 
 L, T_K, T_S = 0.04, 1.6e-3, 1.1e-3
-TRI = [LayerSpec("kirigami_bottom", T_K, True, 1), LayerSpec("substrate", T_S, False, 2),
-       LayerSpec("kirigami_top", T_K, True, 1)]
+TRI = [
+    LayerSpec("kirigami_bottom", T_K, True, 1),
+    LayerSpec("substrate", T_S, False, 2),
+    LayerSpec("kirigami_top", T_K, True, 1),
+]
 BI = TRI[:2]
 HALF_W = L / 24
-Z_TOP = T_K + T_S          # the top kirigami's bottom face in the mesh
+Z_TOP = T_K + T_S  # the top kirigami's bottom face in the mesh
 
 
 def _disc(model="eighth", layers=TRI, element="hex"):
@@ -28,7 +31,7 @@ def eighth():
 
 
 def test_crossings_of_simple_and_self_crossing_polylines():
-    assert crossings(np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0, 0]])) == 0   # closed square
+    assert crossings(np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0, 0]])) == 0  # closed square
     # a pentagram drawn as one closed line: each of its 5 sides crosses the 2 it does not touch
     k = np.arange(6) * 2
     star = np.c_[np.cos(2 * np.pi * k / 5), np.sin(2 * np.pi * k / 5)]
@@ -43,14 +46,20 @@ def test_crossings_of_simple_and_self_crossing_polylines():
 
 def test_winding_numbers_of_a_figure_eight_and_a_doubled_circle():
     s = np.linspace(0, 2 * np.pi, 200, endpoint=False)
-    eight = np.c_[np.sin(s), np.sin(s) * np.cos(s)]            # lobes of opposite sense
-    assert winding_numbers(eight, np.array([[0.5, 0.0], [-0.5, 0.0], [0.0, 0.9]])).tolist() == [-1, 1, 0]
+    eight = np.c_[np.sin(s), np.sin(s) * np.cos(s)]  # lobes of opposite sense
+    assert winding_numbers(eight, np.array([[0.5, 0.0], [-0.5, 0.0], [0.0, 0.9]])).tolist() == [
+        -1,
+        1,
+        0,
+    ]
     twice = np.c_[np.cos(2 * s), np.sin(2 * s)]
     assert winding_numbers(twice, np.array([[0.2, 0.1], [1.5, 0.0]])).tolist() == [2, 0]
 
 
-@pytest.mark.parametrize("model, layers, corners", [
-    ("eighth", TRI, 2), ("eighth", BI, 1), ("quarter", TRI, 2), ("full", TRI, 4)])
+@pytest.mark.parametrize(
+    "model, layers, corners",
+    [("eighth", TRI, 2), ("eighth", BI, 1), ("quarter", TRI, 2), ("full", TRI, 4)],
+)
 def test_the_flat_reference_state_passes(model, layers, corners):
     pattern, disc = _disc(model, layers)
     c = check_edges(disc, np.zeros(disc.ndof), pattern, layers, sections=5)
@@ -96,7 +105,9 @@ def test_a_poke_within_the_tolerance_is_not_an_overlap(eighth):
     # twice is measured, but it is below (0.02 t_s)², what a contact penalty lets through
     c = check_edges(disc, _fold(disc, 1.05e-4, 2e-5), pattern, TRI, sections=5)
     assert 0 < c.overlap_area < (0.02 * T_S) ** 2 and not c.overlap
-    strict = check_edges(disc, _fold(disc, 1.05e-4, 2e-5), pattern, TRI, sections=5, tolerance=0.001)
+    strict = check_edges(
+        disc, _fold(disc, 1.05e-4, 2e-5), pattern, TRI, sections=5, tolerance=0.001
+    )
     assert strict.overlapping == 5
 
 
@@ -111,7 +122,7 @@ def test_the_check_does_not_see_a_rigid_motion(eighth):
     pattern, disc = eighth
     u = _fold(disc, 3e-4, 2e-4)
     base = check_edges(disc, u, pattern, TRI, sections=5)
-    a, b = 0.7, -0.4        # rotate about y, then about z, and translate
+    a, b = 0.7, -0.4  # rotate about y, then about z, and translate
     Ry = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
     Rz = np.array([[np.cos(b), -np.sin(b), 0], [np.sin(b), np.cos(b), 0], [0, 0, 1]])
     X = disc.nodes.T

@@ -16,8 +16,11 @@ N_CROSS = k.cross_area_fraction()
 def design(**kw):
     base = dict(L=0.04, lam=1.6, n=N_CROSS, thinning=True)
     base.update(kw)
-    return k.Design(kw.pop("substrate", SUB), kw.pop("kirigami", KG),
-                    **{k_: v for k_, v in base.items() if k_ not in ("substrate", "kirigami")})
+    return k.Design(
+        kw.pop("substrate", SUB),
+        kw.pop("kirigami", KG),
+        **{k_: v for k_, v in base.items() if k_ not in ("substrate", "kirigami")},
+    )
 
 
 def _honest(result):
@@ -35,8 +38,6 @@ def _honest(result):
 @pytest.fixture(scope="module")
 def quick_cross():
     return verify(design(), level="quick", lams=[1.6])
-
-
 
 
 def test_quick_cross_buckles_and_reports_both_heights(quick_cross):
@@ -76,8 +77,14 @@ def two_layers():
 
 @pytest.mark.slow
 def test_without_contact_the_crease_folds_through_the_kirigami(two_layers):
-    free = verify(design(), level="quick", lams=[1.6], substrate_sublayers=2, rows=(0.29,),
-                  effects=two_layers.scene.effects - {"contact"})
+    free = verify(
+        design(),
+        level="quick",
+        lams=[1.6],
+        substrate_sublayers=2,
+        rows=(0.29,),
+        effects=two_layers.scene.effects - {"contact"},
+    )
     r, held = free.results[0], two_layers.results[0]
     assert "edge contact" not in free.assembled
     # with two element layers through the substrate the crease beside the arm passes through
@@ -93,7 +100,9 @@ def test_without_contact_the_crease_folds_through_the_kirigami(two_layers):
 
 
 def test_scene_without_imperfection_neither_assembles_nor_solves_it(quick_cross):
-    res = Scene.from_design(design(), lams=(1.6,), path="imperfection").without("imperfection").run()
+    res = (
+        Scene.from_design(design(), lams=(1.6,), path="imperfection").without("imperfection").run()
+    )
     assert "imperfection load" not in res.assembled
     assert not any("re-solve" in s for s in res.solves)
     # the flat state is an equilibrium of the mirror-symmetric mesh: without the imperfection
@@ -135,8 +144,9 @@ def test_eighth_quarter_and_full_model_agree(element, size):
     # hexahedra halve the planar cells); the larger meshes are the eighth's mirrored, so the
     # three agree to solver tolerance
     bi = k.Design(SUB, KG, L=0.02, lam=1.3, n=1.0, stack="bilayer", thinning=True)
-    a, b, c = _models_agree(Scene.from_design(bi, pattern="full", lams=(1.3,), mesh_size=size,
-                                              element=element), 1e-6)
+    a, b, c = _models_agree(
+        Scene.from_design(bi, pattern="full", lams=(1.3,), mesh_size=size, element=element), 1e-6
+    )
     assert a.buckled and a.state == b.state == c.state == "positive"
 
 
@@ -246,7 +256,9 @@ def test_scene_validation():
     plan = Scene.from_design(design(), sublayers=3).mesh_plan()
     assert (plan.sublayers, plan.substrate_sublayers) == (3, 6)
     assert Scene.from_design(design(), substrate_sublayers=3).mesh_plan().substrate_sublayers == 3
-    with pytest.raises(ValueError, match="'substrate_sublayers' must be a whole number >= 1; got 0"):
+    with pytest.raises(
+        ValueError, match="'substrate_sublayers' must be a whole number >= 1; got 0"
+    ):
         Scene.from_design(design(), substrate_sublayers=0)
     with pytest.raises(ValueError, match="'substrate_sublayers' must be even with element='tet'"):
         Scene.from_design(design(), substrate_sublayers=3, element="tet")
@@ -281,8 +293,8 @@ def test_substrate_sublayers_reach_the_mesh(n):
     from kiricalc.fe.report import _build
 
     built = _build(Scene.from_design(design(), substrate_sublayers=n))
-    z = np.unique(np.round(built.lmesh.points[2], 12))          # vertex heights [m], to 1 pm
+    z = np.unique(np.round(built.lmesh.points[2], 12))  # vertex heights [m], to 1 pm
     t_k, t_s = float(KG.thickness), float(SUB.thickness)
     in_substrate = z[(z >= t_k - 1e-12) & (z <= t_k + t_s + 1e-12)]
-    assert len(in_substrate) == n + 1               # its element interfaces, both faces included
+    assert len(in_substrate) == n + 1  # its element interfaces, both faces included
     assert np.diff(in_substrate) == pytest.approx(np.full(n, t_s / n), abs=2e-12)

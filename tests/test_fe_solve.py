@@ -30,7 +30,9 @@ class Wall:
 
     def energy(self, u):
         g = 1.0 - u[0]
-        return 0.5 * float((u - [3.0, 0.0]) @ (u - [3.0, 0.0])) + (0.5 * self.k * g * g if self._push(u) else 0.0)
+        return 0.5 * float((u - [3.0, 0.0]) @ (u - [3.0, 0.0])) + (
+            0.5 * self.k * g * g if self._push(u) else 0.0
+        )
 
     def residual(self, u):
         r = u - np.array([3.0, 0.0])

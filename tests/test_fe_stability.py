@@ -49,7 +49,7 @@ def test_lam_c_is_located_to_its_tolerance_by_an_independent_eigensolve(referenc
     d = side * 1e-4
     built.hyper.lam = th.lam_c + d
     u, _ = newton(built.problem, th.state + d * th.du_dlam, rtol=1e-11)
-    assert np.abs(u - th.state).max() < 1e-3 * built.thickness      # still the flat state
+    assert np.abs(u - th.state).max() < 1e-3 * built.thickness  # still the flat state
     _, K = built.problem.residual_tangent(u)
     mu = eigsh(K.tocsc(), k=1, sigma=0.0, which="LM", return_eigenvectors=False)[0]
     assert np.sign(mu) == -side
@@ -68,8 +68,8 @@ def test_the_critical_mode_is_odd_about_the_mid_plane_and_raises_the_arms(refere
     index = {tuple(c): i for i, c in enumerate(key(X[2]).T)}
     mirror = np.array([index[tuple(c)] for c in key(2 * z_mid - X[2]).T])
     scale = np.abs(phi).max()
-    assert scale == pytest.approx(1.0)            # normalised to a largest vertical part of 1
-    np.testing.assert_allclose(phi[mirror, 2], phi[:, 2], atol=1e-6 * scale)     # bends
+    assert scale == pytest.approx(1.0)  # normalised to a largest vertical part of 1
+    np.testing.assert_allclose(phi[mirror, 2], phi[:, 2], atol=1e-6 * scale)  # bends
     np.testing.assert_allclose(phi[mirror, :2], -phi[:, :2], atol=1e-6 * scale)  # odd in plane
     # signed so that the arm's end rises against the centre ("positive")
     mid = np.abs(X[2] - z_mid) < 1e-12
@@ -103,7 +103,9 @@ def test_a_bilayer_has_no_threshold():
 def test_threshold_input_is_checked():
     with pytest.raises(ValueError, match="argument 'lam_max' must be > 1; got 0.9"):
         threshold(design(), lam_max=0.9)
-    with pytest.raises(ValueError, match="argument 'path' can be 'bifurcation' only for a trilayer"):
+    with pytest.raises(
+        ValueError, match="argument 'path' can be 'bifurcation' only for a trilayer"
+    ):
         Scene.from_design(design(stack="bilayer"), path="bifurcation")
     with pytest.raises(ValueError, match="argument 'path' must be one of"):
         Scene.from_design(design(), path="arc-length")
@@ -111,8 +113,10 @@ def test_threshold_input_is_checked():
         Scene.from_design(design(), solver="mumps")
 
 
-@pytest.mark.skipif(not __import__("kiricalc.fe.linear", fromlist=["x"]).pardiso_available(),
-                    reason="PARDISO (pypardiso, MKL) not installed: only SuperLU here")
+@pytest.mark.skipif(
+    not __import__("kiricalc.fe.linear", fromlist=["x"]).pardiso_available(),
+    reason="PARDISO (pypardiso, MKL) not installed: only SuperLU here",
+)
 def test_both_solvers_find_the_same_threshold(reference):
     other = "superlu" if reference.solver == "pardiso" else "pardiso"
     r = threshold(design(), solver=other)
@@ -131,9 +135,11 @@ def test_the_mirror_map_takes_the_critical_mode_to_minus_itself(reference):
     source, sign = mirror_map(X, z_mid, 0.04)
     # each dof's source is its node's mirror image
     nodes = source[0::3] // 3
-    np.testing.assert_allclose(X[:, nodes], X * np.c_[[1, 1, -1]] + np.c_[[0, 0, 2 * z_mid]], atol=1e-12)
+    np.testing.assert_allclose(
+        X[:, nodes], X * np.c_[[1, 1, -1]] + np.c_[[0, 0, 2 * z_mid]], atol=1e-12
+    )
     phi = reference.threshold.mode
-    np.testing.assert_allclose(sign * phi[source], -phi, atol=1e-6)   # the mode is odd
+    np.testing.assert_allclose(sign * phi[source], -phi, atol=1e-6)  # the mode is odd
     bilayer = _build(Scene.from_design(design(stack="bilayer"), path="imperfection"))
     assert mirror_map(bilayer.disc.nodes, bilayer.lmesh.substrate_mid, 0.04) is None
 
@@ -145,7 +151,7 @@ def test_the_branch_predictor_is_exact_on_a_quartic_pitchfork():
 
     rng = np.random.default_rng(1)
     n = 12
-    perm = rng.permutation(n)       # an involution: nodes swapped in pairs
+    perm = rng.permutation(n)  # an involution: nodes swapped in pairs
     pairs = perm.reshape(-1, 2)
     image = np.arange(n)
     image[pairs[:, 0]], image[pairs[:, 1]] = pairs[:, 1], pairs[:, 0]
@@ -156,6 +162,6 @@ def test_the_branch_predictor_is_exact_on_a_quartic_pitchfork():
     even = lambda v: 0.5 * (v + mirror(v))  # noqa: E731
     a, c = (odd(rng.standard_normal(3 * n)) for _ in range(2))
     b, d = (even(rng.standard_normal(3 * n)) for _ in range(2))
-    w = lambda s: a * s + b * s ** 2 + c * s ** 3 + d * s ** 4  # noqa: E731
+    w = lambda s: a * s + b * s**2 + c * s**3 + d * s**4  # noqa: E731
     got = _extrapolate([(0.3, w(0.3)), (0.45, w(0.45))], 0.6, (source, sign))
     np.testing.assert_allclose(got, w(0.6), rtol=1e-12, atol=1e-12)

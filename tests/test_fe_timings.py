@@ -18,7 +18,7 @@ def test_no_record_no_estimate_then_the_median_of_the_last_five(tmp_path, monkey
     assert timings.estimate(s) == 5.0
     for t in (2.0, 3.0, 4.0):
         timings.record(s, t)
-    assert timings.estimate(s) == 3.0          # 1, 5, 2, 3, 4 kept: 9 is gone
+    assert timings.estimate(s) == 3.0  # 1, 5, 2, 3, 4 kept: 9 is gone
 
 
 def test_another_kind_of_check_has_its_own_record(tmp_path, monkeypatch):
@@ -34,9 +34,9 @@ def test_a_record_that_cannot_be_read_or_written_is_ignored(tmp_path, monkeypatc
     bad.write_text("{not json")
     monkeypatch.setenv("KIRICALC_TIMINGS", str(bad))
     assert timings.estimate(_scene()) is None
-    timings.record(_scene(), 2.0)              # rewritten whole
+    timings.record(_scene(), 2.0)  # rewritten whole
     assert timings.estimate(_scene()) == 2.0
     monkeypatch.setenv("KIRICALC_TIMINGS", str(tmp_path / "a-file" / "t.json"))
     (tmp_path / "a-file").write_text("")
-    timings.record(_scene(), 2.0)              # cannot be written: no error
+    timings.record(_scene(), 2.0)  # cannot be written: no error
     assert timings.estimate(_scene()) is None

@@ -1,11 +1,12 @@
 import mpmath
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+import refs
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from refs import assert_rel
 
 import kiricalc as k
-import refs
-from refs import assert_rel
 
 MATERIALS = [(22.1e3, 1.7e3), (17.9e3, 84.5e3), (-2.6e3, 185.8e3), (1.0, 1e8), (1e8, 1e-3)]
 # ε from 1e-12 to 10 and λ up to 1e3
@@ -67,9 +68,13 @@ def test_energy_increases_with_stretch_for_kw(e1, e2):
 
 
 def test_presets_are_the_paper_table():
-    assert k.preset("substrate") == k.Material(22.1e3, 1.7e3, 1.1e-3, name="substrate", stretch_range=(1.0, 2.0))
+    assert k.preset("substrate") == k.Material(
+        22.1e3, 1.7e3, 1.1e-3, name="substrate", stretch_range=(1.0, 2.0)
+    )
     assert k.preset("kg") == k.Material(17.9e3, 84.5e3, 1.6e-3, name="kg", stretch_range=(1.0, 2.0))
-    assert k.preset("kw") == k.Material(-2.6e3, 185.8e3, 1.4e-3, name="kw", stretch_range=(1.0, 2.0))
+    assert k.preset("kw") == k.Material(
+        -2.6e3, 185.8e3, 1.4e-3, name="kw", stretch_range=(1.0, 2.0)
+    )
     assert {"substrate", "kg", "kw"} <= set(k.presets())
 
 
@@ -80,7 +85,7 @@ def test_unknown_preset():
 
 # -- materials files -------------------------------------------------------------------------
 
-MYSIL = '''
+MYSIL = """
 [[material]]
 name = "mysil"
 role = "kirigami"
@@ -96,7 +101,7 @@ role = "substrate"
 C1 = 20000
 C2 = 1500
 thickness = 0.001
-'''
+"""
 
 
 def test_a_materials_file_reads_into_si_beside_the_presets(tmp_path):
@@ -105,32 +110,68 @@ def test_a_materials_file_reads_into_si_beside_the_presets(tmp_path):
     table = k.read_materials(f)
     assert table["mysil"]["C1"] == 30e3 and table["mysil"]["thickness"] == 1.2e-3
     assert table["mysil"]["density"] == pytest.approx(1070.0, rel=1e-15)
-    assert table["mysil"]["stretch_range"] == (1.0, 2.5) and table["soft-sub"]["stretch_range"] is None
+    assert (
+        table["mysil"]["stretch_range"] == (1.0, 2.5) and table["soft-sub"]["stretch_range"] is None
+    )
     m = k.preset("mysil", table)
-    assert m == k.Material(30e3, 5e3, 1.2e-3, name="mysil", density=1070.0, stretch_range=(1.0, 2.5))
+    assert m == k.Material(
+        30e3, 5e3, 1.2e-3, name="mysil", density=1070.0, stretch_range=(1.0, 2.5)
+    )
     assert m.E == pytest.approx(6 * 35e3, rel=1e-15)
     both = k.presets(f)
-    assert {"kg", "substrate", "mysil", "soft-sub"} <= set(both) and both["soft-sub"]["role"] == "substrate"
+    assert {"kg", "substrate", "mysil", "soft-sub"} <= set(both) and both["soft-sub"][
+        "role"
+    ] == "substrate"
 
 
-@pytest.mark.parametrize("entry, message", [
-    ('name = "x"\nrole = "kirigami"\nC1 = 1\nC2 = 1\nthickness = 1\ncolour = "red"', "unknown key(s) ['colour']"),
-    ('name = "x"\nrole = "kirigami"\nC1 = 1\nC2 = 1', "missing key(s) ['thickness']"),
-    ('name = "x"\nrole = "kirigami"\nC1 = "3mm"\nC2 = 1\nthickness = 1', "key C1 takes a modulus"),
-    ('name = "x"\nrole = "both"\nC1 = 1\nC2 = 1\nthickness = 1', "key role must be one of ['substrate', 'kirigami']"),
-    ('name = "kg"\nrole = "kirigami"\nC1 = 1\nC2 = 1\nthickness = 1', "'kg' is a shipped preset"),
-    ('name = "x"\nrole = "kirigami"\nC1 = -2\nC2 = 1\nthickness = 1', "key C1 + C2 must be > 0 Pa"),
-    ('name = "x"\nrole = "kirigami"\nC1 = 1\nC2 = 1\nthickness = "-1mm"', "key thickness must be > 0 m"),
-    ('name = "x"\nrole = "kirigami"\nC1 = 1\nC2 = 1\nthickness = 1\nstretch_range = [2, 1]',
-     "key stretch_range must satisfy 1 <= low < high"),
-    ('name = "x"\nrole = "kirigami"\nC1 = 1\nC2 = 1\nthickness = 1\ndensity = "1kPa"', "key density takes a density"),
-])
+@pytest.mark.parametrize(
+    "entry, message",
+    [
+        (
+            'name = "x"\nrole = "kirigami"\nC1 = 1\nC2 = 1\nthickness = 1\ncolour = "red"',
+            "unknown key(s) ['colour']",
+        ),
+        ('name = "x"\nrole = "kirigami"\nC1 = 1\nC2 = 1', "missing key(s) ['thickness']"),
+        (
+            'name = "x"\nrole = "kirigami"\nC1 = "3mm"\nC2 = 1\nthickness = 1',
+            "key C1 takes a modulus",
+        ),
+        (
+            'name = "x"\nrole = "both"\nC1 = 1\nC2 = 1\nthickness = 1',
+            "key role must be one of ['substrate', 'kirigami']",
+        ),
+        (
+            'name = "kg"\nrole = "kirigami"\nC1 = 1\nC2 = 1\nthickness = 1',
+            "'kg' is a shipped preset",
+        ),
+        (
+            'name = "x"\nrole = "kirigami"\nC1 = -2\nC2 = 1\nthickness = 1',
+            "key C1 + C2 must be > 0 Pa",
+        ),
+        (
+            'name = "x"\nrole = "kirigami"\nC1 = 1\nC2 = 1\nthickness = "-1mm"',
+            "key thickness must be > 0 m",
+        ),
+        (
+            'name = "x"\nrole = "kirigami"\nC1 = 1\nC2 = 1\nthickness = 1\nstretch_range = [2, 1]',
+            "key stretch_range must satisfy 1 <= low < high",
+        ),
+        (
+            'name = "x"\nrole = "kirigami"\nC1 = 1\nC2 = 1\nthickness = 1\ndensity = "1kPa"',
+            "key density takes a density",
+        ),
+    ],
+)
 def test_a_bad_materials_entry_names_the_file_the_material_and_the_key(tmp_path, entry, message):
     f = tmp_path / "bad.toml"
     f.write_text("[[material]]\n" + entry + "\n")
     with pytest.raises(ValueError) as err:
         k.read_materials(f)
-    assert message in str(err.value) and "bad.toml" in str(err.value) and "material 1" in str(err.value)
+    assert (
+        message in str(err.value)
+        and "bad.toml" in str(err.value)
+        and "material 1" in str(err.value)
+    )
 
 
 def test_a_materials_file_that_is_not_one(tmp_path):
@@ -142,5 +183,7 @@ def test_a_materials_file_that_is_not_one(tmp_path):
     with pytest.raises(ValueError, match="is not valid TOML"):
         k.read_materials(f)
     f.write_text(MYSIL + MYSIL)
-    with pytest.raises(ValueError, match="material 3 \\('mysil'\\): the name 'mysil' is given twice"):
+    with pytest.raises(
+        ValueError, match="material 3 \\('mysil'\\): the name 'mysil' is given twice"
+    ):
         k.read_materials(f)

@@ -1,11 +1,12 @@
 import mpmath
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+import refs
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from refs import assert_rel
 
 import kiricalc as k
-import refs
-from refs import assert_rel
 
 XS = [0.0, 1e-12, 1e-3, 0.5, 4.0, 17.0, 1e3, 1e6, 1e12]
 

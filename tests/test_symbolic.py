@@ -7,31 +7,51 @@ import kiricalc as k
 from kiricalc import symbolic as sym
 
 rng = np.random.default_rng(20261213)
-POINTS = [dict(E_s=10 ** rng.uniform(3, 7), t_s=10 ** rng.uniform(-5, -2),
-               E_k=10 ** rng.uniform(3, 7), t_k=10 ** rng.uniform(-5, -2),
-               n=rng.uniform(0, 1), nu=rng.uniform(-0.9, 0.5)) for _ in range(5)]
+POINTS = [
+    dict(
+        E_s=10 ** rng.uniform(3, 7),
+        t_s=10 ** rng.uniform(-5, -2),
+        E_k=10 ** rng.uniform(3, 7),
+        t_k=10 ** rng.uniform(-5, -2),
+        n=rng.uniform(0, 1),
+        nu=rng.uniform(-0.9, 0.5),
+    )
+    for _ in range(5)
+]
 
 
 @pytest.mark.parametrize("p", POINTS)
 def test_stiffness_derivations(p):
     lam_ = dict(E_s=p["E_s"], t_s=p["t_s"], E_k=p["E_k"], t_k=p["t_k"])
-    assert sym.derive("neutral_axis").evaluate(**lam_) == pytest.approx(k.neutral_axis(**lam_), rel=1e-13)
-    assert sym.derive("bilayer").evaluate(**p) == pytest.approx(k.bending_stiffness_bilayer(**p), rel=1e-13)
-    assert sym.derive("trilayer").evaluate(**p) == pytest.approx(k.bending_stiffness_trilayer(**p), rel=1e-13)
+    assert sym.derive("neutral_axis").evaluate(**lam_) == pytest.approx(
+        k.neutral_axis(**lam_), rel=1e-13
+    )
+    assert sym.derive("bilayer").evaluate(**p) == pytest.approx(
+        k.bending_stiffness_bilayer(**p), rel=1e-13
+    )
+    assert sym.derive("trilayer").evaluate(**p) == pytest.approx(
+        k.bending_stiffness_trilayer(**p), rel=1e-13
+    )
 
 
 @pytest.mark.parametrize("lam", [1.0001, 1.3, 2.7])
 def test_stress_and_balance(lam):
-    assert sym.derive("stress").evaluate(C_1=-2.6e3, C_2=185.8e3, **{"lambda": lam}) == pytest.approx(
-        k.mr_stress(-2.6e3, 185.8e3, lam=lam), rel=1e-13)
+    assert sym.derive("stress").evaluate(
+        C_1=-2.6e3, C_2=185.8e3, **{"lambda": lam}
+    ) == pytest.approx(k.mr_stress(-2.6e3, 185.8e3, lam=lam), rel=1e-13)
     assert sym.derive("balance").evaluate(C_s=209.0, D=3e-3, epsilon=lam - 1) == pytest.approx(
-        k.curvature(209.0, 3e-3, lam=lam), rel=1e-13)
+        k.curvature(209.0, 3e-3, lam=lam), rel=1e-13
+    )
 
 
 @pytest.mark.parametrize("x", [0.1, 4.0, 37.0])
 def test_shape_derivations(x):
-    assert sym.derive("pyramid").evaluate(kappa=x, L=1.0) == pytest.approx(k.height_ratio(x), rel=1e-14)
-    assert sym.derive("cap").evaluate(kappa=x / 0.05, L=0.05) == pytest.approx(k.height_ratio(x, "cap"), rel=1e-14)
+    assert sym.derive("pyramid").evaluate(kappa=x, L=1.0) == pytest.approx(
+        k.height_ratio(x), rel=1e-14
+    )
+    assert sym.derive("cap").evaluate(kappa=x / 0.05, L=0.05) == pytest.approx(
+        k.height_ratio(x, "cap"), rel=1e-14
+    )
 
 
 def test_rescale_derivation_matches_design_step():

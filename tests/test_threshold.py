@@ -1,6 +1,5 @@
 """The closed-form buckling threshold: independent references, limits, invariances, the fit."""
 
-import json
 import os
 
 import mpmath as mp
@@ -8,8 +7,13 @@ import numpy as np
 import pytest
 
 import kiricalc as k
-from kiricalc.threshold import (coverage_exponent, critical_mismatch, stiffness_ratio,
-                                threshold_constant, threshold_estimate)
+from kiricalc.threshold import (
+    coverage_exponent,
+    critical_mismatch,
+    stiffness_ratio,
+    threshold_constant,
+    threshold_estimate,
+)
 
 SUB, KG, KW = k.preset("substrate-fe"), k.preset("kg-fe"), k.preset("kw")
 #: the worst |λ_c − FE| on HELD_OUT that docs/calibration.md states
@@ -19,8 +23,11 @@ HELD_OUT_TOLERANCE = 0.095
 def design(**kw):
     base = dict(L=0.04, lam=1.6, n=k.cross_area_fraction(), thinning=True)
     base.update(kw)
-    return k.Design(kw.pop("substrate", SUB), kw.pop("kirigami", KG),
-                    **{key: val for key, val in base.items() if key not in ("substrate", "kirigami")})
+    return k.Design(
+        kw.pop("substrate", SUB),
+        kw.pop("kirigami", KG),
+        **{key: val for key, val in base.items() if key not in ("substrate", "kirigami")},
+    )
 
 
 def _reference(E_s, t_s, E_k, t_k, n, nu, L, c, b=None):
@@ -28,9 +35,11 @@ def _reference(E_s, t_s, E_k, t_k, n, nu, L, c, b=None):
     mp.mp.dps = 50
     b = coverage_exponent() if b is None else b
     E_s, t_s, E_k, t_k, n, nu, L, c, b = (mp.mpf(x) for x in (E_s, t_s, E_k, t_k, n, nu, L, c, b))
-    D = (E_s * t_s ** 3 / 12 + 2 * n * (E_k * t_k ** 3 / 12 + E_k * t_k * ((t_s + t_k) / 2) ** 2)) / (1 - nu ** 2)
+    D = (E_s * t_s**3 / 12 + 2 * n * (E_k * t_k**3 / 12 + E_k * t_k * ((t_s + t_k) / 2) ** 2)) / (
+        1 - nu**2
+    )
     Y = E_s * t_s + 2 * n * E_k * t_k
-    s_c = c * n ** b * D / (Y * L ** 2)
+    s_c = c * n**b * D / (Y * L**2)
     return 1 / (1 - s_c)
 
 
@@ -46,17 +55,21 @@ def test_the_threshold_equals_a_50_digit_reference(L, kir):
 def test_near_one_the_threshold_keeps_its_precision():
     # a very large sheet: λ_c − 1 ~ 1e-9, which 1/(1 − s) would round away
     d = design(L=500.0)
-    ref = _reference(SUB.E, SUB.thickness, KG.E, KG.thickness, d.n, 0.5, 500.0, threshold_constant())
+    ref = _reference(
+        SUB.E, SUB.thickness, KG.E, KG.thickness, d.n, 0.5, 500.0, threshold_constant()
+    )
     assert threshold_estimate(d) - 1 == pytest.approx(float(ref - 1), rel=1e-12)
 
 
 def test_the_critical_mismatch_scales_with_the_inverse_square_of_the_size():
     L = np.array([0.02, 0.04, 0.08])
     s = critical_mismatch(design(L=L))
-    np.testing.assert_allclose(s * L ** 2, s[0] * L[0] ** 2, rtol=1e-14)
+    np.testing.assert_allclose(s * L**2, s[0] * L[0] ** 2, rtol=1e-14)
     # and with D/Y: scaling every thickness by 2 quadruples it
-    thick = design(substrate=k.Material(SUB.C1, SUB.C2, 2 * SUB.thickness),
-                   kirigami=k.Material(KG.C1, KG.C2, 2 * KG.thickness))
+    thick = design(
+        substrate=k.Material(SUB.C1, SUB.C2, 2 * SUB.thickness),
+        kirigami=k.Material(KG.C1, KG.C2, 2 * KG.thickness),
+    )
     assert critical_mismatch(thick) == pytest.approx(4 * critical_mismatch(design()), rel=1e-14)
 
 
@@ -125,10 +138,20 @@ def test_the_shipped_fit_holds_its_stated_accuracy_and_exponent():
 
 #: FE thresholds of the cross at w/L = 1/12 (the campaign the law is fitted on has 1/16 and
 #: 1/10), quick level (kiricalc.fe.threshold): kirigami, t_k [m], L [m], λ_c
-HELD_OUT = [("kg-fe", 0.0016, 0.03, 1.69427), ("kg-fe", 0.0016, 0.04, 1.31676), ("kg-fe", 0.0016, 0.05, 1.17659),
-            ("kg-fe", 0.0016, 0.065, 1.09433), ("kg-fe", 0.0016, 0.08, 1.05938), ("kg-fe", 0.0008, 0.03, 1.18158),
-            ("kg-fe", 0.0008, 0.04, 1.09852), ("kg-fe", 0.0008, 0.08, 1.02148), ("kw", 0.0014, 0.03, 1.61522),
-            ("kw", 0.0014, 0.04, 1.31775), ("kw", 0.0014, 0.065, 1.10391), ("kw", 0.0014, 0.08, 1.06613)]
+HELD_OUT = [
+    ("kg-fe", 0.0016, 0.03, 1.69427),
+    ("kg-fe", 0.0016, 0.04, 1.31676),
+    ("kg-fe", 0.0016, 0.05, 1.17659),
+    ("kg-fe", 0.0016, 0.065, 1.09433),
+    ("kg-fe", 0.0016, 0.08, 1.05938),
+    ("kg-fe", 0.0008, 0.03, 1.18158),
+    ("kg-fe", 0.0008, 0.04, 1.09852),
+    ("kg-fe", 0.0008, 0.08, 1.02148),
+    ("kw", 0.0014, 0.03, 1.61522),
+    ("kw", 0.0014, 0.04, 1.31775),
+    ("kw", 0.0014, 0.065, 1.10391),
+    ("kw", 0.0014, 0.08, 1.06613),
+]
 
 
 @pytest.mark.parametrize("name, t_k, L, lam_c", HELD_OUT)

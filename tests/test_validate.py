@@ -11,17 +11,24 @@ import pytest
 import kiricalc as k
 
 GOOD = dict(E_s=142.8e3, t_s=1.1e-3, E_k=614.4e3, t_k=1.6e-3)
-LAMINATE_FUNCS = [k.bending_stiffness_bilayer, k.bending_stiffness_trilayer,
-                  k.trilayer_excess_stiffness, k.stiffness_ratio_sqrt]
+LAMINATE_FUNCS = [
+    k.bending_stiffness_bilayer,
+    k.bending_stiffness_trilayer,
+    k.trilayer_excess_stiffness,
+    k.stiffness_ratio_sqrt,
+]
 
 
 @pytest.mark.parametrize("func", LAMINATE_FUNCS + [k.neutral_axis])
-@pytest.mark.parametrize("arg,bad,pattern", [
-    ("t_s", 0.0, r"'t_s' must be > 0 m; got 0.0"),
-    ("t_k", -1e-3, r"'t_k' must be > 0 m; got -0.001"),
-    ("E_s", math.nan, r"'E_s' must be finite \(not NaN or inf\); got nan"),
-    ("E_k", math.inf, r"'E_k' must be finite"),
-])
+@pytest.mark.parametrize(
+    "arg,bad,pattern",
+    [
+        ("t_s", 0.0, r"'t_s' must be > 0 m; got 0.0"),
+        ("t_k", -1e-3, r"'t_k' must be > 0 m; got -0.001"),
+        ("E_s", math.nan, r"'E_s' must be finite \(not NaN or inf\); got nan"),
+        ("E_k", math.inf, r"'E_k' must be finite"),
+    ],
+)
 def test_laminate_bad_values(func, arg, bad, pattern):
     kwargs = dict(GOOD, **{arg: bad})
     with pytest.raises(ValueError, match=pattern):
@@ -41,7 +48,9 @@ def test_coverage_and_poisson_ranges(func):
 
 
 def test_array_error_names_the_element():
-    with pytest.raises(ValueError, match=r"'t_s' must be > 0 m; got -2.0 at element \[2\] \(2 bad elements\)"):
+    with pytest.raises(
+        ValueError, match=r"'t_s' must be > 0 m; got -2.0 at element \[2\] \(2 bad elements\)"
+    ):
         k.bending_stiffness_trilayer(142.8e3, np.array([1e-3, 2e-3, -2.0, -1.0]), 614.4e3, 1.6e-3)
 
 
@@ -123,9 +132,15 @@ def test_design_bad_fields():
 def test_no_silent_nan_anywhere_on_a_sweep():
     s, g = k.preset("substrate"), k.preset("kw")
     eps = np.concatenate([[0.0], np.geomspace(1e-12, 1e3, 200)])
-    for options in ({}, {"thinning": True}, {"energy": "exact"}, {"shape": "cap"}, {"model": "calibrated"}):
+    for options in (
+        {},
+        {"thinning": True},
+        {"energy": "exact"},
+        {"shape": "cap"},
+        {"model": "calibrated"},
+    ):
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore")        # the calibrated law outside its range
+            warnings.simplefilter("ignore")  # the calibrated law outside its range
             p = k.Design(s, g, L=0.05, eps=eps, n=0.3, **options).predict()
         for name, value in p.as_dict().items():
             if name != "model":
@@ -133,7 +148,9 @@ def test_no_silent_nan_anywhere_on_a_sweep():
 
 
 def test_import_kiricalc_loads_numpy_only():
-    code = ("import sys, kiricalc; heavy = [m for m in ('scipy', 'sympy', 'skfem', 'matplotlib') "
-            "if m in sys.modules]; print(','.join(heavy))")
+    code = (
+        "import sys, kiricalc; heavy = [m for m in ('scipy', 'sympy', 'skfem', 'matplotlib') "
+        "if m in sys.modules]; print(','.join(heavy))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""

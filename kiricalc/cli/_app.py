@@ -15,13 +15,31 @@ import typer.core
 
 from .. import __version__
 
-EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_BAD_ROWS, EXIT_FE_FAILED, EXIT_OUTSIDE_VALIDITY = 2, 3, 4, 5, 6
+EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_BAD_ROWS, EXIT_FE_FAILED, EXIT_OUTSIDE_VALIDITY = (
+    2,
+    3,
+    4,
+    5,
+    6,
+)
 
 #: library argument -> the option that sets it, where a command does not say otherwise
-OPTION_OF_ARGUMENT = {"L": "--L", "level": "--level", "n": "--n", "nu": "--nu", "lam": "--lam",
-                      "eps": "--eps", "lam_max": "--lam-max", "solver": "--solver", "hl": "--hl",
-                      "height": "--height", "pattern": "--pattern", "poisson": "--poisson",
-                      "D1": "--D1", "substrate_sublayers": "--substrate-layers"}
+OPTION_OF_ARGUMENT = {
+    "L": "--L",
+    "level": "--level",
+    "n": "--n",
+    "nu": "--nu",
+    "lam": "--lam",
+    "eps": "--eps",
+    "lam_max": "--lam-max",
+    "solver": "--solver",
+    "hl": "--hl",
+    "height": "--height",
+    "pattern": "--pattern",
+    "poisson": "--poisson",
+    "D1": "--D1",
+    "substrate_sublayers": "--substrate-layers",
+}
 
 
 class Fail(Exception):
@@ -67,16 +85,21 @@ def _refuse_repeats(cmd, args):
     for given in seen.values():
         if len(given) > 1:
             shown = " and ".join(dict.fromkeys(given))
-            raise _usage_error()(f"option {shown} given {len(given)} times; it takes one value "
-                                 "(give it once)")
+            raise _usage_error()(
+                f"option {shown} given {len(given)} times; it takes one value (give it once)"
+            )
 
 
 app = typer.Typer(
-    name="kiricalc", no_args_is_help=True, rich_markup_mode=None, cls=_Commands,
+    name="kiricalc",
+    no_args_is_help=True,
+    rich_markup_mode=None,
+    cls=_Commands,
     context_settings={"help_option_names": ["-h", "--help"]},
     pretty_exceptions_enable=False,
     help="Design calculator for bistable kirigami laminates (Mungekar et al.). "
-         "Lengths and moduli take plain SI numbers or units: 40mm, 1.1 mm, 22.1kPa, 1.2MPa.")
+    "Lengths and moduli take plain SI numbers or units: 40mm, 1.1 mm, 22.1kPa, 1.2MPa.",
+)
 
 
 def _fail_line(message: str, code: int):
@@ -99,6 +122,7 @@ def command(func=None, *, options: dict | None = None):
     """Register a command: its ``Fail`` and ``ValueError`` become one stderr line (a library
     argument named as the option that set it: ``options`` maps the command's own), its warnings
     one stderr line each, a missing optional package a line saying what to install."""
+
     def register(func):
         def run(**kwargs):
             import warnings
@@ -119,11 +143,15 @@ def command(func=None, *, options: dict | None = None):
             except ValueError as err:
                 _fail_line(said_as_option(err, options), EXIT_BAD_INPUT)
             except ImportError as err:
-                _fail_line(f"this command needs the package '{err.name}': pip install {err.name}", 1)
+                _fail_line(
+                    f"this command needs the package '{err.name}': pip install {err.name}", 1
+                )
+
         run.__signature__ = inspect.signature(func)
         run.__annotations__ = dict(func.__annotations__)
         run.__name__, run.__doc__ = func.__name__, func.__doc__
         return app.command(func.__name__)(run)
+
     return register if func is None else register(func)
 
 
@@ -134,8 +162,14 @@ def _version(value: bool):
 
 
 @app.callback()
-def _root(version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
-                                                help="Print the version and exit.")] = False):
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="Print the version and exit."
+        ),
+    ] = False,
+):
     """Design calculator for bistable kirigami laminates."""
 
 

@@ -7,7 +7,7 @@ from typing import Annotated, Optional
 import typer
 
 from ._app import EXIT_BAD_ROWS, Fail, command
-from .options import MaterialsOpt, ModelOpt, JsonOpt, material_table, output_format, write_output
+from .options import JsonOpt, MaterialsOpt, ModelOpt, material_table, output_format, write_output
 
 
 class BatchFormat(str, Enum):
@@ -29,8 +29,12 @@ def _json_pieces(header, rows, result):
     flags = ("shape_valid", "valid")
     for i, row in enumerate(rows):
         rec = dict(zip(header, row))
-        rec.update({c: ((bool(values[c][i]) if c in flags else values[c][i]) if good[i] else None)
-                    for c in RESULT_COLUMNS})
+        rec.update(
+            {
+                c: ((bool(values[c][i]) if c in flags else values[c][i]) if good[i] else None)
+                for c in RESULT_COLUMNS
+            }
+        )
         yield ("    " if i == 0 else ",\n    ") + json_mod.dumps(to_jsonable(rec), allow_nan=False)
     bad = [dict(row=b.row, column=b.column, error=b.message) for b in result.bad]
     yield f'\n  ],\n  "good": {int(good.sum())},\n  "bad": {json_mod.dumps(bad)}\n}}\n'
@@ -48,25 +52,42 @@ def _csv_pieces(header, rows, result):
     writer = csv_mod.writer(buf, lineterminator="\n")
     writer.writerow(list(header) + list(RESULT_COLUMNS) + ["error"])
     # repr is the shortest round-trip text; map over tolist() is the fastest way to it
-    cols = [(["True" if v else "False" for v in (res[c] == 1).tolist()]) if c in FLAG_COLUMNS
-            else list(map(repr, res[c].tolist())) for c in RESULT_COLUMNS]
+    cols = [
+        (["True" if v else "False" for v in (res[c] == 1).tolist()])
+        if c in FLAG_COLUMNS
+        else list(map(repr, res[c].tolist()))
+        for c in RESULT_COLUMNS
+    ]
     errors = [""] * len(rows)
     for b in result.bad:
         errors[b.row - 1] = f"{b.column}: {b.message}"
         for c in cols:
             c[b.row - 1] = ""
     width = len(header)
-    pad = [[""] * (width - len(r)) if len(r) < width else [] for r in rows] \
-        if any(len(r) < width for r in rows) else itertools.repeat([])
+    pad = (
+        [[""] * (width - len(r)) if len(r) < width else [] for r in rows]
+        if any(len(r) < width for r in rows)
+        else itertools.repeat([])
+    )
     writer.writerows(row + p_ + list(vals) for row, p_, vals in zip(rows, pad, zip(*cols, errors)))
     return [buf.getvalue().rstrip("\n") + "\n"]
 
 
 @command
-def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row (- reads standard input).")],
-          output: Annotated[Optional[str], typer.Option("--output", "-o", help="Write results here (default stdout).")] = None,
-          format: Annotated[Optional[BatchFormat], typer.Option("--format", help="csv (default) or json.")] = None,
-          materials: MaterialsOpt = None, model: ModelOpt = None, json: JsonOpt = False):
+def batch(
+    file: Annotated[
+        str, typer.Argument(help="CSV file: one design per row (- reads standard input).")
+    ],
+    output: Annotated[
+        Optional[str], typer.Option("--output", "-o", help="Write results here (default stdout).")
+    ] = None,
+    format: Annotated[
+        Optional[BatchFormat], typer.Option("--format", help="csv (default) or json.")
+    ] = None,
+    materials: MaterialsOpt = None,
+    model: ModelOpt = None,
+    json: JsonOpt = False,
+):
     """Evaluate every design of a CSV file; results appended as columns.
 
     Columns are named like the options (substrate, kirigami, c1_s, ..., t_k, lam or eps, L,
@@ -84,7 +105,9 @@ def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row
         header, rows = read_csv(file)
     except OSError as err:
         raise Fail(f"argument FILE: cannot read {file!r}: {err.strerror}") from None
-    result = evaluate(header, rows, model="auto" if model is None else model.value, materials=table_)
+    result = evaluate(
+        header, rows, model="auto" if model is None else model.value, materials=table_
+    )
     fmt_ = output_format(json, format, BatchFormat.csv, BatchFormat.json)
     pieces = (_json_pieces if fmt_ is BatchFormat.json else _csv_pieces)(header, rows, result)
     if output:
@@ -97,9 +120,14 @@ def batch(file: Annotated[str, typer.Argument(help="CSV file: one design per row
         typer.echo(f"kiricalc: row {b.row}, column {b.column}: {b.message}", err=True)
     beyond = int((result.good & (result.results["valid"] == 0)).sum())
     if beyond:
-        typer.echo(f"kiricalc: warning: {beyond} rows are outside the model's validity: a pre-stretch "
-                   "beyond the substrate's fitted stretch range (valid False)", err=True)
+        typer.echo(
+            f"kiricalc: warning: {beyond} rows are outside the model's validity: a pre-stretch "
+            "beyond the substrate's fitted stretch range (valid False)",
+            err=True,
+        )
     if output:
-        typer.echo(f"{int(result.good.sum())} rows computed, {len(result.bad)} bad -> {output}", err=True)
+        typer.echo(
+            f"{int(result.good.sum())} rows computed, {len(result.bad)} bad -> {output}", err=True
+        )
     if result.bad:
         raise typer.Exit(EXIT_BAD_ROWS)

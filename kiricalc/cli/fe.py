@@ -1,4 +1,4 @@
-"""The FE commands: verify, threshold, campaign, calibrate."""
+"""The FE commands: verify (the FE spot-check) and threshold (the buckling threshold)."""
 
 import sys
 from enum import Enum
@@ -9,10 +9,31 @@ import typer
 from ..output import fmt, table
 from ..units import parse_quantity
 from ._app import EXIT_FE_FAILED, Fail, command
-from .options import (C1kOpt, C1sOpt, C2kOpt, C2sOpt, Energy, JsonOpt, KirigamiOpt, LOpt,
-                      MaterialsOpt, NuOpt, PatternName, PatternOpt, Shape, ShapeOpt, Stack,
-                      StackOpt, SubstrateOpt, TkOpt, TsOpt, build_design, emit, lam_values, on,
-                      write_output)
+from .options import (
+    C1kOpt,
+    C1sOpt,
+    C2kOpt,
+    C2sOpt,
+    Energy,
+    JsonOpt,
+    KirigamiOpt,
+    LOpt,
+    MaterialsOpt,
+    NuOpt,
+    PatternName,
+    PatternOpt,
+    Shape,
+    ShapeOpt,
+    Stack,
+    StackOpt,
+    SubstrateOpt,
+    TkOpt,
+    TsOpt,
+    build_design,
+    emit,
+    lam_values,
+    on,
+)
 
 
 class Level(str, Enum):
@@ -38,15 +59,28 @@ class SolverName(str, Enum):
     superlu = "superlu"
 
 
-FeThinOpt = Annotated[bool, typer.Option("--thinning/--no-thinning",
-                                         help="Substrate of natural thickness t_s, thinned by the stretch "
-                                              "(the paper's FE).")]
+FeThinOpt = Annotated[
+    bool,
+    typer.Option(
+        "--thinning/--no-thinning",
+        help="Substrate of natural thickness t_s, thinned by the stretch (the paper's FE).",
+    ),
+]
 LevelOpt = Annotated[Level, typer.Option(help="Mesh level (docs/accuracy.md).")]
-PoissonOpt = Annotated[Optional[str], typer.Option("--poisson", help="Small-strain Poisson ratio of the layers.")]
-D1Opt = Annotated[Optional[str], typer.Option("--D1", help="Abaqus compressibility D1 [1/Pa] (K = 2/D1).")]
-SolverOpt = Annotated[Optional[SolverName], typer.Option(
-    "--solver", help="Sparse factorisation: pardiso (MKL, x86-64), superlu, or auto (pardiso where "
-                     "it installs); default $KIRICALC_SOLVER or auto.")]
+PoissonOpt = Annotated[
+    Optional[str], typer.Option("--poisson", help="Small-strain Poisson ratio of the layers.")
+]
+D1Opt = Annotated[
+    Optional[str], typer.Option("--D1", help="Abaqus compressibility D1 [1/Pa] (K = 2/D1).")
+]
+SolverOpt = Annotated[
+    Optional[SolverName],
+    typer.Option(
+        "--solver",
+        help="Sparse factorisation: pardiso (MKL, x86-64), superlu, or auto (pardiso where "
+        "it installs); default $KIRICALC_SOLVER or auto.",
+    ),
+]
 
 
 def _fe_options(*, poisson, d1, substrate_layers, solver) -> dict:
@@ -75,10 +109,11 @@ def _solve_with_progress(fe_verify, design, lams, options):
     converged continuation step."""
     import time
 
-    from ..fe import FESolveError, Scene
-    from ..fe import timings
+    from ..fe import FESolveError, Scene, timings
 
-    scene = Scene.from_design(design, lams=tuple(lams), **{k: v for k, v in options.items() if k != "vtu"})
+    scene = Scene.from_design(
+        design, lams=tuple(lams), **{k: v for k, v in options.items() if k != "vtu"}
+    )
     expected = timings.estimate(scene)
     top = lams[-1]
 
@@ -97,18 +132,31 @@ def _solve_with_progress(fe_verify, design, lams, options):
 
         def line(lam_now):
             count[0] += 1
-            typer.echo(f"kiricalc: verify: step {count[0]}: lambda = {lam_now:.5f} of {top:g} "
-                       f"({time.perf_counter() - t0:.1f} s)", err=True)
+            typer.echo(
+                f"kiricalc: verify: step {count[0]}: lambda = {lam_now:.5f} of {top:g} "
+                f"({time.perf_counter() - t0:.1f} s)",
+                err=True,
+            )
 
         return run(line)
     from rich.console import Console
-    from rich.progress import (BarColumn, Progress, TextColumn, TimeElapsedColumn,
-                               TimeRemainingColumn)
+    from rich.progress import (
+        BarColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     steps = 1000
-    columns = (TextColumn("{task.description}"), BarColumn(),
-               TextColumn("lambda {task.fields[lam]:.4f} of " + f"{top:g}"), TimeElapsedColumn(),
-               TextColumn("left"), TimeRemainingColumn())
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("lambda {task.fields[lam]:.4f} of " + f"{top:g}"),
+        TimeElapsedColumn(),
+        TextColumn("left"),
+        TimeRemainingColumn(),
+    )
     with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
         bar.console.print(f"kiricalc: verify: {_estimate_line(expected)}")
         task = bar.add_task("solving", total=steps, lam=1.0)
@@ -121,102 +169,209 @@ def _solve_with_progress(fe_verify, design, lams, options):
 
 
 @command
-def verify(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
-           materials: MaterialsOpt = None, c1_s: C1sOpt = None, c2_s: C2sOpt = None, t_s: TsOpt = None,
-           c1_k: C1kOpt = None, c2_k: C2kOpt = None, t_k: TkOpt = None,
-           lam: Annotated[Optional[list[str]], typer.Option("--lam", help="Pre-stretch(es) to report, repeated.")] = None,
-           lam_range: Annotated[Optional[str], typer.Option("--lam-range", help="START:STOP:STEP instead of --lam.")] = None,
-           L: LOpt = "40mm", n: Annotated[Optional[str], typer.Option(
-               "--n", help="Coverage for the closed form (default: the pattern's own).")] = None,
-           nu: NuOpt = "0.5", shape: ShapeOpt = Shape.pyramid, stack: StackOpt = Stack.trilayer,
-           thinning: FeThinOpt = True, level: LevelOpt = Level.quick, pattern: PatternOpt = PatternName.cross,
-           poisson: PoissonOpt = None, d1: D1Opt = None,
-           element: Annotated[ElementName, typer.Option(
-               help="Quadratic hexahedra (27 nodes) or tetrahedra (10 nodes; cheaper per cell, "
-                    "docs/fe.md).")] = ElementName.hex,
-           volumetric: Annotated[Volumetric, typer.Option(
-               help="Bulk term at every quadrature point, or at each element's mean dilatation "
-                    "(tetrahedra only, for comparison, docs/fe.md).")] = Volumetric.point,
-           substrate_layers: Annotated[Optional[int], typer.Option(
-               "--substrate-layers",
-               help="Element layers through the substrate instead of the level's (the quick "
-                    "level has 1; 2 resolves the crease at the arm's edge; docs/accuracy.md).")] = None,
-           contact: Annotated[bool, typer.Option(
-               "--contact/--no-contact",
-               help="Keep the bare substrate's surface from folding through itself and the kirigami's "
-                    "edge (a penalty, docs/fe.md); --no-contact for comparison only.")] = True,
-           solver: SolverOpt = None,
-           vtu: Annotated[Optional[str], typer.Option("--vtu", help="Write the last state to FILE.vtu.")] = None,
-           json: JsonOpt = False):
+def verify(
+    substrate: SubstrateOpt = "substrate",
+    kirigami: KirigamiOpt = "kg",
+    materials: MaterialsOpt = None,
+    c1_s: C1sOpt = None,
+    c2_s: C2sOpt = None,
+    t_s: TsOpt = None,
+    c1_k: C1kOpt = None,
+    c2_k: C2kOpt = None,
+    t_k: TkOpt = None,
+    lam: Annotated[
+        Optional[list[str]], typer.Option("--lam", help="Pre-stretch(es) to report, repeated.")
+    ] = None,
+    lam_range: Annotated[
+        Optional[str], typer.Option("--lam-range", help="START:STOP:STEP instead of --lam.")
+    ] = None,
+    L: LOpt = "40mm",
+    n: Annotated[
+        Optional[str],
+        typer.Option("--n", help="Coverage for the closed form (default: the pattern's own)."),
+    ] = None,
+    nu: NuOpt = "0.5",
+    shape: ShapeOpt = Shape.pyramid,
+    stack: StackOpt = Stack.trilayer,
+    thinning: FeThinOpt = True,
+    level: LevelOpt = Level.quick,
+    pattern: PatternOpt = PatternName.cross,
+    poisson: PoissonOpt = None,
+    d1: D1Opt = None,
+    element: Annotated[
+        ElementName,
+        typer.Option(
+            help="Quadratic hexahedra (27 nodes) or tetrahedra (10 nodes; cheaper per cell, "
+            "docs/fe.md)."
+        ),
+    ] = ElementName.hex,
+    volumetric: Annotated[
+        Volumetric,
+        typer.Option(
+            help="Bulk term at every quadrature point, or at each element's mean dilatation "
+            "(tetrahedra only, for comparison, docs/fe.md)."
+        ),
+    ] = Volumetric.point,
+    substrate_layers: Annotated[
+        Optional[int],
+        typer.Option(
+            "--substrate-layers",
+            help="Element layers through the substrate instead of the level's (the quick "
+            "level has 1; 2 resolves the crease at the arm's edge; docs/accuracy.md).",
+        ),
+    ] = None,
+    contact: Annotated[
+        bool,
+        typer.Option(
+            "--contact/--no-contact",
+            help="Keep the bare substrate's surface from folding through itself and the kirigami's "
+            "edge (a penalty, docs/fe.md); --no-contact for comparison only.",
+        ),
+    ] = True,
+    solver: SolverOpt = None,
+    vtu: Annotated[
+        Optional[str], typer.Option("--vtu", help="Write the last state to FILE.vtu.")
+    ] = None,
+    json: JsonOpt = False,
+):
     """FE spot-check (scikit-fem): the buckled shape of a design beside the closed form.
 
     H/L is reported at the substrate mid-surface (default) and over all nodes (the paper's).
     Exit status 5 when a solve does not converge (the last converged lambda is reported).
     """
     import numpy as np
+
     if lam and lam_range:
         raise Fail("give --lam values or --lam-range, not both")
-    lams = lam_values(lam_range) if lam_range else \
-        np.array([parse_quantity(x, "dimensionless", "--lam") for x in (lam or ["1.6"])])
+    lams = (
+        lam_values(lam_range)
+        if lam_range
+        else np.array([parse_quantity(x, "dimensionless", "--lam") for x in (lam or ["1.6"])])
+    )
     lams = sorted(set(float(x) for x in lams))
     from ..fe import verify as fe_verify
-    d = build_design(substrate=substrate, kirigami=kirigami, c1_s=c1_s, c2_s=c2_s, t_s=t_s, c1_k=c1_k,
-                     c2_k=c2_k, t_k=t_k, lam=str(lams[-1]), eps=None, L=L, n=n, nu=nu, shape=shape,
-                     stack=stack, thinning=thinning, energy=Energy.linear, pattern=pattern,
-                     materials=materials)
+
+    d = build_design(
+        substrate=substrate,
+        kirigami=kirigami,
+        c1_s=c1_s,
+        c2_s=c2_s,
+        t_s=t_s,
+        c1_k=c1_k,
+        c2_k=c2_k,
+        t_k=t_k,
+        lam=str(lams[-1]),
+        eps=None,
+        L=L,
+        n=n,
+        nu=nu,
+        shape=shape,
+        stack=stack,
+        thinning=thinning,
+        energy=Energy.linear,
+        pattern=pattern,
+        materials=materials,
+    )
     options = _fe_options(poisson=poisson, d1=d1, substrate_layers=substrate_layers, solver=solver)
     if not contact:
         from ..fe import Scene
+
         options["effects"] = Scene.from_design(d).effects - {"contact"}
-    result = _solve_with_progress(fe_verify, d, lams, dict(level=level.value, pattern=pattern.value,
-                                                           element=element.value, volumetric=volumetric.value,
-                                                           vtu=vtu, **options))
+    result = _solve_with_progress(
+        fe_verify,
+        d,
+        lams,
+        dict(
+            level=level.value,
+            pattern=pattern.value,
+            element=element.value,
+            volumetric=volumetric.value,
+            vtu=vtu,
+            **options,
+        ),
+    )
     import warnings
 
     from ..calibration import in_range
 
-    at_fe = d.replace(model="calibrated").with_prestretch(lam=np.array([r.lam for r in result.results]))
+    at_fe = d.replace(model="calibrated").with_prestretch(
+        lam=np.array([r.lam for r in result.results])
+    )
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")     # said below, in the footer, when outside its range
+        warnings.simplefilter("ignore")  # said below, in the footer, when outside its range
         calibrated = np.atleast_1d(at_fe.predict().hl)
     inside = bool(np.all(in_range(at_fe)[0]))
     payload = dict(command="verify", **result.as_dict(), hl_calibrated=calibrated.tolist())
-    rows = [[r.lam, r.hl_mid, r.hl_nodes, r.hl_closed_form, r.ratio, float(c), r.buckled, r.energy_full]
-            for r, c in zip(result.results, calibrated)]
-    text = table(["lambda", "H/L mid-surface", "H/L all nodes", "H/L paper", "FE/paper", "H/L calibrated",
-                  "buckled", "strain energy [J]"], rows,
-                 title=f"FE check: {d.stack} {d.substrate.name} + {d.kirigami.name}, {pattern.value} "
-                       f"L = {fmt(d.L)} m, level {result.level} ({result.dofs} dofs, "
-                       f"{result.model} model, {result.scene.element}), "
-                       f"{sum(s.iterations for s in result.path)} Newton iterations, "
-                       f"{result.seconds['total']:.1f} s")
+    rows = [
+        [r.lam, r.hl_mid, r.hl_nodes, r.hl_closed_form, r.ratio, float(c), r.buckled, r.energy_full]
+        for r, c in zip(result.results, calibrated)
+    ]
+    text = table(
+        [
+            "lambda",
+            "H/L mid-surface",
+            "H/L all nodes",
+            "H/L paper",
+            "FE/paper",
+            "H/L calibrated",
+            "buckled",
+            "strain energy [J]",
+        ],
+        rows,
+        title=f"FE check: {d.stack} {d.substrate.name} + {d.kirigami.name}, {pattern.value} "
+        f"L = {fmt(d.L)} m, level {result.level} ({result.dofs} dofs, "
+        f"{result.model} model, {result.scene.element}), "
+        f"{sum(s.iterations for s in result.path)} Newton iterations, "
+        f"{result.seconds['total']:.1f} s",
+    )
     thinned = "thinning" in result.scene.effects
     t_sub = float(d.substrate.thickness) / (lams[-1] ** 2 if thinned else 1.0)
     stack_t = t_sub + (2 if d.stack == "trilayer" else 1) * float(d.kirigami.thickness)
     copies = {"eighth": 8, "quarter": 4, "full": 1}.get(result.model, 1)
-    text += (f"\nclosed forms with n = {fmt(d.n)}: the paper's (thinning {on(d.thinning)}) is "
-             f"14-98 % above the FE where the sheet buckles, and has no threshold; the calibrated law "
-             f"(docs/calibration.md, held-out rms error 8 %) is "
-             + ("inside its fitted range" if inside else "outside its fitted range here: an extrapolation"))
-    text += (f"\nH/L mid-surface: max z - min z of the substrate mid-surface over L; all nodes includes "
-             f"the stack's thickness (a flat sheet reads {stack_t / float(d.L):.3f} there); the FE's substrate "
-             f"is {'thinned to t_s/lambda^2' if thinned else 'not thinned'}; strain energy: the whole cross "
-             f"({copies} times the simulated {result.model})")
+    text += (
+        f"\nclosed forms with n = {fmt(d.n)}: the paper's (thinning {on(d.thinning)}) is "
+        f"14-98 % above the FE where the sheet buckles, and has no threshold; the calibrated law "
+        f"(docs/calibration.md, held-out rms error 8 %) is "
+        + (
+            "inside its fitted range"
+            if inside
+            else "outside its fitted range here: an extrapolation"
+        )
+    )
+    text += (
+        f"\nH/L mid-surface: max z - min z of the substrate mid-surface over L; all nodes includes "
+        f"the stack's thickness (a flat sheet reads {stack_t / float(d.L):.3f} there); the FE's "
+        "substrate "
+        f"is {'thinned to t_s/lambda^2' if thinned else 'not thinned'}; strain energy: the whole "
+        "cross "
+        f"({copies} times the simulated {result.model})"
+    )
     text += "\n" + _threshold_line(result.branch, result.lam_c, result.threshold)
     if vtu:
         text += f"\nwrote {vtu}"
     overlapping = [r for r in result.results if r.surface_overlap]
     if overlapping:
-        typer.echo("kiricalc: warning: at lambda = " + ", ".join(fmt(r.lam) for r in overlapping)
-                   + " the bare substrate's surface folds through itself or the kirigami's edge"
-                   + ("" if "contact" in result.scene.effects else " (the model has no contact: drop --no-contact)")
-                   + ": those H/L are not trusted", err=True)
+        typer.echo(
+            "kiricalc: warning: at lambda = "
+            + ", ".join(fmt(r.lam) for r in overlapping)
+            + " the bare substrate's surface folds through itself or the kirigami's edge"
+            + (
+                ""
+                if "contact" in result.scene.effects
+                else " (the model has no contact: drop --no-contact)"
+            )
+            + ": those H/L are not trusted",
+            err=True,
+        )
     emit(json, payload, text)
 
 
 def _threshold_line(branch, lam_c, th) -> str:
     if branch == "imperfection":
-        return "no buckling threshold: the stack is not symmetric, it bends at once (imperfection path)"
+        return (
+            "no buckling threshold: the stack is not symmetric, "
+            "it bends at once (imperfection path)"
+        )
     if branch == "static":
         return "no pre-stretch: no threshold"
     if lam_c is None:
@@ -225,20 +380,45 @@ def _threshold_line(branch, lam_c, th) -> str:
 
 
 @command
-def threshold(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg",
-              materials: MaterialsOpt = None, c1_s: C1sOpt = None, c2_s: C2sOpt = None, t_s: TsOpt = None,
-              c1_k: C1kOpt = None, c2_k: C2kOpt = None, t_k: TkOpt = None,
-              L: LOpt = "40mm", stack: StackOpt = Stack.trilayer,
-              thinning: FeThinOpt = True, level: LevelOpt = Level.quick, pattern: PatternOpt = PatternName.cross,
-              poisson: PoissonOpt = None, d1: D1Opt = None,
-              element: Annotated[ElementName, typer.Option(help="Quadratic hexahedra or tetrahedra.")] = ElementName.hex,
-              substrate_layers: Annotated[Optional[int], typer.Option(
-                  "--substrate-layers", help="Element layers through the substrate instead of the level's.")] = None,
-              lam_max: Annotated[str, typer.Option("--lam-max", help="Follow the flat branch up to this lambda.")] = "3",
-              solver: SolverOpt = None,
-              vtu: Annotated[Optional[str], typer.Option(
-                  "--vtu", help="Write the flat state at lambda_c and the critical mode to FILE.vtu.")] = None,
-              json: JsonOpt = False):
+def threshold(
+    substrate: SubstrateOpt = "substrate",
+    kirigami: KirigamiOpt = "kg",
+    materials: MaterialsOpt = None,
+    c1_s: C1sOpt = None,
+    c2_s: C2sOpt = None,
+    t_s: TsOpt = None,
+    c1_k: C1kOpt = None,
+    c2_k: C2kOpt = None,
+    t_k: TkOpt = None,
+    L: LOpt = "40mm",
+    stack: StackOpt = Stack.trilayer,
+    thinning: FeThinOpt = True,
+    level: LevelOpt = Level.quick,
+    pattern: PatternOpt = PatternName.cross,
+    poisson: PoissonOpt = None,
+    d1: D1Opt = None,
+    element: Annotated[
+        ElementName, typer.Option(help="Quadratic hexahedra or tetrahedra.")
+    ] = ElementName.hex,
+    substrate_layers: Annotated[
+        Optional[int],
+        typer.Option(
+            "--substrate-layers",
+            help="Element layers through the substrate instead of the level's.",
+        ),
+    ] = None,
+    lam_max: Annotated[
+        str, typer.Option("--lam-max", help="Follow the flat branch up to this lambda.")
+    ] = "3",
+    solver: SolverOpt = None,
+    vtu: Annotated[
+        Optional[str],
+        typer.Option(
+            "--vtu", help="Write the flat state at lambda_c and the critical mode to FILE.vtu."
+        ),
+    ] = None,
+    json: JsonOpt = False,
+):
     """FE buckling threshold: the pre-stretch lambda_c below which the sheet stays flat.
 
     A trilayer's flat state is an equilibrium at every lambda; it buckles where the smallest
@@ -247,149 +427,62 @@ def threshold(substrate: SubstrateOpt = "substrate", kirigami: KirigamiOpt = "kg
     """
     from ..fe import FESolveError
     from ..fe import threshold as fe_threshold
+
     top = parse_quantity(lam_max, "dimensionless", "--lam-max")
-    d = build_design(substrate=substrate, kirigami=kirigami, c1_s=c1_s, c2_s=c2_s, t_s=t_s, c1_k=c1_k,
-                     c2_k=c2_k, t_k=t_k, lam="1.0", eps=None, L=L, n=None, nu="0.5",
-                     shape=Shape.pyramid, stack=stack, thinning=thinning, energy=Energy.linear,
-                     pattern=pattern, materials=materials)
+    d = build_design(
+        substrate=substrate,
+        kirigami=kirigami,
+        c1_s=c1_s,
+        c2_s=c2_s,
+        t_s=t_s,
+        c1_k=c1_k,
+        c2_k=c2_k,
+        t_k=t_k,
+        lam="1.0",
+        eps=None,
+        L=L,
+        n=None,
+        nu="0.5",
+        shape=Shape.pyramid,
+        stack=stack,
+        thinning=thinning,
+        energy=Energy.linear,
+        pattern=pattern,
+        materials=materials,
+    )
     options = _fe_options(poisson=poisson, d1=d1, substrate_layers=substrate_layers, solver=solver)
     if not top > 1:
         raise Fail(f"option --lam-max must be > 1; got {lam_max}")
     try:
-        result = fe_threshold(d, level=level.value, lam_max=top, pattern=pattern.value,
-                              element=element.value, vtu=vtu, **options)
+        result = fe_threshold(
+            d,
+            level=level.value,
+            lam_max=top,
+            pattern=pattern.value,
+            element=element.value,
+            vtu=vtu,
+            **options,
+        )
     except FESolveError as err:
         raise Fail(str(err), EXIT_FE_FAILED) from None
     payload = dict(command="threshold", **result.as_dict())
-    title = (f"FE threshold: {d.stack} {d.substrate.name} + {d.kirigami.name}, {pattern.value} "
-             f"L = {fmt(d.L)} m, level {result.scene.level} ({result.dofs} dofs, {result.solver}), "
-             f"{result.factorizations} factorisations, {result.seconds['total']:.1f} s")
+    title = (
+        f"FE threshold: {d.stack} {d.substrate.name} + {d.kirigami.name}, {pattern.value} "
+        f"L = {fmt(d.L)} m, level {result.scene.level} ({result.dofs} dofs, {result.solver}), "
+        f"{result.factorizations} factorisations, {result.seconds['total']:.1f} s"
+    )
     if not result.symmetric:
-        text = (f"FE threshold: {d.stack} {d.substrate.name} + {d.kirigami.name}, L = {fmt(d.L)} m\n"
-                f"no buckling threshold: a {d.stack} is not symmetric about the substrate's "
-                f"mid-plane, so it bends at once as the pre-stretch is released")
+        text = (
+            f"FE threshold: {d.stack} {d.substrate.name} + {d.kirigami.name}, L = {fmt(d.L)} m\n"
+            f"no buckling threshold: a {d.stack} is not symmetric about the substrate's "
+            f"mid-plane, so it bends at once as the pre-stretch is released"
+        )
     else:
         rows = [[q.lam, q.eigenvalue, q.negative] for q in result.points]
-        text = table(["lambda", "smallest eigenvalue [N/m]", "negative eigenvalues"], rows, title=title)
+        text = table(
+            ["lambda", "smallest eigenvalue [N/m]", "negative eigenvalues"], rows, title=title
+        )
         text += "\n" + _threshold_line("bifurcation", result.lam_c, result.threshold)
     if vtu:
         text += f"\nwrote {vtu}"
     emit(json, payload, text)
-
-
-@command
-def campaign(file: Annotated[str, typer.Argument(help="Campaign TOML file: a [grid] of designs (docs/cli.md).")],
-             out: Annotated[str, typer.Option("--out", "-o", help="Write one CSV row per design here.")],
-             workers: Annotated[int, typer.Option(
-                 "--workers", help="Worker processes of the local Dask cluster (one thread each).")] = 2,
-             scheduler: Annotated[Optional[str], typer.Option(
-                 "--scheduler", help="Use the Dask scheduler at tcp://HOST:PORT instead of a local "
-                                     "cluster (its workers must see the cache directory).")] = None,
-             cache: Annotated[Optional[str], typer.Option(
-                 "--cache", help="Cache directory, one file a solved point (default "
-                                 "$KIRICALC_CACHE or .kiricalc-cache).")] = None,
-             retry_failed: Annotated[bool, typer.Option(
-                 "--retry-failed", help="Solve again the points the cache holds as failed.")] = False,
-             materials: MaterialsOpt = None,
-             json: JsonOpt = False):
-    """FE campaign: the FE check over every design of a grid, in parallel on Dask, cached.
-
-    Each point's result is cached under a content hash of its scene and kiricalc's version, so
-    a repeated or interrupted campaign resumes and a repeated point is a lookup. A point that
-    fails is written with its error. Exit status 5 when some point failed (the CSV holds all).
-    """
-    import os
-
-    from ..campaign import load_campaign, run_campaign, write_csv
-
-    if workers < 1:
-        raise Fail(f"option --workers must be at least 1; got {workers}")
-    try:
-        plan = load_campaign(file, materials=materials)
-    except ValueError as err:
-        raise Fail(str(err)) from None     # its own wording: the file's keys, not options
-    cache_dir = cache or os.environ.get("KIRICALC_CACHE") or ".kiricalc-cache"
-    total = len(plan.points)
-    tty = sys.stderr.isatty()
-
-    def line(done, total_, row):
-        what = "failed: " + row["error"] if row.get("error") else \
-            f"H/L {row['hl_mid']:.4f}" + (" (cached)" if row.get("cached") else "")
-        typer.echo(f"{done}/{total_} {row['stack']} {row['kirigami']} L = {fmt(row['L'])} m "
-                   f"lambda = {fmt(row['lam'])}: {what}", err=True)
-
-    options = dict(cache_dir=cache_dir, workers=workers, scheduler=scheduler, retry_failed=retry_failed)
-    try:
-        if tty:
-            from rich.console import Console
-            from rich.progress import Progress
-
-            with Progress(transient=True, console=Console(stderr=True)) as bar:
-                task = bar.add_task("campaign", total=total)
-                rows, solved = run_campaign(plan, **options,
-                                            progress=lambda done, t, row: bar.update(task, completed=done))
-        else:
-            rows, solved = run_campaign(plan, **options, progress=line)
-    except ConnectionError as err:
-        raise Fail(f"option --scheduler: {err}") from None
-    except KeyboardInterrupt:
-        typer.echo(f"kiricalc: interrupted: the points solved so far are in {cache_dir}; run the "
-                   "same command again to resume (nothing was written to --out)", err=True)
-        raise typer.Exit(130) from None
-    try:
-        write_csv(rows, out)
-    except OSError as err:
-        raise Fail(f"option --out: cannot write {out!r}: {err.strerror}") from None
-    failed = [r for r in rows if r.get("error")]
-    payload = dict(command="campaign", file=file, out=out, cache=cache_dir, points=total,
-                   solved=solved, cached=total - solved, failed=len(failed), rows=rows)
-    text = table(["points", "solved", "from the cache", "failed", "written to"],
-                 [[total, solved, total - solved, len(failed), out]], title=f"FE campaign {file}")
-    emit(json, payload, text)
-    for r in failed:
-        typer.echo(f"kiricalc: point {r['key']} ({r['stack']} {r['kirigami']} L = {fmt(r['L'])} m "
-                   f"lambda = {fmt(r['lam'])}): {r['error']}", err=True)
-    if failed:
-        raise typer.Exit(EXIT_FE_FAILED)
-
-
-@command
-def calibrate(results: Annotated[Optional[str], typer.Argument(
-                  help="A campaign's CSV (kiricalc campaign --out); omit to show the calibration in use.")] = None,
-              out: Annotated[Optional[str], typer.Option(
-                  "--out", help="Write the refitted calibration (JSON) here; use it with "
-                                "KIRICALC_CALIBRATION=FILE.")] = None,
-              folds: Annotated[int, typer.Option("--folds", help="Groups of designs for the held-out error.")] = 8,
-              json: JsonOpt = False):
-    """Fit the calibrated height law to an FE campaign: constants, held-out error, range.
-
-    Without RESULTS: the calibration in use (the shipped one, or KIRICALC_CALIBRATION's).
-    """
-    from .. import calibration as cal
-
-    if results is None:
-        if out is not None:
-            raise Fail("--out writes a refit: give the campaign's RESULTS file")
-        doc = cal.calibration()
-    else:
-        if folds < 2:
-            raise Fail(f"option --folds must be at least 2; got {folds}")
-        doc = cal.calibrate(cal.read_rows(results), source=results, folds=folds)
-        if out is not None:
-            import json as json_mod
-
-            write_output(out, lambda f: f.write(json_mod.dumps(doc, indent=1).encode()), "--out")
-    c, cv, fitted = doc["constants"], doc["cross_validation"], doc["fit"]
-    rows = [[k, v] for k, v in c.items()]
-    rows += [["fit: designs (rows)", fitted["points"]], ["fit: worst |H/L error|", fitted["max_rel_error"]],
-             ["held out: worst |H/L error|", cv["max_rel_error"]], ["held out: rms H/L error", cv["rms_rel_error"]],
-             ["held out: worst |lambda_c error|", cv["threshold_max_abs_error"]]]
-    rows += [[f"range: {k}", f"{fmt(lo)} - {fmt(hi)}"] for k, (lo, hi) in doc["range"].items()]
-    prov = doc["provenance"]
-    text = table(["quantity", "value"], rows,
-                 title=f"calibrated height law ({prov['source']}: {prov['rows']} FE rows, level "
-                       f"{', '.join(prov['fe_level'])}, kiricalc {prov['package_version']}, {prov['date']})")
-    text += f"\n{doc['law']}"
-    if out is not None:
-        text += f"\nwritten to {out}"
-    emit(json, dict(command="calibrate", out=out) | doc, text)

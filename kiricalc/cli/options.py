@@ -43,42 +43,95 @@ class PatternName(str, Enum):
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")]
 SubstrateOpt = Annotated[str, typer.Option(help="Substrate preset (see `kiricalc materials`).")]
 KirigamiOpt = Annotated[str, typer.Option(help="Kirigami preset (see `kiricalc materials`).")]
-MaterialsOpt = Annotated[Optional[str], typer.Option(
-    "--materials", envvar="KIRICALC_MATERIALS",
-    help="A TOML file of named materials ([[material]] tables, docs/cli.md) to use beside the "
-         "presets; default $KIRICALC_MATERIALS.")]
-C1sOpt = Annotated[Optional[str], typer.Option("--c1-s", help="Substrate C1 [Pa], overrides the preset.")]
+MaterialsOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--materials",
+        envvar="KIRICALC_MATERIALS",
+        help="A TOML file of named materials ([[material]] tables, docs/cli.md) to use beside the "
+        "presets; default $KIRICALC_MATERIALS.",
+    ),
+]
+C1sOpt = Annotated[
+    Optional[str], typer.Option("--c1-s", help="Substrate C1 [Pa], overrides the preset.")
+]
 C2sOpt = Annotated[Optional[str], typer.Option("--c2-s", help="Substrate C2 [Pa].")]
 TsOpt = Annotated[Optional[str], typer.Option("--t-s", help="Substrate thickness [m].")]
 C1kOpt = Annotated[Optional[str], typer.Option("--c1-k", help="Kirigami C1 [Pa].")]
 C2kOpt = Annotated[Optional[str], typer.Option("--c2-k", help="Kirigami C2 [Pa].")]
 TkOpt = Annotated[Optional[str], typer.Option("--t-k", help="Kirigami thickness [m].")]
 LamOpt = Annotated[Optional[str], typer.Option("--lam", help="Pre-stretch lambda >= 1.")]
-EpsOpt = Annotated[Optional[str], typer.Option("--eps", help="Pre-strain lambda - 1 >= 0 (precise near 1).")]
+EpsOpt = Annotated[
+    Optional[str], typer.Option("--eps", help="Pre-strain lambda - 1 >= 0 (precise near 1).")
+]
 LOpt = Annotated[str, typer.Option("--L", "-L", help="Tip-to-tip size L [m].")]
-PatternOpt = Annotated[PatternName, typer.Option(
-    "--pattern", help="The kirigami pattern: cross (the paper's, coverage n = 0.263) or full "
-                      "(n = 1). Sets n unless --n is given, and the FE's geometry.")]
-NOpt = Annotated[Optional[str], typer.Option(
-    "--n", help="Area fraction covered by kirigami, in [0, 1] (default: the pattern's).")]
-NuOpt = Annotated[str, typer.Option("--nu", help="Poisson's ratio of the plate model, in (-1, 0.5].")]
+PatternOpt = Annotated[
+    PatternName,
+    typer.Option(
+        "--pattern",
+        help="The kirigami pattern: cross (the paper's, coverage n = 0.263) or full "
+        "(n = 1). Sets n unless --n is given, and the FE's geometry.",
+    ),
+]
+NOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--n", help="Area fraction covered by kirigami, in [0, 1] (default: the pattern's)."
+    ),
+]
+NuOpt = Annotated[
+    str, typer.Option("--nu", help="Poisson's ratio of the plate model, in (-1, 0.5].")
+]
 ShapeOpt = Annotated[Shape, typer.Option(help="Height law: pyramid (eq50) or spherical cap (rel).")]
 StackOpt = Annotated[Stack, typer.Option(help="trilayer (kirigami on both faces) or bilayer.")]
-ThinOpt = Annotated[bool, typer.Option(
-    "--thinning/--no-thinning",
-    help="The substrate thinned to t_s/lambda^2 by the pre-stretch (as in the FE and the "
-         "calibrated law); --no-thinning: the paper's formulas, natural t_s.")]
-EnergyOpt = Annotated[Energy, typer.Option(help="Energy balance: linear (paper, 1/2 C_s eps^2) "
-                                                "or exact (Mooney-Rivlin W t_s).")]
-ModelOpt = Annotated[Optional[Model], typer.Option(
-    "--model", help="paper (the paper's closed form) or calibrated (the height law fitted to the FE: "
-                    "threshold, pitchfork, thinned substrate; `kiricalc calibrate` shows it). Default: "
-                    "calibrated inside its fitted range, the paper's outside it (with a warning).")]
+ThinOpt = Annotated[
+    bool,
+    typer.Option(
+        "--thinning/--no-thinning",
+        help="The substrate thinned to t_s/lambda^2 by the pre-stretch (as in the FE and the "
+        "calibrated law); --no-thinning: the paper's formulas, natural t_s.",
+    ),
+]
+EnergyOpt = Annotated[
+    Energy,
+    typer.Option(
+        help="Energy balance: linear (paper, 1/2 C_s eps^2) or exact (Mooney-Rivlin W t_s)."
+    ),
+]
+ModelOpt = Annotated[
+    Optional[Model],
+    typer.Option(
+        "--model",
+        help="paper (the paper's closed form) or calibrated (the height law fitted to the FE: "
+        "threshold, pitchfork, thinned substrate; `kiricalc calibrate` shows it). Default: "
+        "calibrated inside its fitted range, the paper's outside it (with a warning).",
+    ),
+]
 
 MATERIAL_FIELDS = (("substrate", "c1_s", "c2_s", "t_s"), ("kirigami", "c1_k", "c2_k", "t_k"))
 #: the options of a design, as a command's locals() name them
-DESIGN_KEYS = ("substrate", "kirigami", "c1_s", "c2_s", "t_s", "c1_k", "c2_k", "t_k", "lam", "eps",
-               "L", "n", "nu", "shape", "stack", "thinning", "energy", "model", "pattern", "materials")
+DESIGN_KEYS = (
+    "substrate",
+    "kirigami",
+    "c1_s",
+    "c2_s",
+    "t_s",
+    "c1_k",
+    "c2_k",
+    "t_k",
+    "lam",
+    "eps",
+    "L",
+    "n",
+    "nu",
+    "shape",
+    "stack",
+    "thinning",
+    "energy",
+    "model",
+    "pattern",
+    "materials",
+)
 
 
 def design_options(scope: dict) -> dict:
@@ -105,27 +158,39 @@ def material(role: str, name: str, overrides: dict, path=None):
     table = material_table(path)
     fitting = {k: m for k, m in table.items() if m.get("role") in (None, role)}
     if name not in table:
-        raise Fail(f"option --{role} must be one of {sorted(fitting)}; got {name!r}"
-                   f"{_did_you_mean(name, fitting)}")
+        raise Fail(
+            f"option --{role} must be one of {sorted(fitting)}; got {name!r}"
+            f"{_did_you_mean(name, fitting)}"
+        )
     if name not in fitting:
-        raise Fail(f"option --{role}: {name!r} is a {table[name]['role']} preset; a {role} is one of "
-                   f"{sorted(fitting)}")
+        raise Fail(
+            f"option --{role}: {name!r} is a {table[name]['role']} preset; a {role} is one of "
+            f"{sorted(fitting)}"
+        )
     base = preset(name, table)
     _, c1o, c2o, to = next(m for m in MATERIAL_FIELDS if m[0] == role)
     option = {"C1": c1o, "C2": c2o, "thickness": to}
     values = {}
     for field, dim in (("C1", "modulus"), ("C2", "modulus"), ("thickness", "length")):
         raw = overrides.get(option[field])
-        values[field] = getattr(base, field) if raw is None else \
-            parse_quantity(raw, dim, _flag(option[field]))
+        values[field] = (
+            getattr(base, field) if raw is None else parse_quantity(raw, dim, _flag(option[field]))
+        )
     overridden = any(overrides.get(k) is not None for k in option.values())
     try:
-        return Material(values["C1"], values["C2"], values["thickness"],
-                        name=f"{base.name}*" if overridden else base.name, density=base.density,
-                        stretch_range=base.stretch_range)
+        return Material(
+            values["C1"],
+            values["C2"],
+            values["thickness"],
+            name=f"{base.name}*" if overridden else base.name,
+            density=base.density,
+            stretch_range=base.stretch_range,
+        )
     except ArgumentError as err:
         flags = " + ".join(_flag(option[a]) for a in err.argument.split(" + "))
-        raise Fail(err.phrased(("options " if " + " in err.argument else "option ") + flags)) from None
+        raise Fail(
+            err.phrased(("options " if " + " in err.argument else "option ") + flags)
+        ) from None
 
 
 def _flag(key: str) -> str:
@@ -141,11 +206,28 @@ def coverage(n, pattern) -> str:
     return repr(area_fraction(pattern.value))
 
 
-def build_design(*, substrate, kirigami, lam, eps, L, n, nu, shape, stack, thinning, energy,
-                 model=Model.paper, pattern=PatternName.cross, materials=None, **overrides):
+def build_design(
+    *,
+    substrate,
+    kirigami,
+    lam,
+    eps,
+    L,
+    n,
+    nu,
+    shape,
+    stack,
+    thinning,
+    energy,
+    model=Model.paper,
+    pattern=PatternName.cross,
+    materials=None,
+    **overrides,
+):
     """The design of a command's options; ``model`` None (no --model given) is "auto", ``n``
     None the pattern's coverage."""
     from ..design import Design
+
     if lam is not None and eps is not None:
         raise Fail(f"give one of --lam and --eps, not both; got --lam {lam} --eps {eps}")
     d = Design(
@@ -156,8 +238,12 @@ def build_design(*, substrate, kirigami, lam, eps, L, n, nu, shape, stack, thinn
         eps=None if eps is None else parse_quantity(eps, "dimensionless", "--eps"),
         n=parse_quantity(coverage(n, pattern), "dimensionless", "--n"),
         nu=parse_quantity(nu, "dimensionless", "--nu"),
-        shape=shape.value, stack=stack.value, thinning=thinning, energy=energy.value,
-        model="auto" if model is None else model.value)
+        shape=shape.value,
+        stack=stack.value,
+        thinning=thinning,
+        energy=energy.value,
+        model="auto" if model is None else model.value,
+    )
     check_plausible(d, dict(L=L, t_s=overrides.get("t_s"), t_k=overrides.get("t_k")))
     return d
 
@@ -179,8 +265,11 @@ def looks_like_metres(raw, value, option: str, limit: float, what: str):
         return
     plain = str(raw).strip().replace(".", "", 1).isdigit()
     hint = f"; did you mean {str(raw).strip()}mm?" if plain else ""
-    warnings.warn(f"{option} {str(raw).strip()} is read as {value:g} m, {what}{hint}", UserWarning,
-                  stacklevel=2)
+    warnings.warn(
+        f"{option} {str(raw).strip()} is read as {value:g} m, {what}{hint}",
+        UserWarning,
+        stacklevel=2,
+    )
 
 
 def check_plausible(d, raw: dict):
@@ -191,13 +280,19 @@ def check_plausible(d, raw: dict):
     for key, layer in (("t_s", d.substrate), ("t_k", d.kirigami)):
         t = float(layer.thickness)
         if L is not None and t > L / 5:
-            looks_like_metres(raw.get(key) or f"{t:g}", t, _flag(key), L / 5,
-                              f"a layer thicker than L/5 (L = {L:g} m)")
+            looks_like_metres(
+                raw.get(key) or f"{t:g}",
+                t,
+                _flag(key),
+                L / 5,
+                f"a layer thicker than L/5 (L = {L:g} m)",
+            )
 
 
 def lam_values(text: str, option: str = "--lam-range"):
     """START:STOP:STEP of pre-stretches, as an array."""
     import numpy as np
+
     parts = text.split(":")
     if len(parts) != 3:
         raise Fail(f"option {option} takes START:STOP:STEP (e.g. 1:2:0.1); got {text!r}")
@@ -205,7 +300,9 @@ def lam_values(text: str, option: str = "--lam-range"):
     if not step > 0 or b < a:
         raise Fail(f"option {option} needs STEP > 0 and STOP >= START; got {text!r}")
     if a < 1:
-        raise Fail(f"option {option} must start at a pre-stretch >= 1; got START = {parts[0]} in {text!r}")
+        raise Fail(
+            f"option {option} must start at a pre-stretch >= 1; got START = {parts[0]} in {text!r}"
+        )
     count = int(np.floor((b - a) / step + 1e-9)) + 1
     if count > 100_000:
         raise Fail(f"option {option} gives {count} values; at most 100000")
@@ -213,15 +310,33 @@ def lam_values(text: str, option: str = "--lam-range"):
 
 
 def design_json(d, pattern=None) -> dict:
-    out = dict(substrate=material_json(d.substrate), kirigami=material_json(d.kirigami),
-               L=d.L, lam=d.lam, eps=d.eps, n=d.n, nu=d.nu, shape=d.shape, stack=d.stack,
-               thinning=d.thinning, energy=d.energy, model=d.model)
+    out = dict(
+        substrate=material_json(d.substrate),
+        kirigami=material_json(d.kirigami),
+        L=d.L,
+        lam=d.lam,
+        eps=d.eps,
+        n=d.n,
+        nu=d.nu,
+        shape=d.shape,
+        stack=d.stack,
+        thinning=d.thinning,
+        energy=d.energy,
+        model=d.model,
+    )
     return out if pattern is None else out | {"pattern": pattern.value}
 
 
 def material_json(m) -> dict:
-    return dict(name=m.name, C1=m.C1, C2=m.C2, thickness=m.thickness, E=m.E, density=m.density,
-                stretch_range=None if m.stretch_range is None else list(m.stretch_range))
+    return dict(
+        name=m.name,
+        C1=m.C1,
+        C2=m.C2,
+        thickness=m.thickness,
+        E=m.E,
+        density=m.density,
+        stretch_range=None if m.stretch_range is None else list(m.stretch_range),
+    )
 
 
 def describe(d, pattern=None, model=None) -> str:
@@ -285,7 +400,11 @@ def outside_validity(reasons) -> list[str]:
     stderr as a warning; the caller exits with status 6 when any remain."""
     import numpy as np
 
-    found = list(dict.fromkeys(r for r in np.atleast_1d(np.asarray(reasons, dtype=object)).ravel().tolist() if r))
+    found = list(
+        dict.fromkeys(
+            r for r in np.atleast_1d(np.asarray(reasons, dtype=object)).ravel().tolist() if r
+        )
+    )
     for r in found:
         typer.echo(f"kiricalc: warning: outside the model's validity: {r}", err=True)
     return found

@@ -28,12 +28,24 @@ def rescale_verified(d, r, as_json, pattern=None) -> list[dict]:
         except FESolveError as err:
             raise Fail(f"{label}: {err}", EXIT_FE_FAILED) from None
         x = res.results[0]
-        checks.append(dict(design=label, L=float(L_), lam=float(lam_), hl_fe=x.hl_mid,
-                           hl_predicted=float(r.hl), lam_c=res.lam_c, trusted=res.trusted,
-                           seconds=res.seconds["total"]))
+        checks.append(
+            dict(
+                design=label,
+                L=float(L_),
+                lam=float(lam_),
+                hl_fe=x.hl_mid,
+                hl_predicted=float(r.hl),
+                lam_c=res.lam_c,
+                trusted=res.trusted,
+                seconds=res.seconds["total"],
+            )
+        )
         if not as_json:
-            typer.echo(f"FE check {len(checks)}/{len(cases)} ({label}): H/L = {x.hl_mid:.4f} "
-                       f"({res.seconds['total']:.1f} s)", err=True)
+            typer.echo(
+                f"FE check {len(checks)}/{len(cases)} ({label}): H/L = {x.hl_mid:.4f} "
+                f"({res.seconds['total']:.1f} s)",
+                err=True,
+            )
     return checks
 
 
@@ -48,24 +60,39 @@ def design_verified(d, target, level, pattern, as_json):
     def report(s):
         lines.append(s)
         if not as_json:
-            typer.echo(f"FE solve {len(lines)}: lambda = {s['lam']:.5f} -> H/L = {s['hl']:.4f} "
-                       f"({s['seconds']:.1f} s)", err=True)
+            typer.echo(
+                f"FE solve {len(lines)}: lambda = {s['lam']:.5f} -> H/L = {s['hl']:.4f} "
+                f"({s['seconds']:.1f} s)",
+                err=True,
+            )
 
     try:
         v = prestretch_for_fe_height(d, hl=hl, level=level, progress=report, pattern=pattern.value)
     except FESolveError as err:
         raise Fail(str(err), EXIT_FE_FAILED) from None
-    payload = dict(command="design", solve="lam", verify=True, target=target,
-                   design=design_json(d, pattern) | {"lam": None, "eps": None}, level=level, **v.as_dict())
+    payload = dict(
+        command="design",
+        solve="lam",
+        verify=True,
+        target=target,
+        design=design_json(d, pattern) | {"lam": None, "eps": None},
+        level=level,
+        **v.as_dict(),
+    )
     rows = [[i + 1, s["lam"], s["hl"], s["seconds"]] for i, s in enumerate(v.solves)]
-    text = table(["FE solve", "lambda", "H/L (FE, mid-surface)", "time [s]"], rows,
-                 title=f"FE-verified design: {d.stack} {d.substrate.name} + {d.kirigami.name}, "
-                       f"{pattern.value} L = {fmt(d.L)} m, n = {fmt(d.n)}, thinning "
-                       f"{'on' if d.thinning else 'off'}, target H/L = {fmt(hl)}")
+    text = table(
+        ["FE solve", "lambda", "H/L (FE, mid-surface)", "time [s]"],
+        rows,
+        title=f"FE-verified design: {d.stack} {d.substrate.name} + {d.kirigami.name}, "
+        f"{pattern.value} L = {fmt(d.L)} m, n = {fmt(d.n)}, thinning "
+        f"{'on' if d.thinning else 'off'}, target H/L = {fmt(hl)}",
+    )
     if v.converged:
-        text += (f"\nlambda = {v.lam:.5f} gives FE H/L = {v.hl:.4f} (within 1 % of {fmt(hl)}) after "
-                 f"{len(v.solves)} FE solves; the calibrated closed form alone says lambda = "
-                 f"{v.lam_closed_form:.5f}")
+        text += (
+            f"\nlambda = {v.lam:.5f} gives FE H/L = {v.hl:.4f} (within 1 % of {fmt(hl)}) after "
+            f"{len(v.solves)} FE solves; the calibrated closed form alone says lambda = "
+            f"{v.lam_closed_form:.5f}"
+        )
     else:
         text += f"\nnot reached: {v.reason}"
     if v.lam_c is not None:

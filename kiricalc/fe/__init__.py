@@ -19,11 +19,26 @@ from .report import FEResult, LamResult, ThresholdResult
 from .scene import DEFAULT_POISSON, EFFECTS, LEVELS, Scene
 from .solve import FESolveError
 
-__all__ = ["verify", "threshold", "ThresholdResult", "Scene", "FEResult", "LamResult", "FESolveError", "EFFECTS", "LEVELS",
-           "DEFAULT_POISSON", "Pattern", "cross", "full_cover"]
+__all__ = [
+    "verify",
+    "threshold",
+    "ThresholdResult",
+    "Scene",
+    "FEResult",
+    "LamResult",
+    "FESolveError",
+    "EFFECTS",
+    "LEVELS",
+    "DEFAULT_POISSON",
+    "Pattern",
+    "cross",
+    "full_cover",
+]
 
 
-def verify(design, level="quick", lams=None, *, vtu=None, progress=None, **scene_options) -> FEResult:
+def verify(
+    design, level="quick", lams=None, *, vtu=None, progress=None, **scene_options
+) -> FEResult:
     """Simulate ``design`` and report the FE heights beside the closed form.
 
     Parameters
@@ -59,8 +74,9 @@ def verify(design, level="quick", lams=None, *, vtu=None, progress=None, **scene
     return result
 
 
-def threshold(design, level="quick", *, lam_max: float = 3.0, vtu=None, progress=None,
-              **scene_options) -> ThresholdResult:
+def threshold(
+    design, level="quick", *, lam_max: float = 3.0, vtu=None, progress=None, **scene_options
+) -> ThresholdResult:
     """The critical pre-stretch λ_c below which ``design``'s sheet stays flat (FE).
 
     A trilayer's flat state is an equilibrium at every λ; it buckles where the smallest

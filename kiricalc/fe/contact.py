@@ -8,13 +8,15 @@ own shape functions.
 
 Per kirigami corner (top and bottom of a trilayer) and per arm's long side in the simulated part
 (the eighth holds one: the +x arm's side y > 0; the quarter two, the whole cross eight) the
-contact surface is a grid: rows across the side, each following the outline from the kirigami's far face
+contact surface is a grid: rows across the side, each following the outline from the kirigami's far
+face
 down its side to the corner and out along the bare surface, cut into triangles between
 neighbouring rows. Every grid point is a slave, every triangle a master; a slave behind a
 triangle (on the material's side of it, its foot inside the triangle) is pushed out with
 the energy ½ k A g², g < 0 its gap and A the area it stands for. Points fewer than
 ``exclusion`` samples apart along the outline do not touch each other: the fold's tip, where
-the surface turns sharply and meets itself continuously, is left to the elements. The sampled surface is piecewise flat
+the surface turns sharply and meets itself continuously, is left to the elements. The sampled
+surface is piecewise flat
 between grid points, so its spacing is the contact's resolution.
 
 The gap's derivative is exact for a fixed pairing (the foot's sliding and the normal's
@@ -43,7 +45,8 @@ __all__ = ["EdgeContact"]
 
 
 def _graded(length, first, ratio):
-    """0, then points to ``length`` spaced ``first``, ``first``·ratio, ..., the last stretched to fit.
+    """0, then points to ``length`` spaced ``first``, ``first``·ratio, ...; the last stretched to
+    fit.
 
     >>> _graded(1.0, 0.25, 2.0)
     array([0.  , 0.25, 1.  ])
@@ -78,7 +81,7 @@ def _foot(p, a, e1, e2, n):
     q = p - a - g * n
     d11, d12, d22 = (e1 * e1).sum(0), (e1 * e2).sum(0), (e2 * e2).sum(0)
     q1, q2 = (q * e1).sum(0), (q * e2).sum(0)
-    det = d11 * d22 - d12 ** 2
+    det = d11 * d22 - d12**2
     w1 = (d22 * q1 - d12 * q2) / det
     w2 = (d11 * q2 - d12 * q1) / det
     return g, np.stack([1.0 - w1 - w2, w1, w2], 1)
@@ -126,7 +129,7 @@ class EdgeContact:
     def __post_init__(self):
         self._grids = []
         if self.pattern.name != "cross":
-            self.k, self._area = 0.0, np.zeros(0)     # no surface: an empty term
+            self.k, self._area = 0.0, np.zeros(0)  # no surface: an empty term
             return
         half_w, tip, a, t_s = _arm(self.pattern, self.layers)
         eps = 1e-7 * self.pattern.L
@@ -146,7 +149,7 @@ class EdgeContact:
                 s = np.r_[s_side, s_bare]
                 y = np.r_[np.full(s_side.size, half_w - eps), half_w + s_bare]
                 z = np.r_[near - inward * s_side, np.full(s_bare.size, near - inward * eps)]
-                z[0] -= inward * eps                       # the far face itself, just inside
+                z[0] -= inward * eps  # the far face itself, just inside
                 ns = len(s)
                 X = np.empty((3, self.along, ns))
                 c, sn = np.cos(0.5 * np.pi * turns), np.sin(0.5 * np.pi * turns)
@@ -156,14 +159,20 @@ class EdgeContact:
                 # sample areas: trapezoid weights along the arm times along the outline
                 wx = np.gradient(xs) if self.along > 1 else np.ones(1)
                 ws = np.gradient(s)
-                grid = dict(offset=sum(g["X"].shape[1] * g["X"].shape[2] for g in self._grids),
-                            X=X, s=s, area=wx[:, None] * ws[None, :], void=np.array([0.0, 0.0, inward]))
+                grid = dict(
+                    offset=sum(g["X"].shape[1] * g["X"].shape[2] for g in self._grids),
+                    X=X,
+                    s=s,
+                    area=wx[:, None] * ws[None, :],
+                    void=np.array([0.0, 0.0, inward]),
+                )
                 self._grids.append(grid)
                 points.append(X.reshape(3, -1))
         P = np.hstack(points)
         self._P = P
-        self._M = self.disc.probes(P)                 # (points, nodes): x = P + M U
+        self._M = self.disc.probes(P)  # (points, nodes): x = P + M U
         from scipy.sparse import eye, kron
+
         self._Mx = kron(self._M, eye(3), format="csr")  # the same per component: x = P + Mx u
         self.k = self.stiffness * self.modulus / spacing
         self._gmax = 0.5 * t_s
@@ -176,25 +185,29 @@ class EdgeContact:
         for g in self._grids:
             na, ns = g["X"].shape[1:]
             idx = g["offset"] + np.arange(na * ns).reshape(na, ns)
-            a, b = idx[:-1, :-1], idx[:-1, 1:]        # row j: outline points i, i+1
-            c, d = idx[1:, 1:], idx[1:, :-1]          # row j+1
-            t = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3),
-                                np.stack([a, c, d], -1).reshape(-1, 3)])
+            a, b = idx[:-1, :-1], idx[:-1, 1:]  # row j: outline points i, i+1
+            c, d = idx[1:, 1:], idx[1:, :-1]  # row j+1
+            t = np.concatenate(
+                [np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)]
+            )
             tris.append(t)
             rows = np.repeat(np.arange(na - 1), ns - 1)
             base.append(np.tile(g["offset"] + rows * ns, 2))
             # the void's side of a triangle from its orientation in the flat reference state
             X = g["X"].reshape(3, -1)
             loc = t - g["offset"]
-            n = np.cross(X[:, loc[:, 1]] - X[:, loc[:, 0]], X[:, loc[:, 2]] - X[:, loc[:, 0]], axis=0)
+            n = np.cross(
+                X[:, loc[:, 1]] - X[:, loc[:, 0]], X[:, loc[:, 2]] - X[:, loc[:, 0]], axis=0
+            )
             bare = np.flatnonzero(g["s"][loc[:, 0] % ns] > 0)[0]
             sign.append(np.full(len(t), np.sign(n[:, bare] @ g["void"])))
         self._tri = np.vstack(tris)
         self._sign = np.concatenate(sign)
         # each point's index along its outline: neighbourhoods are counted in samples
-        self._slave_i = np.concatenate([np.tile(np.arange(g["X"].shape[2], dtype=float), g["X"].shape[1])
-                                        for g in self._grids])
-        self._base = np.concatenate(base)          # a triangle's row's first point
+        self._slave_i = np.concatenate(
+            [np.tile(np.arange(g["X"].shape[2], dtype=float), g["X"].shape[1]) for g in self._grids]
+        )
+        self._base = np.concatenate(base)  # a triangle's row's first point
         # the interior edges, each with its two triangles
         T = self._tri
         pairs = np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]])
@@ -266,8 +279,13 @@ class EdgeContact:
         """Active contacts: slave, its foot's master points (n, 3) and weights (n, 3), the unit
         vector from the slave to its foot (n, 3), and the gap (< 0)."""
         if not self._grids:
-            return (np.zeros(0, dtype=int), np.zeros((0, 3), dtype=int), np.zeros((0, 3)),
-                    np.zeros((0, 3)), np.zeros(0))
+            return (
+                np.zeros(0, dtype=int),
+                np.zeros((0, 3), dtype=int),
+                np.zeros((0, 3)),
+                np.zeros((0, 3)),
+                np.zeros(0),
+            )
         # the energy and the tangent of one state are asked for in turn
         if self._last is not None and np.array_equal(self._last[0], u):
             return self._last[1]
@@ -276,12 +294,12 @@ class EdgeContact:
         return pairs
 
     def _positions(self, u):
-        x = self._P + (self._M @ u.reshape(-1, 3)).T          # (3, points)
+        x = self._P + (self._M @ u.reshape(-1, 3)).T  # (3, points)
         T = self._tri
         A, B, C = x[:, T[:, 0]], x[:, T[:, 1]], x[:, T[:, 2]]
         n = np.cross(B - A, C - A, axis=0)
         area2 = np.linalg.norm(n, axis=0)
-        n = n / np.where(area2 > 0, area2, 1.0) * self._sign     # toward the void
+        n = n / np.where(area2 > 0, area2, 1.0) * self._sign  # toward the void
         return x, A, B, C, n
 
     def _plane_gaps(self, u, sl, tri):
@@ -320,11 +338,14 @@ class EdgeContact:
         centre = (A + B + C) / 3.0
         radius2 = np.max([np.sum((V - centre) ** 2, axis=0) for V in (A, B, C)], axis=0)
         rel = p - centre[:, tr]
-        g = np.einsum("ij,ij->j", n[:, tr], rel)      # the plane passes through the centroid
+        g = np.einsum("ij,ij->j", n[:, tr], rel)  # the plane passes through the centroid
         # a foot inside the triangle lies within its vertices' largest distance from the centroid:
         # the in-plane distance |p − centre|² − g² rules most candidates out before _foot
-        near = (g < reach) & (g > -self._gmax) \
+        near = (
+            (g < reach)
+            & (g > -self._gmax)
             & (np.einsum("ij,ij->j", rel, rel) - g * g <= radius2[tr] * (1.0 + 1e-6))
+        )
         sl, tr, p = sl[near], tr[near], p[:, near]
         g, W = _foot(p, A[:, tr], B[:, tr] - A[:, tr], C[:, tr] - A[:, tr], n[:, tr])
         ok = W.min(axis=1) >= -1e-9
@@ -357,15 +378,23 @@ class EdgeContact:
             off &= np.einsum("ij,ij->j", p - c, m) <= 0
         ok = (tau >= 0) & (tau <= 1) & (dist < self._gmax) & (dist > 0) & off
         sl_e, ed, tau, c, p, dist = sl_e[ok], ed[ok], tau[ok], c[:, ok], p[:, ok], dist[ok]
-        edge = (sl_e, np.c_[E[ed], E[ed, 0]], np.c_[1.0 - tau, tau, np.zeros_like(tau)],
-                ((c - p) / dist).T, -dist, nearer[ok])
+        edge = (
+            sl_e,
+            np.c_[E[ed], E[ed, 0]],
+            np.c_[1.0 - tau, tau, np.zeros_like(tau)],
+            ((c - p) / dist).T,
+            -dist,
+            nearer[ok],
+        )
 
         sl, M, W, nn, g, tri = (np.concatenate([f, e]) for f, e in zip(face, edge))
         # a surface may turn sharply within a few samples (the fold's tip) without touching
         # itself: the foot must lie more than ``exclusion`` samples from the slave along the
         # outline, and never on the slave's own triangles
         i_foot = np.einsum("ij,ij->i", W, self._slave_i[M])
-        far = ~np.any(M == sl[:, None], axis=1) & (np.abs(i_foot - self._slave_i[sl]) > self.exclusion)
+        far = ~np.any(M == sl[:, None], axis=1) & (
+            np.abs(i_foot - self._slave_i[sl]) > self.exclusion
+        )
         sl, M, W, nn, g, tri = sl[far], M[far], W[far], nn[far], g[far], tri[far]
         # one contact per slave: its nearest surface point among those it is behind, else
         # (within reach) the nearest in front of it
@@ -383,10 +412,14 @@ class EdgeContact:
         m = len(sl)
         rows = np.arange(m)
         # x_slave − Σ w_k x_k, as combinations of the probe rows
-        comb = coo_matrix((np.concatenate([np.ones(m), -W[:, 0], -W[:, 1], -W[:, 2]]),
-                           (np.tile(rows, 4), np.concatenate([sl, T[:, 0], T[:, 1], T[:, 2]]))),
-                          shape=(m, self._P.shape[1])).tocsr()
-        C = (comb @ self._M).tocoo()                                   # (active, nodes)
+        comb = coo_matrix(
+            (
+                np.concatenate([np.ones(m), -W[:, 0], -W[:, 1], -W[:, 2]]),
+                (np.tile(rows, 4), np.concatenate([sl, T[:, 0], T[:, 1], T[:, 2]])),
+            ),
+            shape=(m, self._P.shape[1]),
+        ).tocsr()
+        C = (comb @ self._M).tocoo()  # (active, nodes)
         r = np.repeat(C.row, 3)
         c = 3 * np.repeat(C.col, 3) + np.tile(np.arange(3), C.nnz)
         val = (C.data[:, None] * n[C.row]).ravel()
@@ -418,7 +451,7 @@ class EdgeContact:
         """
         sl, T, W, n, g = pairs
         x = self._P + (self._M @ u.reshape(-1, 3)).T
-        p, A, B, C = x[:, sl].T, x[:, T[:, 0]].T, x[:, T[:, 1]].T, x[:, T[:, 2]].T
+        A, B, C = x[:, T[:, 0]].T, x[:, T[:, 1]].T, x[:, T[:, 2]].T
         e1, e2 = B - A, C - A
         N = np.cross(e1, e2)
         size = np.linalg.norm(N, axis=1)
@@ -428,29 +461,55 @@ class EdgeContact:
 
         def cross_matrix(v):
             z = np.zeros(len(v))
-            return np.stack([np.stack([z, -v[:, 2], v[:, 1]], 1), np.stack([v[:, 2], z, -v[:, 0]], 1),
-                             np.stack([-v[:, 1], v[:, 0], z], 1)], 1)
+            return np.stack(
+                [
+                    np.stack([z, -v[:, 2], v[:, 1]], 1),
+                    np.stack([v[:, 2], z, -v[:, 0]], 1),
+                    np.stack([-v[:, 1], v[:, 0], z], 1),
+                ],
+                1,
+            )
 
         Pn = (eye - n[:, :, None] * n[:, None, :]) * (sign / size)[:, None, None]
         Mb, Mc = -Pn @ cross_matrix(e2), Pn @ cross_matrix(e1)
-        Mn = np.concatenate([np.zeros((m, 3, 3)), -(Mb + Mc), Mb, Mc], axis=2)       # ∂n
-        D = np.concatenate([eye, -W[:, 0, None, None] * eye, -W[:, 1, None, None] * eye,
-                            -W[:, 2, None, None] * eye], axis=2)                     # ∂g = D ᵀn
-        G = np.stack([np.stack([(e1 * e1).sum(1), (e1 * e2).sum(1)], 1),
-                      np.stack([(e1 * e2).sum(1), (e2 * e2).sum(1)], 1)], 1)
-        beta = np.linalg.inv(G)                                   # columns: β for w1, w2
+        Mn = np.concatenate([np.zeros((m, 3, 3)), -(Mb + Mc), Mb, Mc], axis=2)  # ∂n
+        D = np.concatenate(
+            [
+                eye,
+                -W[:, 0, None, None] * eye,
+                -W[:, 1, None, None] * eye,
+                -W[:, 2, None, None] * eye,
+            ],
+            axis=2,
+        )  # ∂g = D ᵀn
+        G = np.stack(
+            [
+                np.stack([(e1 * e1).sum(1), (e1 * e2).sum(1)], 1),
+                np.stack([(e1 * e2).sum(1), (e2 * e2).sum(1)], 1),
+            ],
+            1,
+        )
+        beta = np.linalg.inv(G)  # columns: β for w1, w2
         omega = []
         for j in (0, 1):
             b1, b2 = beta[:, 0, j], beta[:, 1, j]
             v = b1[:, None] * e1 + b2[:, None] * e2
             gn = g[:, None] * n
-            omega.append(np.concatenate([v, -(b1 + b2)[:, None] * gn - W[:, 0, None] * v,
-                                         b1[:, None] * gn - W[:, 1, None] * v,
-                                         b2[:, None] * gn - W[:, 2, None] * v], axis=1))
-        omega = [-omega[0] - omega[1], omega[0], omega[1]]       # ∂W_A, ∂W_B, ∂W_C
+            omega.append(
+                np.concatenate(
+                    [
+                        v,
+                        -(b1 + b2)[:, None] * gn - W[:, 0, None] * v,
+                        b1[:, None] * gn - W[:, 1, None] * v,
+                        b2[:, None] * gn - W[:, 2, None] * v,
+                    ],
+                    axis=1,
+                )
+            )
+        omega = [-omega[0] - omega[1], omega[0], omega[1]]  # ∂W_A, ∂W_B, ∂W_C
         H = np.einsum("mai,maj->mij", D, Mn)
         for k in range(3):
-            H[:, 3 * (k + 1):3 * (k + 2), :] -= n[:, :, None] * omega[k][:, None, :]
+            H[:, 3 * (k + 1) : 3 * (k + 2), :] -= n[:, :, None] * omega[k][:, None, :]
         return 0.5 * (H + H.transpose(0, 2, 1))
 
     def sparse_tangent(self, u):
@@ -480,7 +539,7 @@ class EdgeContact:
         K = B.T @ diags(np.where(on, ka, 1e-30 * self.k * self._area[pairs[0]])) @ B
         if self._frozen is not None:
             H = self._plane_gap_hessians(u, pairs) * (ka * pairs[4])[:, None, None]
-            points = np.c_[pairs[0], pairs[1]]                                  # (m, 4)
+            points = np.c_[pairs[0], pairs[1]]  # (m, 4)
             idx = (3 * points[:, :, None] + np.arange(3)).reshape(len(points), 12)
             rows = np.broadcast_to(idx[:, :, None], H.shape).ravel()
             cols = np.broadcast_to(idx[:, None, :], H.shape).ravel()

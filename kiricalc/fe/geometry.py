@@ -73,7 +73,7 @@ def cross(L=0.04, w_over_L=1.0 / 12.0, substrate_scale=1.1, model="eighth") -> P
     >>> p.model, p.copies, round(p.area_fraction, 6)
     ('eighth', 8, 0.263045)
     """
-    if not 0 < w_over_L <= 2 ** -0.5:
+    if not 0 < w_over_L <= 2**-0.5:
         raise ArgumentError("w_over_L", f"must be in (0, 0.707107]; got {w_over_L!r}")
     if not L > 0:
         raise ArgumentError("L", f"must be > 0 m; got {L!r}")
@@ -83,14 +83,26 @@ def cross(L=0.04, w_over_L=1.0 / 12.0, substrate_scale=1.1, model="eighth") -> P
     a = 0.5 * substrate_scale * L
     tip = np.sqrt(max((0.5 * L) ** 2 - (0.5 * w) ** 2, 0.0))
     if tip + 0.5 * w > a * (1 - 1e-9):
-        raise ValueError("the cross does not fit inside its substrate: 'substrate_scale' is too "
-                         f"small for w/L = {w_over_L:g}; got {substrate_scale!r}")
+        raise ValueError(
+            "the cross does not fit inside its substrate: 'substrate_scale' is too "
+            f"small for w/L = {w_over_L:g}; got {substrate_scale!r}"
+        )
     # the eighth: origin, arm's tip on the axis, substrate vertex, mid-edge of the substrate on
     # the diagonal, the cross's inner corner (on the diagonal), arm's tip corner
-    v = np.array([[0, 0], [tip, 0], [a, 0], [a / 2, a / 2], [w / 2, w / 2], [tip, w / 2]],
-                 dtype=float)
-    s = np.array([[0, 1], [1, 2], [2, 3], [3, 4], [4, 0],      # outline of the eighth
-                  [1, 5], [5, 4]])                             # kirigami boundary: tip, long side
+    v = np.array(
+        [[0, 0], [tip, 0], [a, 0], [a / 2, a / 2], [w / 2, w / 2], [tip, w / 2]], dtype=float
+    )
+    s = np.array(
+        [
+            [0, 1],
+            [1, 2],
+            [2, 3],
+            [3, 4],
+            [4, 0],  # outline of the eighth
+            [1, 5],
+            [5, 4],
+        ]
+    )  # kirigami boundary: tip, long side
     seeds = np.array([[tip / 2, w / 8], [0.6 * a, 0.2 * a]])
     covered = np.array([True, False])
     fraction = (4 * w * tip - w * w) / (2 * a * a)  # two arms of length 2·tip, one overlap

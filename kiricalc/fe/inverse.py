@@ -50,7 +50,9 @@ class VerifiedDesign:
     result: object = field(default=None, repr=False)
 
     def as_dict(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "result"}
+        return {
+            f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "result"
+        }
 
 
 def _shape(design, lam, lam_c):
@@ -86,9 +88,17 @@ def _model_root(design, target, c, lam_c, lam_lo, lam_hi):
     return 0.5 * (lo + hi)
 
 
-def prestretch_for_fe_height(design, *, hl, rtol: float = 0.01, max_solves: int = 6,
-                             lam_max: float = 2.5, level="quick", progress=None,
-                             **scene_options) -> VerifiedDesign:
+def prestretch_for_fe_height(
+    design,
+    *,
+    hl,
+    rtol: float = 0.01,
+    max_solves: int = 6,
+    lam_max: float = 2.5,
+    level="quick",
+    progress=None,
+    **scene_options,
+) -> VerifiedDesign:
     """The pre-stretch at which the FE's H/L (mid-surface) of ``design`` is ``hl``.
 
     Parameters
@@ -125,8 +135,8 @@ def prestretch_for_fe_height(design, *, hl, rtol: float = 0.01, max_solves: int 
     Examples
     --------
     >>> from kiricalc import Design, preset, cross_area_fraction
-    >>> d = Design(preset("substrate-fe"), preset("kg-fe"), L=0.04, lam=1.5, n=cross_area_fraction(),
-    ...            thinning=True)
+    >>> d = Design(preset("substrate-fe"), preset("kg-fe"), L=0.04, lam=1.5,
+    ...            n=cross_area_fraction(), thinning=True)
     >>> v = prestretch_for_fe_height(d, hl=0.25)      # doctest: +SKIP
     >>> v.converged, round(v.lam, 2), len(v.solves)   # doctest: +SKIP
     (True, 1.5, 2)
@@ -143,7 +153,9 @@ def prestretch_for_fe_height(design, *, hl, rtol: float = 0.01, max_solves: int 
     t0 = time.perf_counter()
     sol = prestretch_for_height(design.replace(model="_calibrated"), hl=hl)
     if not sol.feasible:
-        raise ArgumentError("hl", f": the calibrated closed form cannot reach H/L = {hl:g} ({sol.reason})")
+        raise ArgumentError(
+            "hl", f": the calibrated closed form cannot reach H/L = {hl:g} ({sol.reason})"
+        )
     lam_cf = float(sol.lam)
     lam = min(lam_cf, lam_max)
     solves, lam_c, result = [], None, None
@@ -157,8 +169,9 @@ def prestretch_for_fe_height(design, *, hl, rtol: float = 0.01, max_solves: int 
             progress(solves[-1])
         lam_c = result.lam_c
         if abs(r.hl_mid - hl) <= rtol * hl:
-            return VerifiedDesign(True, lam, r.hl_mid, lam_c, lam_cf, solves, "", time.perf_counter() - t0,
-                                  result)
+            return VerifiedDesign(
+                True, lam, r.hl_mid, lam_c, lam_cf, solves, "", time.perf_counter() - t0, result
+            )
         if len(solves) >= max_solves:
             reason = f"no FE check within {rtol:.0%} of the target in {max_solves} solves"
             break
@@ -174,7 +187,11 @@ def prestretch_for_fe_height(design, *, hl, rtol: float = 0.01, max_solves: int 
             shape = _shape(design, lam, lam_c)
             if r.hl_mid <= 0 or shape <= 0:
                 # flat at this λ, below the FE's threshold: the model with c = 1 from there
-                new = _model_root(design, hl, 1.0, lam_c, floor, lam_max) if lam_c is not None else None
+                new = (
+                    _model_root(design, hl, 1.0, lam_c, floor, lam_max)
+                    if lam_c is not None
+                    else None
+                )
                 if new is None:
                     new = min(lam_max, lam + 0.1)
             else:
@@ -182,8 +199,10 @@ def prestretch_for_fe_height(design, *, hl, rtol: float = 0.01, max_solves: int 
                 new = _model_root(design, hl, c, lam_c, floor, lam_max)
                 if new is None:
                     if lam >= lam_max - 1e-12:
-                        reason = (f"the target is above the FE's plateau: H/L = {r.hl_mid:.4f} at "
-                                  f"lambda = {lam:g}, the largest tried")
+                        reason = (
+                            f"the target is above the FE's plateau: H/L = {r.hl_mid:.4f} at "
+                            f"lambda = {lam:g}, the largest tried"
+                        )
                         break
                     new = lam_max
         if abs(new - lam) < 1e-9:
@@ -191,5 +210,14 @@ def prestretch_for_fe_height(design, *, hl, rtol: float = 0.01, max_solves: int 
             break
         lam = float(new)
     last = solves[-1]
-    return VerifiedDesign(False, last["lam"], last["hl"], lam_c, lam_cf, solves, reason,
-                          time.perf_counter() - t0, result)
+    return VerifiedDesign(
+        False,
+        last["lam"],
+        last["hl"],
+        lam_c,
+        lam_cf,
+        solves,
+        reason,
+        time.perf_counter() - t0,
+        result,
+    )

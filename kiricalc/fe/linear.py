@@ -60,7 +60,8 @@ def _pardiso_module():
         if found:
             os.environ["PYPARDISO_MKL_RT"] = found[0]
     import pypardiso
-    pypardiso.PyPardisoSolver(mtype=-2)   # raises ImportError when MKL cannot be loaded
+
+    pypardiso.PyPardisoSolver(mtype=-2)  # raises ImportError when MKL cannot be loaded
     return pypardiso
 
 
@@ -81,8 +82,10 @@ def solver_name(solver: str | None = None) -> str:
     if name == "auto":
         return "pardiso" if pardiso_available() else "superlu"
     if name == "pardiso" and not pardiso_available():
-        raise ValueError("solver 'pardiso' needs pypardiso and MKL (x86-64: pip install pypardiso); "
-                         "use 'superlu' or 'auto'")
+        raise ValueError(
+            "solver 'pardiso' needs pypardiso and MKL (x86-64: pip install pypardiso); "
+            "use 'superlu' or 'auto'"
+        )
     return name
 
 
@@ -93,8 +96,9 @@ class _SuperLUFactor:
         from scipy.sparse.linalg import splu
 
         self.K = K
-        self.lu = splu(K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                       options={"SymmetricMode": True})
+        self.lu = splu(
+            K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}
+        )
         self.negative = None
         self.diagonal = np.array_equal(self.lu.perm_r, self.lu.perm_c)
         if self.diagonal:
@@ -112,8 +116,8 @@ class _Pardiso:
 
     def __init__(self):
         self._solver = _pardiso_module().PyPardisoSolver(mtype=-2)
-        self._pattern = None      # (indptr, indices) of the full matrix last analysed
-        self._upper = None        # positions of its upper-triangle entries in K.data
+        self._pattern = None  # (indptr, indices) of the full matrix last analysed
+        self._upper = None  # positions of its upper-triangle entries in K.data
         self._ia = self._ja = None
         self._a = None
         self.analyses = 0
@@ -122,9 +126,15 @@ class _Pardiso:
 
     def _same_pattern(self, K):
         p = self._pattern
-        return p is not None and (p[1] is K.indices or (
-            p[0].shape == K.indptr.shape and p[1].shape == K.indices.shape
-            and np.array_equal(p[0], K.indptr) and np.array_equal(p[1], K.indices)))
+        return p is not None and (
+            p[1] is K.indices
+            or (
+                p[0].shape == K.indptr.shape
+                and p[1].shape == K.indices.shape
+                and np.array_equal(p[0], K.indptr)
+                and np.array_equal(p[1], K.indices)
+            )
+        )
 
     def _call(self, phase, b):
         import ctypes
@@ -134,15 +144,24 @@ class _Pardiso:
         err = ctypes.c_int32(0)
         i32 = ctypes.POINTER(ctypes.c_int32)
         f64 = ctypes.POINTER(ctypes.c_double)
-        s._mkl_pardiso(s.pt.ctypes.data_as(ctypes.POINTER(s._pt_type[0])),
-                       ctypes.byref(ctypes.c_int32(1)), ctypes.byref(ctypes.c_int32(1)),
-                       ctypes.byref(ctypes.c_int32(-2)), ctypes.byref(ctypes.c_int32(phase)),
-                       ctypes.byref(ctypes.c_int32(len(self._ia) - 1)), self._a.ctypes.data_as(f64),
-                       self._ia.ctypes.data_as(i32), self._ja.ctypes.data_as(i32),
-                       s.perm.ctypes.data_as(i32),
-                       ctypes.byref(ctypes.c_int32(1 if b.ndim == 1 else b.shape[1])),
-                       s.iparm.ctypes.data_as(i32), ctypes.byref(ctypes.c_int32(0)),
-                       b.ctypes.data_as(f64), x.ctypes.data_as(f64), ctypes.byref(err))
+        s._mkl_pardiso(
+            s.pt.ctypes.data_as(ctypes.POINTER(s._pt_type[0])),
+            ctypes.byref(ctypes.c_int32(1)),
+            ctypes.byref(ctypes.c_int32(1)),
+            ctypes.byref(ctypes.c_int32(-2)),
+            ctypes.byref(ctypes.c_int32(phase)),
+            ctypes.byref(ctypes.c_int32(len(self._ia) - 1)),
+            self._a.ctypes.data_as(f64),
+            self._ia.ctypes.data_as(i32),
+            self._ja.ctypes.data_as(i32),
+            s.perm.ctypes.data_as(i32),
+            ctypes.byref(ctypes.c_int32(1 if b.ndim == 1 else b.shape[1])),
+            s.iparm.ctypes.data_as(i32),
+            ctypes.byref(ctypes.c_int32(0)),
+            b.ctypes.data_as(f64),
+            x.ctypes.data_as(f64),
+            ctypes.byref(err),
+        )
         if err.value != 0:
             raise RuntimeError(f"PARDISO error {err.value} in phase {phase}")
         return x
@@ -160,15 +179,15 @@ class _Pardiso:
             r = np.r_[rows[upper], missing]
             c = np.r_[K.indices[upper], missing]
             order = np.lexsort((c, r))
-            self._slots = np.argsort(order)[:len(upper)]     # where K's upper entries go
+            self._slots = np.argsort(order)[: len(upper)]  # where K's upper entries go
             self._upper = upper
             self._ia = np.r_[0, np.cumsum(np.bincount(r, minlength=n))].astype(np.int32) + 1
-            self._ja = c[order].astype(np.int32) + 1          # PARDISO counts from 1
+            self._ja = c[order].astype(np.int32) + 1  # PARDISO counts from 1
             self._a = np.zeros(len(r))
             self._a[self._slots] = K.data[upper]
             if self._pattern is not None:
-                self._call(-1, np.zeros(n))            # release the old analysis
-            self._solver.iparm[:] = 0                  # PARDISO's defaults
+                self._call(-1, np.zeros(n))  # release the old analysis
+            self._solver.iparm[:] = 0  # PARDISO's defaults
             self._call(11, np.zeros(n))
             self._pattern = (K.indptr.copy(), K.indices)
             self.analyses += 1

@@ -35,9 +35,13 @@ def _inv_t(F):
     a, b, c = F[0, 0], F[0, 1], F[0, 2]
     d, e, f = F[1, 0], F[1, 1], F[1, 2]
     g, h, i = F[2, 0], F[2, 1], F[2, 2]
-    cof = np.array([[e * i - f * h, f * g - d * i, d * h - e * g],
-                    [c * h - b * i, a * i - c * g, b * g - a * h],
-                    [b * f - c * e, c * d - a * f, a * e - b * d]])
+    cof = np.array(
+        [
+            [e * i - f * h, f * g - d * i, d * h - e * g],
+            [c * h - b * i, a * i - c * g, b * g - a * h],
+            [b * f - c * e, c * d - a * f, a * e - b * d],
+        ]
+    )
     J = a * cof[0, 0] + b * cof[0, 1] + c * cof[0, 2]
     return cof / J, J
 
@@ -72,16 +76,22 @@ class MooneyRivlin:
         """W [J/m³] at each point; +inf where J <= 0 (an inverted element)."""
         _, I1, I2, _, J = self._invariants(F)
         Jp = np.where(J > 0, J, 1.0)
-        W = (self.C1 * (Jp ** (-2.0 / 3.0) * I1 - 3.0) + self.C2 * (Jp ** (-4.0 / 3.0) * I2 - 3.0)
-             + 0.5 * self.K * (Jp - 1.0) ** 2)
+        W = (
+            self.C1 * (Jp ** (-2.0 / 3.0) * I1 - 3.0)
+            + self.C2 * (Jp ** (-4.0 / 3.0) * I2 - 3.0)
+            + 0.5 * self.K * (Jp - 1.0) ** 2
+        )
         return np.where(J > 0, W, np.inf)
 
     def _derivatives(self, I1, I2, J):
         I3 = J * J
         W1 = self.C1 * I3 ** (-1.0 / 3.0)
         W2 = self.C2 * I3 ** (-2.0 / 3.0)
-        W3 = (-self.C1 / 3.0 * I1 * I3 ** (-4.0 / 3.0) - 2.0 * self.C2 / 3.0 * I2 * I3 ** (-5.0 / 3.0)
-              + 0.5 * self.K * (1.0 - 1.0 / J))
+        W3 = (
+            -self.C1 / 3.0 * I1 * I3 ** (-4.0 / 3.0)
+            - 2.0 * self.C2 / 3.0 * I2 * I3 ** (-5.0 / 3.0)
+            + 0.5 * self.K * (1.0 - 1.0 / J)
+        )
         return I3, W1, W2, W3
 
     def stress(self, F):
@@ -98,8 +108,11 @@ class MooneyRivlin:
         I3, W1, W2, W3 = self._derivatives(I1, I2, J)
         W13 = -self.C1 / 3.0 * I3 ** (-4.0 / 3.0)
         W23 = -2.0 * self.C2 / 3.0 * I3 ** (-5.0 / 3.0)
-        W33 = (4.0 / 9.0 * self.C1 * I1 * I3 ** (-7.0 / 3.0)
-               + 10.0 / 9.0 * self.C2 * I2 * I3 ** (-8.0 / 3.0) + 0.25 * self.K * I3 ** (-1.5))
+        W33 = (
+            4.0 / 9.0 * self.C1 * I1 * I3 ** (-7.0 / 3.0)
+            + 10.0 / 9.0 * self.C2 * I2 * I3 ** (-8.0 / 3.0)
+            + 0.25 * self.K * I3 ** (-1.5)
+        )
         FC = np.einsum("ik...,kj...->ij...", F, C)
         b = np.einsum("iK...,kK...->ik...", F, F)
         Bm = I1 * F - FC
@@ -114,8 +127,10 @@ class MooneyRivlin:
         A = A + 4.0 * I3 * (W33 * I3 + W3) * outer(G, G)
         A = A + 4.0 * W2 * outer(F, F)
         # −2W2 (δ_ik C_LJ + F_iL F_kJ + b_ik δ_JL) − 2W3 I3 G_iL G_kJ
-        A = A - 2.0 * W2 * (np.einsum("ik,lj...->ijkl...", eye, C)
-                            + np.einsum("il...,kj...->ijkl...", F, F)
-                            + np.einsum("ik...,jl->ijkl...", b, eye))
+        A = A - 2.0 * W2 * (
+            np.einsum("ik,lj...->ijkl...", eye, C)
+            + np.einsum("il...,kj...->ijkl...", F, F)
+            + np.einsum("ik...,jl->ijkl...", b, eye)
+        )
         A = A - 2.0 * W3 * I3 * np.einsum("il...,kj...->ijkl...", G, G)
         return P, A

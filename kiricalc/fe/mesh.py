@@ -19,16 +19,33 @@ import numpy as np
 from .._validate import ArgumentError
 from .geometry import Pattern
 
-__all__ = ["LayerSpec", "LaminateMesh", "triangulate_pattern", "mirror", "split_into_quads", "extrude",
-           "extrude_hex", "build_mesh", "ELEMENTS"]
+__all__ = [
+    "LayerSpec",
+    "LaminateMesh",
+    "triangulate_pattern",
+    "mirror",
+    "split_into_quads",
+    "extrude",
+    "extrude_hex",
+    "build_mesh",
+    "ELEMENTS",
+]
 
 #: the 3D elements on offer: quadratic hexahedra (27 nodes) or quadratic tetrahedra (10 nodes)
 ELEMENTS = ("hex", "tet")
 
 # Prism vertex orderings that bring each of the six vertices to position 0
 # (bottom 0, 1, 2; top 3, 4, 5 above them).
-_ROTATE = np.array([[0, 1, 2, 3, 4, 5], [1, 2, 0, 4, 5, 3], [2, 0, 1, 5, 3, 4],
-                    [3, 5, 4, 0, 2, 1], [4, 3, 5, 1, 0, 2], [5, 4, 3, 2, 1, 0]])
+_ROTATE = np.array(
+    [
+        [0, 1, 2, 3, 4, 5],
+        [1, 2, 0, 4, 5, 3],
+        [2, 0, 1, 5, 3, 4],
+        [3, 5, 4, 0, 2, 1],
+        [4, 3, 5, 1, 0, 2],
+        [5, 4, 3, 2, 1, 0],
+    ]
+)
 _SPLIT_A = np.array([[0, 1, 2, 5], [0, 1, 5, 4], [0, 4, 5, 3]])
 _SPLIT_B = np.array([[0, 1, 2, 4], [0, 4, 2, 5], [0, 4, 5, 3]])
 
@@ -37,8 +54,8 @@ _SPLIT_B = np.array([[0, 1, 2, 4], [0, 4, 2, 5], [0, 4, 5, 3]])
 class LayerSpec:
     """One layer of the stack, bottom to top."""
 
-    name: str          # "kirigami_bottom", "substrate", "kirigami_top"
-    thickness: float   # [m] in the mesh (reference) configuration
+    name: str  # "kirigami_bottom", "substrate", "kirigami_top"
+    thickness: float  # [m] in the mesh (reference) configuration
     covered_only: bool  # True for kirigami: exists only over the kirigami region
     sublayers: int = 1
 
@@ -76,13 +93,14 @@ class LaminateMesh:
 
     def skfem(self):
         from skfem import MeshHex, MeshTet
+
         if self.element == "hex":
             return MeshHex(self.points, self.cells, sort_t=False)
         return MeshTet(self.points, self.cells)
 
 
 def _split_edges(pattern: Pattern, edge: float):
-    """The pattern's vertices and segments with its kirigami edges cut into pieces of about ``edge``."""
+    """The pattern's vertices and segments, its kirigami edges cut into pieces of about ``edge``."""
     vertices = [np.asarray(v, float) for v in pattern.vertices]
     segments = []
     for k, (a, b) in enumerate(pattern.segments):
@@ -117,18 +135,23 @@ def triangulate_pattern(pattern: Pattern, h: float, edge: float | None = None):
 
     if edge is not None and not 0 < edge:
         raise ArgumentError("edge", f"must be > 0 m; got {edge!r}")
-    vertices, segments = (pattern.vertices, pattern.segments) if edge is None else \
-        _split_edges(pattern, edge)
+    vertices, segments = (
+        (pattern.vertices, pattern.segments) if edge is None else _split_edges(pattern, edge)
+    )
     area = np.sqrt(3.0) / 4.0 * h * h
-    regions = np.column_stack([pattern.seeds, pattern.covered.astype(float) + 1.0,
-                               np.full(len(pattern.seeds), area)])
-    out = triangle.triangulate({"vertices": vertices, "segments": segments,
-                                "regions": regions}, f"pq30Aa{area:.20f}")  # no exponent: "e" is a switch
+    regions = np.column_stack(
+        [pattern.seeds, pattern.covered.astype(float) + 1.0, np.full(len(pattern.seeds), area)]
+    )
+    out = triangle.triangulate(
+        {"vertices": vertices, "segments": segments, "regions": regions}, f"pq30Aa{area:.20f}"
+    )  # no exponent: "e" is a switch
     tri = out["triangles"]
     attr = out["triangle_attributes"].ravel()
     if np.any(attr == 0):
-        raise RuntimeError("the triangulator left triangles outside every region: the "
-                           "pattern's outline is not closed")
+        raise RuntimeError(
+            "the triangulator left triangles outside every region: the "
+            "pattern's outline is not closed"
+        )
     return out["vertices"], tri, attr > 1.5
 
 
@@ -180,8 +203,10 @@ def _substrate_mid(layers) -> float:
 
 def _signed_area(p):
     """Signed areas (positive counter-clockwise) of polygons p (cells, corners, 2)."""
-    return 0.5 * np.sum(p[:, :, 0] * np.roll(p[:, :, 1], -1, axis=1)
-                        - np.roll(p[:, :, 0], -1, axis=1) * p[:, :, 1], axis=1)
+    return 0.5 * np.sum(
+        p[:, :, 0] * np.roll(p[:, :, 1], -1, axis=1) - np.roll(p[:, :, 0], -1, axis=1) * p[:, :, 1],
+        axis=1,
+    )
 
 
 def extrude(vertices, triangles, covered, layers, model: str, order=None) -> LaminateMesh:
@@ -223,11 +248,22 @@ def extrude(vertices, triangles, covered, layers, model: str, order=None) -> Lam
     points = np.vstack([vertices[vert, 0], vertices[vert, 1], z[level]])
     # positive orientation
     p = points[:, tets.T]
-    vol = np.einsum("ij,ij->j", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], axis=0), p[:, 3] - p[:, 0])
+    vol = np.einsum(
+        "ij,ij->j", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], axis=0), p[:, 3] - p[:, 0]
+    )
     flip = vol < 0
     tets[flip, 1], tets[flip, 2] = tets[flip, 2].copy(), tets[flip, 1].copy()
-    return LaminateMesh(points, tets.T.copy(), tet_layer, tuple(layers), z, float(mid_z),
-                        len(triangles), int(covered.sum()), model)
+    return LaminateMesh(
+        points,
+        tets.T.copy(),
+        tet_layer,
+        tuple(layers),
+        z,
+        float(mid_z),
+        len(triangles),
+        int(covered.sum()),
+        model,
+    )
 
 
 def split_into_quads(vertices, triangles, triangle_covered, quads=None, quad_covered=None):
@@ -245,8 +281,12 @@ def split_into_quads(vertices, triangles, triangle_covered, quads=None, quad_cov
     nv = len(vertices)
     # edge midpoints numbered after the vertices, once per edge; row-major, edge (i, i+1) of
     # each cell in turn (stacking the two corner lists side by side would pair them wrongly)
-    all_edges = np.vstack([np.sort(np.stack([c, np.roll(c, -1, axis=1)], axis=2).reshape(-1, 2), axis=1)
-                           for c in cells])
+    all_edges = np.vstack(
+        [
+            np.sort(np.stack([c, np.roll(c, -1, axis=1)], axis=2).reshape(-1, 2), axis=1)
+            for c in cells
+        ]
+    )
     edges, edge_id = np.unique(all_edges, axis=0, return_inverse=True)
     edge_id = edge_id.ravel()
     points = [vertices, 0.5 * (vertices[edges[:, 0]] + vertices[edges[:, 1]])]
@@ -257,7 +297,7 @@ def split_into_quads(vertices, triangles, triangle_covered, quads=None, quad_cov
         # orient counter-clockwise (signed area of the polygon)
         p = vertices[c]
         area = _signed_area(p)
-        mids = nv + edge_id[start:start + k * len(c)].reshape(-1, k)   # mid of edge (i, i+1)
+        mids = nv + edge_id[start : start + k * len(c)].reshape(-1, k)  # mid of edge (i, i+1)
         start += k * len(c)
         centre = offset + np.arange(len(c))
         offset += len(c)
@@ -271,7 +311,7 @@ def split_into_quads(vertices, triangles, triangle_covered, quads=None, quad_cov
 
 
 def extrude_hex(vertices, quads, covered, layers, model: str) -> LaminateMesh:
-    """Extrude counter-clockwise quadrilaterals through ``layers`` (bottom to top) into hexahedra."""
+    """Extrude counter-clockwise quadrilaterals through ``layers`` (bottom to top) to hexahedra."""
     nv = len(vertices)
     z, level_layer = _levels(layers)
     p = vertices[quads]
@@ -290,12 +330,27 @@ def extrude_hex(vertices, quads, covered, layers, model: str) -> LaminateMesh:
     level, vert = np.divmod(used, nv)
     points = np.vstack([vertices[vert, 0], vertices[vert, 1], z[level]])
     mid_z = _substrate_mid(layers)
-    return LaminateMesh(points, cells.T.copy(), np.concatenate(hex_layer), tuple(layers), z,
-                        float(mid_z), len(quads), int(covered.sum()), model)
+    return LaminateMesh(
+        points,
+        cells.T.copy(),
+        np.concatenate(hex_layer),
+        tuple(layers),
+        z,
+        float(mid_z),
+        len(quads),
+        int(covered.sum()),
+        model,
+    )
 
 
-def build_mesh(pattern: Pattern, layers, h: float, edge: float | None = None,
-               strips: tuple | None = None, element: str = "hex") -> LaminateMesh:
+def build_mesh(
+    pattern: Pattern,
+    layers,
+    h: float,
+    edge: float | None = None,
+    strips: tuple | None = None,
+    element: str = "hex",
+) -> LaminateMesh:
     """Mesh ``pattern``'s eighth at size ``h`` (``edge`` along the kirigami's edges), mirror it
     to the pattern's model and extrude it into ``element`` cells ("hex" or "tet").
 
@@ -312,18 +367,25 @@ def build_mesh(pattern: Pattern, layers, h: float, edge: float | None = None,
         vertices, triangles, covered = triangulate_pattern(pattern, h, edge)
     else:
         from .strips import strip_cells, strip_triangulation
+
         if edge is None:
             raise ArgumentError("edge", "must be given (> 0 m) for a strip mesh; got None")
         if element == "tet":
             vertices, triangles, covered = strip_triangulation(pattern, h, edge, *strips)
         else:
-            vertices, triangles, covered, quads, quad_covered = strip_cells(pattern, h, edge, *strips)
+            vertices, triangles, covered, quads, quad_covered = strip_cells(
+                pattern, h, edge, *strips
+            )
     if element == "hex":
-        vertices, triangles, covered = split_into_quads(vertices, triangles, covered, quads, quad_covered)
+        vertices, triangles, covered = split_into_quads(
+            vertices, triangles, covered, quads, quad_covered
+        )
     vertices = snap_to_mirrors(vertices, 1e-9 * pattern.L)
     origin = np.arange(len(vertices))
     if pattern.model in ("quarter", "full"):
-        vertices, triangles, covered, origin = mirror(vertices, triangles, covered, origin, _DIAGONAL)
+        vertices, triangles, covered, origin = mirror(
+            vertices, triangles, covered, origin, _DIAGONAL
+        )
     if pattern.model == "full":
         vertices, triangles, covered, origin = mirror(vertices, triangles, covered, origin, _AXES)
     if element == "hex":

@@ -45,23 +45,29 @@ class Discretisation:
         self.basis = CellBasis(lmesh.skfem(), element, intorder=intorder)
         b = self.basis
         self.nb = len(b.basis)
-        self.dphi = np.stack([b.basis[a][0].grad for a in range(self.nb)])   # (nb, 3, E, Q)
+        self.dphi = np.stack([b.basis[a][0].grad for a in range(self.nb)])  # (nb, 3, E, Q)
         # a DiscreteField is the value array itself in recent scikit-fem, a tuple before
-        self.phi = np.stack([np.asarray(f) if isinstance(f, np.ndarray) else np.asarray(f.value)
-                             for f in (b.basis[a][0] for a in range(self.nb))])  # (nb, E, Q)
-        self.dx = np.asarray(b.dx)                                            # (E, Q)
-        self.edofs = np.asarray(b.element_dofs)                               # (nb, E)
-        self.nodes = b.doflocs                                                 # (3, N)
+        self.phi = np.stack(
+            [
+                np.asarray(f) if isinstance(f, np.ndarray) else np.asarray(f.value)
+                for f in (b.basis[a][0] for a in range(self.nb))
+            ]
+        )  # (nb, E, Q)
+        self.dx = np.asarray(b.dx)  # (E, Q)
+        self.edofs = np.asarray(b.element_dofs)  # (nb, E)
+        self.nodes = b.doflocs  # (3, N)
         self.n_nodes = self.nodes.shape[1]
         self.ndof = 3 * self.n_nodes
         # vector dofs of each element, local order (a, i)
-        self.vdofs = (3 * self.edofs[:, None, :] + np.arange(3)[None, :, None]).reshape(-1, self.edofs.shape[1])
+        self.vdofs = (3 * self.edofs[:, None, :] + np.arange(3)[None, :, None]).reshape(
+            -1, self.edofs.shape[1]
+        )
         self.layer = lmesh.layer
         self._pattern = None
 
     def gradient(self, u, elements=slice(None)):
         """∇u at the quadrature points, shape (3, 3, E, Q)."""
-        U = u.reshape(-1, 3)[self.edofs[:, elements]]                         # (nb, E, 3)
+        U = u.reshape(-1, 3)[self.edofs[:, elements]]  # (nb, E, 3)
         return np.einsum("aei,aJeq->iJeq", U, self.dphi[:, :, elements])
 
     def probes(self, points):
@@ -86,7 +92,7 @@ class Discretisation:
         from skfem import ElementHex1
 
         mesh = self.basis.mesh
-        corners = mesh.p[:, mesh.t]                                           # (3, 8, E)
+        corners = mesh.p[:, mesh.t]  # (3, 8, E)
         lo, hi = corners.min(axis=1), corners.max(axis=1)
         pad = 1e-9 * np.ptp(mesh.p, axis=1).max()
         n = P.shape[1]
@@ -95,8 +101,11 @@ class Discretisation:
         geometry = ElementHex1()
         for start in range(0, n, 512):
             part = np.arange(start, min(start + 512, n))
-            inside = np.all((P[:, part, None] >= lo[:, None, :] - pad)
-                            & (P[:, part, None] <= hi[:, None, :] + pad), axis=0)   # (points, E)
+            inside = np.all(
+                (P[:, part, None] >= lo[:, None, :] - pad)
+                & (P[:, part, None] <= hi[:, None, :] + pad),
+                axis=0,
+            )  # (points, E)
             pt, el = np.nonzero(inside)
             if not len(pt):
                 continue
@@ -116,25 +125,29 @@ class Discretisation:
                     break
             x = sum(geometry.lbasis(ref, k)[0] * corners[:, k, el] for k in range(8))
             # a cell that does not hold the point may leave Newton unconverged inside [0, 1]³
-            ok = np.all((ref >= -1e-9) & (ref <= 1 + 1e-9), axis=0) \
-                & (np.linalg.norm(x - target, axis=0) <= pad)
+            ok = np.all((ref >= -1e-9) & (ref <= 1 + 1e-9), axis=0) & (
+                np.linalg.norm(x - target, axis=0) <= pad
+            )
             pt, el, ref = pt[ok], el[ok], ref[:, ok]
-            first = np.unique(pt, return_index=True)[1]            # one cell for each point
+            first = np.unique(pt, return_index=True)[1]  # one cell for each point
             cell[part[pt[first]]] = el[first]
             X[:, part[pt[first]]] = np.clip(ref[:, first], 0.0, 1.0)
         if np.any(cell < 0):
             i = int(np.flatnonzero(cell < 0)[0])
-            raise ArgumentError("points", f"must lie in the mesh; point {i} at "
-                             f"{P[:, i].tolist()} lies in no cell")
+            raise ArgumentError(
+                "points", f"must lie in the mesh; point {i} at {P[:, i].tolist()} lies in no cell"
+            )
         values = np.stack([self.basis.elem.lbasis(X, a)[0] for a in range(self.nb)])  # (nb, n)
         rows = np.broadcast_to(np.arange(n), values.shape)
-        return csr_matrix((values.ravel(), (rows.ravel(), self.edofs[:, cell].ravel())),
-                          shape=(n, self.n_nodes))
+        return csr_matrix(
+            (values.ravel(), (rows.ravel(), self.edofs[:, cell].ravel())), shape=(n, self.n_nodes)
+        )
 
     def scatter(self, local, elements):
         """Sum element vectors (E, nb·3) into a global vector."""
-        return np.bincount(self.vdofs[:, elements].T.ravel(), weights=local.ravel(),
-                           minlength=self.ndof)
+        return np.bincount(
+            self.vdofs[:, elements].T.ravel(), weights=local.ravel(), minlength=self.ndof
+        )
 
     def set_dofs(self, index: np.ndarray):
         """Prepare the reduced sparse pattern for a map of dofs to unknowns.
@@ -146,7 +159,7 @@ class Discretisation:
         index = np.asarray(index)
         self.index = index
         nloc = self.vdofs.shape[0]
-        rows = np.repeat(index[self.vdofs], nloc, axis=0)                     # (nloc·nloc, E)
+        rows = np.repeat(index[self.vdofs], nloc, axis=0)  # (nloc·nloc, E)
         cols = np.tile(index[self.vdofs], (nloc, 1))
         # element-major order to match the (E, a, i, b, k) layout of the element matrices
         rows, cols = rows.T.ravel(), cols.T.ravel()
@@ -160,7 +173,7 @@ class Discretisation:
         self._pattern = (keep, inverse, len(uniq), c.astype(np.int32), np.cumsum(indptr), nfree)
 
     def sparse(self, element_matrices):
-        """The reduced tangent (unknowns x unknowns) as a scipy CSC matrix (symmetric, so CSR = CSC)."""
+        """The reduced tangent (unknowns x unknowns) as scipy CSC (symmetric, so CSR = CSC)."""
         from scipy.sparse import csc_matrix
 
         keep, inverse, nnz, indices, indptr, nfree = self._pattern
@@ -178,7 +191,7 @@ def prestretch_map(lam: float, thinning: bool) -> np.ndarray:
     solve finds the thinned thickness: M = diag(λ, λ, 1). Either way the
     natural-state volume is the mesh volume divided by det M.
     """
-    return np.array([lam, lam, 1.0 if thinning else lam ** -2])
+    return np.array([lam, lam, 1.0 if thinning else lam**-2])
 
 
 @dataclass
@@ -196,7 +209,7 @@ class HyperelasticLayers:
     """
 
     disc: Discretisation
-    materials: dict          # layer index -> MooneyRivlin
+    materials: dict  # layer index -> MooneyRivlin
     substrate_layer: int
     thinning: bool
     lam: float = 1.0
@@ -206,19 +219,26 @@ class HyperelasticLayers:
 
     def __post_init__(self):
         if self.volumetric not in VOLUMETRIC:
-            raise ArgumentError("volumetric", f"must be one of {VOLUMETRIC}; got {self.volumetric!r}")
+            raise ArgumentError(
+                "volumetric", f"must be one of {VOLUMETRIC}; got {self.volumetric!r}"
+            )
         if self.volumetric == "mean" and self.disc.lmesh.element != "tet":
             # one volume constraint per 27-node hexahedron leaves it deformation modes the
             # bulk term does not see: a free substrate then misses its natural state
-            raise ArgumentError("volumetric", "must be 'point' on hexahedra ('mean' is for "
-                             "tetrahedra); got 'mean'")
-        self._volume = self.disc.dx.sum(axis=1)                               # (E,) mesh volumes
+            raise ArgumentError(
+                "volumetric", "must be 'point' on hexahedra ('mean' is for tetrahedra); got 'mean'"
+            )
+        self._volume = self.disc.dx.sum(axis=1)  # (E,) mesh volumes
 
     def _groups(self):
         for li, law in self.materials.items():
             elements = np.flatnonzero(self.disc.layer == li)
             if len(elements):
-                m = prestretch_map(self.lam, self.thinning) if li == self.substrate_layer else np.ones(3)
+                m = (
+                    prestretch_map(self.lam, self.thinning)
+                    if li == self.substrate_layer
+                    else np.ones(3)
+                )
                 pointwise = law if self.volumetric == "point" else dataclasses.replace(law, K=0.0)
                 yield li, elements, pointwise, law.K, m, 1.0 / np.prod(m)
 
@@ -247,7 +267,9 @@ class HyperelasticLayers:
             W = law.energy(Fe)
             total = float(np.sum(W * self.disc.dx[elements]))
             if self.volumetric == "mean" and np.isfinite(total):
-                Jbar = self._element_mean(np.linalg.det(np.moveaxis(Fe, (0, 1), (-2, -1))), elements)
+                Jbar = self._element_mean(
+                    np.linalg.det(np.moveaxis(Fe, (0, 1), (-2, -1))), elements
+                )
                 total += float(np.sum(0.5 * K * (Jbar - 1.0) ** 2 * self._volume[elements]))
             out[self.disc.lmesh.layers[li].name] = w * total
         return out
@@ -271,7 +293,9 @@ class HyperelasticLayers:
             if self.volumetric == "mean":
                 # δ(V U(J̄)) = U'(J̄) ∫ J Fe⁻ᵀ : δFe dV
                 dU, J, B = self._volumetric_parts(Fe, elements, m, K)
-                local = local + w * dU[:, None, None] * np.einsum("aieq,eq->eai", B, J * d.dx[elements])
+                local = local + w * dU[:, None, None] * np.einsum(
+                    "aieq,eq->eai", B, J * d.dx[elements]
+                )
             R += d.scatter(local.reshape(len(elements), -1), elements)
         return R
 
@@ -293,15 +317,25 @@ class HyperelasticLayers:
             if self.volumetric == "mean":
                 dU, J, B = self._volumetric_parts(Fe, elements, m, K)
                 wJ = J * d.dx[elements]
-                g = np.einsum("aieq,eq->eai", B, wJ).reshape(len(elements), n)   # ∫ ∂J/∂u
+                g = np.einsum("aieq,eq->eai", B, wJ).reshape(len(elements), n)  # ∫ ∂J/∂u
                 local = local + w * dU[:, None, None] * g.reshape(len(elements), d.nb, 3)
-                # V U''(J̄) (∂J̄/∂u)(∂J̄/∂u)ᵀ + U'(J̄) ∫ ∂²J/∂u², ∂²J/∂F_iJ∂F_kL = J (G_iJ G_kL − G_iL G_kJ)
-                # X_eaibk = Σ_q J B_ai B_bk dx as one batched product; the second term is X with i, k swapped
-                Bt = np.moveaxis(B, (2, 3), (0, 1)).reshape(len(elements), -1, n)          # (E, Q, n)
-                X = np.matmul(np.swapaxes(Bt * wJ[:, :, None], 1, 2), Bt).reshape(len(elements), d.nb, 3, d.nb, 3)
+                # V U''(J̄) (∂J̄/∂u)(∂J̄/∂u)ᵀ + U'(J̄) ∫ ∂²J/∂u², ∂²J/∂F_iJ∂F_kL = J (G_iJ G_kL −
+                # G_iL G_kJ)
+                # X_eaibk = Σ_q J B_ai B_bk dx as one batched product; the second term is X with i,
+                # k swapped
+                Bt = np.moveaxis(B, (2, 3), (0, 1)).reshape(len(elements), -1, n)  # (E, Q, n)
+                X = np.matmul(np.swapaxes(Bt * wJ[:, :, None], 1, 2), Bt).reshape(
+                    len(elements), d.nb, 3, d.nb, 3
+                )
                 second = (X - X.transpose(0, 1, 4, 3, 2)).reshape(len(elements), n, n)
-                ke = ke + w * (K / self._volume[elements])[:, None, None] * g[:, :, None] * g[:, None, :] \
+                ke = (
+                    ke
+                    + w
+                    * (K / self._volume[elements])[:, None, None]
+                    * g[:, :, None]
+                    * g[:, None, :]
                     + w * dU[:, None, None] * second
+                )
             R += d.scatter(local.reshape(len(elements), -1), elements)
             Ke[elements] = ke
         return R, Ke
@@ -314,12 +348,12 @@ def _element_stiffness(A, dphi, wdphi):
     einsum spends most of its time transposing the large intermediate here.
     """
     nb, _, E, Q = dphi.shape
-    G = np.ascontiguousarray(dphi.transpose(2, 3, 1, 0))                       # (E, Q, L, b)
+    G = np.ascontiguousarray(dphi.transpose(2, 3, 1, 0))  # (E, Q, L, b)
     Am = np.ascontiguousarray(A.transpose(4, 5, 0, 1, 2, 3)).reshape(E, Q, 27, 3)  # (E, Q, iJk, L)
-    T = np.matmul(Am, G).reshape(E, Q, 3, 3, 3, nb)                           # (E, Q, i, J, k, b)
-    T = T.transpose(0, 1, 3, 2, 4, 5).reshape(E, Q * 3, 9 * nb)                # (E, qJ, ikb)
-    W = wdphi.transpose(2, 3, 1, 0).reshape(E, Q * 3, nb)                       # (E, qJ, a)
-    ke = np.matmul(W.transpose(0, 2, 1), T).reshape(E, nb, 3, 3, nb)          # (E, a, i, k, b)
+    T = np.matmul(Am, G).reshape(E, Q, 3, 3, 3, nb)  # (E, Q, i, J, k, b)
+    T = T.transpose(0, 1, 3, 2, 4, 5).reshape(E, Q * 3, 9 * nb)  # (E, qJ, ikb)
+    W = wdphi.transpose(2, 3, 1, 0).reshape(E, Q * 3, nb)  # (E, qJ, a)
+    ke = np.matmul(W.transpose(0, 2, 1), T).reshape(E, nb, 3, 3, nb)  # (E, a, i, k, b)
     return ke.transpose(0, 1, 2, 4, 3).reshape(E, nb * 3, nb * 3)
 
 
@@ -328,14 +362,14 @@ class BodyLoad:
     """A uniform body force density f [N/m³] (the imperfection, or gravity): energy −∫ f·u."""
 
     disc: Discretisation
-    force: np.ndarray        # (3,)
+    force: np.ndarray  # (3,)
     scale: float = 1.0
     name: str = "body load"
 
     def __post_init__(self):
         d = self.disc
-        local = np.einsum("aeq,eq->ea", d.phi, d.dx)                            # ∫ φ_a
-        vec = local[:, :, None] * np.asarray(self.force, float)[None, None, :]   # (E, nb, 3)
+        local = np.einsum("aeq,eq->ea", d.phi, d.dx)  # ∫ φ_a
+        vec = local[:, :, None] * np.asarray(self.force, float)[None, None, :]  # (E, nb, 3)
         self._load = d.scatter(vec.reshape(vec.shape[0], -1), slice(None))
 
     def energy(self, u) -> float:

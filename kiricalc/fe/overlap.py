@@ -36,7 +36,7 @@ class EdgeCheck:
     sections: int
     overlapping: int
     fold_depth: float
-    overlap_area: float = 0.0     # the largest area covered twice in one section [m²]
+    overlap_area: float = 0.0  # the largest area covered twice in one section [m²]
 
     @property
     def overlap(self) -> bool:
@@ -64,11 +64,12 @@ def _crossing_pairs(p):
 
     def side(origin, direction, q):
         # sign of the cross product: which side of each segment's line q lies on
-        return direction[:, None, 0] * (q[None, :, 1] - origin[:, None, 1]) \
-            - direction[:, None, 1] * (q[None, :, 0] - origin[:, None, 0])
+        return direction[:, None, 0] * (q[None, :, 1] - origin[:, None, 1]) - direction[
+            :, None, 1
+        ] * (q[None, :, 0] - origin[:, None, 0])
 
-    s1, s2 = side(a, d, a), side(a, d, b)        # [i, j]: a_j, b_j against segment i
-    cross = (s1 * s2 < 0) & (s1.T * s2.T < 0)    # and a_i, b_i against segment j
+    s1, s2 = side(a, d, a), side(a, d, b)  # [i, j]: a_j, b_j against segment i
+    cross = (s1 * s2 < 0) & (s1.T * s2.T < 0)  # and a_i, b_i against segment j
     n = len(a)
     far = np.triu(np.ones((n, n), dtype=bool), k=2)
     return np.argwhere(cross & far)
@@ -81,7 +82,7 @@ def _corners(layers):
     out = []
     for i, s in enumerate(layers):
         if i < sub:
-            out.append((tops[i], tops[i] - s.thickness))    # below: meets the substrate at its top
+            out.append((tops[i], tops[i] - s.thickness))  # below: meets the substrate at its top
         elif i > sub:
             out.append((tops[i] - s.thickness, tops[i]))
     return out
@@ -96,7 +97,9 @@ def winding_numbers(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
     """
     a = polygon[None, :, :] - points[:, None, :]
     b = np.roll(polygon, -1, axis=0)[None, :, :] - points[:, None, :]
-    angle = np.arctan2(a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0], np.einsum("mni,mni->mn", a, b))
+    angle = np.arctan2(
+        a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0], np.einsum("mni,mni->mn", a, b)
+    )
     return np.rint(angle.sum(axis=1) / (2 * np.pi)).astype(int)
 
 
@@ -111,10 +114,20 @@ def _overlap_area(polygon, near, pixel):
     lo, hi = lo - pad, hi + pad
     n = np.minimum(np.ceil((hi - lo) / pixel).astype(int), 200)
     step = (hi - lo) / n
-    gx, gy = np.meshgrid(lo[0] + step[0] * (np.arange(n[0]) + 0.5), lo[1] + step[1] * (np.arange(n[1]) + 0.5))
+    gx, gy = np.meshgrid(
+        lo[0] + step[0] * (np.arange(n[0]) + 0.5), lo[1] + step[1] * (np.arange(n[1]) + 0.5)
+    )
     w = winding_numbers(polygon, np.c_[gx.ravel(), gy.ravel()])
     # the material's own orientation is that of the polygon's signed area
-    o = 1 if 0.5 * np.sum(polygon[:, 0] * np.roll(polygon[:, 1], -1) - np.roll(polygon[:, 0], -1) * polygon[:, 1]) > 0 else -1
+    o = (
+        1
+        if 0.5
+        * np.sum(
+            polygon[:, 0] * np.roll(polygon[:, 1], -1) - np.roll(polygon[:, 0], -1) * polygon[:, 1]
+        )
+        > 0
+        else -1
+    )
     return float(np.count_nonzero((w != 0) & (w != o)) * step[0] * step[1])
 
 
@@ -147,19 +160,27 @@ def _section_points(pattern, layers, x, corner, side, samples):
     eps = 1e-7 * pattern.L
     out = min(2.0 * t_s, 0.8 * (a - x - half_w))
     near, far = _corners(layers)[corner]
-    inward = np.sign(far - near)       # from the corner into the kirigami
+    inward = np.sign(far - near)  # from the corner into the kirigami
     zk = np.linspace(far - inward * eps, near, samples // 3)
     ys = half_w + np.linspace(eps, out, samples)
-    pts = np.vstack([np.r_[np.full(zk.size, half_w - eps), ys],
-                     np.r_[zk, np.full(ys.size, near - inward * eps)]])
+    pts = np.vstack(
+        [
+            np.r_[np.full(zk.size, half_w - eps), ys],
+            np.r_[zk, np.full(ys.size, near - inward * eps)],
+        ]
+    )
     # the closure through the material, from the bare surface's end back to the kirigami's
     # far face: down into the substrate, under the arm, up through the kirigami
     y_in, z_in = half_w - min(t_s, 0.5 * half_w), near - inward * 0.5 * t_s
-    legs = [np.linspace(c0, c1, 12)[1:] for c0, c1 in
-            (((out + half_w, near - inward * eps), (out + half_w, z_in)),
-             ((out + half_w, z_in), (y_in, z_in)),
-             ((y_in, z_in), (y_in, far - inward * eps)),
-             ((y_in, far - inward * eps), (half_w - eps, far - inward * eps)))]
+    legs = [
+        np.linspace(c0, c1, 12)[1:]
+        for c0, c1 in (
+            ((out + half_w, near - inward * eps), (out + half_w, z_in)),
+            ((out + half_w, z_in), (y_in, z_in)),
+            ((y_in, z_in), (y_in, far - inward * eps)),
+            ((y_in, far - inward * eps), (half_w - eps, far - inward * eps)),
+        )
+    ]
     n_out = pts.shape[1]
     pts = np.hstack([pts, np.vstack(legs)[:-1].T])
     # the corner's neighbours along the arm give the arm's direction there
@@ -178,10 +199,10 @@ def _deformed_section(P, M, u, n_out, n_side):
     t /= np.linalg.norm(t)
     q = q[:, :-2]
     corner_x = q[:, n_side]
-    e1 = q[:, n_out - 1] - corner_x          # outward along the bare surface ...
+    e1 = q[:, n_out - 1] - corner_x  # outward along the bare surface ...
     e1 -= (e1 @ t) * t
     e1 /= np.linalg.norm(e1)
-    e2 = np.cross(t, e1)                     # ... and across it
+    e2 = np.cross(t, e1)  # ... and across it
     rel = q - corner_x[:, None]
     return np.vstack([rel.T @ e1, rel.T @ e2]).T, n_out, n_side
 
@@ -196,8 +217,9 @@ def _probes(disc, P):
     return cache[key]
 
 
-def check_edges(disc, u, pattern, layers, sections: int = 8, samples: int = 120,
-                tolerance: float = 0.03) -> EdgeCheck | None:
+def check_edges(
+    disc, u, pattern, layers, sections: int = 8, samples: int = 120, tolerance: float = 0.03
+) -> EdgeCheck | None:
     """Check the outline across the +x arm's long side(s) in ``sections`` cross-sections.
 
     ``layers`` are the stack's layers bottom up with their mesh thicknesses (the substrate at
@@ -221,8 +243,12 @@ def check_edges(disc, u, pattern, layers, sections: int = 8, samples: int = 120,
     # the eighth and the quarter hold the +x arm's side y > 0 only (y = 0 is a mirror plane)
     sides = [1.0, -1.0] if pattern.model == "full" else [1.0]
     overlapping, checked, depth, worst = 0, 0, 0.0, 0.0
-    sections = [_section_points(pattern, layers, x, corner, sy, samples)
-                for x in xs for sy in sides for corner in range(len(_corners(layers)))]
+    sections = [
+        _section_points(pattern, layers, x, corner, sy, samples)
+        for x in xs
+        for sy in sides
+        for corner in range(len(_corners(layers)))
+    ]
     M = _probes(disc, np.hstack([s[0] for s in sections]))
     start = 0
     for P, n_out, n_side in sections:
@@ -233,7 +259,7 @@ def check_edges(disc, u, pattern, layers, sections: int = 8, samples: int = 120,
         checked += 1
         hits = _crossing_pairs(outline)
         if len(hits):
-            area = _overlap_area(plane, outline[hits.min():hits.max() + 2], 0.002 * t_s)
+            area = _overlap_area(plane, outline[hits.min() : hits.max() + 2], 0.002 * t_s)
             worst = max(worst, area)
             overlapping += area > (tolerance * t_s) ** 2
         # the side face's deformed direction away from the corner, in that plane

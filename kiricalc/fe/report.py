@@ -23,7 +23,15 @@ from .material import MooneyRivlin, bulk_modulus_for_poisson
 from .mesh import LayerSpec, build_mesh
 from .model import BodyLoad, Discretisation, HyperelasticLayers
 from .overlap import check_edges
-from .solve import ContinuationOptions, FESolveError, Problem, Step, continuation, newton, _NewtonFailure
+from .solve import (
+    ContinuationOptions,
+    FESolveError,
+    Problem,
+    Step,
+    _NewtonFailure,
+    continuation,
+    newton,
+)
 
 __all__ = ["FEResult", "LamResult", "ThresholdResult", "run_scene", "run_threshold"]
 
@@ -35,23 +43,23 @@ class LamResult:
     hl_nodes: float
     H_mid: float
     H_nodes: float
-    energy: float                 # total strain energy [J] of the simulated part (eighth, quarter, full)
-    energy_full: float            # of the whole structure [J]
+    energy: float  # total strain energy [J] of the simulated part (eighth, quarter, full)
+    energy_full: float  # of the whole structure [J]
     energy_by_layer: dict
-    hl_closed_form: float         # the design's closed-form H/L at this λ
-    ratio: float | None           # hl_mid / hl_closed_form (None where the closed form is flat)
-    resolve_iterations: int       # Newton iterations of the re-solve without imperfection
-    buckled: bool                 # the mid-surface rose by more than half the stack's thickness
-    state: str                    # "positive" (arm ends above the centre), "negative" or "flat"
-    negative_pivots: int | None   # negative eigenvalues of the tangent there (None: unknown)
-    stable: bool | None           # no negative eigenvalue: a local minimum of the energy among the
-                                  # states the simulated part admits (None: not known)
-    surface_overlap: bool | None = None   # the bare substrate's surface passes through itself or
-                                  # the kirigami's edge (without contact, or past what its
-                                  # penalty holds, beyond (0.03 t_s)² in a section): such a state
-                                  # is not a possible deformation, so H/L and the energy are not
-                                  # trusted (None: the pattern has no such edge)
-    fold_depth: float | None = None       # how far that surface folds back under the arm [m]
+    hl_closed_form: float  # the design's closed-form H/L at this λ
+    ratio: float | None  # hl_mid / hl_closed_form (None where the closed form is flat)
+    resolve_iterations: int  # Newton iterations of the re-solve without imperfection
+    buckled: bool  # the mid-surface rose by more than half the stack's thickness
+    state: str  # "positive" (arm ends above the centre), "negative" or "flat"
+    negative_pivots: int | None  # negative eigenvalues of the tangent there (None: unknown)
+    stable: bool | None  # no negative eigenvalue: a local minimum of the energy among the
+    # states the simulated part admits (None: not known)
+    surface_overlap: bool | None = None  # the bare substrate's surface passes through itself or
+    # the kirigami's edge (without contact, or past what its
+    # penalty holds, beyond (0.03 t_s)² in a section): such a state
+    # is not a possible deformation, so H/L and the energy are not
+    # trusted (None: the pattern has no such edge)
+    fold_depth: float | None = None  # how far that surface folds back under the arm [m]
 
 
 @dataclass
@@ -60,22 +68,26 @@ class FEResult:
 
     scene: object
     level: int
-    dofs: int                     # unknowns after the mirror planes' constraints
+    dofs: int  # unknowns after the mirror planes' constraints
     elements: int
-    model: str                    # the part simulated: "eighth", "quarter" or "full"
+    model: str  # the part simulated: "eighth", "quarter" or "full"
     results: list
     path: list
     assembled: dict
     solves: list
     seconds: dict
-    peak_memory_mb: float         # the process's peak resident memory at the end of the run [MiB]
+    peak_memory_mb: float  # the process's peak resident memory at the end of the run [MiB]
     area_fraction: float
-    mesh: object = None           # the MeshPlan used (rows that did not fit beside the tip dropped)
-    branch: str = "imperfection"  # how the path left the flat state: "bifurcation" or "imperfection"
-    lam_c: float | None = None    # the buckling threshold (bifurcation path; None: none found or a bilayer)
-    threshold: object = None      # the stability.Threshold of the bifurcation path (None otherwise)
-    solver: str = ""              # the factorisation's back end
-    factorizations: int = 0       # tangent factorisations of the whole run
+    mesh: object = None  # the MeshPlan used (rows that did not fit beside the tip dropped)
+    branch: str = (
+        "imperfection"  # how the path left the flat state: "bifurcation" or "imperfection"
+    )
+    lam_c: float | None = (
+        None  # the buckling threshold (bifurcation path; None: none found or a bilayer)
+    )
+    threshold: object = None  # the stability.Threshold of the bifurcation path (None otherwise)
+    solver: str = ""  # the factorisation's back end
+    factorizations: int = 0  # tangent factorisations of the whole run
     states: dict = field(default_factory=dict, repr=False)
     _disc: object = field(default=None, repr=False)
 
@@ -92,21 +104,39 @@ class FEResult:
     def as_dict(self) -> dict:
         d = self.scene.design
         return dict(
-            design=dict(L=d.L, n=d.n, stack=d.stack, substrate=d.substrate.name,
-                        kirigami=d.kirigami.name, shape=d.shape),
-            pattern=self.scene.pattern, level=self.level, dofs=self.dofs, elements=self.elements,
-            model=self.model, effects=sorted(self.scene.effects), area_fraction=self.area_fraction,
-            trusted=self.trusted, branch=self.branch, lam_c=self.lam_c,
+            design=dict(
+                L=d.L,
+                n=d.n,
+                stack=d.stack,
+                substrate=d.substrate.name,
+                kirigami=d.kirigami.name,
+                shape=d.shape,
+            ),
+            pattern=self.scene.pattern,
+            level=self.level,
+            dofs=self.dofs,
+            elements=self.elements,
+            model=self.model,
+            effects=sorted(self.scene.effects),
+            area_fraction=self.area_fraction,
+            trusted=self.trusted,
+            branch=self.branch,
+            lam_c=self.lam_c,
             threshold_lam_max=None if self.threshold is None else self.threshold.lam_max,
-            solver=self.solver, factorizations=self.factorizations,
-            volumetric=self.scene.volumetric, element=self.scene.element,
+            solver=self.solver,
+            factorizations=self.factorizations,
+            volumetric=self.scene.volumetric,
+            element=self.scene.element,
             mesh=dataclasses.asdict(self.mesh),
             height_definition="hl_mid: substrate mid-surface max z - min z over L (default); "
-                              "hl_nodes: all nodes, as the paper's FE",
+            "hl_nodes: all nodes, as the paper's FE",
             results=[dataclasses.asdict(r) for r in self.results],
             path=[dataclasses.asdict(s) for s in self.path],
-            assembled=self.assembled, solves=self.solves, seconds=self.seconds,
-            peak_memory_mb=self.peak_memory_mb)
+            assembled=self.assembled,
+            solves=self.solves,
+            seconds=self.seconds,
+            peak_memory_mb=self.peak_memory_mb,
+        )
 
     def write_vtu(self, path: str, lam: float | None = None):
         """Write the deformed state at ``lam`` (default: the last) for ParaView (needs meshio)."""
@@ -122,10 +152,20 @@ def _write_vtu(disc, path: str, **fields):
     nv = lmesh.points.shape[1]
     data = {name: u.reshape(-1, 3)[:nv] for name, u in fields.items()}  # vertices come first
     # VTK's hexahedron: the bottom face counter-clockwise, then the top face
-    cells = ("hexahedron", lmesh.cells[[0, 2, 4, 1, 3, 6, 7, 5]].T) if lmesh.element == "hex" \
+    cells = (
+        ("hexahedron", lmesh.cells[[0, 2, 4, 1, 3, 6, 7, 5]].T)
+        if lmesh.element == "hex"
         else ("tetra", lmesh.cells.T)
-    meshio.write(path, meshio.Mesh(lmesh.points.T, [cells], point_data=data,
-                                   cell_data={"layer": [lmesh.layer.astype(np.int32)]}))
+    )
+    meshio.write(
+        path,
+        meshio.Mesh(
+            lmesh.points.T,
+            [cells],
+            point_data=data,
+            cell_data={"layer": [lmesh.layer.astype(np.int32)]},
+        ),
+    )
     return path
 
 
@@ -155,19 +195,28 @@ class ThresholdResult:
 
     def as_dict(self) -> dict:
         d = self.scene.design
-        return dict(design=dict(L=d.L, stack=d.stack, substrate=d.substrate.name,
-                                kirigami=d.kirigami.name),
-                    pattern=self.scene.pattern, level=self.scene.level, dofs=self.dofs,
-                    symmetric=self.symmetric, lam_c=self.lam_c, lam_max=self.lam_max,
-                    eigenvalue_slope=self.slope,
-                    flat_branch=[dataclasses.asdict(p) for p in self.points],
-                    solver=self.solver, factorizations=self.factorizations, seconds=self.seconds)
+        return dict(
+            design=dict(L=d.L, stack=d.stack, substrate=d.substrate.name, kirigami=d.kirigami.name),
+            pattern=self.scene.pattern,
+            level=self.scene.level,
+            dofs=self.dofs,
+            symmetric=self.symmetric,
+            lam_c=self.lam_c,
+            lam_max=self.lam_max,
+            eigenvalue_slope=self.slope,
+            flat_branch=[dataclasses.asdict(p) for p in self.points],
+            solver=self.solver,
+            factorizations=self.factorizations,
+            seconds=self.seconds,
+        )
 
     def write_vtu(self, path: str):
         """The flat state at λ_c and its critical mode (max vertical part 1) for ParaView."""
         if self.threshold is None or self.threshold.lam_c is None:
             raise ValueError("there is no critical mode to write: no threshold was found")
-        return _write_vtu(self._disc, path, displacement=self.threshold.state, mode=self.threshold.mode)
+        return _write_vtu(
+            self._disc, path, displacement=self.threshold.state, mode=self.threshold.mode
+        )
 
 
 def _layers(design):
@@ -207,7 +256,7 @@ def _constraints(disc, lmesh, model: str):
     tie = np.zeros(disc.n_nodes, dtype=bool)
     if model == "eighth":
         fixed[on_y0, 1] = True
-        fixed[on_x0 & on_y0, 0] = True      # on both planes: u_x = u_y = 0
+        fixed[on_x0 & on_y0, 0] = True  # on both planes: u_x = u_y = 0
         tie = on_diagonal & ~on_y0
     elif model == "quarter":
         fixed[on_x0, 0] = True
@@ -219,7 +268,7 @@ def _constraints(disc, lmesh, model: str):
         axis = np.flatnonzero(on_y0 & (X[0] > tol) & (np.abs(X[2] - lmesh.substrate_mid) < tol))
         fixed[axis[np.argmax(X[0, axis])], 1] = True  # no spin about z
     fixed[centre, 2] = True
-    fixed[tie, 1] = True                    # numbered below as its node's u_x
+    fixed[tie, 1] = True  # numbered below as its node's u_x
     index = dof_index(~fixed.ravel()).reshape(-1, 3)
     index[tie, 1] = index[tie, 0]
     return index.ravel()
@@ -236,16 +285,17 @@ def _thinning_shift(disc, lmesh, layers, sub_index):
     bottom = sum(s.thickness for s in layers[:sub_index])
     t_s = layers[sub_index].thickness
     Z = disc.nodes[2]
-    inside = np.clip(Z - bottom, 0.0, t_s)       # depth into the substrate, clipped to it
+    inside = np.clip(Z - bottom, 0.0, t_s)  # depth into the substrate, clipped to it
 
     def z_of(lam):
-        z = Z - inside * (1.0 - lam ** -2)         # compress the substrate, carry the top down
-        return z - (lmesh.substrate_mid - 0.5 * t_s * (1.0 - lam ** -2))
+        z = Z - inside * (1.0 - lam**-2)  # compress the substrate, carry the top down
+        return z - (lmesh.substrate_mid - 0.5 * t_s * (1.0 - lam**-2))
 
     def shift(lam_a, lam_b):
         du = np.zeros((disc.n_nodes, 3))
         du[:, 2] = z_of(lam_b) - z_of(lam_a)
         return du.ravel()
+
     return shift
 
 
@@ -270,24 +320,35 @@ def _build(scene) -> _Model:
     L = float(design.L)
     effects = scene.effects
     model = scene.symmetry_model if "symmetry" in effects else "full"
-    pattern = PATTERNS[scene.pattern](L, model=model) if scene.pattern == "full" else \
-        PATTERNS["cross"](L, w_over_L=scene.w_over_L, model=model)
+    pattern = (
+        PATTERNS[scene.pattern](L, model=model)
+        if scene.pattern == "full"
+        else PATTERNS["cross"](L, w_over_L=scene.w_over_L, model=model)
+    )
     plan = scene.mesh_plan()
-    layers = [dataclasses.replace(s, sublayers=plan.substrate_sublayers if s.name == "substrate" else plan.sublayers)
-              for s in _layers(design)]
+    layers = [
+        dataclasses.replace(
+            s, sublayers=plan.substrate_sublayers if s.name == "substrate" else plan.sublayers
+        )
+        for s in _layers(design)
+    ]
     strips = None
     if plan.kind == "strips":
         from .strips import room_beside_the_tip
+
         # the rows run to the arm's tip, where the substrate's edge passes close by
-        plan = dataclasses.replace(plan, rows=tuple(r for r in plan.rows if r < 0.8 * room_beside_the_tip(pattern)))
+        plan = dataclasses.replace(
+            plan, rows=tuple(r for r in plan.rows if r < 0.8 * room_beside_the_tip(pattern))
+        )
         strips = (plan.across, plan.rows)
     lmesh = build_mesh(pattern, layers, plan.h, plan.edge, strips, element=scene.element)
     disc = Discretisation(lmesh)
     sub_index = [i for i, s in enumerate(layers) if s.name == "substrate"][0]
     kir_law, sub_law = _law(design.kirigami, scene), _law(design.substrate, scene)
     materials = {i: (sub_law if i == sub_index else kir_law) for i in range(len(layers))}
-    hyper = HyperelasticLayers(disc, materials, sub_index, thinning="thinning" in effects,
-                               volumetric=scene.volumetric)
+    hyper = HyperelasticLayers(
+        disc, materials, sub_index, thinning="thinning" in effects, volumetric=scene.volumetric
+    )
     terms = [hyper]
     load = None
     thickness = sum(s.thickness for s in layers)
@@ -299,12 +360,19 @@ def _build(scene) -> _Model:
         terms.append(load)
     if "contact" in effects and pattern.edge_segments:
         from .contact import EdgeContact
+
         terms.append(EdgeContact(disc, pattern, layers, modulus=sub_law.mu))
     free = _constraints(disc, lmesh, model)
     # residual tolerance relative to μ t²: small enough to resolve the imperfection load and
     # bending forces of thin stacks (which scale with t³), large enough to reach in float64
-    problem = Problem(disc, terms, free, force_scale=sub_law.mu * thickness ** 2, length_scale=L,
-                      solver=scene.solver)
+    problem = Problem(
+        disc,
+        terms,
+        free,
+        force_scale=sub_law.mu * thickness**2,
+        length_scale=L,
+        solver=scene.solver,
+    )
     return _Model(pattern, plan, layers, sub_index, lmesh, disc, hyper, load, problem, thickness)
 
 
@@ -323,14 +391,17 @@ def peak_resident_mb() -> float:
     except ImportError:  # not on Windows
         return 0.0
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return peak / 2**20 if sys.platform == "darwin" else peak / 2**10   # bytes there, KiB on Linux
+    return peak / 2**20 if sys.platform == "darwin" else peak / 2**10  # bytes there, KiB on Linux
 
 
 def _axis_nodes(disc, lmesh, L):
     """The substrate mid-surface's centre node and the one farthest out on the x axis."""
     mid = np.abs(disc.nodes[2] - lmesh.substrate_mid) < 1e-9 * L
-    centre = int(np.flatnonzero(mid & (np.abs(disc.nodes[0]) < 1e-9 * L)
-                                & (np.abs(disc.nodes[1]) < 1e-9 * L))[0])
+    centre = int(
+        np.flatnonzero(
+            mid & (np.abs(disc.nodes[0]) < 1e-9 * L) & (np.abs(disc.nodes[1]) < 1e-9 * L)
+        )[0]
+    )
     on_axis = np.flatnonzero(mid & (np.abs(disc.nodes[1]) < 1e-9 * L))
     return mid, centre, int(on_axis[np.argmax(disc.nodes[0, on_axis])])
 
@@ -339,8 +410,9 @@ def run_threshold(scene, lam_max: float = 3.0, progress=None) -> ThresholdResult
     """The flat branch of ``scene`` and its critical pre-stretch (a bilayer: none)."""
     t_start = time.perf_counter()
     if not scene.symmetric:
-        return ThresholdResult(scene, False, None, lam_max, [], None, 0,
-                               dict(setup=0.0, solve=0.0, total=0.0), 0, "")
+        return ThresholdResult(
+            scene, False, None, lam_max, [], None, 0, dict(setup=0.0, solve=0.0, total=0.0), 0, ""
+        )
     from .stability import find_threshold, mirror_map
 
     # the flat branch is contact-free (verify checks its state at λ_c against the contact term):
@@ -354,14 +426,30 @@ def run_threshold(scene, lam_max: float = 3.0, progress=None) -> ThresholdResult
     def set_lam(lam):
         built.hyper.lam = lam
 
-    th = find_threshold(problem, set_lam, lam_max=lam_max, amplitude=0.25 * built.thickness,
-                        mirror=mirror_map(disc.nodes, built.lmesh.substrate_mid, float(scene.design.L)),
-                        orient=lambda v: float(v[3 * axis_end + 2] - v[3 * centre + 2]),
-                        progress=progress)
+    th = find_threshold(
+        problem,
+        set_lam,
+        lam_max=lam_max,
+        amplitude=0.25 * built.thickness,
+        mirror=mirror_map(disc.nodes, built.lmesh.substrate_mid, float(scene.design.L)),
+        orient=lambda v: float(v[3 * axis_end + 2] - v[3 * centre + 2]),
+        progress=progress,
+    )
     total = time.perf_counter() - t_start
-    return ThresholdResult(scene, True, th.lam_c, lam_max, th.points, th.slope, problem.unknowns,
-                           dict(setup=t_setup, solve=total - t_setup, total=total),
-                           problem.linear.factorizations, problem.linear.name, th, disc)
+    return ThresholdResult(
+        scene,
+        True,
+        th.lam_c,
+        lam_max,
+        th.points,
+        th.slope,
+        problem.unknowns,
+        dict(setup=t_setup, solve=total - t_setup, total=total),
+        problem.linear.factorizations,
+        problem.linear.name,
+        th,
+        disc,
+    )
 
 
 def run_scene(scene, progress=None) -> FEResult:
@@ -372,7 +460,14 @@ def run_scene(scene, progress=None) -> FEResult:
     effects = scene.effects
     built = _build(scene)
     pattern, lmesh, disc, hyper, problem, thickness, load = (
-        built.pattern, built.lmesh, built.disc, built.hyper, built.problem, built.thickness, built.load)
+        built.pattern,
+        built.lmesh,
+        built.disc,
+        built.hyper,
+        built.problem,
+        built.thickness,
+        built.load,
+    )
     t_setup = time.perf_counter() - t_start
 
     # the state's sign is read along an arm: the mid-surface node farthest out on the x axis
@@ -396,13 +491,27 @@ def run_scene(scene, progress=None) -> FEResult:
         # tangent's inertia says whether it is a minimum
         negative = problem.inertia(u)
         edges = check_edges(disc, u, pattern, built.layers)
-        results.append(LamResult(lam, H_mid / L, H_nodes / L, H_mid, H_nodes, total,
-                                 total * pattern.copies, by_layer, ref,
-                                 (H_mid / L) / ref if ref > 0 else None, iterations,
-                                 bool(H_mid > 0.5 * thickness), state, negative,
-                                 None if negative is None else negative == 0,
-                                 None if edges is None else edges.overlap,
-                                 None if edges is None else edges.fold_depth))
+        results.append(
+            LamResult(
+                lam,
+                H_mid / L,
+                H_nodes / L,
+                H_mid,
+                H_nodes,
+                total,
+                total * pattern.copies,
+                by_layer,
+                ref,
+                (H_mid / L) / ref if ref > 0 else None,
+                iterations,
+                bool(H_mid > 0.5 * thickness),
+                state,
+                negative,
+                None if negative is None else negative == 0,
+                None if edges is None else edges.overlap,
+                None if edges is None else edges.fold_depth,
+            )
+        )
         states[lam] = u
 
     def on_target(lam, u, path):
@@ -412,15 +521,23 @@ def run_scene(scene, progress=None) -> FEResult:
         load.scale = 0.0
         try:
             # may have to fall back a long way (to flat, below the threshold): a generous budget
-            u_clean, rep = newton(problem, u, max_iter=opts.snap_iter, rtol=opts.rtol,
-                                  patience=opts.snap_iter)
+            u_clean, rep = newton(
+                problem, u, max_iter=opts.snap_iter, rtol=opts.rtol, patience=opts.snap_iter
+            )
         except _NewtonFailure as err:
-            raise FESolveError(f"re-solve without the imperfection did not converge ({err})",
-                               lam, path[-1].lam, u, path) from None
+            raise FESolveError(
+                f"re-solve without the imperfection did not converge ({err})",
+                lam,
+                path[-1].lam,
+                u,
+                path,
+            ) from None
         finally:
             load.scale = 1.0
         solves.append(f"re-solve without imperfection at lam = {lam:g}")
-        path.append(Step(lam, rep.iterations, rep.residual, rep.energy, "re-solve without imperfection"))
+        path.append(
+            Step(lam, rep.iterations, rep.residual, rep.energy, "re-solve without imperfection")
+        )
         measure(lam, u_clean, rep.iterations)
 
     def set_lam(lam):
@@ -439,28 +556,54 @@ def run_scene(scene, progress=None) -> FEResult:
 
             solves.insert(0, "flat branch from lam = 1 to the threshold")
             mirror = mirror_map(disc.nodes, lmesh.substrate_mid, L)
-            threshold = find_threshold(problem, set_lam, orient=orient, amplitude=0.25 * thickness, mirror=mirror,
-                                       lam_max=max(3.0, scene.lams[-1]), stops=scene.lams,
-                                       on_stop=lambda lam, u, steps: measure(lam, u, 0), progress=progress)
+            threshold = find_threshold(
+                problem,
+                set_lam,
+                orient=orient,
+                amplitude=0.25 * thickness,
+                mirror=mirror,
+                lam_max=max(3.0, scene.lams[-1]),
+                stops=scene.lams,
+                on_stop=lambda lam, u, steps: measure(lam, u, 0),
+                progress=progress,
+            )
             path = list(threshold.steps)
             above = [x for x in scene.lams if threshold.lam_c is not None and x > threshold.lam_c]
             if above:
                 solves.append(f"switch onto the buckled branch at lam_c = {threshold.lam_c:.6g}")
                 try:
-                    _, steps = follow_branch(problem, set_lam, threshold, above, orient=orient,
-                                             mirror=mirror,
-                                             on_target=lambda lam, u, steps: measure(lam, u, 0),
-                                             progress=progress, max_iter=2 * scene.max_iter,
-                                             min_ds=scene.min_step)
+                    _, steps = follow_branch(
+                        problem,
+                        set_lam,
+                        threshold,
+                        above,
+                        orient=orient,
+                        mirror=mirror,
+                        on_target=lambda lam, u, steps: measure(lam, u, 0),
+                        progress=progress,
+                        max_iter=2 * scene.max_iter,
+                        min_ds=scene.min_step,
+                    )
                 except FESolveError as err:
                     err.path = path + err.path
                     raise
                 path += steps
         elif "prestretch" in effects:
-            shift = _thinning_shift(disc, lmesh, built.layers, built.sub_index) if "thinning" in effects else None
+            shift = (
+                _thinning_shift(disc, lmesh, built.layers, built.sub_index)
+                if "thinning" in effects
+                else None
+            )
             solves.insert(0, "continuation in lam from 1")
-            _, path = continuation(problem, set_lam, scene.lams, options=opts, on_target=on_target,
-                                   progress=progress, shift=shift)
+            _, path = continuation(
+                problem,
+                set_lam,
+                scene.lams,
+                options=opts,
+                on_target=on_target,
+                progress=progress,
+                shift=shift,
+            )
         else:
             # without the pre-stretch effect the laminate stays at λ = 1 whatever λ is reported
             set_lam(1.0)
@@ -474,11 +617,31 @@ def run_scene(scene, progress=None) -> FEResult:
         err.lam_c = None if threshold is None else threshold.lam_c
         raise
     results.sort(key=lambda r: r.lam)
-    seconds = dict(setup=t_setup, solve=time.perf_counter() - t_start - t_setup,
-                   total=time.perf_counter() - t_start)
+    seconds = dict(
+        setup=t_setup,
+        solve=time.perf_counter() - t_start - t_setup,
+        total=time.perf_counter() - t_start,
+    )
     peak = peak_resident_mb()
-    return FEResult(scene, scene.level, problem.unknowns, lmesh.cells.shape[1], pattern.model, results,
-                    path, dict(problem.assembled), solves, seconds, peak, pattern.area_fraction,
-                    built.plan, scene.branch if "prestretch" in effects else "static",
-                    None if threshold is None else threshold.lam_c, threshold, problem.linear.name,
-                    problem.linear.factorizations, states, disc)
+    return FEResult(
+        scene,
+        scene.level,
+        problem.unknowns,
+        lmesh.cells.shape[1],
+        pattern.model,
+        results,
+        path,
+        dict(problem.assembled),
+        solves,
+        seconds,
+        peak,
+        pattern.area_fraction,
+        built.plan,
+        scene.branch if "prestretch" in effects else "static",
+        None if threshold is None else threshold.lam_c,
+        threshold,
+        problem.linear.name,
+        problem.linear.factorizations,
+        states,
+        disc,
+    )

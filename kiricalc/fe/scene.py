@@ -40,6 +40,7 @@ from .model import VOLUMETRIC
 
 __all__ = ["Scene", "LEVELS", "MeshLevel", "MeshPlan", "EFFECTS", "DEFAULT_POISSON"]
 
+
 @dataclass(frozen=True)
 class MeshLevel:
     """One mesh level, in units of the design: lengths over L, row depths over t_s.
@@ -77,8 +78,12 @@ ROWS = (0.18, 0.29)
 #: snaps near 1.97). Level 2 refines the bulk, has both rows and two substrate layers, level 3
 #: halves its length along the arm, and level 4 is level 1's planar mesh with the deeper row and
 #: four substrate layers: 3 and 4 make the reference of docs/accuracy.md.
-LEVELS = {1: MeshLevel(1 / 5, 1 / 12, 1, ROWS[:1], 1, 1), 2: MeshLevel(1 / 12, 1 / 12, 1, ROWS, 1),
-          3: MeshLevel(1 / 12, 1 / 24, 1, ROWS, 1), 4: MeshLevel(1 / 5, 1 / 12, 1, ROWS[-1:], 1, 4)}
+LEVELS = {
+    1: MeshLevel(1 / 5, 1 / 12, 1, ROWS[:1], 1, 1),
+    2: MeshLevel(1 / 12, 1 / 12, 1, ROWS, 1),
+    3: MeshLevel(1 / 12, 1 / 24, 1, ROWS, 1),
+    4: MeshLevel(1 / 5, 1 / 12, 1, ROWS[-1:], 1, 4),
+}
 MESH_KINDS = ("strips", "graded")
 LEVEL_NAMES = {"quick": 1, "standard": 2, "fine": 3, "finest": 4}
 
@@ -119,12 +124,14 @@ PATHS = ("auto", "bifurcation", "imperfection")
 def _level(level) -> int:
     if isinstance(level, str):
         if level not in LEVEL_NAMES:
-            raise ArgumentError("level", f"must be one of {sorted(LEVEL_NAMES)} or "
-                             f"{sorted(LEVELS)}; got {level!r}")
+            raise ArgumentError(
+                "level", f"must be one of {sorted(LEVEL_NAMES)} or {sorted(LEVELS)}; got {level!r}"
+            )
         return LEVEL_NAMES[level]
     if level not in LEVELS:
-        raise ArgumentError("level", f"must be one of {sorted(LEVEL_NAMES)} or "
-                         f"{sorted(LEVELS)}; got {level!r}")
+        raise ArgumentError(
+            "level", f"must be one of {sorted(LEVEL_NAMES)} or {sorted(LEVELS)}; got {level!r}"
+        )
     return int(level)
 
 
@@ -232,50 +239,76 @@ class Scene:
         if self.pattern not in PATTERN_NAMES:
             raise ArgumentError("pattern", f"must be one of {PATTERN_NAMES}; got {self.pattern!r}")
         if self.D1 is None and not -1.0 < self.poisson < 0.5:
-            raise ArgumentError("poisson", f"must be in (-1, 0.5) (0.5 would lock); got {self.poisson!r}")
+            raise ArgumentError(
+                "poisson", f"must be in (-1, 0.5) (0.5 would lock); got {self.poisson!r}"
+            )
         if self.D1 is not None and not self.D1 > 0:
             raise ArgumentError("D1", f"must be > 0 1/Pa; got {self.D1!r}")
         if self.mesh_size is not None and not 0 < self.mesh_size <= 0.5:
-            raise ArgumentError("mesh_size", f"must be in (0, 0.5] (a fraction of L); got {self.mesh_size!r}")
+            raise ArgumentError(
+                "mesh_size", f"must be in (0, 0.5] (a fraction of L); got {self.mesh_size!r}"
+            )
         if self.edge_size is not None and not 0 < self.edge_size <= 0.5:
-            raise ArgumentError("edge_size", f"must be in (0, 0.5] (a fraction of L); got {self.edge_size!r}")
+            raise ArgumentError(
+                "edge_size", f"must be in (0, 0.5] (a fraction of L); got {self.edge_size!r}"
+            )
         if self.sublayers is not None and not (int(self.sublayers) == self.sublayers >= 1):
             raise ArgumentError("sublayers", f"must be a whole number >= 1; got {self.sublayers!r}")
         if self.substrate_sublayers is not None:
             n = self.substrate_sublayers
             if not (int(n) == n >= 1):
-                raise ArgumentError("substrate_sublayers", f"must be a whole number >= 1; got {n!r}")
+                raise ArgumentError(
+                    "substrate_sublayers", f"must be a whole number >= 1; got {n!r}"
+                )
             if self.element == "tet" and int(n) % 2:
-                raise ArgumentError("substrate_sublayers", f"must be even with element='tet' (the "
-                                 f"tetrahedra split mirrored about the substrate's mid-plane); got {n!r}")
+                raise ArgumentError(
+                    "substrate_sublayers",
+                    f"must be even with element='tet' (the "
+                    f"tetrahedra split mirrored about the substrate's mid-plane); got {n!r}",
+                )
         if self.across is not None and not (int(self.across) == self.across >= 1):
             raise ArgumentError("across", f"must be a whole number >= 1; got {self.across!r}")
         if self.rows is not None:
             rows = tuple(float(r) for r in self.rows)
             if any(not 0 < r < 1 for r in rows) or any(b <= a for a, b in zip(rows, rows[1:])):
-                raise ArgumentError("rows", f"must be increasing depths in (0, 1) (fractions of "
-                                 f"the substrate's thickness); got {self.rows!r}")
+                raise ArgumentError(
+                    "rows",
+                    f"must be increasing depths in (0, 1) (fractions of "
+                    f"the substrate's thickness); got {self.rows!r}",
+                )
             object.__setattr__(self, "rows", rows)
         if self.mesh_kind not in MESH_KINDS:
             raise ArgumentError("mesh_kind", f"must be one of {MESH_KINDS}; got {self.mesh_kind!r}")
         if self.element not in ELEMENTS:
             raise ArgumentError("element", f"must be one of {ELEMENTS}; got {self.element!r}")
         if self.volumetric not in VOLUMETRIC:
-            raise ArgumentError("volumetric", f"must be one of {VOLUMETRIC}; got {self.volumetric!r}")
+            raise ArgumentError(
+                "volumetric", f"must be one of {VOLUMETRIC}; got {self.volumetric!r}"
+            )
         if self.volumetric == "mean" and self.element != "tet":
-            raise ArgumentError("volumetric", "must be 'point' with element='hex' ('mean' is "
-                             "for tetrahedra); got 'mean'")
+            raise ArgumentError(
+                "volumetric",
+                "must be 'point' with element='hex' ('mean' is for tetrahedra); got 'mean'",
+            )
         if self.symmetry_model not in ("eighth", "quarter"):
-            raise ArgumentError("symmetry_model", f"must be 'eighth' or 'quarter'; got {self.symmetry_model!r}")
+            raise ArgumentError(
+                "symmetry_model", f"must be 'eighth' or 'quarter'; got {self.symmetry_model!r}"
+            )
         if self.path not in PATHS:
             raise ArgumentError("path", f"must be one of {PATHS}; got {self.path!r}")
         if self.path == "bifurcation" and not self.symmetric:
-            raise ArgumentError("path", "can be 'bifurcation' only for a trilayer (a stack "
-                             "symmetric about the substrate's mid-plane); got a bilayer")
+            raise ArgumentError(
+                "path",
+                "can be 'bifurcation' only for a trilayer (a stack "
+                "symmetric about the substrate's mid-plane); got a bilayer",
+            )
         if self.solver is not None:
             from .linear import SOLVERS
+
             if self.solver not in SOLVERS:
-                raise ArgumentError("solver", f"must be one of {list(SOLVERS)}; got {self.solver!r}")
+                raise ArgumentError(
+                    "solver", f"must be one of {list(SOLVERS)}; got {self.solver!r}"
+                )
         if not self.imperfection >= 0:
             raise ArgumentError("imperfection", f"must be >= 0; got {self.imperfection!r}")
 
@@ -320,11 +353,12 @@ class Scene:
         Examples
         --------
         >>> from kiricalc import Design, preset
-        >>> s = Scene.from_design(Design(preset("substrate"), preset("kg"), L=0.048, lam=1.6), level=2)
-        >>> p = s.mesh_plan()
-        >>> p.kind, round(p.h, 6), round(p.edge, 6), p.across, [round(r, 6) for r in p.rows], p.sublayers
+        >>> d = Design(preset("substrate"), preset("kg"), L=0.048, lam=1.6)
+        >>> p = Scene.from_design(d, level=2).mesh_plan()
+        >>> rows = [round(r, 6) for r in p.rows]
+        >>> p.kind, round(p.h, 6), round(p.edge, 6), p.across, rows, p.sublayers
         ('strips', 0.004, 0.004, 1, [0.000198, 0.000319], 1)
-        >>> p.substrate_sublayers, s.replace(level=4).mesh_plan().substrate_sublayers
+        >>> p.substrate_sublayers, Scene.from_design(d, level=4).mesh_plan().substrate_sublayers
         (2, 4)
         """
         level = LEVELS[self.level]
@@ -346,7 +380,9 @@ class Scene:
             substrate = level.substrate
         if self.element == "tet":
             substrate += substrate % 2
-        return MeshPlan(kind, h, edge, int(pick(self.across, level.across)), rows, sublayers, substrate)
+        return MeshPlan(
+            kind, h, edge, int(pick(self.across, level.across)), rows, sublayers, substrate
+        )
 
     def run(self, progress=None):
         """Mesh, assemble the requested terms, solve, report: an :class:`FEResult`.
@@ -364,11 +400,16 @@ class Scene:
         try:
             return run_scene(self, progress=progress)
         except FESolveError as err:
-            if not (self.level == 1 and self.substrate_sublayers is None and self.sublayers is None):
+            if not (
+                self.level == 1 and self.substrate_sublayers is None and self.sublayers is None
+            ):
                 raise
             first = err
         retry = self.replace(substrate_sublayers=2)
         result = run_scene(retry, progress=progress)
-        result.solves.insert(0, f"quick level with one substrate layer failed ({first}); solved again "
-                                "with two substrate layers")
+        result.solves.insert(
+            0,
+            f"quick level with one substrate layer failed ({first}); solved again "
+            "with two substrate layers",
+        )
         return result

@@ -14,7 +14,15 @@ import numpy as np
 #: Newton's iterations at DEBUG level (``logging.getLogger("kiricalc.fe.solve")``)
 log = logging.getLogger(__name__)
 
-__all__ = ["FESolveError", "Problem", "NewtonReport", "newton", "continuation", "path_tangent", "Step"]
+__all__ = [
+    "FESolveError",
+    "Problem",
+    "NewtonReport",
+    "newton",
+    "continuation",
+    "path_tangent",
+    "Step",
+]
 
 
 class FESolveError(RuntimeError):
@@ -35,8 +43,10 @@ class FESolveError(RuntimeError):
         self.lam_converged = lam_converged
         self.state = state
         self.path = path
-        super().__init__(f"FE solve failed at lam = {lam_failed:.6g}: {reason}; last converged "
-                         f"lam = {lam_converged:.6g} (its state is in .state)")
+        super().__init__(
+            f"FE solve failed at lam = {lam_failed:.6g}: {reason}; last converged "
+            f"lam = {lam_converged:.6g} (its state is in .state)"
+        )
 
 
 class _NewtonFailure(Exception):
@@ -44,7 +54,7 @@ class _NewtonFailure(Exception):
 
 
 def dof_index(free) -> np.ndarray:
-    """The map dof -> unknown (−1: held at 0) from a boolean mask of free dofs, or the map itself."""
+    """The map dof -> unknown (−1: held at 0) from a boolean mask of free dofs, or the map."""
     free = np.asarray(free)
     if free.dtype == bool:
         index = np.full(free.shape, -1, dtype=np.int64)
@@ -64,9 +74,9 @@ class Problem:
     disc: object
     terms: list
     free: np.ndarray
-    force_scale: float       # a force [N] that sets the residual tolerance
-    length_scale: float      # a length [m] that sets the displacement tolerance
-    solver: str | None = None   # the factorisation's back end (kiricalc.fe.linear)
+    force_scale: float  # a force [N] that sets the residual tolerance
+    length_scale: float  # a length [m] that sets the displacement tolerance
+    solver: str | None = None  # the factorisation's back end (kiricalc.fe.linear)
 
     def __post_init__(self):
         from .linear import TangentSolver
@@ -77,13 +87,15 @@ class Problem:
         self.disc.set_dofs(self.index)
         self.assembled = {t.name: 0 for t in self.terms}
         self.linear = TangentSolver(self.solver)
-        self._union = None            # the grown sparsity pattern (see _on_union_pattern)
-        self.factored_state = None    # the state whose tangent was factored last (see inertia)
+        self._union = None  # the grown sparsity pattern (see _on_union_pattern)
+        self.factored_state = None  # the state whose tangent was factored last (see inertia)
         from scipy.sparse import csr_matrix
 
         # T, the sparse map of the unknowns to the dofs (u = T q), for dof-level matrices
-        self.reduction = csr_matrix((np.ones(len(self._kept)), (self._kept, self.index[self._kept])),
-                                    shape=(len(self.index), self.unknowns))
+        self.reduction = csr_matrix(
+            (np.ones(len(self._kept)), (self._kept, self.index[self._kept])),
+            shape=(len(self.index), self.unknowns),
+        )
 
     @property
     def pairs(self) -> bool:
@@ -111,8 +123,12 @@ class Problem:
         ``u`` is factored.
         """
         ref = self.factored_state
-        if (ref is not None and self.linear.negative is not None and ref.shape == u.shape
-                and np.abs(u - ref).max() <= rtol * self.length_scale):
+        if (
+            ref is not None
+            and self.linear.negative is not None
+            and ref.shape == u.shape
+            and np.abs(u - ref).max() <= rtol * self.length_scale
+        ):
             return self.linear.negative
         _, K = self.residual_tangent(u)
         negative = self.linear.negative_pivots(K)
@@ -122,7 +138,9 @@ class Problem:
     def stale(self, u) -> bool:
         """Whether some term's frozen pairing may not be the one of ``u`` (a term without a
         ``stale`` test: always)."""
-        return any(t.stale(u) if hasattr(t, "stale") else True for t in self.terms if hasattr(t, "freeze"))
+        return any(
+            t.stale(u) if hasattr(t, "stale") else True for t in self.terms if hasattr(t, "freeze")
+        )
 
     def reduce(self, R) -> np.ndarray:
         """Tᵀ R: a dof vector (residual) on the unknowns."""
@@ -162,7 +180,9 @@ class Problem:
                 R += t.residual(u)
         K = self.disc.sparse(Ke)
         if extra or self._union is not None:
-            K = self._on_union_pattern(K, [(self.reduction.T @ k @ self.reduction).tocsc() for k in extra])
+            K = self._on_union_pattern(
+                K, [(self.reduction.T @ k @ self.reduction).tocsc() for k in extra]
+            )
         return self.reduce(R), K
 
     def _on_union_pattern(self, K, extras):
@@ -177,7 +197,7 @@ class Problem:
 
         n = K.shape[0]
         if self._union is None:
-            keys = (np.repeat(np.arange(n, dtype=np.int64), np.diff(K.indptr)) * n + K.indices)
+            keys = np.repeat(np.arange(n, dtype=np.int64), np.diff(K.indptr)) * n + K.indices
             self._main_keys = keys
             self._union = keys
             self._main_slots = np.arange(len(keys))
@@ -185,7 +205,9 @@ class Problem:
         parts = []
         for X in extras:
             X.sum_duplicates()
-            parts.append((np.repeat(np.arange(n, dtype=np.int64), np.diff(X.indptr)) * n + X.indices, X.data))
+            parts.append(
+                (np.repeat(np.arange(n, dtype=np.int64), np.diff(X.indptr)) * n + X.indices, X.data)
+            )
         for keys, _ in parts:
             pos = np.minimum(np.searchsorted(self._union, keys), len(self._union) - 1)
             new = np.unique(keys[self._union[pos] != keys])
@@ -214,8 +236,9 @@ class NewtonReport:
     energy: float
 
 
-def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, patience=6,
-           max_rounds=10):
+def newton(
+    problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, patience=6, max_rounds=10
+):
     """Minimise the problem's energy from ``u0``; returns (u, NewtonReport).
 
     Converged when the reduced residual is below ``rtol``·force_scale. The line
@@ -263,9 +286,11 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
             if rnorm > tol:
                 rounds += 1
                 if rounds > max_rounds:
-                    raise _NewtonFailure(f"the contact pairing did not settle in {max_rounds} "
-                                         f"re-pairings (residual {rnorm:.3e} N)")
-                first, since = rnorm, it   # a new smooth problem: patience starts again
+                    raise _NewtonFailure(
+                        f"the contact pairing did not settle in {max_rounds} "
+                        f"re-pairings (residual {rnorm:.3e} N)"
+                    )
+                first, since = rnorm, it  # a new smooth problem: patience starts again
         log.debug("iteration %d: residual %.3e N, energy %.9e J", it, rnorm, energy)
         if rnorm <= tol:
             return u, NewtonReport(it, rnorm, energy)
@@ -301,8 +326,9 @@ def newton(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, pa
                     break
             alpha *= 0.5
             if alpha < 1.0 / 1024:
-                raise _NewtonFailure(f"line search stalled at iteration {it + 1} "
-                                     f"(residual {rnorm:.3e} N)")
+                raise _NewtonFailure(
+                    f"line search stalled at iteration {it + 1} (residual {rnorm:.3e} N)"
+                )
         if alpha < 1.0:
             log.debug("line search: step %g", alpha)
         u = u + alpha * du
@@ -319,7 +345,7 @@ class Step:
     iterations: int
     residual: float
     energy: float
-    kind: str = "continuation"      # or "re-solve without imperfection"
+    kind: str = "continuation"  # or "re-solve without imperfection"
 
 
 @dataclass
@@ -354,8 +380,17 @@ def path_tangent(problem: Problem, set_lam, u, lam):
     return problem.expand(v)
 
 
-def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
-                 on_target=None, progress=None, shift=None):
+def continuation(
+    problem: Problem,
+    set_lam,
+    targets,
+    *,
+    u0=None,
+    options=None,
+    on_target=None,
+    progress=None,
+    shift=None,
+):
     """Follow the equilibrium path from λ = 1 through the sorted ``targets``.
 
     Parameters
@@ -415,15 +450,24 @@ def continuation(problem: Problem, set_lam, targets, *, u0=None, options=None,
             try:
                 # steps between targets only carry the path: a looser tolerance saves the last,
                 # polishing iterations there; targets are solved to the full tolerance
-                u_new, rep = newton(problem, guess, rtol=opts.rtol if trial == target else opts.path_rtol,
-                                    max_iter=opts.snap_iter if snapping else opts.max_iter,
-                                    patience=opts.snap_iter if snapping else 6)
+                u_new, rep = newton(
+                    problem,
+                    guess,
+                    rtol=opts.rtol if trial == target else opts.path_rtol,
+                    max_iter=opts.snap_iter if snapping else opts.max_iter,
+                    patience=opts.snap_iter if snapping else 6,
+                )
             except _NewtonFailure as err:
                 step *= 0.5
                 if step < opts.min_step:
                     set_lam(lam)
-                    raise FESolveError(f"continuation step fell below {opts.min_step:g} ({err})",
-                                       trial, lam, u, path) from None
+                    raise FESolveError(
+                        f"continuation step fell below {opts.min_step:g} ({err})",
+                        trial,
+                        lam,
+                        u,
+                        path,
+                    ) from None
                 continue
             if rep.iterations > opts.max_iter:
                 history = []  # a snap to another branch: do not extrapolate across it

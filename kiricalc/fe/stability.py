@@ -41,8 +41,8 @@ class FlatPoint:
     """A converged state of the flat branch."""
 
     lam: float
-    eigenvalue: float          # smallest eigenvalue of the reduced tangent [N/m per unit mode]
-    negative: int | None       # negative eigenvalues of the tangent (None: unknown)
+    eigenvalue: float  # smallest eigenvalue of the reduced tangent [N/m per unit mode]
+    negative: int | None  # negative eigenvalues of the tangent (None: unknown)
     iterations: int
     slope: float = float("nan")  # dμ/dλ there [N/m per unit mode]
 
@@ -108,10 +108,23 @@ def _flat_tangent(problem: Problem, set_lam, u, lam):
     return t
 
 
-def find_threshold(problem: Problem, set_lam, *, orient, amplitude: float, mirror=None, lam_max: float = 3.0,
-                   tol: float = 1e-4,
-                   first_step: float = 0.25, max_step: float = 0.4, rtol: float = 1e-8, path_rtol: float = 1e-6,
-                   stops=(), on_stop=None, progress=None) -> Threshold:
+def find_threshold(
+    problem: Problem,
+    set_lam,
+    *,
+    orient,
+    amplitude: float,
+    mirror=None,
+    lam_max: float = 3.0,
+    tol: float = 1e-4,
+    first_step: float = 0.25,
+    max_step: float = 0.4,
+    rtol: float = 1e-8,
+    path_rtol: float = 1e-6,
+    stops=(),
+    on_stop=None,
+    progress=None,
+) -> Threshold:
     """Follow the flat branch from λ = 1 and locate the critical pre-stretch λ_c.
 
     Parameters
@@ -149,17 +162,35 @@ def find_threshold(problem: Problem, set_lam, *, orient, amplitude: float, mirro
     paired = [t for t in problem.terms if hasattr(t, "freeze")]
     problem.terms = [t for t in problem.terms if t not in paired]
     try:
-        th = _follow_flat_branch(problem, set_lam, orient=orient, amplitude=amplitude, mirror=mirror,
-                                 lam_max=lam_max,
-                                 tol=tol, first_step=first_step, max_step=max_step, rtol=rtol, path_rtol=path_rtol,
-                                 stops=stops, on_stop=on_stop, progress=progress)
+        th = _follow_flat_branch(
+            problem,
+            set_lam,
+            orient=orient,
+            amplitude=amplitude,
+            mirror=mirror,
+            lam_max=lam_max,
+            tol=tol,
+            first_step=first_step,
+            max_step=max_step,
+            rtol=rtol,
+            path_rtol=path_rtol,
+            stops=stops,
+            on_stop=on_stop,
+            progress=progress,
+        )
     finally:
         problem.terms = problem.terms + paired
     for t in paired:
         t.thaw()
         if th.state is not None and t.energy(th.state) > 0:
-            raise FESolveError(f"the flat state at lam_c = {th.lam_c:.6g} is in contact ({t.name}): "
-                               "the flat branch is not contact-free", th.lam_c, 1.0, th.state, th.steps)
+            raise FESolveError(
+                f"the flat state at lam_c = {th.lam_c:.6g} is in contact ({t.name}): "
+                "the flat branch is not contact-free",
+                th.lam_c,
+                1.0,
+                th.state,
+                th.steps,
+            )
     th.seconds = time.perf_counter() - t0
     return th
 
@@ -177,7 +208,7 @@ def _flat_curvature(problem: Problem, set_lam, u, lam, t_tau):
         set_lam(1.0 / (1.0 - (tau + sign * e)))
         g = g + problem.residual(u + sign * e * t_tau)
     set_lam(1.0 / (1.0 - tau))
-    v = problem.linear.solve_with_last_factor(-(g - 2.0 * problem.residual(u)) / e ** 2)
+    v = problem.linear.solve_with_last_factor(-(g - 2.0 * problem.residual(u)) / e**2)
     if v is None or not np.all(np.isfinite(v)):
         return np.zeros_like(u)
     return problem.expand(v)
@@ -221,8 +252,23 @@ def _even(mirror, u):
     return 0.5 * (u + sign * u[source])
 
 
-def _follow_flat_branch(problem, set_lam, *, orient, amplitude, mirror, lam_max, tol, first_step,
-                        max_step, rtol, path_rtol, stops, on_stop, progress) -> Threshold:
+def _follow_flat_branch(
+    problem,
+    set_lam,
+    *,
+    orient,
+    amplitude,
+    mirror,
+    lam_max,
+    tol,
+    first_step,
+    max_step,
+    rtol,
+    path_rtol,
+    stops,
+    on_stop,
+    progress,
+) -> Threshold:
     """find_threshold's work on the problem without its pairing terms."""
     t0 = time.perf_counter()
     f0 = problem.linear.factorizations
@@ -231,7 +277,7 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, mirror, lam_max,
     steps: list[Step] = []
     try:
         u, rep = newton(problem, u, rtol=rtol, max_iter=25)
-        problem.inertia(u)        # the factor at λ = 1, for the eigen-solve
+        problem.inertia(u)  # the factor at λ = 1, for the eigen-solve
     except _NewtonFailure as err:
         raise FESolveError(f"flat state at lam = 1 ({err})", 1.0, 1.0, u, steps) from None
     steps.append(Step(1.0, rep.iterations, rep.residual, rep.energy, "flat branch"))
@@ -240,11 +286,18 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, mirror, lam_max,
     slope = eigenvalue_slope(problem, set_lam, u, lam, phi, tangent)
     points = [FlatPoint(1.0, mu, problem.linear.negative, rep.iterations, slope)]
     pending = sorted(s for s in stops if s > 1.0)
-    below = (lam, mu, u, phi, tangent, slope)   # the last flat state with μ > 0: (λ, μ, u, φ, du/dλ, dμ/dλ)
-    above = None                                # the last one with μ ≤ 0
-    curvature = None                            # d²u/dτ² at the last state, once needed
+    below = (
+        lam,
+        mu,
+        u,
+        phi,
+        tangent,
+        slope,
+    )  # the last flat state with μ > 0: (λ, μ, u, φ, du/dλ, dμ/dλ)
+    above = None  # the last one with μ ≤ 0
+    curvature = None  # d²u/dτ² at the last state, once needed
     step = first_step
-    done = None                                 # (λ_c, the state it is extrapolated from)
+    done = None  # (λ_c, the state it is extrapolated from)
     while True:
         # the next λ: Newton's step on μ(λ) from the last state (μ is nearly linear in λ)
         p = points[-1]
@@ -257,7 +310,11 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, mirror, lam_max,
             trial = lam + float(np.clip(root - lam, -abs(step), abs(step)))
         else:
             # just past the root, so that the state solved there brackets λ_c
-            trial = lam + step if not np.isfinite(root) or root <= lam else min(root + 0.1 * tol, lam + step)
+            trial = (
+                lam + step
+                if not np.isfinite(root) or root <= lam
+                else min(root + 0.1 * tol, lam + step)
+            )
         if pending and pending[0] < trial and (above is None):
             trial = pending[0]
         if above is None and trial > lam_max:
@@ -266,8 +323,8 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, mirror, lam_max,
             trial = lam_max
         # predicted in τ = 1 − 1/λ, in which the flat states (the laminate contracting toward the
         # substrate's natural size 1/λ) are nearly linear, to second order
-        h = (1.0 / lam - 1.0 / trial)
-        t_tau = lam ** 2 * tangent
+        h = 1.0 / lam - 1.0 / trial
+        t_tau = lam**2 * tangent
         if curvature is None:
             curvature = _even(mirror, _flat_curvature(problem, set_lam, u, lam, t_tau))
         guess = u + h * t_tau + 0.5 * h * h * curvature
@@ -315,11 +372,16 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, mirror, lam_max,
         else:
             above = (lam, mu_new, u, phi_new, tangent, slope_new)
         if above is not None:
-            step = max_step          # a state solved: the bracket's next trial is free again
+            step = max_step  # a state solved: the bracket's next trial is free again
         # converged: Newton's next step on μ is within tol, at a state whose inertia (where it
         # can be read) says that this mode is the only one crossing
         lone = not clear or negative == (0 if mu_new > 0 else 1)
-        if slope_new < 0 and abs(mu_new / slope_new) <= tol and lone and not (mu_new > 0 and crossed):
+        if (
+            slope_new < 0
+            and abs(mu_new / slope_new) <= tol
+            and lone
+            and not (mu_new > 0 and crossed)
+        ):
             done = (lam - mu_new / slope_new, below if not crossed else above)
             break
         # or a short Newton step from a state clearly below λ_c (all its eigenvalues positive)
@@ -329,7 +391,10 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, mirror, lam_max,
             delta = -mu_new / slope_new
             p0 = points[-2]
             curvature_mu = (slope_new - p0.slope) / (lam - p0.lam)
-            if delta <= 25 * tol and abs(curvature_mu) * delta ** 2 / (2 * abs(slope_new)) <= 0.1 * tol:
+            if (
+                delta <= 25 * tol
+                and abs(curvature_mu) * delta**2 / (2 * abs(slope_new)) <= 0.1 * tol
+            ):
                 done = (lam + delta, below)
                 break
         if above is not None and abs(above[0] - below[0]) <= tol:
@@ -337,8 +402,14 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, mirror, lam_max,
         if above is None and lam >= lam_max:
             break
     if above is None and done is None:
-        return Threshold(None, lam_max, points, steps, seconds=time.perf_counter() - t0,
-                         factorizations=problem.linear.factorizations - f0)
+        return Threshold(
+            None,
+            lam_max,
+            points,
+            steps,
+            seconds=time.perf_counter() - t0,
+            factorizations=problem.linear.factorizations - f0,
+        )
     if done is not None:
         lam_c, near = done
         slope_c = near[5]
@@ -361,14 +432,30 @@ def _follow_flat_branch(problem, set_lam, *, orient, amplitude, mirror, lam_max,
     h = 1.0 / near[0] - 1.0 / lam_c
     t_tau = near[0] ** 2 * near[4]
     set_lam(near[0])
-    u_c = near[2] + h * t_tau + 0.5 * h * h * _even(mirror, _flat_curvature(problem, set_lam, near[2], near[0], t_tau))
+    u_c = (
+        near[2]
+        + h * t_tau
+        + 0.5 * h * h * _even(mirror, _flat_curvature(problem, set_lam, near[2], near[0], t_tau))
+    )
     set_lam(lam_c)
     psi, quartic = _second_order(problem, u_c, phi, amplitude, mirror)
     set_lam(lam)
     q_phi = problem.restrict(phi)
-    return Threshold(lam_c, lam_max, points, steps, slope=slope_c, state=u_c, mode=phi,
-                     du_dlam=near[4], psi=psi, quartic=quartic, mode_norm2=float(q_phi @ q_phi),
-                     seconds=time.perf_counter() - t0, factorizations=problem.linear.factorizations - f0)
+    return Threshold(
+        lam_c,
+        lam_max,
+        points,
+        steps,
+        slope=slope_c,
+        state=u_c,
+        mode=phi,
+        du_dlam=near[4],
+        psi=psi,
+        quartic=quartic,
+        mode_norm2=float(q_phi @ q_phi),
+        seconds=time.perf_counter() - t0,
+        factorizations=problem.linear.factorizations - f0,
+    )
 
 
 def _second_order(problem: Problem, u_c, phi, scale, mirror=None):
@@ -381,8 +468,11 @@ def _second_order(problem: Problem, u_c, phi, scale, mirror=None):
     term of a u_c that is not exactly at λ_c.
     """
     h = 0.1 * scale
-    r2 = (problem.residual(u_c + h * phi) + problem.residual(u_c - h * phi)
-          - 2 * problem.residual(u_c)) / h ** 2
+    r2 = (
+        problem.residual(u_c + h * phi)
+        + problem.residual(u_c - h * phi)
+        - 2 * problem.residual(u_c)
+    ) / h**2
     # the bordered system [K φ; φᵀ 0][ψ; ν] = [−½ ∂²R[φ, φ]; 0] by block elimination: the
     # factor's own near-null vector (close to φ, not equal to it) cancels between its two solves
     q_phi = problem.restrict(phi)
@@ -391,10 +481,15 @@ def _second_order(problem: Problem, u_c, phi, scale, mirror=None):
     psi = _even(mirror, problem.expand(x_b - (q_phi @ x_b) / (q_phi @ x_phi) * x_phi))
 
     def slope_over_a(a):
-        return float(problem.restrict(phi + 2 * a * psi) @ problem.residual(u_c + a * phi + a ** 2 * psi)) / a
+        return (
+            float(
+                problem.restrict(phi + 2 * a * psi) @ problem.residual(u_c + a * phi + a**2 * psi)
+            )
+            / a
+        )
 
     a1, a2 = 0.5 * scale, scale
-    return psi, 6.0 * (slope_over_a(a2) - slope_over_a(a1)) / (a2 ** 2 - a1 ** 2)
+    return psi, 6.0 * (slope_over_a(a2) - slope_over_a(a1)) / (a2**2 - a1**2)
 
 
 def branch_guess(th: Threshold, lam: float):
@@ -406,12 +501,13 @@ def branch_guess(th: Threshold, lam: float):
     """
     mu = th.slope * (lam - th.lam_c) * th.mode_norm2
     a = float(np.sqrt(-6.0 * mu / th.quartic)) if th.quartic > 0 and mu < 0 else 0.0
-    guess = th.state + (lam - th.lam_c) * th.du_dlam + a * th.mode + a ** 2 * th.psi
+    guess = th.state + (lam - th.lam_c) * th.du_dlam + a * th.mode + a**2 * th.psi
     return guess, a
 
 
 def mirror_map(nodes, z_mid, length):
-    """The mid-plane mirror M of dof vectors: (M u)(x, y, z) = S u(x, y, 2 z_mid − z), S = diag(1, 1, −1).
+    """The mid-plane mirror M of dof vectors: (M u)(x, y, z) = S u(x, y, 2 z_mid − z), with
+    S = diag(1, 1, −1).
 
     Returned as (source, sign) with (M u)[d] = sign[d] u[source[d]], or None when some node has
     no mirror image within 1e-9 ``length`` (a stack that is not mirror-symmetric).
@@ -456,10 +552,24 @@ def _extrapolate(points, s, mirror=None):
     return out
 
 
-def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient, mirror=None,
-                  on_target=None, progress=None, rtol: float = 1e-8, path_rtol: float = 1e-4,
-                  tight_rtol: float = 1e-5, max_iter: int = 25, first_step: float = 0.05, max_ds: float = 0.1,
-                  min_ds: float = 2e-3):
+def follow_branch(
+    problem: Problem,
+    set_lam,
+    th: Threshold,
+    targets,
+    *,
+    orient,
+    mirror=None,
+    on_target=None,
+    progress=None,
+    rtol: float = 1e-8,
+    path_rtol: float = 1e-4,
+    tight_rtol: float = 1e-5,
+    max_iter: int = 25,
+    first_step: float = 0.05,
+    max_ds: float = 0.1,
+    min_ds: float = 2e-3,
+):
     """From λ_c along the buckled branch through the sorted ``targets`` (all > λ_c).
 
     The branch is parametrised by s = √(λ − λ_c), in which a pitchfork's branch is smooth
@@ -488,31 +598,44 @@ def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient, 
     steps: list[Step] = []
     # the pitchfork's guess is best near λ_c: where it fails, a quarter of the step (twice)
     for attempt in range(3):
-        lam1 = min(targets[0], lam_c + first_step / 4 ** attempt)
+        lam1 = min(targets[0], lam_c + first_step / 4**attempt)
         guess, a = branch_guess(th, lam1)
         set_lam(lam1)
         try:
-            u, rep = newton(problem, guess, rtol=rtol if lam1 == targets[0] else path_rtol,
-                            max_iter=2 * max_iter, patience=2 * max_iter)
+            u, rep = newton(
+                problem,
+                guess,
+                rtol=rtol if lam1 == targets[0] else path_rtol,
+                max_iter=2 * max_iter,
+                patience=2 * max_iter,
+            )
             break
         except _NewtonFailure as err:
             if attempt == 2:
-                raise FESolveError(f"first state on the buckled branch ({err})", lam1, lam_c,
-                                   th.state, steps) from None
+                raise FESolveError(
+                    f"first state on the buckled branch ({err})", lam1, lam_c, th.state, steps
+                ) from None
     if orient(u - (th.state + (lam1 - lam_c) * th.du_dlam)) <= 0:
-        raise FESolveError("the switch onto the buckled branch did not rise (it found the flat or "
-                           "the negative state)", lam1, lam_c, u, steps)
+        raise FESolveError(
+            "the switch onto the buckled branch did not rise (it found the flat or "
+            "the negative state)",
+            lam1,
+            lam_c,
+            u,
+            steps,
+        )
     lam = lam1
     steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "branch switch"))
     if progress is not None:
         progress(lam)
+
     def flat(lam_):
         # the flat branch continued past λ_c to first order: the buckled states' even drift
         return th.state + (lam_ - lam_c) * th.du_dlam
 
     # w(s) = u − flat(λ): smooth in s, 0 at s = 0 (the pitchfork: aφ s + O(s²))
     history = [(0.0, np.zeros_like(u)), (np.sqrt(lam - lam_c), u - flat(lam))]
-    ds = min(max_ds, 0.5 * history[-1][0])     # the first step: half again the first state's s
+    ds = min(max_ds, 0.5 * history[-1][0])  # the first step: half again the first state's s
     for target in targets:
         s_target = np.sqrt(target - lam_c)
         while lam < target - 1e-12:
@@ -520,20 +643,26 @@ def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient, 
             s_trial = min(s + ds, s_target)
             if s_target - s_trial < 0.25 * ds:
                 s_trial = s_target
-            trial = target if s_trial == s_target else lam_c + s_trial ** 2
+            trial = target if s_trial == s_target else lam_c + s_trial**2
             guess = flat(trial) + _extrapolate(history[-3:], s_trial, mirror)
             set_lam(trial)
             if not np.isfinite(problem.energy(guess)):
                 guess = u
             try:
-                u_new, rep = newton(problem, guess, rtol=rtol if trial == target else path_rtol,
-                                    max_iter=max_iter)
+                u_new, rep = newton(
+                    problem, guess, rtol=rtol if trial == target else path_rtol, max_iter=max_iter
+                )
             except _NewtonFailure as err:
-                ds = 0.5 * (s_trial - s)           # the step actually tried, halved
+                ds = 0.5 * (s_trial - s)  # the step actually tried, halved
                 if ds < min_ds:
                     set_lam(lam)
-                    raise FESolveError(f"buckled branch: step in sqrt(lam - lam_c) fell below "
-                                       f"{min_ds:g} ({err})", trial, lam, u, steps) from None
+                    raise FESolveError(
+                        f"buckled branch: step in sqrt(lam - lam_c) fell below {min_ds:g} ({err})",
+                        trial,
+                        lam,
+                        u,
+                        steps,
+                    ) from None
                 if path_rtol > tight_rtol:
                     # a hard stretch of the branch: the states that carry the predictor are
                     # polished, and those to come solved, to the tighter tolerance
@@ -542,7 +671,7 @@ def follow_branch(problem: Problem, set_lam, th: Threshold, targets, *, orient, 
                     try:
                         u, _ = newton(problem, u, rtol=tight_rtol, max_iter=max_iter)
                     except _NewtonFailure:
-                        continue            # it carries the predictor as solved before
+                        continue  # it carries the predictor as solved before
                     history[-1] = (history[-1][0], u - flat(lam))
                 continue
             lam, u = trial, u_new

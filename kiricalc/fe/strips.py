@@ -1,4 +1,5 @@
-"""A boundary-layer mesh of the cross's eighth: structured arm, thin rows of bare substrate beside it.
+"""A boundary-layer mesh of the cross's eighth: structured arm, thin rows of bare substrate
+beside it.
 
 Where an arm's long side leaves the bare substrate, the thin, soft substrate bends
 over a width of the order of its thickness (docs/fe.md, "Where the discretisation
@@ -75,8 +76,7 @@ def strip_triangulation(pattern: Pattern, h: float, along: float, across: int, o
     start = np.argmin(quad, axis=1)
     q = np.take_along_axis(quad, (start[:, None] + np.arange(4)) % 4, axis=1)
     halves = np.vstack([q[:, [0, 1, 2]], q[:, [0, 2, 3]]])
-    return (v, np.vstack([tri, halves]),
-            np.concatenate([tri_cov, quad_cov, quad_cov]))
+    return (v, np.vstack([tri, halves]), np.concatenate([tri_cov, quad_cov, quad_cov]))
 
 
 def strip_cells(pattern: Pattern, h: float, along: float, across: int, offsets):
@@ -127,8 +127,10 @@ def strip_cells(pattern: Pattern, h: float, along: float, across: int, offsets):
     depth = float(offsets[-1]) if len(offsets) else 0.0
     room = room_beside_the_tip(pattern)
     if depth >= room:
-        raise ArgumentError("offsets", f"must end inside the substrate beside the arm's tip "
-                         f"(< {room:.6g} m); got {depth!r}")
+        raise ArgumentError(
+            "offsets",
+            f"must end inside the substrate beside the arm's tip (< {room:.6g} m); got {depth!r}",
+        )
 
     # along the arm: even pieces, and the rows' offsets (where the rows meet the diagonal);
     # a piece ending within half a piece beyond the rows would be a sliver there
@@ -152,13 +154,20 @@ def strip_cells(pattern: Pattern, h: float, along: float, across: int, offsets):
             tris.append((node(ys[i - 1], ys[j]), node(ys[i], ys[j]), node(ys[i], ys[j + 1])))
             covered.append(True)
             if j + 1 <= i - 1:
-                tris.append((node(ys[i - 1], ys[j]), node(ys[i], ys[j + 1]), node(ys[i - 1], ys[j + 1])))
+                tris.append(
+                    (node(ys[i - 1], ys[j]), node(ys[i], ys[j + 1]), node(ys[i - 1], ys[j + 1]))
+                )
                 covered.append(True)
     # the arm, w/2 <= x <= tip
     for i in range(len(X) - 1):
         for j in range(len(ys) - 1):
-            cell(node(X[i], ys[j]), node(X[i + 1], ys[j]), node(X[i + 1], ys[j + 1]),
-                 node(X[i], ys[j + 1]), True)
+            cell(
+                node(X[i], ys[j]),
+                node(X[i + 1], ys[j]),
+                node(X[i + 1], ys[j + 1]),
+                node(X[i], ys[j + 1]),
+                True,
+            )
     # the rows beside the long side, each from the diagonal to the tip
     for k in range(1, len(rows)):
         lo, hi = rows[k - 1], rows[k]
@@ -173,16 +182,26 @@ def strip_cells(pattern: Pattern, h: float, along: float, across: int, offsets):
     # only segments on the convex hull; the rows' outer edge lies in a concavity: YY
     outline = [(tip, y) for y in ys[:-1]] + [(tip, y) for y in rows[:-1]]
     outline += [(x, rows[-1]) for x in X[::-1] if x > rows[-1] * (1 + 1e-12)]
-    for p, q in (((rows[-1], rows[-1]), (a / 2, a / 2)), ((a / 2, a / 2), (a, 0.0)), ((a, 0.0), (tip, 0.0))):
+    for p, q in (
+        ((rows[-1], rows[-1]), (a / 2, a / 2)),
+        ((a / 2, a / 2), (a, 0.0)),
+        ((a, 0.0), (tip, 0.0)),
+    ):
         outline += [tuple(x) for x in _split(p, q, h)[:-1]]
     outline = np.array(outline)
     n = len(outline)
     area = np.sqrt(3.0) / 4.0 * h * h
-    out = triangle.triangulate({"vertices": outline,
-                                "segments": np.column_stack([np.arange(n), (np.arange(n) + 1) % n])},
-                               f"pq30YYa{area:.20f}")  # no exponent: "e" is a switch
+    out = triangle.triangulate(
+        {"vertices": outline, "segments": np.column_stack([np.arange(n), (np.arange(n) + 1) % n])},
+        f"pq30YYa{area:.20f}",
+    )  # no exponent: "e" is a switch
     ids = np.array([node(x, y) for x, y in out["vertices"]])
     tris.extend(map(tuple, ids[out["triangles"]]))
     covered.extend([False] * len(out["triangles"]))
-    return (np.array(node.xy), np.array(tris, dtype=np.int64), np.array(covered, dtype=bool),
-            np.array(quads, dtype=np.int64).reshape(-1, 4), np.array(quad_covered, dtype=bool))
+    return (
+        np.array(node.xy),
+        np.array(tris, dtype=np.int64),
+        np.array(covered, dtype=bool),
+        np.array(quads, dtype=np.int64).reshape(-1, 4),
+        np.array(quad_covered, dtype=bool),
+    )

@@ -38,9 +38,11 @@ def kind(scene) -> str:
     >>> kind(Scene.from_design(Design(preset("substrate"), preset("kg"), lam=1.62, thinning=True)))
     'level 1|hex|cross|trilayer|contact,imperfection,prestretch,symmetry,thinning|sub None|lam 1.6'
     """
-    return (f"level {scene.level}|{scene.element}|{scene.pattern}|{scene.design.stack}|"
-            f"{','.join(sorted(scene.effects))}|sub {scene.substrate_sublayers}|"
-            f"lam {max(scene.lams):.1f}")
+    return (
+        f"level {scene.level}|{scene.element}|{scene.pattern}|{scene.design.stack}|"
+        f"{','.join(sorted(scene.effects))}|sub {scene.substrate_sublayers}|"
+        f"lam {max(scene.lams):.1f}"
+    )
 
 
 def _load() -> dict:
