@@ -50,7 +50,8 @@ CHOICES = {
     "kirigami": (None, "kg"),
     "shape": (SHAPES, "pyramid"),
     "stack": (STACKS, "trilayer"),
-    "pattern": (PATTERNS, "cross"),
+    # a polygon needs its outline file: one design a file, not a column's worth
+    "pattern": (tuple(p for p in PATTERNS if p != "polygon"), "cross"),
     "thinning": (("true", "false", "1", "0", "yes", "no"), "true"),
     "energy": (ENERGIES, "linear"),
     "model": (MODELS, "auto"),
@@ -282,7 +283,10 @@ def evaluate(
         )
     # n: the row's own, or its pattern's coverage
     cover = np.array(
-        [area_fraction(p) if p in PATTERNS else np.nan for p in choice["pattern"].tolist()]
+        [
+            area_fraction(p) if p in CHOICES["pattern"][0] else np.nan
+            for p in choice["pattern"].tolist()
+        ]
     )
     numeric["n"] = (
         cover if numeric["n"] is None else np.where(np.isnan(numeric["n"]), cover, numeric["n"])

@@ -79,7 +79,7 @@ def test_n_given_overrides_the_pattern_and_full_cover_is_n_1():
     assert (
         run_json("sweep", "--lam-range", "1.5:1.5:0.1", "--pattern", "full")["rows"][0]["n"] == 1.0
     )
-    res = run("predict", "--lam", "1.5", "--pattern", "lotus", code=EXIT_BAD_INPUT)
+    res = run("predict", "--lam", "1.5", "--pattern", "star", code=EXIT_BAD_INPUT)
     assert "--pattern" in res.stderr
 
 

@@ -11,7 +11,7 @@ from kiricalc.cli import app
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "cli.md"
 TEXT = DOC.read_text()
-FILES = dict(re.findall(r"```(?:csv|toml) (\S+)\n(.*?)```", TEXT, flags=re.S))
+FILES = dict(re.findall(r"```(?:csv|toml|json) (\S+)\n(.*?)```", TEXT, flags=re.S))
 EXAMPLES = re.findall(r"```console\n(.*?)```", TEXT, flags=re.S)
 NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 

@@ -90,8 +90,13 @@ def test_full_cover_and_bad_geometry():
         cross(0.04, model="half")
     with pytest.raises(ValueError, match="'w_over_L'"):
         cross(0.04, w_over_L=0.9)
-    with pytest.raises(ValueError, match="does not fit"):
+    with pytest.raises(ValueError, match="tip corners inside the substrate"):
         cross(0.04, w_over_L=0.4, substrate_scale=1.0)
+    # one validity rule with the closed form's coverage (it once gave 0.843 at w/L = 0.7)
+    with pytest.raises(ValueError, match="tip corners inside the substrate"):
+        cross(0.04, w_over_L=0.2)
+    with pytest.raises(ValueError, match="tip corners inside the substrate"):
+        k.cross_area_fraction(0.7)
 
 
 def test_edge_refinement_cuts_the_kirigami_edges_and_keeps_the_geometry():

@@ -25,6 +25,7 @@ from .options import (
     ModelOpt,
     NOpt,
     NuOpt,
+    PatternFileOpt,
     PatternName,
     PatternOpt,
     Shape,
@@ -119,8 +120,9 @@ def predict(
     t_k: TkOpt = None,
     lam: LamOpt = None,
     eps: EpsOpt = None,
-    L: LOpt = "40mm",
+    L: LOpt = None,
     pattern: PatternOpt = PatternName.cross,
+    pattern_file: PatternFileOpt = None,
     n: NOpt = None,
     nu: NuOpt = "0.5",
     shape: ShapeOpt = Shape.pyramid,
@@ -218,6 +220,7 @@ def stiffness(
     c2_k: C2kOpt = None,
     t_k: TkOpt = None,
     pattern: PatternOpt = PatternName.cross,
+    pattern_file: PatternFileOpt = None,
     n: NOpt = None,
     nu: NuOpt = "0.5",
     thinning_lam: Annotated[
@@ -260,6 +263,7 @@ def stiffness(
         thinning=lam is not None,
         energy=Energy.linear,
         pattern=pattern,
+        pattern_file=pattern_file,
         materials=materials,
     )
     p = d.predict()
@@ -316,6 +320,7 @@ def sweep(
         Optional[list[str]], typer.Option("--L", "-L", help="Size(s) L, repeated.")
     ] = None,
     pattern: PatternOpt = PatternName.cross,
+    pattern_file: PatternFileOpt = None,
     n: Annotated[
         Optional[list[str]],
         typer.Option("--n", help="Coverage(s) n, repeated (default: the pattern's)."),
@@ -345,7 +350,7 @@ def sweep(
 
     lams = lam_values(lam_range)
     rows = []
-    for size in L or ["40mm"]:
+    for size in L or [None]:
         for cover in n or [None]:
             base = build_design(
                 substrate=substrate,
@@ -367,6 +372,7 @@ def sweep(
                 energy=energy,
                 model=model,
                 pattern=pattern,
+                pattern_file=pattern_file,
                 materials=materials,
             )
             at = base.with_prestretch(eps=lams - 1.0)

@@ -20,6 +20,7 @@ from .options import (
     LOpt,
     MaterialsOpt,
     NuOpt,
+    PatternFileOpt,
     PatternName,
     PatternOpt,
     Shape,
@@ -31,6 +32,7 @@ from .options import (
     TsOpt,
     build_design,
     emit,
+    fe_pattern,
     lam_values,
     on,
 )
@@ -185,7 +187,7 @@ def verify(
     lam_range: Annotated[
         Optional[str], typer.Option("--lam-range", help="START:STOP:STEP instead of --lam.")
     ] = None,
-    L: LOpt = "40mm",
+    L: LOpt = None,
     n: Annotated[
         Optional[str],
         typer.Option("--n", help="Coverage for the closed form (default: the pattern's own)."),
@@ -196,6 +198,7 @@ def verify(
     thinning: FeThinOpt = True,
     level: LevelOpt = Level.quick,
     pattern: PatternOpt = PatternName.cross,
+    pattern_file: PatternFileOpt = None,
     poisson: PoissonOpt = None,
     d1: D1Opt = None,
     element: Annotated[
@@ -270,6 +273,7 @@ def verify(
         thinning=thinning,
         energy=Energy.linear,
         pattern=pattern,
+        pattern_file=pattern_file,
         materials=materials,
     )
     options = _fe_options(poisson=poisson, d1=d1, substrate_layers=substrate_layers, solver=solver)
@@ -283,7 +287,7 @@ def verify(
         lams,
         dict(
             level=level.value,
-            pattern=pattern.value,
+            pattern=fe_pattern(pattern),
             element=element.value,
             volumetric=volumetric.value,
             vtu=vtu,
@@ -390,11 +394,12 @@ def threshold(
     c1_k: C1kOpt = None,
     c2_k: C2kOpt = None,
     t_k: TkOpt = None,
-    L: LOpt = "40mm",
+    L: LOpt = None,
     stack: StackOpt = Stack.trilayer,
     thinning: FeThinOpt = True,
     level: LevelOpt = Level.quick,
     pattern: PatternOpt = PatternName.cross,
+    pattern_file: PatternFileOpt = None,
     poisson: PoissonOpt = None,
     d1: D1Opt = None,
     element: Annotated[
@@ -448,6 +453,7 @@ def threshold(
         thinning=thinning,
         energy=Energy.linear,
         pattern=pattern,
+        pattern_file=pattern_file,
         materials=materials,
     )
     options = _fe_options(poisson=poisson, d1=d1, substrate_layers=substrate_layers, solver=solver)
@@ -458,7 +464,7 @@ def threshold(
             d,
             level=level.value,
             lam_max=top,
-            pattern=pattern.value,
+            pattern=fe_pattern(pattern),
             element=element.value,
             vtu=vtu,
             **options,

@@ -38,6 +38,8 @@ class Model(str, Enum):
 class PatternName(str, Enum):
     cross = "cross"
     full = "full"
+    lotus = "lotus"
+    polygon = "polygon"
 
 
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")]
@@ -64,13 +66,29 @@ LamOpt = Annotated[Optional[str], typer.Option("--lam", help="Pre-stretch lambda
 EpsOpt = Annotated[
     Optional[str], typer.Option("--eps", help="Pre-strain lambda - 1 >= 0 (precise near 1).")
 ]
-LOpt = Annotated[str, typer.Option("--L", "-L", help="Tip-to-tip size L [m].")]
+LOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--L",
+        "-L",
+        help="Tip-to-tip size L [m] (default: the pattern's, 40 mm but for a polygon file's own).",
+    ),
+]
 PatternOpt = Annotated[
     PatternName,
     typer.Option(
         "--pattern",
-        help="The kirigami pattern: cross (the paper's, coverage n = 0.263) or full "
-        "(n = 1). Sets n unless --n is given, and the FE's geometry.",
+        help="The kirigami pattern: cross (the paper's, coverage n = 0.263), full (n = 1), "
+        "lotus (the flytrap's flower, n = 0.596) or polygon (outlines from --pattern-file). Sets "
+        "n unless --n is given, and the FE's geometry (the FE meshes cross and full).",
+    ),
+]
+PatternFileOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--pattern-file",
+        help="The outlines of --pattern polygon: a JSON file (units, substrate, kirigami, holes; "
+        "docs/cli.md).",
     ),
 ]
 NOpt = Annotated[
@@ -130,6 +148,7 @@ DESIGN_KEYS = (
     "energy",
     "model",
     "pattern",
+    "pattern_file",
     "materials",
 )
 
@@ -197,13 +216,39 @@ def _flag(key: str) -> str:
     return "--" + key.replace("_", "-")
 
 
-def coverage(n, pattern) -> str:
-    """``--n`` as given, or the pattern's own coverage."""
-    if n is not None:
-        return n
-    from ..patterns import area_fraction
+def pattern_of(pattern, pattern_file=None):
+    """The :class:`kiricalc.patterns.Pattern` of ``--pattern`` (and ``--pattern-file``)."""
+    from .. import patterns
 
-    return repr(area_fraction(pattern.value))
+    name = pattern.value
+    if (name == "polygon") != (pattern_file is not None):
+        raise Fail(
+            "--pattern polygon takes its outlines from --pattern-file FILE.json"
+            if name == "polygon"
+            else f"--pattern-file is the outline of --pattern polygon; got --pattern {name}"
+        )
+    if name != "polygon":
+        return patterns.pattern(name)
+    try:
+        return patterns.read_polygon(pattern_file)
+    except OSError as err:
+        raise Fail(f"option --pattern-file: cannot read {pattern_file!r}: {err.strerror}") from None
+
+
+def coverage(n, pattern, pattern_file=None) -> str:
+    """``--n`` as given, or the pattern's own coverage."""
+    return n if n is not None else repr(pattern_of(pattern, pattern_file).n)
+
+
+def fe_pattern(pattern):
+    """The pattern an FE command can mesh: the cross or the full cover (the others are
+    refused with what does take them)."""
+    if pattern.value not in ("cross", "full"):
+        raise Fail(
+            f"the FE meshes the cross and the full cover; --pattern {pattern.value} is the closed "
+            "form's only (predict, stiffness, sweep, rescale, design, batch)"
+        )
+    return pattern.value
 
 
 def build_design(
@@ -221,11 +266,12 @@ def build_design(
     energy,
     model=Model.paper,
     pattern=PatternName.cross,
+    pattern_file=None,
     materials=None,
     **overrides,
 ):
     """The design of a command's options; ``model`` None (no --model given) is "auto", ``n``
-    None the pattern's coverage."""
+    and ``L`` None the pattern's coverage and size."""
     from ..design import Design
 
     if lam is not None and eps is not None:
@@ -233,10 +279,10 @@ def build_design(
     d = Design(
         material("substrate", substrate, overrides, materials),
         material("kirigami", kirigami, overrides, materials),
-        L=parse_quantity(L, "length", "--L"),
+        L=pattern_of(pattern, pattern_file).L if L is None else parse_quantity(L, "length", "--L"),
         lam=None if lam is None else parse_quantity(lam, "dimensionless", "--lam"),
         eps=None if eps is None else parse_quantity(eps, "dimensionless", "--eps"),
-        n=parse_quantity(coverage(n, pattern), "dimensionless", "--n"),
+        n=parse_quantity(coverage(n, pattern, pattern_file), "dimensionless", "--n"),
         nu=parse_quantity(nu, "dimensionless", "--nu"),
         shape=shape.value,
         stack=stack.value,

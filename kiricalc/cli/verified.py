@@ -4,7 +4,7 @@ import typer
 
 from ..output import fmt, table
 from ._app import EXIT_FE_FAILED, EXIT_INFEASIBLE, Fail
-from .options import design_json, emit
+from .options import design_json, emit, fe_pattern
 
 
 def rescale_verified(d, r, as_json, pattern=None) -> list[dict]:
@@ -19,7 +19,7 @@ def rescale_verified(d, r, as_json, pattern=None) -> list[dict]:
     # lets the trilayer at that lambda reach the bilayer's H/L)
     if r.same_lam.feasible:
         cases.append(("trilayer, same lambda", r.same_lam.L, r.same_lam.lam, "trilayer"))
-    options = {} if pattern is None else {"pattern": pattern.value}
+    options = {} if pattern is None else {"pattern": fe_pattern(pattern)}
     checks = []
     for label, L_, lam_, stack in cases:
         design = d.replace(lam=float(lam_), L=float(L_), stack=stack)
@@ -67,7 +67,9 @@ def design_verified(d, target, level, pattern, as_json):
             )
 
     try:
-        v = prestretch_for_fe_height(d, hl=hl, level=level, progress=report, pattern=pattern.value)
+        v = prestretch_for_fe_height(
+            d, hl=hl, level=level, progress=report, pattern=fe_pattern(pattern)
+        )
     except FESolveError as err:
         raise Fail(str(err), EXIT_FE_FAILED) from None
     payload = dict(

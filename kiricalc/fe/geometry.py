@@ -73,20 +73,15 @@ def cross(L=0.04, w_over_L=1.0 / 12.0, substrate_scale=1.1, model="eighth") -> P
     >>> p.model, p.copies, round(p.area_fraction, 6)
     ('eighth', 8, 0.263045)
     """
-    if not 0 < w_over_L <= 2**-0.5:
-        raise ArgumentError("w_over_L", f"must be in (0, 0.707107]; got {w_over_L!r}")
+    from ..patterns import cross_area_fraction
+
     if not L > 0:
         raise ArgumentError("L", f"must be > 0 m; got {L!r}")
-    if substrate_scale < 1:
-        raise ArgumentError("substrate_scale", f"must be >= 1; got {substrate_scale!r}")
+    # the one formula and validity rule of the cross's coverage (kiricalc.patterns)
+    fraction = float(cross_area_fraction(w_over_L, substrate_scale))
     w = w_over_L * L
     a = 0.5 * substrate_scale * L
     tip = np.sqrt(max((0.5 * L) ** 2 - (0.5 * w) ** 2, 0.0))
-    if tip + 0.5 * w > a * (1 - 1e-9):
-        raise ValueError(
-            "the cross does not fit inside its substrate: 'substrate_scale' is too "
-            f"small for w/L = {w_over_L:g}; got {substrate_scale!r}"
-        )
     # the eighth: origin, arm's tip on the axis, substrate vertex, mid-edge of the substrate on
     # the diagonal, the cross's inner corner (on the diagonal), arm's tip corner
     v = np.array(
@@ -105,7 +100,6 @@ def cross(L=0.04, w_over_L=1.0 / 12.0, substrate_scale=1.1, model="eighth") -> P
     )  # kirigami boundary: tip, long side
     seeds = np.array([[tip / 2, w / 8], [0.6 * a, 0.2 * a]])
     covered = np.array([True, False])
-    fraction = (4 * w * tip - w * w) / (2 * a * a)  # two arms of length 2·tip, one overlap
     return Pattern("cross", v, s, seeds, covered, model, float(L), float(fraction), (5, 6))
 
 
