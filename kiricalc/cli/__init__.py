@@ -4,7 +4,8 @@ One module a group of commands: :mod:`.closed_form` (predict, stiffness, sweep),
 :mod:`.inverse` (rescale, design), :mod:`.batch`, :mod:`.reference` (derive, materials, paper),
 :mod:`.fe` (verify, threshold) and :mod:`.campaign` (campaign, calibrate). The options they
 share and the design they describe are in :mod:`.options`; the exit statuses and the turning
-of errors into stderr lines in :mod:`._app`.
+of errors into stderr lines in :mod:`._app`; scene files in :mod:`.scene`; an FE check's
+progress in :mod:`.progress`; the FE checks of ``--verify`` in :mod:`.verified`.
 
 Exit status: 0 success; 2 bad option value or usage; 3 the design asked for is infeasible (an
 answer, explained in the output); 4 ``batch`` finished but some rows were bad; 5 an FE solve

@@ -1,6 +1,5 @@
 """The FE commands: verify (the FE spot-check) and threshold (the buckling threshold)."""
 
-import sys
 from enum import Enum
 from typing import Annotated, Optional
 
@@ -8,7 +7,7 @@ import typer
 
 from ..output import fmt, table
 from ..units import parse_quantity
-from ._app import EXIT_FE_FAILED, Fail, command
+from ._app import EXIT_FE_FAILED, Fail
 from .options import (
     C1kOpt,
     C1sOpt,
@@ -36,6 +35,8 @@ from .options import (
     lam_values,
     on,
 )
+from .progress import solve_with_progress
+from .scene import scene_command
 
 
 class Level(str, Enum):
@@ -97,77 +98,6 @@ def _fe_options(*, poisson, d1, substrate_layers, solver) -> dict:
     if solver is not None:
         options["solver"] = solver.value
     return options
-
-
-def _estimate_line(estimate) -> str:
-    if estimate is None:
-        return "no estimate yet: the first check of this kind on this machine"
-    return f"estimate {estimate:.0f} s (the median of the last such checks on this machine)"
-
-
-def _solve_with_progress(fe_verify, design, lams, options):
-    """Run the FE check, saying up front what it is expected to take: on a terminal a progress
-    bar that moves with the pre-stretch reached, elsewhere (a log, a pipe, CI) one line a
-    converged continuation step."""
-    import time
-
-    from ..fe import FESolveError, Scene, timings
-
-    scene = Scene.from_design(
-        design, lams=tuple(lams), **{k: v for k, v in options.items() if k != "vtu"}
-    )
-    expected = timings.estimate(scene)
-    top = lams[-1]
-
-    def run(progress):
-        try:
-            result = fe_verify(design, lams=lams, progress=progress, **options)
-        except FESolveError as err:
-            raise Fail(str(err), EXIT_FE_FAILED) from None
-        timings.record(result.scene, result.seconds["total"])
-        return result
-
-    t0 = time.perf_counter()
-    if not sys.stderr.isatty():
-        typer.echo(f"kiricalc: verify: {_estimate_line(expected)}", err=True)
-        count = [0]
-
-        def line(lam_now):
-            count[0] += 1
-            typer.echo(
-                f"kiricalc: verify: step {count[0]}: lambda = {lam_now:.5f} of {top:g} "
-                f"({time.perf_counter() - t0:.1f} s)",
-                err=True,
-            )
-
-        return run(line)
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    steps = 1000
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        TextColumn("lambda {task.fields[lam]:.4f} of " + f"{top:g}"),
-        TimeElapsedColumn(),
-        TextColumn("left"),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
-        bar.console.print(f"kiricalc: verify: {_estimate_line(expected)}")
-        task = bar.add_task("solving", total=steps, lam=1.0)
-
-        def progress(lam_now):
-            done = min(steps, int(steps * (lam_now - 1.0) / max(top - 1.0, 1e-12)))
-            bar.update(task, completed=done, lam=lam_now)
-
-        return run(progress)
 
 
 def _verify(
@@ -281,7 +211,7 @@ def _verify(
         from ..fe import Scene
 
         options["effects"] = Scene.from_design(d).effects - {"contact"}
-    result = _solve_with_progress(
+    result = solve_with_progress(
         fe_verify,
         d,
         lams,
@@ -496,105 +426,5 @@ def _threshold(
     emit(json, payload, text)
 
 
-#: (table, key) of a scene file -> the command's parameter it sets ([design]'s keys are the
-#: options' own names: kiricalc.fe.scenefile.SCENE_KEYS, not imported here, which would load
-#: the FE package on every call of the CLI)
-DESIGN_KEYS = ("substrate", "kirigami", "materials", "c1_s", "c2_s", "t_s", "c1_k", "c2_k", "t_k",
-               "lam", "lam_range", "L", "n", "nu", "shape", "stack", "thinning")  # fmt: skip
-SCENE_PARAMS = {("design", key): key for key in DESIGN_KEYS} | {
-    ("pattern", "name"): "pattern",
-    ("pattern", "file"): "pattern_file",
-    ("mesh", "level"): "level",
-    ("mesh", "element"): "element",
-    ("mesh", "volumetric"): "volumetric",
-    ("mesh", "substrate_layers"): "substrate_layers",
-    ("effects", "contact"): "contact",
-    ("solver", "solver"): "solver",
-    ("solver", "poisson"): "poisson",
-    ("solver", "D1"): "d1",
-    ("solver", "lam_max"): "lam_max",
-    ("outputs", "vtu"): "vtu",
-}
-
-SceneArg = Annotated[
-    Optional[str],
-    typer.Argument(
-        help="A scene file (TOML: [design], [pattern], [mesh], [effects], [solver], [outputs]; "
-        "or a result's JSON); options given on the command line override it."
-    ),
-]
-
-
-def _as_param(hint, raw, where: str):
-    """A scene file's value as the command's parameter holds it (an enum member for a choice)."""
-    import enum
-    import typing
-
-    base = typing.get_args(hint)[0] if typing.get_origin(hint) is typing.Annotated else hint
-    args = [a for a in typing.get_args(base) if a is not type(None)]
-    base = args[0] if typing.get_origin(base) is typing.Union and args else base
-    if isinstance(base, type) and issubclass(base, enum.Enum):
-        try:
-            return base(raw)
-        except ValueError:
-            raise Fail(f"{where} must be one of {[m.value for m in base]}; got {raw!r}") from None
-    return raw
-
-
-def _scene_values(impl, ctx, path: str, values: dict) -> dict:
-    """``values`` with what the scene file at ``path`` sets, where the command line did not."""
-    import typing
-
-    from ..fe.scenefile import read_scene_file
-
-    try:
-        doc = read_scene_file(path)
-    except OSError as err:
-        raise Fail(f"argument SCENE: cannot read {path!r}: {err.strerror}") from None
-    hints = typing.get_type_hints(impl, include_extras=True)
-    for group, keys in doc.items():
-        for key, raw in keys.items():
-            name = SCENE_PARAMS[(group, key)]
-            # a key this command does not take (verify's lam in threshold) is left out
-            if name in values and ctx.get_parameter_source(name).name == "DEFAULT":
-                values[name] = _as_param(hints[name], raw, f"scene file {path!r}: [{group}] {key}")
-    return values
-
-
-def _scene_record(values: dict) -> dict:
-    """The scene a run used, as a scene file's tables (what ``kiricalc verify FILE`` reads)."""
-    import enum
-
-    out: dict = {}
-    for (group, key), name in SCENE_PARAMS.items():
-        value = values.get(name)
-        if value is None:
-            continue
-        out.setdefault(group, {})[key] = value.value if isinstance(value, enum.Enum) else value
-    return out
-
-
-def _scene_command(impl, name: str):
-    """Register ``impl`` as the command ``name`` that also takes a scene file: its values fill
-    the options not given on the command line, and the JSON records the scene that ran."""
-    import inspect
-
-    def run(ctx: typer.Context, scene: SceneArg = None, **values):
-        if scene is not None:
-            values = _scene_values(impl, ctx, scene, values)
-        return impl(**values, scene_record=_scene_record(values))
-
-    own = [p for p in inspect.signature(impl).parameters.values() if p.name != "scene_record"]
-    head = [
-        inspect.Parameter("ctx", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=typer.Context),
-        inspect.Parameter("scene", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None,
-                          annotation=SceneArg),
-    ]  # fmt: skip
-    run.__signature__ = inspect.Signature(head + own)
-    run.__annotations__ = {p.name: p.annotation for p in head + own}
-    run.__name__, run.__doc__ = name, impl.__doc__
-    return command(run)
-
-
-verify = _scene_command(_verify, "verify")
-threshold = _scene_command(_threshold, "threshold")
+verify = scene_command(_verify, "verify")
+threshold = scene_command(_threshold, "threshold")
