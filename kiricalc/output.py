@@ -1,6 +1,6 @@
 """Rendering results for people (aligned text tables) and for scripts (JSON, CSV).
 
-Plain text on purpose: importing rich would cost the CLI about 0.1 s per call.
+Plain text on purpose: importing rich would slow every CLI call (benchmarks/cli_latency.py).
 """
 
 from __future__ import annotations
