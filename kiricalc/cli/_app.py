@@ -182,6 +182,11 @@ def main():
     if len(sys.argv) == 1:
         # no command: the help, as a successful answer (not a usage error)
         sys.argv.append("--help")
+    wanted = [c for c in app.registered_commands if c.name == sys.argv[1]]
+    if wanted:
+        # typer builds the options of every registered command before it runs one: with only
+        # the one asked for, a closed-form query starts in a fraction of the time
+        app.registered_commands[:] = wanted
     try:
         code = app(standalone_mode=False)  # returns the status of a typer.Exit
     except ClickException as err:
