@@ -67,10 +67,10 @@ def run(contact, layers):
         return row, None
     x = r.results[-1]
     from kiricalc.fe.overlap import check_edges
-    from kiricalc.fe.report import _build
+    from kiricalc.fe.report import build_model
     from kiricalc.fe.scene import Scene
 
-    built = _build(Scene.from_design(design(), lams=(1.4, 1.6), **options(contact, layers)))
+    built = build_model(Scene.from_design(design(), lams=(1.4, 1.6), **options(contact, layers)))
     check = check_edges(built.disc, r.states[1.6], built.pattern, built.layers)
     t_s = float(design().substrate.thickness)
     row = dict(
@@ -100,12 +100,12 @@ def plot(states):
     import matplotlib.pyplot as plt
 
     from kiricalc.fe.overlap import section_outline
-    from kiricalc.fe.report import _build
+    from kiricalc.fe.report import build_model
     from kiricalc.fe.scene import Scene
 
     fig, axes = plt.subplots(1, len(states), figsize=(3.2 * len(states), 4.0), sharey=True)
     for ax, ((contact, layers), u) in zip(np.atleast_1d(axes), states.items()):
-        built = _build(Scene.from_design(design(), lams=(1.6,), **options(contact, layers)))
+        built = build_model(Scene.from_design(design(), lams=(1.6,), **options(contact, layers)))
         plane, n_out, n_side = section_outline(
             built.disc.basis, u, built.pattern, built.layers, 0.013, 1
         )

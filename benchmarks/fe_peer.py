@@ -99,7 +99,7 @@ def main():
 
     import kiricalc as k
     from kiricalc.fe import verify
-    from kiricalc.fe.report import _build
+    from kiricalc.fe.report import build_model
 
     d = k.Design(
         k.preset("substrate-fe"),
@@ -118,7 +118,7 @@ def main():
     its_ours = sum(s.iterations for s in ours.path)
     u = ours.states[1.6]
 
-    built = _build(ours.scene)
+    built = build_model(ours.scene)
     built.hyper.lam = 1.6
     problem = built.problem
     T = problem.reduction

@@ -290,9 +290,9 @@ def test_volumetric_option_reaches_the_model():
 
 @pytest.mark.parametrize("n", [1, 3])
 def test_substrate_sublayers_reach_the_mesh(n):
-    from kiricalc.fe.report import _build
+    from kiricalc.fe.report import build_model
 
-    built = _build(Scene.from_design(design(), substrate_sublayers=n))
+    built = build_model(Scene.from_design(design(), substrate_sublayers=n))
     z = np.unique(np.round(built.lmesh.points[2], 12))  # vertex heights [m], to 1 pm
     t_k, t_s = float(KG.thickness), float(SUB.thickness)
     in_substrate = z[(z >= t_k - 1e-12) & (z <= t_k + t_s + 1e-12)]

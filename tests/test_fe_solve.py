@@ -5,7 +5,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from kiricalc.fe.solve import _NewtonFailure, newton
+from kiricalc.fe.solve import NewtonFailure, newton
 
 
 class Wall:
@@ -61,5 +61,5 @@ def test_a_pairing_found_at_convergence_is_solved_for_too():
 
 
 def test_a_pairing_that_never_settles_fails():
-    with pytest.raises(_NewtonFailure, match="pairing did not settle in 4 re-pairings"):
+    with pytest.raises(NewtonFailure, match="pairing did not settle in 4 re-pairings"):
         newton(Wall(toggle=True), np.zeros(2), rtol=1e-12, max_rounds=4)

@@ -41,11 +41,11 @@ def test_lam_c_is_located_to_its_tolerance_by_an_independent_eigensolve(referenc
     # not the solver under test) at the flat state there, converged from the branch's tangent
     from scipy.sparse.linalg import eigsh
 
-    from kiricalc.fe.report import _build
+    from kiricalc.fe.report import build_model
     from kiricalc.fe.solve import newton
 
     th = reference.threshold
-    built = _build(Scene.from_design(design(), path="bifurcation"))
+    built = build_model(Scene.from_design(design(), path="bifurcation"))
     d = side * 1e-4
     built.hyper.lam = th.lam_c + d
     u, _ = newton(built.problem, th.state + d * th.du_dlam, rtol=1e-11)
@@ -56,10 +56,10 @@ def test_lam_c_is_located_to_its_tolerance_by_an_independent_eigensolve(referenc
 
 
 def test_the_critical_mode_is_odd_about_the_mid_plane_and_raises_the_arms(reference):
-    from kiricalc.fe.report import _build
+    from kiricalc.fe.report import build_model
 
     th = reference.threshold
-    built = _build(Scene.from_design(design(), path="bifurcation"))
+    built = build_model(Scene.from_design(design(), path="bifurcation"))
     X = built.disc.nodes
     phi = th.mode.reshape(-1, 3)
     z_mid = built.lmesh.substrate_mid
@@ -83,10 +83,10 @@ def test_the_tangent_at_lam_c_is_singular_by_an_independent_eigensolve(reference
     # the smallest eigenvalue is zero against the flat branch's first one
     from scipy.sparse.linalg import eigsh
 
-    from kiricalc.fe.report import _build
+    from kiricalc.fe.report import build_model
 
     th = reference.threshold
-    built = _build(Scene.from_design(design(), path="bifurcation"))
+    built = build_model(Scene.from_design(design(), path="bifurcation"))
     built.hyper.lam = th.lam_c
     _, K = built.problem.residual_tangent(th.state)
     mu = eigsh(K.tocsc(), k=1, sigma=0.0, which="LM", return_eigenvectors=False)[0]
@@ -127,10 +127,10 @@ def test_both_solvers_find_the_same_threshold(reference):
 
 
 def test_the_mirror_map_takes_the_critical_mode_to_minus_itself(reference):
-    from kiricalc.fe.report import _build
+    from kiricalc.fe.report import build_model
     from kiricalc.fe.stability import mirror_map
 
-    built = _build(Scene.from_design(design(), path="bifurcation"))
+    built = build_model(Scene.from_design(design(), path="bifurcation"))
     X, z_mid = built.disc.nodes, built.lmesh.substrate_mid
     source, sign = mirror_map(X, z_mid, 0.04)
     # each dof's source is its node's mirror image
@@ -140,7 +140,7 @@ def test_the_mirror_map_takes_the_critical_mode_to_minus_itself(reference):
     )
     phi = reference.threshold.mode
     np.testing.assert_allclose(sign * phi[source], -phi, atol=1e-6)  # the mode is odd
-    bilayer = _build(Scene.from_design(design(stack="bilayer"), path="imperfection"))
+    bilayer = build_model(Scene.from_design(design(stack="bilayer"), path="imperfection"))
     assert mirror_map(bilayer.disc.nodes, bilayer.lmesh.substrate_mid, 0.04) is None
 
 

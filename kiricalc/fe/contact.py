@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .overlap import _arm, _corners
+from .overlap import _corners, arm_geometry
 
 __all__ = ["EdgeContact"]
 
@@ -131,7 +131,7 @@ class EdgeContact:
         if self.pattern.name != "cross":
             self.k, self._area = 0.0, np.zeros(0)  # no surface: an empty term
             return
-        half_w, tip, a, t_s = _arm(self.pattern, self.layers)
+        half_w, tip, a, t_s = arm_geometry(self.pattern, self.layers)
         eps = 1e-7 * self.pattern.L
         out = min(2.0 * t_s, 0.4 * (tip - half_w))
         # along the arm from where the bare band beside it clears the mirror plane x = y to

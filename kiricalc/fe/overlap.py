@@ -131,7 +131,7 @@ def _overlap_area(polygon, near, pixel):
     return float(np.count_nonzero((w != 0) & (w != o)) * step[0] * step[1])
 
 
-def _arm(pattern, layers):
+def arm_geometry(pattern, layers):
     """The +x arm of a cross and the substrate beside it: its half width, its tip's x, the
     substrate's vertex on the x axis (its edge is x + y = a) [m], and the substrate's thickness
     as the layers hold it (geometry.cross lists the eighth's vertices)."""
@@ -156,7 +156,7 @@ def section_outline(basis, u, pattern, layers, x, corner, side=1.0, samples=120)
 def _section_points(pattern, layers, x, corner, side, samples):
     """The reference points of :func:`section_outline` (3, k + 2): the outline, its closure and
     two points along the arm's edge beside the corner; with n_out and n_side."""
-    half_w, _, a, t_s = _arm(pattern, layers)
+    half_w, _, a, t_s = arm_geometry(pattern, layers)
     eps = 1e-7 * pattern.L
     out = min(2.0 * t_s, 0.8 * (a - x - half_w))
     near, far = _corners(layers)[corner]
@@ -236,7 +236,7 @@ def check_edges(
     """
     if pattern.name != "cross":
         return None
-    half_w, tip, _, t_s = _arm(pattern, layers)
+    half_w, tip, _, t_s = arm_geometry(pattern, layers)
     # sections along the arm: clear of the centre's corner and of the tip, where the
     # substrate's own edge passes close by
     xs = np.linspace(half_w + 0.25 * (tip - half_w), tip - 0.15 * (tip - half_w), sections)

@@ -26,9 +26,9 @@ from .overlap import check_edges
 from .solve import (
     ContinuationOptions,
     FESolveError,
+    NewtonFailure,
     Problem,
     Step,
-    _NewtonFailure,
     continuation,
     newton,
 )
@@ -315,7 +315,7 @@ class _Model:
     thickness: float
 
 
-def _build(scene) -> _Model:
+def build_model(scene) -> _Model:
     design = scene.design
     L = float(design.L)
     effects = scene.effects
@@ -418,7 +418,7 @@ def run_threshold(scene, lam_max: float = 3.0, progress=None) -> ThresholdResult
     # the flat branch is contact-free (verify checks its state at λ_c against the contact term):
     # the contact's surface grid is not built
     scene = scene.replace(path="bifurcation").without("contact")
-    built = _build(scene)
+    built = build_model(scene)
     disc, problem = built.disc, built.problem
     _, centre, axis_end = _axis_nodes(disc, built.lmesh, float(scene.design.L))
     t_setup = time.perf_counter() - t_start
@@ -458,7 +458,7 @@ def run_scene(scene, progress=None) -> FEResult:
     design = scene.design
     L = float(design.L)
     effects = scene.effects
-    built = _build(scene)
+    built = build_model(scene)
     pattern, lmesh, disc, hyper, problem, thickness, load = (
         built.pattern,
         built.lmesh,
@@ -524,7 +524,7 @@ def run_scene(scene, progress=None) -> FEResult:
             u_clean, rep = newton(
                 problem, u, max_iter=opts.snap_iter, rtol=opts.rtol, patience=opts.snap_iter
             )
-        except _NewtonFailure as err:
+        except NewtonFailure as err:
             raise FESolveError(
                 f"re-solve without the imperfection did not converge ({err})",
                 lam,

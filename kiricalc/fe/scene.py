@@ -111,8 +111,9 @@ class MeshPlan:
 
 
 EFFECTS = ("prestretch", "thinning", "imperfection", "symmetry", "contact")
-#: the effects a scene simulates unless told otherwise: all of them
-DEFAULT_EFFECTS = frozenset(EFFECTS)
+#: the effects a scene simulates unless told otherwise, named one by one: an effect added to
+#: EFFECTS is off until it is listed here
+DEFAULT_EFFECTS = frozenset({"prestretch", "thinning", "imperfection", "symmetry", "contact"})
 #: small-strain Poisson ratio of every layer by default: close to the closed form's ½, yet
 #: far enough from it that quadratic tetrahedra do not lock (K ≈ 20 μ)
 DEFAULT_POISSON = 0.475

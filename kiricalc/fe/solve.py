@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .terms import ElementTangent, PairedTerm, SparseTangent
+
 #: Newton's iterations at DEBUG level (``logging.getLogger("kiricalc.fe.solve")``)
 log = logging.getLogger(__name__)
 
@@ -49,7 +51,7 @@ class FESolveError(RuntimeError):
         )
 
 
-class _NewtonFailure(Exception):
+class NewtonFailure(Exception):
     """One Newton solve failed; the continuation cuts its step (never seen by users)."""
 
 
@@ -66,6 +68,11 @@ def dof_index(free) -> np.ndarray:
 @dataclass
 class Problem:
     """The sum of the energy terms a scene asked for, on the unknowns the constraints leave.
+
+    ``terms`` follow :class:`kiricalc.fe.terms.EnergyTerm` (and give their tangent per element,
+    :class:`~kiricalc.fe.terms.ElementTangent`, or as one sparse matrix,
+    :class:`~kiricalc.fe.terms.SparseTangent`; a :class:`~kiricalc.fe.terms.PairedTerm` has its
+    pairing frozen by Newton).
 
     ``free`` is a boolean mask of the free dofs (the others held at 0) or a map dof ->
     unknown (−1: held at 0; dofs sharing an unknown are tied equal), see :func:`dof_index`.
@@ -100,14 +107,14 @@ class Problem:
     @property
     def pairs(self) -> bool:
         """Whether a term has a pairing that Newton freezes (a contact), see :func:`newton`."""
-        return any(hasattr(t, "freeze") for t in self.terms)
+        return any(isinstance(t, PairedTerm) for t in self.terms)
 
     def freeze(self, u) -> bool:
         """Fix every term's pairing at the state ``u`` (terms without one: nothing); returns
         whether some pairing changed (the tangent last factored is then another problem's)."""
         changed = False
         for t in self.terms:
-            if hasattr(t, "freeze"):
+            if isinstance(t, PairedTerm):
                 changed = bool(t.freeze(u)) or changed
         if changed:
             self.factored_state = None
@@ -136,11 +143,8 @@ class Problem:
         return negative
 
     def stale(self, u) -> bool:
-        """Whether some term's frozen pairing may not be the one of ``u`` (a term without a
-        ``stale`` test: always)."""
-        return any(
-            t.stale(u) if hasattr(t, "stale") else True for t in self.terms if hasattr(t, "freeze")
-        )
+        """Whether some term's frozen pairing may not be the one of ``u``."""
+        return any(t.stale(u) for t in self.terms if isinstance(t, PairedTerm))
 
     def reduce(self, R) -> np.ndarray:
         """Tᵀ R: a dof vector (residual) on the unknowns."""
@@ -166,11 +170,11 @@ class Problem:
         Ke, extra = None, []
         for t in self.terms:
             self.assembled[t.name] += 1
-            if hasattr(t, "tangent"):
+            if isinstance(t, ElementTangent):
                 r, k = t.tangent(u)
                 R += r
                 Ke = k if Ke is None else Ke + k
-            elif hasattr(t, "sparse_tangent"):
+            elif isinstance(t, SparseTangent):
                 # a term that couples dofs of different elements (contact): a dof-level matrix
                 r, k = t.sparse_tangent(u)
                 R += r
@@ -261,7 +265,7 @@ def newton(
 
     Raises
     ------
-    _NewtonFailure
+    NewtonFailure
         when it does not converge in ``max_iter`` iterations or the line search stalls.
     """
     u = np.array(u0, dtype=float)
@@ -273,7 +277,7 @@ def newton(
         problem.freeze(u)
     energy = problem.energy(u)
     if not np.isfinite(energy):
-        raise _NewtonFailure("the initial guess inverts elements")
+        raise NewtonFailure("the initial guess inverts elements")
     first, since, rounds = None, 0, 0
     for it in range(max_iter + 1):
         rnorm = float(np.linalg.norm(problem.residual(u)))
@@ -286,7 +290,7 @@ def newton(
             if rnorm > tol:
                 rounds += 1
                 if rounds > max_rounds:
-                    raise _NewtonFailure(
+                    raise NewtonFailure(
                         f"the contact pairing did not settle in {max_rounds} "
                         f"re-pairings (residual {rnorm:.3e} N)"
                     )
@@ -299,13 +303,13 @@ def newton(
             break
         if it - since >= patience and rnorm > first:
             # damped steps without progress: cutting the continuation step is cheaper
-            raise _NewtonFailure(f"residual not decreasing after {it} iterations ({rnorm:.3e} N)")
+            raise NewtonFailure(f"residual not decreasing after {it} iterations ({rnorm:.3e} N)")
         r, K = problem.residual_tangent(u)
         try:
             du_free = -problem.linear.solve(K, r)
         except RuntimeError as err:  # exactly singular tangent
             problem.factored_state = None
-            raise _NewtonFailure(f"singular tangent ({err})") from None
+            raise NewtonFailure(f"singular tangent ({err})") from None
         problem.factored_state = u
         du = problem.expand(du_free)
         slope = float(r @ du_free)
@@ -326,7 +330,7 @@ def newton(
                     break
             alpha *= 0.5
             if alpha < 1.0 / 1024:
-                raise _NewtonFailure(
+                raise NewtonFailure(
                     f"line search stalled at iteration {it + 1} (residual {rnorm:.3e} N)"
                 )
         if alpha < 1.0:
@@ -335,8 +339,8 @@ def newton(
         # the accepted trial's energy is the new state's (the pairing is frozen meanwhile)
         energy = problem.energy(u) if e_trial is None else e_trial
         if not np.isfinite(energy):
-            raise _NewtonFailure("a Newton step inverted elements")
-    raise _NewtonFailure(f"no convergence in {max_iter} iterations (residual {rnorm:.3e} N)")
+            raise NewtonFailure("a Newton step inverted elements")
+    raise NewtonFailure(f"no convergence in {max_iter} iterations (residual {rnorm:.3e} N)")
 
 
 @dataclass
@@ -423,7 +427,7 @@ def continuation(
         # the full budget, and no early exit
         budget = max(opts.max_iter, opts.snap_iter)
         u, rep = newton(problem, u, max_iter=budget, rtol=opts.rtol, patience=budget)
-    except _NewtonFailure as err:
+    except NewtonFailure as err:
         raise FESolveError(str(err), 1.0, 1.0, u, path) from None
     path.append(Step(1.0, rep.iterations, rep.residual, rep.energy))
     history = [(1.0, u.copy())]
@@ -457,7 +461,7 @@ def continuation(
                     max_iter=opts.snap_iter if snapping else opts.max_iter,
                     patience=opts.snap_iter if snapping else 6,
                 )
-            except _NewtonFailure as err:
+            except NewtonFailure as err:
                 step *= 0.5
                 if step < opts.min_step:
                     set_lam(lam)

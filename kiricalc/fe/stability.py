@@ -31,7 +31,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .solve import FESolveError, Problem, Step, _NewtonFailure, newton, path_tangent
+from .solve import FESolveError, NewtonFailure, Problem, Step, newton, path_tangent
+from .terms import PairedTerm
 
 __all__ = ["FlatPoint", "Threshold", "find_threshold", "smallest_eigenpair", "branch_guess"]
 
@@ -159,7 +160,7 @@ def find_threshold(
     # a contact between the fold's surfaces cannot close on a flat, mirror-symmetric state: its
     # term (whose pairing search costs more than the rest of a residual) rests on this branch,
     # and the state at λ_c is checked against it
-    paired = [t for t in problem.terms if hasattr(t, "freeze")]
+    paired = [t for t in problem.terms if isinstance(t, PairedTerm)]
     problem.terms = [t for t in problem.terms if t not in paired]
     try:
         th = _follow_flat_branch(
@@ -278,7 +279,7 @@ def _follow_flat_branch(
     try:
         u, rep = newton(problem, u, rtol=rtol, max_iter=25)
         problem.inertia(u)  # the factor at λ = 1, for the eigen-solve
-    except _NewtonFailure as err:
+    except NewtonFailure as err:
         raise FESolveError(f"flat state at lam = 1 ({err})", 1.0, 1.0, u, steps) from None
     steps.append(Step(1.0, rep.iterations, rep.residual, rep.energy, "flat branch"))
     mu, phi = smallest_eigenpair(problem, u)
@@ -334,7 +335,7 @@ def _follow_flat_branch(
             # tolerance is far below the step it takes (a target is solved to the full one)
             at_stop = bool(pending) and abs(pending[0] - trial) < 1e-12
             u_new, rep = newton(problem, guess, rtol=rtol if at_stop else path_rtol, max_iter=25)
-        except _NewtonFailure as err:
+        except NewtonFailure as err:
             if above is not None and abs(above[0] - below[0]) <= 10 * tol:
                 # just past λ_c the flat state is a saddle whose unstable mode round-off
                 # excites: the bracket at hand locates λ_c to within its width
@@ -610,7 +611,7 @@ def follow_branch(
                 patience=2 * max_iter,
             )
             break
-        except _NewtonFailure as err:
+        except NewtonFailure as err:
             if attempt == 2:
                 raise FESolveError(
                     f"first state on the buckled branch ({err})", lam1, lam_c, th.state, steps
@@ -652,7 +653,7 @@ def follow_branch(
                 u_new, rep = newton(
                     problem, guess, rtol=rtol if trial == target else path_rtol, max_iter=max_iter
                 )
-            except _NewtonFailure as err:
+            except NewtonFailure as err:
                 ds = 0.5 * (s_trial - s)  # the step actually tried, halved
                 if ds < min_ds:
                     set_lam(lam)
@@ -670,7 +671,7 @@ def follow_branch(
                     set_lam(lam)
                     try:
                         u, _ = newton(problem, u, rtol=tight_rtol, max_iter=max_iter)
-                    except _NewtonFailure:
+                    except NewtonFailure:
                         continue  # it carries the predictor as solved before
                     history[-1] = (history[-1][0], u - flat(lam))
                 continue
