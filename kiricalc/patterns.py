@@ -35,10 +35,8 @@ __all__ = [
     "pattern",
     "polygon",
     "read_polygon",
+    "register_pattern",
 ]
-
-#: the patterns a design can name
-PATTERNS = ("cross", "full", "lotus", "polygon")
 
 
 def _check_cross(w, scale):
@@ -463,6 +461,44 @@ def read_polygon(path) -> Pattern:
     return polygon(sub, kir, holes, L=None if L is None else L * k, where=where)
 
 
+def _polygon_factory(**parameters) -> Pattern:
+    """The polygon pattern from ``file=PATH`` or from its outlines."""
+    if "file" in parameters:
+        if len(parameters) > 1:
+            raise v.ArgumentError("file", "takes no other polygon parameters beside it")
+        return read_polygon(parameters["file"])
+    if "substrate" not in parameters:
+        raise v.ArgumentError("pattern", "'polygon' needs file=PATH or its outlines")
+    return polygon(**parameters)
+
+
+#: the registry: a pattern's name -> the function that makes it from its parameters (the CLI's
+#: --pattern and batch's pattern column offer these names)
+PATTERNS = {"cross": cross, "full": full, "lotus": lotus, "polygon": _polygon_factory}
+
+
+def register_pattern(name: str, factory) -> None:
+    """Add a pattern to the registry: ``factory(**parameters)`` returns its :class:`Pattern`
+    (with its defaults, it is the pattern a bare ``--pattern name`` means).
+
+    Examples
+    --------
+    >>> def ring(R=0.02, inner=0.5):
+    ...     t = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+    ...     circle = lambda r: np.column_stack([r * np.cos(t), r * np.sin(t)])
+    ...     return polygon(circle(1.1 * R), [circle(R)], holes=[circle(inner * R)], name="ring")
+    >>> register_pattern("ring", ring)
+    >>> round(area_fraction("ring"), 6)
+    0.78125
+    >>> del PATTERNS["ring"]
+    """
+    if not isinstance(name, str) or not name.isidentifier():
+        raise v.ArgumentError("name", f"must be a name (letters, digits, _); got {name!r}")
+    if name in PATTERNS:
+        raise v.ArgumentError("name", f"must be new; {name!r} is registered already")
+    PATTERNS[name] = factory
+
+
 def pattern(name: str = "cross", **parameters) -> Pattern:
     """The registered pattern ``name`` made with ``parameters`` (``polygon``: ``file=PATH``, or
     the outlines themselves).
@@ -474,15 +510,7 @@ def pattern(name: str = "cross", **parameters) -> Pattern:
     """
     if name not in PATTERNS:
         raise v.ArgumentError("pattern", f"must be one of {list(PATTERNS)}; got {name!r}")
-    if name == "polygon":
-        if "file" in parameters:
-            if len(parameters) > 1:
-                raise v.ArgumentError("file", "takes no other polygon parameters beside it")
-            return read_polygon(parameters["file"])
-        if "substrate" not in parameters:
-            raise v.ArgumentError("pattern", "'polygon' needs file=PATH or its outlines")
-        return polygon(**parameters)
-    return {"cross": cross, "lotus": lotus, "full": full}[name](**parameters)
+    return PATTERNS[name](**parameters)
 
 
 def area_fraction(name: str = "cross", **parameters) -> float:

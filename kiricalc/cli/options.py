@@ -35,11 +35,14 @@ class Model(str, Enum):
     calibrated = "calibrated"
 
 
-class PatternName(str, Enum):
-    cross = "cross"
-    full = "full"
-    lotus = "lotus"
-    polygon = "polygon"
+def _pattern_names():
+    from ..patterns import PATTERNS
+
+    return {name: name for name in PATTERNS}
+
+
+#: --pattern's choices: the patterns of kiricalc.patterns' registry
+PatternName = Enum("PatternName", _pattern_names(), type=str)
 
 
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print JSON instead of a table.")]
