@@ -23,7 +23,9 @@ assembled and which solves ran. Known effects:
   (x = 0, y = 0 and x = y; the default) or a quarter (x = 0 and y = 0), by
   ``symmetry_model``. The state must then share those symmetries.
 
-New effects (gravity, the negative state, snap-through) register in ``EFFECTS``.
+A new effect (gravity, say) is named in ``EFFECTS``, built by
+:func:`kiricalc.fe.report.build_model`, and off until it is listed in ``DEFAULT_EFFECTS``
+(docs/architecture.md).
 """
 
 from __future__ import annotations
