@@ -282,11 +282,11 @@ def evaluate(
             lambda i, b=base, t=t: f"column {t} must be > 0 m; got {float(b['thickness'][i]):g}",
         )
     # n: the row's own, or its pattern's coverage
-    cover = np.array(
-        [
-            area_fraction(p) if p in CHOICES["pattern"][0] else np.nan
-            for p in choice["pattern"].tolist()
-        ]
+    coverage = {p: {"n": area_fraction(p)} for p in CHOICES["pattern"][0]}
+    cover = np.where(
+        np.isin(choice["pattern"], list(coverage)),
+        _lookup(choice["pattern"], coverage, "n"),
+        np.nan,
     )
     numeric["n"] = (
         cover if numeric["n"] is None else np.where(np.isnan(numeric["n"]), cover, numeric["n"])
@@ -334,14 +334,10 @@ def evaluate(
         p = design.predict()
         for c in RESULT_COLUMNS[:-1]:
             results[c][idx] = np.broadcast_to(getattr(p, c), idx.shape)
-    top = np.array(
-        [
-            np.inf
-            if (table.get(name) or {}).get("stretch_range") is None
-            else table[name]["stretch_range"][1]
-            for name in choice["substrate"].tolist()
-        ]
-    )
+    # the top of each substrate's fitted stretch range (none known: no bound)
+    tops = {k: {"top": np.inf if m.get("stretch_range") is None else m["stretch_range"][1]}
+            for k, m in table.items()}  # fmt: skip
+    top = _lookup(choice["substrate"], tops, "top")
     results["valid"] = np.where(rows_ok, (1.0 + strain <= top).astype(float), np.nan)
     bad.sort(key=lambda b: b.row)
     return BatchResult(header, rows, results, rows_ok, bad)

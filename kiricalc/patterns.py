@@ -226,11 +226,6 @@ class Pattern:
     n: float
     parameters: dict = field(default_factory=dict)
 
-    @property
-    def area_fraction(self) -> float:
-        """Kirigami area over substrate area, holes removed from both [-]."""
-        return self.n
-
     def bare_edges(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """The kirigami's edges that lie over bare substrate (not on the substrate's outline):
         where the kirigami ends on the thin, soft membrane, the FE refines its mesh and the

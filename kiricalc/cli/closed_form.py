@@ -245,27 +245,11 @@ def stiffness(
         else checked(thinning_lam, "dimensionless", "--thinning-lam", lo=1.0)
     )
     d = build_design(
-        substrate=substrate,
-        kirigami=kirigami,
-        c1_s=c1_s,
-        c2_s=c2_s,
-        t_s=t_s,
-        c1_k=c1_k,
-        c2_k=c2_k,
-        t_k=t_k,
-        lam=lam if lam is not None else 1.0,
-        eps=None,
-        L="1",
-        n=n,
-        nu=nu,
-        shape=Shape.pyramid,
-        stack=Stack.trilayer,
-        thinning=lam is not None,
-        energy=Energy.linear,
-        pattern=pattern,
-        pattern_file=pattern_file,
-        materials=materials,
-    )
+        **design_options(
+            dict(locals(), lam=1.0 if lam is None else lam, eps=None, L="1", shape=Shape.pyramid,
+                 stack=Stack.trilayer, thinning=lam is not None, energy=Energy.linear)
+        )
+    )  # fmt: skip
     p = d.predict()
     zbar = neutral_axis(d.substrate.E, p.t_s, d.kirigami.E, d.kirigami.thickness)
     payload = dict(
@@ -350,31 +334,10 @@ def sweep(
 
     lams = lam_values(lam_range)
     rows = []
+    scope = dict(locals())
     for size in L or [None]:
         for cover in n or [None]:
-            base = build_design(
-                substrate=substrate,
-                kirigami=kirigami,
-                c1_s=c1_s,
-                c2_s=c2_s,
-                t_s=t_s,
-                c1_k=c1_k,
-                c2_k=c2_k,
-                t_k=t_k,
-                lam="1",
-                eps=None,
-                L=size,
-                n=cover,
-                nu=nu,
-                shape=shape,
-                stack=stack,
-                thinning=thinning,
-                energy=energy,
-                model=model,
-                pattern=pattern,
-                pattern_file=pattern_file,
-                materials=materials,
-            )
+            base = build_design(**design_options(dict(scope, lam="1", eps=None, L=size, n=cover)))
             at = base.with_prestretch(eps=lams - 1.0)
             p = at.predict()
             used = np.broadcast_to(np.asarray(p.model, dtype=object), lams.shape)

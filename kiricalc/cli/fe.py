@@ -30,6 +30,7 @@ from .options import (
     TkOpt,
     TsOpt,
     build_design,
+    design_options,
     emit,
     fe_pattern,
     lam_values,
@@ -185,26 +186,7 @@ def _verify(
     from ..fe import verify as fe_verify
 
     d = build_design(
-        substrate=substrate,
-        kirigami=kirigami,
-        c1_s=c1_s,
-        c2_s=c2_s,
-        t_s=t_s,
-        c1_k=c1_k,
-        c2_k=c2_k,
-        t_k=t_k,
-        lam=str(lams[-1]),
-        eps=None,
-        L=L,
-        n=n,
-        nu=nu,
-        shape=shape,
-        stack=stack,
-        thinning=thinning,
-        energy=Energy.linear,
-        pattern=pattern,
-        pattern_file=pattern_file,
-        materials=materials,
+        **design_options(dict(locals(), lam=str(lams[-1]), eps=None, energy=Energy.linear))
     )
     options = _fe_options(poisson=poisson, d1=d1, substrate_layers=substrate_layers, solver=solver)
     if not contact:
@@ -366,27 +348,11 @@ def _threshold(
 
     top = parse_quantity(lam_max, "dimensionless", "--lam-max")
     d = build_design(
-        substrate=substrate,
-        kirigami=kirigami,
-        c1_s=c1_s,
-        c2_s=c2_s,
-        t_s=t_s,
-        c1_k=c1_k,
-        c2_k=c2_k,
-        t_k=t_k,
-        lam="1.0",
-        eps=None,
-        L=L,
-        n=None,
-        nu="0.5",
-        shape=Shape.pyramid,
-        stack=stack,
-        thinning=thinning,
-        energy=Energy.linear,
-        pattern=pattern,
-        pattern_file=pattern_file,
-        materials=materials,
-    )
+        **design_options(
+            dict(locals(), lam="1.0", eps=None, n=None, nu="0.5", shape=Shape.pyramid,
+                 energy=Energy.linear)
+        )
+    )  # fmt: skip
     options = _fe_options(poisson=poisson, d1=d1, substrate_layers=substrate_layers, solver=solver)
     if not top > 1:
         raise Fail(f"option --lam-max must be > 1; got {lam_max}")

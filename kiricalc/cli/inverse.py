@@ -112,6 +112,7 @@ def rescale(
     fails.
     """
     from ..design import rescale_to_trilayer
+    from ..validity import validity
 
     if lam is None and eps is None:
         raise Fail("give the bilayer's pre-stretch: --lam (>= 1) or --eps (>= 0)")
@@ -130,7 +131,7 @@ def rescale(
         k: _route_validity(tri, s)
         for k, s in (("same_L", r.same_L), ("same_lam", r.same_lam), ("general", r.general))
     }
-    outside["bilayer"] = _route_validity(d, r.same_lam)
+    outside["bilayer"] = validity(d)  # the bilayer's own pre-stretch
     asked_key = "general" if r.general is not None else "same_L"
     used = model_name(r.model)
     payload = dict(

@@ -5,6 +5,7 @@ coverage n unless ``--n`` is given; the substrate is thinned by the pre-stretch 
 ``--no-thinning``; ``--materials FILE`` adds named materials to the presets.
 """
 
+import functools
 from enum import Enum
 from typing import Annotated, Optional
 
@@ -162,22 +163,32 @@ def design_options(scope: dict) -> dict:
 
 
 def material_table(path) -> dict:
-    """The presets, with the materials of ``--materials`` beside them."""
-    from ..materials import presets
+    """The presets, with the materials of ``--materials`` beside them; a copy the caller may
+    change. The file is read again only when it changed (``sweep`` builds a design a size and
+    coverage)."""
+    import os
 
     try:
-        return presets(path)
+        stamp = None if path is None else (os.stat(path).st_mtime_ns, os.stat(path).st_size)
+        table = _read_table(path, stamp)
     except OSError as err:
         raise Fail(f"option --materials: cannot read {path!r}: {err.strerror}") from None
+    return {name: dict(row) for name, row in table.items()}
 
 
-def material(role: str, name: str, overrides: dict, path=None):
-    """The ``role`` sheet named ``name`` (a preset or a --materials entry), with any constant
-    given on the command line in place of its own."""
+@functools.lru_cache(maxsize=4)
+def _read_table(path, stamp) -> dict:
+    from ..materials import presets
+
+    return presets(path)
+
+
+def material(role: str, name: str, overrides: dict, table: dict):
+    """The ``role`` sheet named ``name`` (an entry of ``table``, :func:`material_table`), with
+    any constant given on the command line in place of its own."""
     from .._validate import ArgumentError
     from ..materials import Material, _did_you_mean, preset
 
-    table = material_table(path)
     fitting = {k: m for k, m in table.items() if m.get("role") in (None, role)}
     if name not in table:
         raise Fail(
@@ -238,11 +249,6 @@ def pattern_of(pattern, pattern_file=None):
         raise Fail(f"option --pattern-file: cannot read {pattern_file!r}: {err.strerror}") from None
 
 
-def coverage(n, pattern, pattern_file=None) -> str:
-    """``--n`` as given, or the pattern's own coverage."""
-    return n if n is not None else repr(pattern_of(pattern, pattern_file).n)
-
-
 def fe_pattern(pattern):
     """The pattern an FE command can mesh: the cross or the full cover (the others are
     refused with what does take them)."""
@@ -279,13 +285,15 @@ def build_design(
 
     if lam is not None and eps is not None:
         raise Fail(f"give one of --lam and --eps, not both; got --lam {lam} --eps {eps}")
+    table = material_table(materials)
+    shape_of = pattern_of(pattern, pattern_file)  # read once: a polygon's file is I/O
     d = Design(
-        material("substrate", substrate, overrides, materials),
-        material("kirigami", kirigami, overrides, materials),
-        L=pattern_of(pattern, pattern_file).L if L is None else parse_quantity(L, "length", "--L"),
+        material("substrate", substrate, overrides, table),
+        material("kirigami", kirigami, overrides, table),
+        L=shape_of.L if L is None else parse_quantity(L, "length", "--L"),
         lam=None if lam is None else parse_quantity(lam, "dimensionless", "--lam"),
         eps=None if eps is None else parse_quantity(eps, "dimensionless", "--eps"),
-        n=parse_quantity(coverage(n, pattern, pattern_file), "dimensionless", "--n"),
+        n=shape_of.n if n is None else parse_quantity(n, "dimensionless", "--n"),
         nu=parse_quantity(nu, "dimensionless", "--nu"),
         shape=shape.value,
         stack=stack.value,
