@@ -66,8 +66,8 @@ def run(contact, layers):
             json.dump(row, f)
         return row, None
     x = r.results[-1]
+    from kiricalc.fe.build import build_model
     from kiricalc.fe.overlap import check_edges
-    from kiricalc.fe.report import build_model
     from kiricalc.fe.scene import Scene
 
     built = build_model(Scene.from_design(design(), lams=(1.4, 1.6), **options(contact, layers)))
@@ -99,8 +99,8 @@ def plot(states):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from kiricalc.fe.build import build_model
     from kiricalc.fe.overlap import section_outline
-    from kiricalc.fe.report import build_model
     from kiricalc.fe.scene import Scene
 
     fig, axes = plt.subplots(1, len(states), figsize=(3.2 * len(states), 4.0), sharey=True)

@@ -99,7 +99,7 @@ def main():
 
     import kiricalc as k
     from kiricalc.fe import verify
-    from kiricalc.fe.report import build_model
+    from kiricalc.fe.build import build_model
 
     d = k.Design(
         k.preset("substrate-fe"),

@@ -229,6 +229,7 @@ def evaluate(
         if allowed is None:
             # a substrate column takes substrate presets only, a kirigami column kirigami ones
             allowed = tuple(k for k, m in table.items() if m.get("role") in (None, name))
+        allowed = tuple(allowed)  # a registry (the height laws) is read as it is now
         good = np.isin(values.astype(str), np.array(allowed)) if count else np.zeros(0, bool)
         flag(
             ~good,

@@ -15,7 +15,7 @@ import numpy as np
 from . import _validate as v
 from .laminate import rho_minus_one, stack_stiffnesses
 from .materials import Material, mr_energy
-from .shapes import CAP_LIMIT, SHAPES, curvature_length_for_height
+from .shapes import HEIGHT_LAWS, SHAPES, curvature_length_for_height
 
 __all__ = [
     "Design",
@@ -141,7 +141,7 @@ class Design:
                     name, f"must be a kiricalc.Material; got {getattr(self, name)!r}"
                 )
         if self.shape not in SHAPES:
-            raise v.ArgumentError("shape", f"must be one of {SHAPES}; got {self.shape!r}")
+            raise v.ArgumentError("shape", f"must be one of {tuple(SHAPES)}; got {self.shape!r}")
         if self.stack not in STACKS:
             raise v.ArgumentError("stack", f"must be one of {STACKS}; got {self.stack!r}")
         if self.energy not in ENERGIES:
@@ -210,9 +210,7 @@ class Design:
         return np.sqrt(2.0 * U / D) / (1.0 + e)
 
     def _height(self, kL):
-        if self.shape == "cap":
-            return kL / 8.0
-        return kL / (2.0 * np.hypot(kL, 4.0))
+        return HEIGHT_LAWS[self.shape].height(kL)
 
     def predict(self) -> Prediction:
         """Stiffnesses, curvature and height (eqs. be1-be3, part1, eq50 or rel).
@@ -239,7 +237,7 @@ class Design:
         else:
             kL, hl = self._calibrated(e, self.stack, self.L)
             kappa = kL / np.asarray(self.L)
-        valid = (kL <= CAP_LIMIT) if self.shape == "cap" else np.ones_like(kL, dtype=bool)
+        valid = np.asarray(kL) <= HEIGHT_LAWS[self.shape].kl_max
         out = dict(
             D=D_tri if self.stack == "trilayer" else D_bi,
             D_bi=D_bi,
@@ -510,16 +508,15 @@ def _target_kL(design: Design, hl, height, L):
     if hl is None:
         hl = v.positive("height", height, "m") / np.asarray(L)
     h = v.nonnegative("hl" if height is None else "height", hl)
-    limit_ok = h < 0.5 if design.shape == "pyramid" else h <= 0.5
+    law = HEIGHT_LAWS[design.shape]
+    limit_ok = h <= law.hl_max if law.reaches_max else h < law.hl_max
     safe = np.where(limit_ok, h, 0.0)
-    if design.shape == "cap":
-        x = 8.0 * safe
-    else:
-        x = 8.0 * safe / np.sqrt((1.0 - 2.0 * safe) * (1.0 + 2.0 * safe))
+    x = law.curvature(safe)
+    top = "1/2" if law.hl_max == 0.5 else f"{law.hl_max:g}"
     why = (
-        "H/L must be < 1/2 for the pyramid (its law saturates at 1/2); got %s"
-        if design.shape == "pyramid"
-        else "H/L must be <= 1/2 for the cap (kL <= 4); got %s"
+        f"H/L must be <= {top} for the {law.name} (kL <= {law.kl_max:g}); got %s"
+        if law.reaches_max
+        else f"H/L must be < {top} for the {law.name} (its law saturates at {top}); got %s"
     )
     return x, limit_ok, _format_each(np.where(limit_ok, "", why), h)
 
@@ -613,8 +610,10 @@ def size_for_height(design: Design, *, hl=None, height=None) -> Solution:
     if height is not None and hl is None:
         H = v.positive("height", height, "m")
         x = curvature_length_for_height(k_safe * H, design.shape)
-        ok_h = (x <= CAP_LIMIT) if design.shape == "cap" else np.ones(np.shape(x), bool)
-        reason_h = _format_each(np.where(ok_h, "", "a cap this tall needs kL = %s > 4"), x)
+        kl_max = HEIGHT_LAWS[design.shape].kl_max
+        ok_h = np.asarray(x) <= kl_max
+        why = f"a {design.shape} this tall needs kL = %s > {kl_max:g}"
+        reason_h = _format_each(np.where(ok_h, "", why), x)
     else:
         x, ok_h, reason_h = _target_kL(design, hl, height, 1.0)
     ok = ok_h & ~flat

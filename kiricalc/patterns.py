@@ -32,6 +32,7 @@ __all__ = [
     "full",
     "lotus",
     "lotus_area_fraction",
+    "mirror_symmetry",
     "pattern",
     "polygon",
     "read_polygon",
@@ -208,8 +209,10 @@ class Pattern:
     L : float
         Tip-to-tip size [m]: the largest distance between two kirigami vertices unless given.
     symmetry : str
-        The mirror symmetry the FE may use: "D4" (the cross: four mirror lines, an eighth is
-        simulated), "D<k>" (k mirror lines), or "none".
+        The mirror symmetry the FE may use: "D<k>", k mirror lines through the origin, one of
+        them the x axis, at multiples of π/k (the cross: "D4", an eighth is simulated; the
+        lotus "D10", a twentieth), or "none". A polygon's is found from its outlines
+        (:func:`mirror_symmetry`).
     n : float
         Area fraction covered by kirigami: the pattern's own formula where it has one (the
         cross, the lotus), else the polygons' areas.
@@ -355,6 +358,50 @@ def _outline(value, where: str) -> np.ndarray:
     return _ccw(poly)
 
 
+def _reflect(poly: np.ndarray, angle: float) -> np.ndarray:
+    """The polygon's points mirrored in the line through the origin at ``angle`` to x."""
+    c, s = np.cos(2.0 * angle), np.sin(2.0 * angle)
+    return poly @ np.array([[c, s], [s, -c]]).T
+
+
+def _same_points(p: np.ndarray, q: np.ndarray, tol: float) -> bool:
+    if len(p) != len(q):
+        return False
+    d = np.hypot(p[:, None, 0] - q[None, :, 0], p[:, None, 1] - q[None, :, 1])
+    return bool(np.all(d.min(axis=1) <= tol) and np.all(d.min(axis=0) <= tol))
+
+
+def _family_mirrored(family, angle: float, tol: float) -> bool:
+    """Whether mirroring in the line at ``angle`` maps each polygon of ``family`` onto one."""
+    return all(any(_same_points(_reflect(p, angle), q, tol) for q in family) for p in family)
+
+
+def mirror_symmetry(substrate, kirigami, holes=(), max_lines: int = 24) -> str:
+    """The outlines' mirror symmetry as the FE uses it: "D<k>" for the largest k <= ``max_lines``
+    such that the x axis and the line at π/k through the origin are both mirror lines of the
+    substrate, the kirigami and the holes (vertex for vertex, to 1e-9 of the size), else "none".
+
+    Examples
+    --------
+    >>> sq = lambda h: np.array([[-h, -h], [h, -h], [h, h], [-h, h]])
+    >>> mirror_symmetry(sq(2.0), [sq(1.0)])
+    'D4'
+    >>> mirror_symmetry(sq(2.0), [sq(1.0) + [0.1, 0.0]])
+    'D1'
+    >>> mirror_symmetry(sq(2.0), [sq(1.0) + [0.1, 0.2]])
+    'none'
+    """
+    families = [[np.asarray(substrate, float)], [np.asarray(k, float) for k in kirigami]]
+    families.append([np.asarray(h, float) for h in holes])
+    tol = 1e-9 * float(np.abs(families[0][0]).max())
+    if not all(_family_mirrored(f, 0.0, tol) for f in families):
+        return "none"
+    for k in range(int(max_lines), 1, -1):
+        if all(_family_mirrored(f, np.pi / k, tol) for f in families):
+            return f"D{k}"
+    return "D1"
+
+
 def polygon(substrate, kirigami, holes=(), L=None, name="polygon", where="polygon") -> Pattern:
     """A pattern of any outlines, in metres: one substrate outline, kirigami polygons inside it,
     optional holes (each inside one kirigami polygon or in bare substrate).
@@ -371,7 +418,7 @@ def polygon(substrate, kirigami, holes=(), L=None, name="polygon", where="polygo
     >>> sq = lambda h: [[-h, -h], [h, -h], [h, h], [-h, h]]
     >>> p = polygon(sq(0.02), [sq(0.01)])
     >>> p.n, round(p.L, 12), p.symmetry
-    (0.25, 0.028284271247, 'none')
+    (0.25, 0.028284271247, 'D4')
     """
     outline = _outline(substrate, f"{where}: substrate")
     if isinstance(kirigami, np.ndarray) and kirigami.ndim == 2:
@@ -403,7 +450,8 @@ def polygon(substrate, kirigami, holes=(), L=None, name="polygon", where="polygo
     verts = np.concatenate(kir)
     span = float(np.max(np.hypot(*(verts[:, None, :] - verts[None, :, :]).transpose(2, 0, 1))))
     size = span if L is None else float(v.positive("L", L, "m"))
-    return Pattern(name, outline, kir, cut, size, "none", float(kir_area / sub_area), {})
+    symmetry = mirror_symmetry(outline, kir, cut)
+    return Pattern(name, outline, kir, cut, size, symmetry, float(kir_area / sub_area), {})
 
 
 def read_polygon(path) -> Pattern:

@@ -5,7 +5,7 @@ Each function returns its matplotlib figure; the caller saves and closes it.
 
 from __future__ import annotations
 
-__all__ = ["pyplot", "sweep_figure", "paper_figures"]
+__all__ = ["pyplot", "sweep_figure", "paper_figures", "shape_figure"]
 
 
 def pyplot():
@@ -105,3 +105,39 @@ def paper_figures(
     ax.legend(fontsize=7)
     ratio.tight_layout()
     return {"height_vs_lambda.png": fig, "stiffness_ratio.png": ratio}
+
+
+def shape_figure(points, title: str):
+    """A buckled shape: the mid-surface's height over the plane, and its profile z(r).
+
+    ``points`` are (3, N) deformed mid-surface nodes [m] of the whole structure
+    (:meth:`kiricalc.fe.FEResult.midsurface`); heights are shown from the lowest node.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0, 2 * np.pi, 50)
+    >>> fig = shape_figure(np.vstack([np.cos(t), np.sin(t), t]) * 0.01, "a helix")
+    >>> len(fig.axes)
+    3
+    >>> pyplot().close(fig)
+    """
+    import numpy as np
+
+    plt = pyplot()
+    x, y, z = (np.asarray(c) * 1e3 for c in points)
+    z = z - z.min()
+    fig, (top, side) = plt.subplots(1, 2, figsize=(9, 4), gridspec_kw=dict(width_ratios=(1.2, 1)))
+    order = np.argsort(z)
+    dots = top.scatter(x[order], y[order], c=z[order], s=4, cmap="viridis", linewidths=0)
+    top.set_aspect("equal")
+    top.set_xlabel("x [mm]")
+    top.set_ylabel("y [mm]")
+    fig.colorbar(dots, ax=top, label="height [mm]")
+    side.scatter(np.hypot(x, y), z, s=2, c="k", linewidths=0)
+    side.set_xlabel("distance from the centre [mm]")
+    side.set_ylabel("height [mm]")
+    side.set_aspect("equal")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig

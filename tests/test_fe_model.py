@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
+from kiricalc.fe.constraints import mirror_constraints as _constraints
 from kiricalc.fe.geometry import cross, full_cover
 from kiricalc.fe.material import MooneyRivlin
 from kiricalc.fe.mesh import LayerSpec, build_mesh
 from kiricalc.fe.model import BodyLoad, Discretisation, HyperelasticLayers
-from kiricalc.fe.report import _constraints
 from kiricalc.fe.solve import ContinuationOptions, Problem, continuation
 
 SUB = MooneyRivlin(22.06e3, 1.656e3, 9e5)
@@ -19,7 +19,7 @@ def _bare_substrate(thinning, volumetric, element="hex"):
     m = build_mesh(full_cover(L), (LayerSpec("substrate", 1.1e-3, False),), L / 4, element=element)
     d = Discretisation(m)
     hyper = HyperelasticLayers(d, {0: SUB}, 0, thinning=thinning, volumetric=volumetric)
-    free = _constraints(d, m, "eighth")
+    free, _ = _constraints(d, m, "eighth")
     return m, d, hyper, Problem(d, [hyper], free, force_scale=SUB.mu * L * L, length_scale=L)
 
 
@@ -124,7 +124,7 @@ def test_eighth_ties_the_diagonal_and_its_reduced_tangent_matches_finite_differe
     m = build_mesh(cross(L), layers, L / 6)
     d = Discretisation(m)
     hyper = HyperelasticLayers(d, {0: KIR, 1: SUB}, 1, thinning=True, lam=1.4)
-    problem = Problem(d, [hyper], _constraints(d, m, "eighth"), force_scale=1.0, length_scale=L)
+    problem = Problem(d, [hyper], _constraints(d, m, "eighth")[0], force_scale=1.0, length_scale=L)
     rng = np.random.default_rng(5)
     # a large state with the eighth's symmetries (u_y = 0 on y = 0, u_x = u_y on x = y)
     X, Y, _ = d.nodes
@@ -243,7 +243,7 @@ def test_probes_agree_with_scikit_fems_own_search():
     # kiricalc's hexahedron search against scikit-fem's general one, at points placed at random
     # reference coordinates in random cells of the cross's laminate (some on cell faces)
     import kiricalc as k
-    from kiricalc.fe.report import _layers
+    from kiricalc.fe.build import stack_layers as _layers
 
     d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.6, n=0.263)
     m = build_mesh(cross(0.04), _layers(d), 0.008, 0.0033)
@@ -265,3 +265,87 @@ def test_probes_agree_with_scikit_fems_own_search():
     np.testing.assert_allclose(ours @ disc.nodes.T, P.T, atol=1e-12)  # it reproduces x itself
     with pytest.raises(ValueError, match="argument 'points'.*no cell"):
         disc.probes(np.array([[1.0], [1.0], [1.0]]))
+
+
+def _sector_problem(petals):
+    """A trilayer lotus of ``petals`` petals between its mirror lines at 0 and π/petals."""
+    from kiricalc import patterns
+    from kiricalc.fe.geometry import from_outlines
+
+    pattern = from_outlines(patterns.lotus(R=L / 2, petals=petals, arc_points=4))
+    layers = (
+        LayerSpec("kirigami_bottom", 1.6e-3, True),
+        LayerSpec("substrate", 1.1e-3, False),
+        LayerSpec("kirigami_top", 1.6e-3, True),
+    )
+    m = build_mesh(pattern, layers, L / 5, element="tet")
+    d = Discretisation(m)
+    hyper = HyperelasticLayers(d, {0: KIR, 1: SUB, 2: KIR}, 1, thinning=True, lam=1.3)
+    free, weights = _constraints(d, m, pattern.model, pattern.angle)
+    problem = Problem(
+        d, [hyper], free, force_scale=1.0, length_scale=L, weights=weights, solver="superlu"
+    )
+    return pattern, d, problem
+
+
+def test_a_sector_s_far_plane_is_a_weighted_tie_and_its_tangent_is_t_transpose_k_t():
+    pattern, d, problem = _sector_problem(3)
+    alpha = np.pi / 3
+    assert pattern.model == "sector" and pattern.copies == 6 and pattern.angle == alpha
+    X = d.nodes
+    far = (np.abs(-np.sin(alpha) * X[0] + np.cos(alpha) * X[1]) < 1e-9 * L) & (
+        np.hypot(X[0], X[1]) > 1e-9 * L
+    )
+    assert far.sum() > 4
+    rng = np.random.default_rng(3)
+    q = 1e-3 * L * rng.standard_normal(problem.unknowns)
+    u = problem.expand(q).reshape(-1, 3)
+    # on the far plane the displacement lies in it: along (cos α, sin α) and z
+    assert np.abs(-np.sin(alpha) * u[far, 0] + np.cos(alpha) * u[far, 1]).max() <= 1e-18
+    assert np.all(np.abs(u[far, 0]) > 0)
+    assert np.array_equal(problem.restrict(u.ravel()), q) or np.allclose(
+        problem.restrict(u.ravel()), q, rtol=1e-14, atol=0
+    )
+    # an in-plane stretch with the sector's symmetry is in the range of T, exactly
+    affine = np.vstack([0.01 * X[0], 0.01 * X[1], 0.0 * X[2]]).T.ravel()
+    assert np.allclose(problem.expand(problem.restrict(affine)), affine, rtol=0, atol=1e-18)
+    # the reduced residual and tangent are Tᵀ R and Tᵀ K T of the unconstrained assembly
+    everything = Problem(d, problem.terms, np.ones(d.ndof, dtype=bool), force_scale=1.0,
+                         length_scale=L)  # fmt: skip
+    R_full, K_full = everything.residual_tangent(u.ravel())
+    problem.disc.set_dofs(problem.index, problem.weights)
+    R, K = problem.residual_tangent(u.ravel())
+    T = problem.reduction
+    assert np.allclose(R, T.T @ R_full, rtol=0, atol=1e-12 * np.abs(R_full).max())
+    ref = (T.T @ K_full @ T).toarray()
+    assert np.abs(K.toarray() - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
+def test_scaling_a_tie_s_unknown_changes_nothing_but_the_unknowns():
+    # the lotus of 4 petals ties u_x = u_y on its far plane (45°, no weights); the same
+    # constraint with the tie's unknown scaled by 0.7 goes through the weighted assembly and
+    # must reach the same state, to solver precision
+    pattern, d, plain = _sector_problem(4)
+    assert plain.weights is None
+    weights = np.ones(d.ndof)
+    tied = np.flatnonzero(np.bincount(plain.index[plain.index >= 0]) == 2)
+    on_tie = np.isin(plain.index, tied)
+    weights[on_tie] = 0.7
+    scaled = Problem(d, plain.terms, plain.index, force_scale=1.0, length_scale=L,
+                     weights=weights, solver="superlu")  # fmt: skip
+    assert scaled.weights is not None and on_tie.sum() > 8
+    hyper = plain.terms[0]
+    states = []
+    for problem in (plain, scaled):
+        problem.disc.set_dofs(problem.index, problem.weights)
+        hyper.lam = 1.0
+
+        def set_lam(lam):
+            hyper.lam = lam
+
+        u, path = continuation(problem, set_lam, [1.3])
+        states.append((u, problem.energy(u), path[-1].residual))
+    (u1, e1, r1), (u2, e2, r2) = states
+    assert r1 < 1e-6 and r2 < 1e-6
+    assert np.abs(u1 - u2).max() <= 1e-9 * L
+    assert e2 == pytest.approx(e1, rel=1e-10)

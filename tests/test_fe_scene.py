@@ -1,12 +1,14 @@
 """Real FE solves of scenes: effects, symmetry, mesh levels, hard cases, honest failure."""
 
 import math
+from pathlib import Path
 
 import meshio
 import numpy as np
 import pytest
 
 import kiricalc as k
+from kiricalc import Design, preset
 from kiricalc.fe import FESolveError, Scene, verify
 
 SUB, KG, KW = k.preset("substrate-fe"), k.preset("kg-fe"), k.preset("kw")
@@ -290,7 +292,7 @@ def test_volumetric_option_reaches_the_model():
 
 @pytest.mark.parametrize("n", [1, 3])
 def test_substrate_sublayers_reach_the_mesh(n):
-    from kiricalc.fe.report import build_model
+    from kiricalc.fe.build import build_model
 
     built = build_model(Scene.from_design(design(), substrate_sublayers=n))
     z = np.unique(np.round(built.lmesh.points[2], 12))  # vertex heights [m], to 1 pm
@@ -298,3 +300,84 @@ def test_substrate_sublayers_reach_the_mesh(n):
     in_substrate = z[(z >= t_k - 1e-12) & (z <= t_k + t_s + 1e-12)]
     assert len(in_substrate) == n + 1  # its element interfaces, both faces included
     assert np.diff(in_substrate) == pytest.approx(np.full(n, t_s / n), abs=2e-12)
+
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "patterns"
+
+
+def test_a_star_polygon_buckles_in_its_tenth_and_unfolds_into_a_five_fold_shape():
+    from kiricalc import patterns
+
+    star = patterns.read_polygon(EXAMPLES / "star.json")
+    d = Design(preset("substrate"), preset("kg"), L=star.L, n=star.n, lam=1.3, thinning=True)
+    r = verify(d, pattern="polygon", geometry=star)
+    x = r.results[0]
+    assert r.model == "sector" and r.copies == 10 and not r.overlap_checked
+    assert "contact" not in r.scene.effects  # refused for outline patterns, never half-built
+    assert 1.1 < r.lam_c < 1.25 and x.state == "positive" and x.stable
+    assert 0.08 < x.hl_mid < 0.14
+    whole = r.midsurface()
+    assert whole.shape[1] == 10 * r.midsurface(whole=False).shape[1]
+    # the unfolded shape is the star's: the same under a turn by 72° (to round-off)
+    turn = 2 * np.pi / 5
+    c, s = np.cos(turn), np.sin(turn)
+    turned = np.vstack([c * whole[0] - s * whole[1], s * whole[0] + c * whole[1], whole[2]])
+    gap = np.linalg.norm(turned[:, :, None] - whole[:, None, ::7], axis=0).min(axis=0)
+    assert gap.max() <= 1e-9 * star.L
+
+
+def test_contact_is_refused_for_an_outline_pattern_rather_than_skipped():
+    from kiricalc import patterns
+
+    d = Design(preset("substrate"), preset("kg"), L=0.04, lam=1.6)
+    with pytest.raises(ValueError, match="'effects'.*contact"):
+        Scene(d, pattern="lotus", effects=frozenset({"prestretch", "contact"}))
+    with pytest.raises(ValueError, match="'geometry'"):
+        Scene(d, pattern="polygon")
+    assert Scene(d, pattern="lotus", effects=frozenset({"prestretch"})).geometry.name == "lotus"
+    assert patterns.lotus().symmetry == "D10"
+
+
+@pytest.mark.slow
+def test_the_lotus_buckles_into_a_dome_above_its_threshold():
+    from kiricalc import patterns
+
+    lotus = patterns.lotus()
+    d = Design(preset("substrate"), preset("kg"), L=lotus.L, n=lotus.n, lam=2.0, thinning=True)
+    r = verify(d, lams=(1.4, 2.0), pattern="lotus")
+    flat, dome = r.results
+    assert r.model == "sector" and r.copies == 20
+    assert 1.55 < r.lam_c < 1.75 and flat.state == "flat" and flat.stable
+    # docs/patterns.md: H/L 0.134 at the quick level (0.133 at the standard one)
+    assert dome.state == "positive" and dome.stable
+    assert dome.hl_mid == pytest.approx(0.134, abs=4e-3)
+    # a dome: the rim stands above the centre all the way round
+    mid = r.midsurface()
+    rim = np.hypot(mid[0], mid[1]) > 0.9 * np.hypot(mid[0], mid[1]).max()
+    assert mid[2][rim].min() - mid[2].min() > 0.8 * dome.H_mid
+
+
+def test_a_newly_registered_pattern_is_meshed_from_its_outlines_by_the_fe():
+    from kiricalc import patterns
+    from kiricalc.fe.build import build_model
+
+    def hexagon(L=0.04):
+        t = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+        h = 0.6 * L
+        square = [[-h, -h], [h, -h], [h, h], [-h, h]]
+        return patterns.polygon(square, [0.5 * L * np.column_stack([np.cos(t), np.sin(t)])])
+
+    patterns.register_pattern("hexagon_test", hexagon)
+    try:
+        d = Design(preset("substrate"), preset("kg"), L=0.04, lam=1.3, thinning=True)
+        built = build_model(Scene.from_design(d, pattern="hexagon_test"))
+    finally:
+        del patterns.PATTERNS["hexagon_test"]
+    assert built.pattern.model == "sector" and built.pattern.copies == 4
+    # its far mirror plane is x = 0: u_x held there, u_y free, no weighted tie
+    problem = built.problem
+    X = built.disc.nodes
+    on = (np.abs(X[0]) < 1e-12) & (X[1] > 1e-3)
+    index = problem.index.reshape(-1, 3)
+    assert on.sum() > 4 and np.all(index[on, 0] < 0) and np.all(index[on, 1] >= 0)
+    assert problem.weights is None

@@ -41,7 +41,7 @@ def test_lam_c_is_located_to_its_tolerance_by_an_independent_eigensolve(referenc
     # not the solver under test) at the flat state there, converged from the branch's tangent
     from scipy.sparse.linalg import eigsh
 
-    from kiricalc.fe.report import build_model
+    from kiricalc.fe.build import build_model
     from kiricalc.fe.solve import newton
 
     th = reference.threshold
@@ -56,7 +56,7 @@ def test_lam_c_is_located_to_its_tolerance_by_an_independent_eigensolve(referenc
 
 
 def test_the_critical_mode_is_odd_about_the_mid_plane_and_raises_the_arms(reference):
-    from kiricalc.fe.report import build_model
+    from kiricalc.fe.build import build_model
 
     th = reference.threshold
     built = build_model(Scene.from_design(design(), path="bifurcation"))
@@ -83,7 +83,7 @@ def test_the_tangent_at_lam_c_is_singular_by_an_independent_eigensolve(reference
     # the smallest eigenvalue is zero against the flat branch's first one
     from scipy.sparse.linalg import eigsh
 
-    from kiricalc.fe.report import build_model
+    from kiricalc.fe.build import build_model
 
     th = reference.threshold
     built = build_model(Scene.from_design(design(), path="bifurcation"))
@@ -127,7 +127,7 @@ def test_both_solvers_find_the_same_threshold(reference):
 
 
 def test_the_mirror_map_takes_the_critical_mode_to_minus_itself(reference):
-    from kiricalc.fe.report import build_model
+    from kiricalc.fe.build import build_model
     from kiricalc.fe.stability import mirror_map
 
     built = build_model(Scene.from_design(design(), path="bifurcation"))

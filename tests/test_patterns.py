@@ -62,7 +62,7 @@ def square(h, cx=0.0, cy=0.0):
 
 def test_a_square_on_a_square_covers_exactly_its_area_ratio():
     p = pt.polygon(square(0.02), [square(0.01)])
-    assert p.n == 0.25 and p.symmetry == "none"
+    assert p.n == 0.25 and p.symmetry == "D4"
     assert p.L == pytest.approx(0.02 * np.sqrt(2), rel=1e-15)  # its diagonal
     closed = pt.polygon(square(0.02) + [square(0.02)[0]], [square(0.01)[::-1]], L=0.05)
     assert closed.n == 0.25 and closed.L == 0.05  # repeated first point, clockwise: the same
@@ -135,9 +135,29 @@ def test_the_cli_takes_a_polygon_file_and_the_lotus(tmp_path):
     (["predict", "--lam", "1.5", "--pattern-file", "x.json"], "the outline of --pattern polygon"),
     (["predict", "--lam", "1.5", "--pattern", "polygon", "--pattern-file", "none.json"],
      "option --pattern-file: cannot read"),
-    (["verify", "--lam", "1.5", "--pattern", "lotus"], "the FE meshes the cross and the full"),
-    (["threshold", "--pattern", "lotus"], "the FE meshes the cross and the full"),
+    (["verify", "--lam", "1.5", "--pattern", "polygon"], "takes its outlines from --pattern-file"),
+    (["threshold", "--pattern", "polygon", "--pattern-file", "none.json"],
+     "option --pattern-file: cannot read"),
 ])  # fmt: skip
 def test_pattern_errors_are_one_line(args, message):
     res = runner.invoke(app, args)
     assert res.exit_code == EXIT_BAD_INPUT and message in res.stderr
+
+
+def test_a_polygon_s_mirror_symmetry_is_read_from_its_outlines():
+    # a regular five-pointed star with a point on +x: mirror lines at multiples of 36 degrees
+    t = np.arange(10) * np.pi / 5
+    r = np.where(np.arange(10) % 2 == 0, 1.0, 0.45)
+    star = np.column_stack([r * np.cos(t), r * np.sin(t)])
+    disc = np.column_stack([1.2 * np.cos(t / 2 * 2), 1.2 * np.sin(t)])  # decagon on the same rays
+    assert pt.polygon(disc, [star]).symmetry == "D5"
+    # turned off the axis: no mirror line on x, so none the FE can use
+    turn = np.array([[np.cos(0.1), -np.sin(0.1)], [np.sin(0.1), np.cos(0.1)]])
+    assert pt.polygon(disc, [star @ turn.T]).symmetry == "none"
+    # moved along x: only the x axis is left
+    assert pt.polygon(square(0.02), [square(0.005, cx=0.004)]).symmetry == "D1"
+    assert (
+        pt.lotus(petals=7).symmetry
+        == "D7"
+        == pt.mirror_symmetry(pt.lotus(petals=7).substrate, pt.lotus(petals=7).kirigami)
+    )

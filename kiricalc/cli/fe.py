@@ -199,7 +199,7 @@ def _verify(
         lams,
         dict(
             level=level.value,
-            pattern=fe_pattern(pattern),
+            **fe_pattern(pattern, pattern_file),
             element=element.value,
             volumetric=volumetric.value,
             vtu=vtu,
@@ -243,7 +243,7 @@ def _verify(
     thinned = "thinning" in result.scene.effects
     t_sub = float(d.substrate.thickness) / (lams[-1] ** 2 if thinned else 1.0)
     stack_t = t_sub + (2 if d.stack == "trilayer" else 1) * float(d.kirigami.thickness)
-    copies = {"eighth": 8, "quarter": 4, "full": 1}.get(result.model, 1)
+    copies = result.copies
     text += (
         f"\nclosed forms with n = {fmt(d.n)}: the paper's (thinning {on(d.thinning)}) is "
         f"14-98 % above the FE where the sheet buckles, and has no threshold; the calibrated law "
@@ -259,9 +259,14 @@ def _verify(
         f"the stack's thickness (a flat sheet reads {stack_t / float(d.L):.3f} there); the FE's "
         "substrate "
         f"is {'thinned to t_s/lambda^2' if thinned else 'not thinned'}; strain energy: the whole "
-        "cross "
-        f"({copies} times the simulated {result.model})"
+        f"{pattern.value} ({copies} times the simulated {result.model})"
     )
+    if not result.overlap_checked:
+        text += (
+            f"\nfolds not checked: the contact surface and the fold check cover the cross's arms "
+            f"only; where the {pattern.value}'s bare substrate folds at a kirigami edge, it may "
+            "pass through the kirigami unseen"
+        )
     text += "\n" + _threshold_line(result.branch, result.lam_c, result.threshold)
     if vtu:
         text += f"\nwrote {vtu}"
@@ -361,7 +366,7 @@ def _threshold(
             d,
             level=level.value,
             lam_max=top,
-            pattern=fe_pattern(pattern),
+            **fe_pattern(pattern, pattern_file),
             element=element.value,
             vtu=vtu,
             **options,

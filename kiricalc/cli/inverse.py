@@ -194,7 +194,7 @@ def rescale(
     if verify:
         from .verified import rescale_verified
 
-        checks = rescale_verified(d, r, json, pattern)
+        checks = rescale_verified(d, r, json, pattern, pattern_file)
         payload["verify"] = checks
         rows = [
             [
@@ -313,6 +313,7 @@ def design(
             int(level) if level and level.isdigit() else (level or "quick"),
             pattern,
             json,
+            pattern_file,
         )
     sol = (size_for_height if fixed_strain else prestretch_for_height)(d, **target)
     used = model_name(sol.model)

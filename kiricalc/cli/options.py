@@ -16,9 +16,14 @@ from ..units import parse_quantity
 from ._app import Fail
 
 
-class Shape(str, Enum):
-    pyramid = "pyramid"
-    cap = "cap"
+def _shape_names():
+    from ..shapes import HEIGHT_LAWS
+
+    return {name: name for name in HEIGHT_LAWS}
+
+
+#: the height laws of kiricalc.shapes' registry (--shape)
+Shape = Enum("Shape", _shape_names(), type=str)
 
 
 class Stack(str, Enum):
@@ -84,7 +89,8 @@ PatternOpt = Annotated[
         "--pattern",
         help="The kirigami pattern: cross (the paper's, coverage n = 0.263), full (n = 1), "
         "lotus (the flytrap's flower, n = 0.596) or polygon (outlines from --pattern-file). Sets "
-        "n unless --n is given, and the FE's geometry (the FE meshes cross and full).",
+        "n unless --n is given, and the FE's geometry (the FE meshes each one, between two of "
+        "its mirror lines where it has them).",
     ),
 ]
 PatternFileOpt = Annotated[
@@ -249,15 +255,12 @@ def pattern_of(pattern, pattern_file=None):
         raise Fail(f"option --pattern-file: cannot read {pattern_file!r}: {err.strerror}") from None
 
 
-def fe_pattern(pattern):
-    """The pattern an FE command can mesh: the cross or the full cover (the others are
-    refused with what does take them)."""
-    if pattern.value not in ("cross", "full"):
-        raise Fail(
-            f"the FE meshes the cross and the full cover; --pattern {pattern.value} is the closed "
-            "form's only (predict, stiffness, sweep, rescale, design, batch)"
-        )
-    return pattern.value
+def fe_pattern(pattern, pattern_file=None) -> dict:
+    """The scene options of ``--pattern`` for an FE command: its name, and for an outline
+    pattern (the lotus, a polygon) its outlines, which the FE meshes."""
+    if pattern.value in ("cross", "full"):
+        return {"pattern": pattern.value}
+    return {"pattern": pattern.value, "geometry": pattern_of(pattern, pattern_file)}
 
 
 def build_design(

@@ -15,7 +15,7 @@ Examples
 
 from .._validate import ArgumentError
 from .geometry import Pattern, cross, full_cover
-from .report import FEResult, LamResult, ThresholdResult
+from .results import FEResult, LamResult, ThresholdResult
 from .scene import DEFAULT_POISSON, EFFECTS, LEVELS, Scene
 from .solve import FESolveError
 
@@ -115,7 +115,7 @@ def threshold(
     >>> round(r.lam_c, 3)                     # doctest: +SKIP
     1.315
     """
-    from .report import run_threshold
+    from .driver import run_threshold
 
     if not lam_max > 1:
         raise ArgumentError("lam_max", f"must be > 1; got {lam_max!r}")

@@ -139,6 +139,8 @@ def triangulate_pattern(pattern: Pattern, h: float, edge: float | None = None):
         (pattern.vertices, pattern.segments) if edge is None else _split_edges(pattern, edge)
     )
     area = np.sqrt(3.0) / 4.0 * h * h
+    if pattern.kirigami_polygons:
+        return _triangulate_outlines(pattern, vertices, segments, area)
     regions = np.column_stack(
         [pattern.seeds, pattern.covered.astype(float) + 1.0, np.full(len(pattern.seeds), area)]
     )
@@ -155,18 +157,54 @@ def triangulate_pattern(pattern: Pattern, h: float, edge: float | None = None):
     return out["vertices"], tri, attr > 1.5
 
 
+def _interior_point(poly) -> np.ndarray:
+    """A point strictly inside a simple polygon: the centroid of one of its own triangles."""
+    import triangle
+
+    m = len(poly)
+    ring = np.column_stack([np.arange(m), (np.arange(m) + 1) % m])
+    t = triangle.triangulate({"vertices": poly, "segments": ring}, "p")
+    return t["vertices"][t["triangles"][0]].mean(axis=0)
+
+
+def _triangulate_outlines(pattern: Pattern, vertices, segments, area):
+    """An outline pattern's quality triangulation, holes left out, each triangle kirigami when
+    its centroid lies in a kirigami polygon."""
+    import triangle
+
+    from ..patterns import _inside
+
+    data = {"vertices": vertices, "segments": segments}
+    if pattern.holes:
+        data["holes"] = np.array([_interior_point(q) for q in pattern.holes])
+    out = triangle.triangulate(data, f"pq30a{area:.20f}")
+    tri = out["triangles"]
+    centres = out["vertices"][tri].mean(axis=1)
+    covered = np.zeros(len(tri), dtype=bool)
+    for poly in pattern.kirigami_polygons:
+        covered |= _inside(centres, poly)
+    return out["vertices"], tri, covered
+
+
 #: the mirror images that grow the eighth 0 <= y <= x into the quarter (x = y), and the
 #: quarter into the whole (x = 0, y = 0), as 2x2 maps of (x, y)
 _DIAGONAL = (np.eye(2), np.array([[0.0, 1.0], [1.0, 0.0]]))
 _AXES = (np.eye(2), np.diag([-1.0, 1.0]), np.diag([-1.0, -1.0]), np.diag([1.0, -1.0]))
 
 
-def snap_to_mirrors(vertices, tol):
-    """Put vertices within ``tol`` of y = 0 or x = y exactly on it, so their images coincide."""
+def snap_to_mirrors(vertices, tol, angle=None):
+    """Put vertices within ``tol`` of y = 0 or x = y (or, given ``angle``, of the line at that
+    angle instead of x = y) exactly on it, so their images coincide and the constraints hold."""
     v = np.array(vertices, dtype=float)
     v[np.abs(v[:, 1]) < tol, 1] = 0.0
-    on_diagonal = np.abs(v[:, 0] - v[:, 1]) < tol
-    v[on_diagonal] = v[on_diagonal].mean(axis=1)[:, None]
+    if angle is None:
+        on_diagonal = np.abs(v[:, 0] - v[:, 1]) < tol
+        v[on_diagonal] = v[on_diagonal].mean(axis=1)[:, None]
+        return v
+    t = np.array([np.cos(angle), np.sin(angle)])
+    along = v @ t
+    on_line = np.abs(v @ np.array([-t[1], t[0]])) < tol
+    v[on_line] = along[on_line, None] * t[None, :]
     return v
 
 
@@ -380,7 +418,7 @@ def build_mesh(
         vertices, triangles, covered = split_into_quads(
             vertices, triangles, covered, quads, quad_covered
         )
-    vertices = snap_to_mirrors(vertices, 1e-9 * pattern.L)
+    vertices = snap_to_mirrors(vertices, 1e-9 * pattern.L, pattern.angle)
     origin = np.arange(len(vertices))
     if pattern.model in ("quarter", "full"):
         vertices, triangles, covered, origin = mirror(

@@ -64,6 +64,7 @@ class Discretisation:
         )
         self.layer = lmesh.layer
         self._pattern = None
+        self._scale = None
 
     def gradient(self, u, elements=slice(None)):
         """∇u at the quadrature points, shape (3, 3, E, Q)."""
@@ -149,12 +150,13 @@ class Discretisation:
             self.vdofs[:, elements].T.ravel(), weights=local.ravel(), minlength=self.ndof
         )
 
-    def set_dofs(self, index: np.ndarray):
+    def set_dofs(self, index: np.ndarray, weights: np.ndarray | None = None):
         """Prepare the reduced sparse pattern for a map of dofs to unknowns.
 
         ``index[d]`` is the unknown of dof ``d``, or −1 where the dof is held at 0. Dofs
-        that share an unknown are tied (equal), e.g. u_x = u_y on a mirror plane x = y:
-        their rows and columns add up, the reduced tangent is Tᵀ K T for u = T q.
+        that share an unknown are tied, e.g. u_x = u_y on a mirror plane x = y: their rows
+        and columns add up, the reduced tangent is Tᵀ K T for u = T q. ``weights[d]`` (1 when
+        None) is dof d's factor on its unknown: T[d, index[d]] = weights[d].
         """
         index = np.asarray(index)
         self.index = index
@@ -170,14 +172,22 @@ class Discretisation:
         r, c = np.divmod(uniq, nfree)
         indptr = np.zeros(nfree + 1, dtype=np.int64)
         np.add.at(indptr, r + 1, 1)
+        scale = None
+        if weights is not None:
+            w = np.asarray(weights, dtype=float)[self.vdofs]  # (nloc, E)
+            scale = (w.T[:, :, None] * w.T[:, None, :]).ravel()[keep]
         self._pattern = (keep, inverse, len(uniq), c.astype(np.int32), np.cumsum(indptr), nfree)
+        self._scale = scale
 
     def sparse(self, element_matrices):
         """The reduced tangent (unknowns x unknowns) as scipy CSC (symmetric, so CSR = CSC)."""
         from scipy.sparse import csc_matrix
 
         keep, inverse, nnz, indices, indptr, nfree = self._pattern
-        data = np.bincount(inverse, weights=element_matrices.ravel()[keep], minlength=nnz)
+        entries = element_matrices.ravel()[keep]
+        if self._scale is not None:
+            entries = entries * self._scale
+        data = np.bincount(inverse, weights=entries, minlength=nnz)
         return csc_matrix((data, indices, indptr), shape=(nfree, nfree))
 
 

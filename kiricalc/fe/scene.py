@@ -23,9 +23,8 @@ assembled and which solves ran. Known effects:
   (x = 0, y = 0 and x = y; the default) or a quarter (x = 0 and y = 0), by
   ``symmetry_model``. The state must then share those symmetries.
 
-A new effect (gravity, say) is named in ``EFFECTS``, built by
-:func:`kiricalc.fe.report.build_model`, and off until it is listed in ``DEFAULT_EFFECTS``
-(docs/architecture.md).
+The effects are registered in :mod:`kiricalc.fe.effects`, each with its default and the builder
+of its terms (docs/architecture.md, "add an effect").
 """
 
 from __future__ import annotations
@@ -37,6 +36,7 @@ import numpy as np
 
 from .._validate import ArgumentError
 from ..design import Design
+from .effects import EFFECTS as _REGISTRY
 from .mesh import ELEMENTS
 from .model import VOLUMETRIC
 
@@ -112,14 +112,26 @@ class MeshPlan:
     substrate_sublayers: int
 
 
-EFFECTS = ("prestretch", "thinning", "imperfection", "symmetry", "contact")
-#: the effects a scene simulates unless told otherwise, named one by one: an effect added to
-#: EFFECTS is off until it is listed here
-DEFAULT_EFFECTS = frozenset({"prestretch", "thinning", "imperfection", "symmetry", "contact"})
+#: the built-in effects' names, in build order (a Scene reads the registry,
+#: kiricalc.fe.effects.EFFECTS, as it is when it is made, so effects registered later count)
+EFFECTS = tuple(_REGISTRY)
+#: the built-in effects a scene simulates unless told otherwise: those with default=True
+DEFAULT_EFFECTS = frozenset(name for name, e in _REGISTRY.items() if e.default)
 #: small-strain Poisson ratio of every layer by default: close to the closed form's ½, yet
 #: far enough from it that quadratic tetrahedra do not lock (K ≈ 20 μ)
 DEFAULT_POISSON = 0.475
-PATTERN_NAMES = ("cross", "full")
+#: the patterns with a geometry of their own in the FE (fe.geometry: the cross's strips, its
+#: contact surface and fold check). Every other registered pattern (kiricalc.patterns.PATTERNS:
+#: the lotus, a polygon, one added later) is meshed from its outlines: the sector between two
+#: mirror lines where it has them (symmetry "D<k>"), else whole, without contact or fold check
+BUILT_IN_FE_PATTERNS = ("cross", "full")
+
+
+def is_outline_pattern(name) -> bool:
+    """Whether the FE meshes the pattern ``name`` from its outlines (not a built-in geometry)."""
+    return name not in BUILT_IN_FE_PATTERNS
+
+
 #: how the path leaves the flat state: "auto" (bifurcation for a trilayer, imperfection else)
 PATHS = ("auto", "bifurcation", "imperfection")
 
@@ -148,8 +160,16 @@ class Scene:
         Materials, stack, L and n (its pre-stretch is the default of ``lams``).
     lams : tuple of float
         Pre-stretches to report, increasing, each >= 1.
-    pattern : {"cross", "full"}
-        The paper's cross on its diamond substrate, or kirigami over a whole square.
+    pattern : str
+        A registered pattern (:data:`kiricalc.patterns.PATTERNS`): the paper's cross on its
+        diamond substrate and the full cover have FE geometries of their own; any other (the
+        lotus, a polygon) is meshed from its outlines, ``geometry``: with the ``symmetry``
+        effect, the sector between two of its mirror lines (the lotus: a twentieth), else the
+        whole; without the contact effect (refused) and without the fold check
+        (``FEResult.overlap_checked``).
+    geometry : kiricalc.patterns.Pattern, optional
+        The outlines of such a pattern, scaled to the design's L (default: the registered
+        pattern with its own defaults; a polygon's are required).
     w_over_L : float
         Arm width of the cross over L.
     level : int or str
@@ -220,6 +240,7 @@ class Scene:
     symmetry_model: str = "eighth"
     path: str = "auto"
     solver: str | None = None
+    geometry: object = None
 
     def __post_init__(self):
         if not isinstance(self.design, Design):
@@ -235,12 +256,33 @@ class Scene:
         object.__setattr__(self, "lams", lams)
         object.__setattr__(self, "level", _level(self.level))
         effects = frozenset(self.effects)
-        unknown = sorted(effects - set(EFFECTS))
+        unknown = sorted(effects - set(_REGISTRY))  # the registry as it is now
         if unknown:
-            raise ArgumentError("effects", f"must be drawn from {list(EFFECTS)}; got {unknown}")
+            raise ArgumentError("effects", f"must be drawn from {list(_REGISTRY)}; got {unknown}")
         object.__setattr__(self, "effects", effects)
-        if self.pattern not in PATTERN_NAMES:
-            raise ArgumentError("pattern", f"must be one of {PATTERN_NAMES}; got {self.pattern!r}")
+        from ..patterns import PATTERNS
+        from ..patterns import pattern as make_pattern
+
+        if self.pattern not in PATTERNS:
+            raise ArgumentError("pattern", f"must be one of {list(PATTERNS)}; got {self.pattern!r}")
+        if is_outline_pattern(self.pattern):
+            if self.geometry is None and self.pattern == "polygon":
+                raise ArgumentError("geometry", "must hold the polygon's outlines; got None")
+            if self.geometry is None:
+                object.__setattr__(self, "geometry", make_pattern(self.pattern))
+            if "contact" in effects:
+                raise ArgumentError(
+                    "effects",
+                    f"cannot hold 'contact' for the {self.pattern} pattern: the contact surface "
+                    "is built on the cross's arms (leave the effect out; the overlap check is "
+                    "the cross's too, so such a result says it was not checked)",
+                )
+        elif self.geometry is not None:
+            raise ArgumentError(
+                "geometry",
+                f"is for the patterns meshed from their outlines, not {self.pattern!r}; got a "
+                f"{type(self.geometry).__name__}",
+            )
         if self.D1 is None and not -1.0 < self.poisson < 0.5:
             raise ArgumentError(
                 "poisson", f"must be in (-1, 0.5) (0.5 would lock); got {self.poisson!r}"
@@ -338,9 +380,12 @@ class Scene:
         >>> s.lams, s.level, sorted(s.effects)
         ((1.6,), 1, ['contact', 'imperfection', 'prestretch', 'symmetry'])
         """
-        effects = set(DEFAULT_EFFECTS)
+        effects = {name for name, e in _REGISTRY.items() if e.default}
         if not design.thinning:
             effects.discard("thinning")
+        if is_outline_pattern(options.get("pattern", "cross")):
+            # no contact surface for an outline pattern yet (the cross's is built on its arms)
+            effects -= {"contact"}
         options.setdefault("effects", frozenset(effects))
         return cls(design, **options)
 
@@ -397,7 +442,7 @@ class Scene:
         layers, and the result says so (``solves``, ``mesh``); if that fails too, its error
         is raised.
         """
-        from .report import run_scene
+        from .driver import run_scene
         from .solve import FESolveError
 
         try:

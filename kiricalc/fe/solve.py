@@ -75,7 +75,10 @@ class Problem:
     pairing frozen by Newton).
 
     ``free`` is a boolean mask of the free dofs (the others held at 0) or a map dof ->
-    unknown (−1: held at 0; dofs sharing an unknown are tied equal), see :func:`dof_index`.
+    unknown (−1: held at 0; dofs sharing an unknown are tied), see :func:`dof_index`.
+    ``weights`` (one per dof, 1 by default) scale the ties: dof d is ``weights[d]`` times its
+    unknown, so u = T q with T[d, index[d]] = weights[d]. A mirror plane at angle α to the
+    x axis ties u_x = cos α·s and u_y = sin α·s to one unknown s (a sector's second plane).
     """
 
     disc: object
@@ -84,6 +87,7 @@ class Problem:
     force_scale: float  # a force [N] that sets the residual tolerance
     length_scale: float  # a length [m] that sets the displacement tolerance
     solver: str | None = None  # the factorisation's back end (kiricalc.fe.linear)
+    weights: np.ndarray | None = None  # dof -> its factor on its unknown (None: all 1)
 
     def __post_init__(self):
         from .linear import TangentSolver
@@ -91,7 +95,13 @@ class Problem:
         self.index = dof_index(self.free)
         self._kept = np.flatnonzero(self.index >= 0)
         self.unknowns = int(self.index.max()) + 1
-        self.disc.set_dofs(self.index)
+        if self.weights is not None:
+            w = np.asarray(self.weights, dtype=float)
+            if w.shape != self.index.shape or not np.all(w[self._kept] != 0):
+                raise ValueError("weights must hold one non-zero factor per free dof")
+            # all ones is the plain map: its cheaper paths are kept
+            self.weights = None if np.all(w[self._kept] == 1.0) else w
+        self.disc.set_dofs(self.index, self.weights)
         self.assembled = {t.name: 0 for t in self.terms}
         self.linear = TangentSolver(self.solver)
         self._union = None  # the grown sparsity pattern (see _on_union_pattern)
@@ -99,8 +109,9 @@ class Problem:
         from scipy.sparse import csr_matrix
 
         # T, the sparse map of the unknowns to the dofs (u = T q), for dof-level matrices
+        w = np.ones(len(self._kept)) if self.weights is None else self.weights[self._kept]
         self.reduction = csr_matrix(
-            (np.ones(len(self._kept)), (self._kept, self.index[self._kept])),
+            (w, (self._kept, self.index[self._kept])),
             shape=(len(self.index), self.unknowns),
         )
 
@@ -148,19 +159,28 @@ class Problem:
 
     def reduce(self, R) -> np.ndarray:
         """Tᵀ R: a dof vector (residual) on the unknowns."""
-        return np.bincount(self.index[self._kept], weights=R[self._kept], minlength=self.unknowns)
+        k = self._kept
+        r = R[k] if self.weights is None else R[k] * self.weights[k]
+        return np.bincount(self.index[k], weights=r, minlength=self.unknowns)
 
     def expand(self, q) -> np.ndarray:
         """T q: the unknowns as a dof vector (displacement)."""
+        k = self._kept
         u = np.zeros(len(self.index))
-        u[self._kept] = q[self.index[self._kept]]
+        u[k] = q[self.index[k]] if self.weights is None else q[self.index[k]] * self.weights[k]
         return u
 
     def restrict(self, u) -> np.ndarray:
-        """q with T q = u for a dof vector u in the range of T (tied dofs equal, held ones 0)."""
-        q = np.zeros(self.unknowns)
-        q[self.index[self._kept]] = u[self._kept]
-        return q
+        """q with T q = u for a dof vector u in the range of T (tied dofs equal, held ones 0);
+        with weights, the least-squares q = (TᵀT)⁻¹ Tᵀ u."""
+        k = self._kept
+        if self.weights is None:
+            q = np.zeros(self.unknowns)
+            q[self.index[k]] = u[k]
+            return q
+        w = self.weights[k]
+        num = np.bincount(self.index[k], weights=w * u[k], minlength=self.unknowns)
+        return num / np.bincount(self.index[k], weights=w * w, minlength=self.unknowns)
 
     def energy(self, u) -> float:
         return sum(t.energy(u) for t in self.terms)

@@ -21,7 +21,7 @@ smallest eigenvalue μ(λ) of K crosses zero, at the critical pre-stretch λ_c, 
   in λ − λ_c, and the height with √(λ − λ_c).
 
 A bilayer, or any scene without that symmetry, bends at once: it has no bifurcation and no
-threshold (:mod:`kiricalc.fe.report` takes the imperfection path for it).
+threshold (:mod:`kiricalc.fe.driver` takes the imperfection path for it).
 """
 
 from __future__ import annotations
@@ -616,10 +616,21 @@ def follow_branch(
                 raise FESolveError(
                     f"first state on the buckled branch ({err})", lam1, lam_c, th.state, steps
                 ) from None
-    if orient(u - (th.state + (lam1 - lam_c) * th.du_dlam)) <= 0:
+    flat1 = th.state + (lam1 - lam_c) * th.du_dlam
+    departure, guessed = u - flat1, guess - flat1
+    # Newton may fall back from the guess onto the flat branch (a mode that does not lead to a
+    # buckled state, e.g. one local to a sliver of bare substrate): then the state has lost
+    # most of the departure the guess had, whatever the sign of what is left
+    if np.linalg.norm(departure) < 0.2 * np.linalg.norm(guessed) or orient(departure) <= 0:
+        fell_back = np.linalg.norm(departure) < 0.2 * np.linalg.norm(guessed)
         raise FESolveError(
-            "the switch onto the buckled branch did not rise (it found the flat or "
-            "the negative state)",
+            "the switch onto the buckled branch did not rise (it "
+            + (
+                "fell back onto the flat branch: the critical mode leads to no buckled state"
+                if fell_back
+                else "found the negative state"
+            )
+            + ")",
             lam1,
             lam_c,
             u,

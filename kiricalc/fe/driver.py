@@ -1,0 +1,239 @@
+"""The driver of a scene: build its model, run its path in λ, measure each reported state.
+
+:func:`run_scene` follows the scene's path (the flat branch to the threshold and the buckled
+branch past it, or continuation under the imperfection load) and reports an
+:class:`~kiricalc.fe.results.FEResult`; :func:`run_threshold` follows the flat branch only.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .build import build_model, thinning_shift
+from .measure import axis_nodes, measure_state
+from .results import FEResult, ThresholdResult, peak_resident_mb
+from .solve import (
+    ContinuationOptions,
+    FESolveError,
+    NewtonFailure,
+    Step,
+    continuation,
+    newton,
+)
+
+__all__ = ["run_scene", "run_threshold"]
+
+
+def run_threshold(scene, lam_max: float = 3.0, progress=None) -> ThresholdResult:
+    """The flat branch of ``scene`` and its critical pre-stretch (a bilayer: none)."""
+    t_start = time.perf_counter()
+    if not scene.symmetric:
+        return ThresholdResult(
+            scene, False, None, lam_max, [], None, 0, dict(setup=0.0, solve=0.0, total=0.0), 0, ""
+        )
+    from .stability import find_threshold, mirror_map
+
+    # the flat branch is contact-free (verify checks its state at λ_c against the contact term):
+    # the contact's surface grid is not built
+    scene = scene.replace(path="bifurcation").without("contact")
+    built = build_model(scene)
+    disc, problem = built.disc, built.problem
+    _, centre, axis_end = axis_nodes(disc, built.lmesh, float(scene.design.L))
+    t_setup = time.perf_counter() - t_start
+
+    def set_lam(lam):
+        built.hyper.lam = lam
+
+    th = find_threshold(
+        problem,
+        set_lam,
+        lam_max=lam_max,
+        amplitude=0.25 * built.thickness,
+        mirror=mirror_map(disc.nodes, built.lmesh.substrate_mid, float(scene.design.L)),
+        orient=lambda v: float(v[3 * axis_end + 2] - v[3 * centre + 2]),
+        progress=progress,
+    )
+    total = time.perf_counter() - t_start
+    return ThresholdResult(
+        scene,
+        True,
+        th.lam_c,
+        lam_max,
+        th.points,
+        th.slope,
+        problem.unknowns,
+        dict(setup=t_setup, solve=total - t_setup, total=total),
+        problem.linear.factorizations,
+        problem.linear.name,
+        th,
+        disc,
+    )
+
+
+def run_scene(scene, progress=None) -> FEResult:
+    """Build and solve ``scene``; see :class:`kiricalc.fe.Scene`."""
+    t_start = time.perf_counter()
+    design = scene.design
+    L = float(design.L)
+    effects = scene.effects
+    built = build_model(scene)
+    pattern, lmesh, disc, hyper, problem, thickness, load = (
+        built.pattern,
+        built.lmesh,
+        built.disc,
+        built.hyper,
+        built.problem,
+        built.thickness,
+        built.load,
+    )
+    t_setup = time.perf_counter() - t_start
+
+    # the state's sign is read along an arm: the mid-surface node farthest out on the x axis
+    mid, centre, axis_end = axis_nodes(disc, lmesh, L)
+    closed = design.with_prestretch(lam=np.array(scene.lams)).predict()
+    closed_hl = np.atleast_1d(closed.hl)
+    results, states, solves = [], {}, []
+    opts = ContinuationOptions(max_iter=scene.max_iter, min_step=scene.min_step)
+
+    def measure(lam, u, iterations):
+        ref = float(closed_hl[scene.lams.index(lam)])
+        results.append(measure_state(built, lam, u, iterations, ref, (mid, centre, axis_end)))
+        states[lam] = u
+
+    def on_target(lam, u, path):
+        if load is None:
+            measure(lam, u, 0)
+            return
+        load.scale = 0.0
+        try:
+            # may have to fall back a long way (to flat, below the threshold): a generous budget
+            u_clean, rep = newton(
+                problem, u, max_iter=opts.snap_iter, rtol=opts.rtol, patience=opts.snap_iter
+            )
+        except NewtonFailure as err:
+            raise FESolveError(
+                f"re-solve without the imperfection did not converge ({err})",
+                lam,
+                path[-1].lam,
+                u,
+                path,
+            ) from None
+        finally:
+            load.scale = 1.0
+        solves.append(f"re-solve without imperfection at lam = {lam:g}")
+        path.append(
+            Step(lam, rep.iterations, rep.residual, rep.energy, "re-solve without imperfection")
+        )
+        measure(lam, u_clean, rep.iterations)
+
+    def set_lam(lam):
+        hyper.lam = lam
+
+    threshold = None
+
+    # a failure part-way keeps the targets already reached on the error (``.results``), so a
+    # sweep that stalls at its last λ still answers for the others
+    try:
+        if "prestretch" in effects and scene.branch == "bifurcation":
+            from .stability import find_threshold, follow_branch, mirror_map
+
+            def orient(v):
+                return float(v[3 * axis_end + 2] - v[3 * centre + 2])
+
+            solves.insert(0, "flat branch from lam = 1 to the threshold")
+            mirror = mirror_map(disc.nodes, lmesh.substrate_mid, L)
+            threshold = find_threshold(
+                problem,
+                set_lam,
+                orient=orient,
+                amplitude=0.25 * thickness,
+                mirror=mirror,
+                lam_max=max(3.0, scene.lams[-1]),
+                stops=scene.lams,
+                on_stop=lambda lam, u, steps: measure(lam, u, 0),
+                progress=progress,
+            )
+            path = list(threshold.steps)
+            above = [x for x in scene.lams if threshold.lam_c is not None and x > threshold.lam_c]
+            if above:
+                solves.append(f"switch onto the buckled branch at lam_c = {threshold.lam_c:.6g}")
+                try:
+                    _, steps = follow_branch(
+                        problem,
+                        set_lam,
+                        threshold,
+                        above,
+                        orient=orient,
+                        mirror=mirror,
+                        on_target=lambda lam, u, steps: measure(lam, u, 0),
+                        progress=progress,
+                        max_iter=2 * scene.max_iter,
+                        min_ds=scene.min_step,
+                    )
+                except FESolveError as err:
+                    err.path = path + err.path
+                    raise
+                path += steps
+        elif "prestretch" in effects:
+            shift = (
+                thinning_shift(disc, lmesh, built.layers, built.sub_index)
+                if "thinning" in effects
+                else None
+            )
+            solves.insert(0, "continuation in lam from 1")
+            _, path = continuation(
+                problem,
+                set_lam,
+                scene.lams,
+                options=opts,
+                on_target=on_target,
+                progress=progress,
+                shift=shift,
+            )
+        else:
+            # without the pre-stretch effect the laminate stays at λ = 1 whatever λ is reported
+            set_lam(1.0)
+            u0, rep = newton(problem, np.zeros(disc.ndof), max_iter=scene.max_iter)
+            solves.append("static solve at lam = 1 (no pre-stretch effect)")
+            path = [Step(1.0, rep.iterations, rep.residual, rep.energy, "static")]
+            for lam in scene.lams:
+                on_target(lam, u0, path)
+    except FESolveError as err:
+        err.results = sorted(results, key=lambda r: r.lam)
+        err.lam_c = None if threshold is None else threshold.lam_c
+        raise
+    results.sort(key=lambda r: r.lam)
+    seconds = dict(
+        setup=t_setup,
+        solve=time.perf_counter() - t_start - t_setup,
+        total=time.perf_counter() - t_start,
+    )
+    peak = peak_resident_mb()
+    return FEResult(
+        scene,
+        scene.level,
+        problem.unknowns,
+        lmesh.cells.shape[1],
+        pattern.model,
+        results,
+        path,
+        dict(problem.assembled),
+        solves,
+        seconds,
+        peak,
+        pattern.area_fraction,
+        built.plan,
+        scene.branch if "prestretch" in effects else "static",
+        None if threshold is None else threshold.lam_c,
+        threshold,
+        problem.linear.name,
+        problem.linear.factorizations,
+        states,
+        disc,
+        copies=pattern.copies,
+        overlap_checked=pattern.name == "cross",
+        angle=pattern.angle,
+        _substrate_mid=lmesh.substrate_mid,
+    )
