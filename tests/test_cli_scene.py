@@ -66,3 +66,41 @@ def test_a_bad_scene_is_one_line_and_status_2(tmp_path, text, message):
     assert len(res.stderr.strip().splitlines()) == 1
     missing = runner.invoke(app, ["verify", str(tmp_path / "none.toml")])
     assert missing.exit_code == EXIT_BAD_INPUT and "cannot read" in missing.stderr
+
+
+def test_a_lotus_scene_with_its_parameters_runs_and_records_them(tmp_path):
+    scene = tmp_path / "lotus.toml"
+    scene.write_text('[design]\nsubstrate = "substrate"\nkirigami = "kg"\n\n'
+                     '[pattern]\nname = "lotus"\npetals = 8\nR = "20mm"\n')  # fmt: skip
+    res = runner.invoke(app, ["threshold", str(scene), "--json"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    # eight petals: the sector is a sixteenth, with mirror planes at 0 and 22.5°
+    assert out["pattern"] == "lotus" and out["pattern_parameters"]["petals"] == 8
+    assert out["scene"]["pattern"] == {"name": "lotus", "petals": "8", "R": "20mm"}
+    assert 1.5 < out["lam_c"] < 1.9
+    # the command line wins: its own parameters replace the file's
+    again = runner.invoke(app, ["threshold", str(scene), "--json", "--pattern-param", "petals=10"])
+    assert json.loads(again.stdout)["pattern_parameters"]["petals"] == 10
+
+
+def test_a_polygon_scene_runs_from_its_file(tmp_path):
+    from pathlib import Path
+
+    star = Path(__file__).resolve().parents[1] / "examples" / "patterns" / "star.json"
+    scene = tmp_path / "star.toml"
+    scene.write_text(f'[design]\nsubstrate = "substrate"\nkirigami = "kg"\nlam = [1.3]\n\n'
+                     f'[pattern]\nname = "polygon"\nfile = "{star}"\n')  # fmt: skip
+    res = runner.invoke(app, ["verify", str(scene), "--json"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    assert out["model"] == "sector" and out["copies"] == 10 and out["overlap_checked"] is False
+    assert out["results"][0]["state"] == "positive" and out["results"][0]["stable"]
+    assert "folds not checked" in runner.invoke(app, ["verify", str(scene)]).stdout
+
+
+def test_an_unknown_pattern_parameter_in_a_scene_is_refused(tmp_path):
+    scene = tmp_path / "bad.toml"
+    scene.write_text('[pattern]\nname = "lotus"\npetal = 8\n')
+    res = runner.invoke(app, ["threshold", str(scene)])
+    assert res.exit_code == EXIT_BAD_INPUT and "did you mean 'petals'" in res.stderr

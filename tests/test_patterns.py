@@ -161,3 +161,20 @@ def test_a_polygon_s_mirror_symmetry_is_read_from_its_outlines():
         == "D7"
         == pt.mirror_symmetry(pt.lotus(petals=7).substrate, pt.lotus(petals=7).kirigami)
     )
+
+
+def test_pattern_parameters_from_the_command_line():
+    res = runner.invoke(app, ["predict", "--lam", "1.5", "--pattern", "lotus", "--pattern-param",
+                              "inner=0.5", "--pattern-param", "R=25mm", "--json"])  # fmt: skip
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    # the lotus's coverage, written out here: (r_i² + (1 - c)(1 - r_i²)) / s²
+    assert out["design"]["n"] == pytest.approx((0.25 + 0.6 * 0.75) / 1.21, rel=1e-15)
+    assert out["design"]["L"] == pytest.approx(0.05, rel=1e-15)
+    for args, message in [
+        (["--pattern-param", "petal=8"], "unknown parameter 'petal'"),
+        (["--pattern-param", "petals=8.5"], "must be a whole number"),
+        (["--pattern-param", "petals"], "takes NAME=VALUE"),
+    ]:
+        bad = runner.invoke(app, ["predict", "--lam", "1.5", "--pattern", "lotus", *args])
+        assert bad.exit_code == EXIT_BAD_INPUT and message in bad.stderr

@@ -28,6 +28,7 @@ from .options import (
     PatternFileOpt,
     PatternName,
     PatternOpt,
+    PatternParamOpt,
     Shape,
     ShapeOpt,
     Stack,
@@ -123,6 +124,7 @@ def predict(
     L: LOpt = None,
     pattern: PatternOpt = PatternName.cross,
     pattern_file: PatternFileOpt = None,
+    pattern_param: PatternParamOpt = None,
     n: NOpt = None,
     nu: NuOpt = "0.5",
     shape: ShapeOpt = Shape.pyramid,
@@ -221,6 +223,7 @@ def stiffness(
     t_k: TkOpt = None,
     pattern: PatternOpt = PatternName.cross,
     pattern_file: PatternFileOpt = None,
+    pattern_param: PatternParamOpt = None,
     n: NOpt = None,
     nu: NuOpt = "0.5",
     thinning_lam: Annotated[
@@ -305,6 +308,7 @@ def sweep(
     ] = None,
     pattern: PatternOpt = PatternName.cross,
     pattern_file: PatternFileOpt = None,
+    pattern_param: PatternParamOpt = None,
     n: Annotated[
         Optional[list[str]],
         typer.Option("--n", help="Coverage(s) n, repeated (default: the pattern's)."),

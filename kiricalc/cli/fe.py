@@ -22,6 +22,7 @@ from .options import (
     PatternFileOpt,
     PatternName,
     PatternOpt,
+    PatternParamOpt,
     Shape,
     ShapeOpt,
     Stack,
@@ -129,6 +130,7 @@ def _verify(
     level: LevelOpt = Level.quick,
     pattern: PatternOpt = PatternName.cross,
     pattern_file: PatternFileOpt = None,
+    pattern_param: PatternParamOpt = None,
     poisson: PoissonOpt = None,
     d1: D1Opt = None,
     element: Annotated[
@@ -199,7 +201,7 @@ def _verify(
         lams,
         dict(
             level=level.value,
-            **fe_pattern(pattern, pattern_file),
+            **fe_pattern(pattern, pattern_file, pattern_param),
             element=element.value,
             volumetric=volumetric.value,
             vtu=vtu,
@@ -317,6 +319,7 @@ def _threshold(
     level: LevelOpt = Level.quick,
     pattern: PatternOpt = PatternName.cross,
     pattern_file: PatternFileOpt = None,
+    pattern_param: PatternParamOpt = None,
     poisson: PoissonOpt = None,
     d1: D1Opt = None,
     element: Annotated[
@@ -366,7 +369,7 @@ def _threshold(
             d,
             level=level.value,
             lam_max=top,
-            **fe_pattern(pattern, pattern_file),
+            **fe_pattern(pattern, pattern_file, pattern_param),
             element=element.value,
             vtu=vtu,
             **options,

@@ -27,6 +27,7 @@ from .options import (
     PatternFileOpt,
     PatternName,
     PatternOpt,
+    PatternParamOpt,
     Shape,
     ShapeOpt,
     Stack,
@@ -83,6 +84,7 @@ def rescale(
     L: LOpt = None,
     pattern: PatternOpt = PatternName.cross,
     pattern_file: PatternFileOpt = None,
+    pattern_param: PatternParamOpt = None,
     n: NOpt = None,
     nu: NuOpt = "0.5",
     shape: ShapeOpt = Shape.pyramid,
@@ -194,7 +196,7 @@ def rescale(
     if verify:
         from .verified import rescale_verified
 
-        checks = rescale_verified(d, r, json, pattern, pattern_file)
+        checks = rescale_verified(d, r, json, pattern, pattern_file, pattern_param)
         payload["verify"] = checks
         rows = [
             [
@@ -251,6 +253,7 @@ def design(
     L: Annotated[Optional[str], typer.Option("--L", "-L", help="Size L [m].")] = None,
     pattern: PatternOpt = PatternName.cross,
     pattern_file: PatternFileOpt = None,
+    pattern_param: PatternParamOpt = None,
     n: NOpt = None,
     nu: NuOpt = "0.5",
     shape: ShapeOpt = Shape.pyramid,
@@ -314,6 +317,7 @@ def design(
             pattern,
             json,
             pattern_file,
+            pattern_param,
         )
     sol = (size_for_height if fixed_strain else prestretch_for_height)(d, **target)
     used = model_name(sol.model)

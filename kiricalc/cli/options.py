@@ -14,6 +14,7 @@ import typer
 from ..output import dumps
 from ..units import parse_quantity
 from ._app import Fail
+from .pattern import fe_pattern, pattern_of, pattern_parameters  # noqa: F401 (the commands')
 
 
 def _shape_names():
@@ -101,6 +102,15 @@ PatternFileOpt = Annotated[
         "docs/cli.md).",
     ),
 ]
+PatternParamOpt = Annotated[
+    Optional[list[str]],
+    typer.Option(
+        "--pattern-param",
+        help="A parameter of the pattern as NAME=VALUE, repeated (the lotus: R, inner, petals, "
+        "cut, substrate_scale; the cross: w_over_L, substrate_scale; lengths with units, "
+        "e.g. R=25mm).",
+    ),
+]
 NOpt = Annotated[
     Optional[str],
     typer.Option(
@@ -159,6 +169,7 @@ DESIGN_KEYS = (
     "model",
     "pattern",
     "pattern_file",
+    "pattern_param",
     "materials",
 )
 
@@ -236,33 +247,6 @@ def _flag(key: str) -> str:
     return "--" + key.replace("_", "-")
 
 
-def pattern_of(pattern, pattern_file=None):
-    """The :class:`kiricalc.patterns.Pattern` of ``--pattern`` (and ``--pattern-file``)."""
-    from .. import patterns
-
-    name = pattern.value
-    if (name == "polygon") != (pattern_file is not None):
-        raise Fail(
-            "--pattern polygon takes its outlines from --pattern-file FILE.json"
-            if name == "polygon"
-            else f"--pattern-file is the outline of --pattern polygon; got --pattern {name}"
-        )
-    if name != "polygon":
-        return patterns.pattern(name)
-    try:
-        return patterns.read_polygon(pattern_file)
-    except OSError as err:
-        raise Fail(f"option --pattern-file: cannot read {pattern_file!r}: {err.strerror}") from None
-
-
-def fe_pattern(pattern, pattern_file=None) -> dict:
-    """The scene options of ``--pattern`` for an FE command: its name, and for an outline
-    pattern (the lotus, a polygon) its outlines, which the FE meshes."""
-    if pattern.value in ("cross", "full"):
-        return {"pattern": pattern.value}
-    return {"pattern": pattern.value, "geometry": pattern_of(pattern, pattern_file)}
-
-
 def build_design(
     *,
     substrate,
@@ -279,6 +263,7 @@ def build_design(
     model=Model.paper,
     pattern=PatternName.cross,
     pattern_file=None,
+    pattern_param=None,
     materials=None,
     **overrides,
 ):
@@ -289,7 +274,7 @@ def build_design(
     if lam is not None and eps is not None:
         raise Fail(f"give one of --lam and --eps, not both; got --lam {lam} --eps {eps}")
     table = material_table(materials)
-    shape_of = pattern_of(pattern, pattern_file)  # read once: a polygon's file is I/O
+    shape_of = pattern_of(pattern, pattern_file, pattern_param)  # once: a polygon's file is I/O
     d = Design(
         material("substrate", substrate, overrides, table),
         material("kirigami", kirigami, overrides, table),

@@ -66,6 +66,11 @@ def _scene_values(impl, ctx, path: str, values: dict) -> dict:
     hints = typing.get_type_hints(impl, include_extras=True)
     for group, keys in doc.items():
         for key, raw in keys.items():
+            if (group, key) not in SCENE_PARAMS:
+                # [pattern]'s parameters: --pattern-param NAME=VALUE, unless that was given
+                if ctx.get_parameter_source("pattern_param").name == "DEFAULT":
+                    values["pattern_param"] = (values.get("pattern_param") or []) + [f"{key}={raw}"]
+                continue
             name = SCENE_PARAMS[(group, key)]
             # a key this command does not take (verify's lam in threshold) is left out
             if name in values and ctx.get_parameter_source(name).name == "DEFAULT":
@@ -83,6 +88,9 @@ def _scene_record(values: dict) -> dict:
         if value is None:
             continue
         out.setdefault(group, {})[key] = value.value if isinstance(value, enum.Enum) else value
+    for item in values.get("pattern_param") or []:
+        key, _, raw = str(item).partition("=")
+        out.setdefault("pattern", {})[key.strip()] = raw.strip()
     return out
 
 

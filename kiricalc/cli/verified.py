@@ -7,7 +7,9 @@ from ._app import EXIT_FE_FAILED, EXIT_INFEASIBLE, Fail
 from .options import design_json, emit, fe_pattern
 
 
-def rescale_verified(d, r, as_json, pattern=None, pattern_file=None) -> list[dict]:
+def rescale_verified(
+    d, r, as_json, pattern=None, pattern_file=None, pattern_param=None
+) -> list[dict]:
     """The bilayer and each feasible trilayer route of ``r`` in the FE (quick level)."""
     from ..fe import FESolveError
     from ..fe import verify as fe_verify
@@ -19,7 +21,7 @@ def rescale_verified(d, r, as_json, pattern=None, pattern_file=None) -> list[dic
     # lets the trilayer at that lambda reach the bilayer's H/L)
     if r.same_lam.feasible:
         cases.append(("trilayer, same lambda", r.same_lam.L, r.same_lam.lam, "trilayer"))
-    options = {} if pattern is None else fe_pattern(pattern, pattern_file)
+    options = {} if pattern is None else fe_pattern(pattern, pattern_file, pattern_param)
     checks = []
     for label, L_, lam_, stack in cases:
         design = d.replace(lam=float(lam_), L=float(L_), stack=stack)
@@ -49,7 +51,7 @@ def rescale_verified(d, r, as_json, pattern=None, pattern_file=None) -> list[dic
     return checks
 
 
-def design_verified(d, target, level, pattern, as_json, pattern_file=None):
+def design_verified(d, target, level, pattern, as_json, pattern_file=None, pattern_param=None):
     """FE checks until the FE's H/L is the target (:mod:`kiricalc.fe.inverse`)."""
     from ..fe import FESolveError
     from ..fe.inverse import prestretch_for_fe_height
@@ -67,9 +69,8 @@ def design_verified(d, target, level, pattern, as_json, pattern_file=None):
             )
 
     try:
-        v = prestretch_for_fe_height(
-            d, hl=hl, level=level, progress=report, **fe_pattern(pattern, pattern_file)
-        )
+        shape = fe_pattern(pattern, pattern_file, pattern_param)
+        v = prestretch_for_fe_height(d, hl=hl, level=level, progress=report, **shape)
     except FESolveError as err:
         raise Fail(str(err), EXIT_FE_FAILED) from None
     payload = dict(

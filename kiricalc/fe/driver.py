@@ -171,6 +171,8 @@ def run_scene(scene, progress=None) -> FEResult:
                         progress=progress,
                         max_iter=2 * scene.max_iter,
                         min_ds=scene.min_step,
+                        # the continuation's snap budget, 80 at the default 25 a step
+                        snap_iter=max(1, round(3.2 * scene.max_iter)),
                     )
                 except FESolveError as err:
                     err.path = path + err.path

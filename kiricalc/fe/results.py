@@ -19,7 +19,14 @@ import numpy as np
 
 from .._validate import ArgumentError
 
-__all__ = ["LamResult", "FEResult", "ThresholdResult", "write_vtu_fields", "peak_resident_mb"]
+__all__ = [
+    "LamResult",
+    "FEResult",
+    "ThresholdResult",
+    "pattern_parameters",
+    "write_vtu_fields",
+    "peak_resident_mb",
+]
 
 
 @dataclass
@@ -133,6 +140,7 @@ class FEResult:
                 shape=d.shape,
             ),
             pattern=self.scene.pattern,
+            pattern_parameters=pattern_parameters(self.scene),
             level=self.level,
             dofs=self.dofs,
             elements=self.elements,
@@ -164,6 +172,14 @@ class FEResult:
         """Write the deformed state at ``lam`` (default: the last) for ParaView (needs meshio)."""
         lam = self.results[-1].lam if lam is None else lam
         return write_vtu_fields(self._disc, path, displacement=self.states[lam])
+
+
+def pattern_parameters(scene) -> dict:
+    """The parameters of the scene's pattern (an outline pattern's own; the cross's arm
+    width), for the record."""
+    if scene.geometry is not None:
+        return dict(scene.geometry.parameters)
+    return {"w_over_L": scene.w_over_L} if scene.pattern == "cross" else {}
 
 
 def write_vtu_fields(disc, path: str, **fields):
@@ -220,6 +236,7 @@ class ThresholdResult:
         return dict(
             design=dict(L=d.L, stack=d.stack, substrate=d.substrate.name, kirigami=d.kirigami.name),
             pattern=self.scene.pattern,
+            pattern_parameters=pattern_parameters(self.scene),
             level=self.scene.level,
             dofs=self.dofs,
             symmetric=self.symmetric,

@@ -11,7 +11,8 @@
     thinning = true
 
     [pattern]
-    name = "cross"           # cross or full
+    name = "cross"           # a registered pattern: cross, full, lotus, polygon, ...
+    w_over_L = 0.0833        # its parameters (the lotus: R = "20mm", petals = 10, ...)
 
     [mesh]
     level = "quick"
@@ -67,6 +68,23 @@ SCENE_KEYS = {
     "solver": {"solver": "text", "poisson": "text", "D1": "text", "lam_max": "text"},
     "outputs": {"vtu": "text"},
 }
+
+
+def pattern_parameter_keys() -> dict:
+    """The [pattern] keys a scene file may hold: ``name``, ``file`` (a polygon's outlines) and
+    the parameters of every registered pattern (kiricalc.patterns.PATTERNS), as texts."""
+    import inspect
+
+    from ..patterns import PATTERNS
+
+    keys = {"name": "text", "file": "text"}
+    for factory in PATTERNS.values():
+        for p in inspect.signature(factory).parameters.values():
+            if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.name not in (
+                "name", "where", "substrate", "kirigami", "holes", "file",
+            ):  # fmt: skip
+                keys.setdefault(p.name, "text")
+    return keys
 
 
 def _hint(word: str, known) -> str:
@@ -146,7 +164,7 @@ def read_scene_file(path) -> dict[str, dict]:
                              f"are {list(SCENE_KEYS)}")  # fmt: skip
         if not isinstance(keys, dict):
             raise ValueError(f"{where}: [{table}] must be a table of keys; got {keys!r}")
-        known = SCENE_KEYS[table]
+        known = pattern_parameter_keys() if table == "pattern" else SCENE_KEYS[table]
         for key, value in keys.items():
             if key not in known:
                 raise ValueError(f"{where}: unknown key {key!r} in [{table}]{_hint(key, known)}; "

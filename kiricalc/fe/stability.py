@@ -570,6 +570,7 @@ def follow_branch(
     first_step: float = 0.05,
     max_ds: float = 0.1,
     min_ds: float = 2e-3,
+    snap_iter: int = 80,
 ):
     """From λ_c along the buckled branch through the sorted ``targets`` (all > λ_c).
 
@@ -584,7 +585,10 @@ def follow_branch(
 
     ``rtol`` is Newton's relative tolerance at the targets, ``path_rtol`` at the states
     between them, which only carry the predictor: after the first failed step, ``tight_rtol``
-    (the last state is polished to it). ``max_ds`` and ``min_ds`` bound the step in s.
+    (the last state is polished to it). ``max_ds`` and ``min_ds`` bound the step in s. Where
+    the smallest step fails, the branch may fold: Newton then follows the snap from the last
+    state for up to ``snap_iter`` iterations (once per state), and the path goes on from where
+    it lands (a "snap" step) or, failing that, raises.
 
     Returns
     -------
@@ -648,6 +652,7 @@ def follow_branch(
     # w(s) = u − flat(λ): smooth in s, 0 at s = 0 (the pitchfork: aφ s + O(s²))
     history = [(0.0, np.zeros_like(u)), (np.sqrt(lam - lam_c), u - flat(lam))]
     ds = min(max_ds, 0.5 * history[-1][0])  # the first step: half again the first state's s
+    snapped_at = None
     for target in targets:
         s_target = np.sqrt(target - lam_c)
         while lam < target - 1e-12:
@@ -666,6 +671,22 @@ def follow_branch(
                 )
             except NewtonFailure as err:
                 ds = 0.5 * (s_trial - s)  # the step actually tried, halved
+                if ds < min_ds and not snapped_at == lam:
+                    # even the smallest step fails: the branch may fold here (a flap of bare
+                    # substrate snapping, say). Let Newton follow the snap from the last state
+                    # with a generous budget, as the continuation does, once per state
+                    snapped_at = lam
+                    try:
+                        u_new, rep = newton(problem, u, rtol=path_rtol, max_iter=snap_iter,
+                                            patience=snap_iter)  # fmt: skip
+                    except NewtonFailure:
+                        pass
+                    else:
+                        lam, u = trial, u_new
+                        history = [(s_trial, u - flat(lam))]  # no extrapolation across a snap
+                        steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "snap"))
+                        ds = 4 * min_ds
+                        continue
                 if ds < min_ds:
                     set_lam(lam)
                     raise FESolveError(

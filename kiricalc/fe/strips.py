@@ -2,8 +2,8 @@
 beside it.
 
 Where an arm's long side leaves the bare substrate, the thin, soft substrate bends
-over a width of the order of its thickness (docs/fe.md, "Where the discretisation
-error sits"). Isotropic triangles fine enough for that width are wasted along the
+over a width of the order of its thickness (docs/fe.md, "Patterns and meshes").
+Isotropic triangles fine enough for that width are wasted along the
 arm, where the solution varies slowly. Here the arm is a structured grid of
 elements that are long along the arm, and the substrate beside it gets a few rows
 of equally long but thin elements; the rest of the bare substrate is triangulated
