@@ -294,7 +294,7 @@ def _did_you_mean(bad, known) -> str:
 def _check_fe_options(fe: dict, path: str):
     from .fe.scene import Scene
 
-    fields = {f.name for f in dataclasses.fields(Scene)} - {
+    fields = set(Scene.option_names()) - {
         "design",
         "lams",
         "level",
@@ -349,6 +349,8 @@ def _canonical(obj):
         return [_canonical(x) for x in obj]
     if isinstance(obj, dict):
         return {str(k): _canonical(v) for k, v in obj.items()}
+    if getattr(obj, "ndim", 0) > 0:  # an outline pattern's coordinates
+        return _canonical(obj.tolist())
     if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):
         return obj.item()
     if isinstance(obj, float):

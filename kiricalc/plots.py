@@ -5,7 +5,7 @@ Each function returns its matplotlib figure; the caller saves and closes it.
 
 from __future__ import annotations
 
-__all__ = ["pyplot", "sweep_figure", "paper_figures", "shape_figure"]
+__all__ = ["pyplot", "sweep_figure", "paper_figures", "shape_figure", "landscape_figure"]
 
 
 def pyplot():
@@ -139,5 +139,39 @@ def shape_figure(points, title: str):
     side.set_ylabel("height [mm]")
     side.set_aspect("equal")
     fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def landscape_figure(land: dict, title: str):
+    """The energy landscape (:meth:`kiricalc.fe.landscape.LandscapeResult.as_dict`): the flat and
+    the buckled states' energies [mJ] against λ, the threshold marked.
+
+    Examples
+    --------
+    >>> land = dict(lam=[1.2, 1.4], flat_energy=[1e-3, 2e-3], buckled_energy=[None, 1.9e-3],
+    ...             lam_c=1.3)
+    >>> fig = landscape_figure(land, "a landscape")
+    >>> len(fig.axes[0].lines)
+    3
+    >>> pyplot().close(fig)
+    """
+    import numpy as np
+
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    lam = np.asarray(land["lam"], dtype=float)
+
+    def mj(values):
+        return np.array([np.nan if v is None else 1e3 * v for v in values])
+
+    ax.plot(lam, mj(land["flat_energy"]), "o--", label="flat (a saddle past the threshold)")
+    ax.plot(lam, mj(land["buckled_energy"]), "s-", label="buckled (either state)")
+    if land.get("lam_c") is not None:
+        ax.axvline(land["lam_c"], color="0.5", lw=0.8, label=f"threshold {land['lam_c']:.4f}")
+    ax.set_xlabel("pre-stretch lambda")
+    ax.set_ylabel("strain energy [mJ]")
+    ax.set_title(title)
+    ax.legend()
     fig.tight_layout()
     return fig

@@ -37,7 +37,7 @@ def test_a_surface_carried_into_the_kirigami_is_pushed_back(term):
     c, disc = term
     u = _fold(disc, 3e-4, 2e-4)
     E = c.energy(u)
-    assert E > 0 and c._pairs(u)[4].min() < -1e-4
+    assert E > 0 and c.pairs(u).gap.min() < -1e-4
     # the contact force points the fold back out: undoing a little of it lowers the energy,
     # at the rate the residual says
     r = c.residual(u)
@@ -54,9 +54,10 @@ def test_the_residual_is_the_energy_s_gradient(term, seed):
     # (the energy has jumps where a slave's foot leaves the part of the surface it may touch)
     du = 1e-9 * rng.standard_normal(disc.ndof)
     h = 1e-3
-    pairs = [c._find_pairs(v) for v in (u - h * du, u, u + h * du)]
+    pairs = [c.find_pairs(v) for v in (u - h * du, u, u + h * du)]
     for p in pairs[::2]:
-        assert np.array_equal(p[0], pairs[1][0]) and np.array_equal(p[1], pairs[1][1])
+        assert np.array_equal(p.slave, pairs[1].slave)
+        assert np.array_equal(p.masters, pairs[1].masters)
     slope = (c.energy(u + h * du) - c.energy(u - h * du)) / (2 * h)
     assert c.residual(u) @ du == pytest.approx(slope, rel=1e-4)
 
@@ -92,7 +93,7 @@ def test_a_frozen_pairing_is_smooth_and_its_residual_is_its_gradient(term, seed)
     u = _fold(disc, 3e-4, 2e-4) + 1e-6 * rng.standard_normal(disc.ndof)
     c.freeze(u)
     try:
-        assert c.energy(u) > 0 and len(c._frozen[0]) >= len(c._pairs(u)[0]) > 0
+        assert c.energy(u) > 0 and len(c._frozen[0]) >= len(c.pairs(u)) > 0
         du = 1e-6 * rng.standard_normal(disc.ndof)
         h = 1e-2
         slope = (c.energy(u + h * du) - c.energy(u - h * du)) / (2 * h)
@@ -121,8 +122,8 @@ def test_a_frozen_pairing_s_tangent_is_its_residual_s_derivative(term):
         assert np.linalg.norm(K @ du - fd) <= 1e-5 * np.linalg.norm(fd)
         assert abs(K - K.T).max() <= 1e-12 * abs(K).max()
         # Gauss-Newton alone misses a part as large as itself on these thin triangles
-        c_gn = c._gap_gradient(c._pairs(u))
-        gn = c_gn.T @ (c.k * c._area[c._pairs(u)[0]] * (c_gn @ du))
+        c_gn = c.gap_gradient(c.pairs(u))
+        gn = c_gn.T @ (c.k * c.surface.area[c.pairs(u).slave] * (c_gn @ du))
         assert np.linalg.norm(gn - fd) > 0.1 * np.linalg.norm(fd)
     finally:
         c.thaw()
@@ -136,7 +137,7 @@ def test_a_pairing_is_stale_once_the_surfaces_have_moved_a_quarter_of_its_reach(
     assert c.stale(u)  # nothing frozen yet
     c.freeze(u)
     try:
-        limit = 0.25 * c.reach * c.spacing * c._t_s
+        limit = 0.25 * c.reach * c.spacing * c.surface.t_s
         shift = np.zeros((disc.n_nodes, 3))
         shift[:, 2] = 0.9 * limit  # a rigid lift: every grid point moves by as much
         assert not c.stale(u) and not c.stale(u + shift.ravel())

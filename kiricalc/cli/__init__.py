@@ -2,7 +2,8 @@
 
 One module a group of commands: :mod:`.closed_form` (predict, stiffness, sweep),
 :mod:`.inverse` (rescale, design), :mod:`.batch`, :mod:`.reference` (derive, materials, paper),
-:mod:`.fe` (verify, threshold) and :mod:`.campaign` (campaign, calibrate). The options they
+:mod:`.fe` (verify, threshold), :mod:`.bistability` (landscape) and :mod:`.campaign`
+(campaign, calibrate). The options they
 share and the design they describe are in :mod:`.options`; the exit statuses and the turning
 of errors into stderr lines in :mod:`._app`; scene files in :mod:`.scene`; an FE check's
 progress in :mod:`.progress`; the FE checks of ``--verify`` in :mod:`.verified`.
@@ -19,6 +20,7 @@ from . import inverse  # noqa: F401
 from . import batch  # noqa: F401
 from . import reference  # noqa: F401
 from . import fe  # noqa: F401
+from . import bistability  # noqa: F401
 from . import campaign  # noqa: F401
 from ._app import (
     EXIT_BAD_INPUT,

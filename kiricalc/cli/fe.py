@@ -102,6 +102,11 @@ def _fe_options(*, poisson, d1, substrate_layers, solver) -> dict:
     return options
 
 
+class StatesChoice(str, Enum):
+    positive = "positive"
+    both = "both"
+
+
 def _verify(
     substrate: SubstrateOpt = "substrate",
     kirigami: KirigamiOpt = "kg",
@@ -164,6 +169,14 @@ def _verify(
         ),
     ] = True,
     solver: SolverOpt = None,
+    states: Annotated[
+        StatesChoice,
+        typer.Option(
+            "--states",
+            help="positive: the state the path finds; both: also the other state (a trilayer's "
+            "mirror image, a bilayer's solved for, or shown not to exist; docs/fe.md).",
+        ),
+    ] = StatesChoice.positive,
     vtu: Annotated[
         Optional[str], typer.Option("--vtu", help="Write the last state to FILE.vtu.")
     ] = None,
@@ -286,8 +299,32 @@ def _verify(
             + ": those H/L are not trusted",
             err=True,
         )
+    if states is StatesChoice.both:
+        text += _both_states(result, payload)
     payload["scene"] = scene_record
     emit(json, payload, text)
+
+
+def _both_states(result, payload) -> str:
+    """Both states of every reported λ: into ``payload`` (``states``, ``bistable``), as text."""
+    from ..fe.states import states_of
+
+    found = [states_of(result, r.lam) for r in result.results]
+    payload["states"] = [dict(lam=f.lam, **s.as_dict()) for f in found for s in f.states]
+    payload["bistable"] = [dict(lam=f.lam, bistable=f.bistable, note=f.note) for f in found]
+    rows = [[f.lam, s.name, s.hl_mid, s.energy, s.stable, s.how] for f in found for s in f.states]
+    text = "\n" + table(
+        ["lambda", "state", "H/L mid-surface", "strain energy [J]", "stable", "found as"],
+        rows,
+        title="both states",
+    )
+    for f in found:
+        text += (
+            f"\nlambda = {fmt(f.lam)}: "
+            + ("bistable" if f.bistable else "not bistable" if f.bistable is False else "undecided")
+            + f" ({f.note})"
+        )
+    return text
 
 
 def _threshold_line(branch, lam_c, th) -> str:

@@ -26,6 +26,7 @@ SCENE_PARAMS = {("design", key): key for key in DESIGN_KEYS} | {
     ("solver", "D1"): "d1",
     ("solver", "lam_max"): "lam_max",
     ("outputs", "vtu"): "vtu",
+    ("outputs", "states"): "states",
 }
 
 SceneArg = Annotated[

@@ -18,6 +18,7 @@ from .geometry import Pattern, cross, full_cover
 from .results import FEResult, LamResult, ThresholdResult
 from .scene import DEFAULT_POISSON, EFFECTS, LEVELS, Scene
 from .solve import FESolveError
+from .states import State, StatesResult, states, states_of
 
 __all__ = [
     "verify",
@@ -27,6 +28,10 @@ __all__ = [
     "FEResult",
     "LamResult",
     "FESolveError",
+    "states",
+    "states_of",
+    "State",
+    "StatesResult",
     "EFFECTS",
     "LEVELS",
     "DEFAULT_POISSON",

@@ -47,12 +47,15 @@ class Effect:
     doc: str
     build: Callable | None = None  # (scene, ModelParts) -> list of terms
     reads: str = ""  # where an effect without terms is read
+    #: whether the effect keeps a symmetric stack's up-down mirror symmetry in the reported
+    #: states (the imperfection load is removed before measuring; gravity would not be)
+    keeps_mirror: bool = True
 
 
 def _imperfection(scene, parts: ModelParts) -> list:
     from .model import BodyLoad
 
-    if not (scene.imperfection > 0 and scene.branch == "imperfection"):
+    if not (scene.imperfection != 0 and scene.branch == "imperfection"):
         return []  # a trilayer's path leaves the flat branch at its threshold instead
     import numpy as np
 

@@ -151,8 +151,195 @@ def _level(level) -> int:
 
 
 @dataclass(frozen=True)
+class MeshOptions:
+    """How a scene is meshed.
+
+    Parameters
+    ----------
+    level : int or str
+        Mesh level 1-4 or "quick", "standard", "fine", "finest".
+    mesh_size, edge_size, across, rows, sublayers : optional
+        Override the level's :class:`MeshLevel` fields: target edge length and element
+        length along the kirigami's edges (fractions of L), elements across the arm's half
+        width, depths of the rows beside the arm (fractions of t_s), element layers through
+        each kirigami layer (the substrate gets twice as many).
+    substrate_sublayers : int, optional
+        Element layers through the substrate (default: twice ``sublayers``). Any whole
+        number on hexahedra; an even one on tetrahedra, whose split is mirrored about the
+        substrate's mid-plane.
+    mesh_kind : {"strips", "graded"}
+        How the cross is meshed (:class:`MeshPlan`); other patterns are always "graded".
+    element : {"hex", "tet"}
+        Quadratic hexahedra (27 nodes; the default: the planar cells are cut into
+        quadrilaterals, halving every length of the level) or quadratic tetrahedra (10
+        nodes, on the planar mesh as it is). The levels of docs/accuracy.md are measured on
+        hexahedra.
+    symmetry_model : {"eighth", "quarter"}
+        The part of the cross or full cover simulated with the ``symmetry`` effect (other
+        patterns: the sector between two of their mirror lines).
+    """
+
+    level: object = "quick"
+    mesh_size: float | None = None
+    edge_size: float | None = None
+    sublayers: int | None = None
+    substrate_sublayers: int | None = None
+    across: int | None = None
+    rows: tuple | None = None
+    mesh_kind: str = "strips"
+    element: str = "hex"
+    symmetry_model: str = "eighth"
+
+    def __post_init__(self):
+        object.__setattr__(self, "level", _level(self.level))
+        if self.mesh_size is not None and not 0 < self.mesh_size <= 0.5:
+            raise ArgumentError(
+                "mesh_size", f"must be in (0, 0.5] (a fraction of L); got {self.mesh_size!r}"
+            )
+        if self.edge_size is not None and not 0 < self.edge_size <= 0.5:
+            raise ArgumentError(
+                "edge_size", f"must be in (0, 0.5] (a fraction of L); got {self.edge_size!r}"
+            )
+        if self.sublayers is not None and not (int(self.sublayers) == self.sublayers >= 1):
+            raise ArgumentError("sublayers", f"must be a whole number >= 1; got {self.sublayers!r}")
+        if self.element not in ELEMENTS:
+            raise ArgumentError("element", f"must be one of {ELEMENTS}; got {self.element!r}")
+        if self.substrate_sublayers is not None:
+            n = self.substrate_sublayers
+            if not (int(n) == n >= 1):
+                raise ArgumentError(
+                    "substrate_sublayers", f"must be a whole number >= 1; got {n!r}"
+                )
+            if self.element == "tet" and int(n) % 2:
+                raise ArgumentError(
+                    "substrate_sublayers",
+                    f"must be even with element='tet' (the "
+                    f"tetrahedra split mirrored about the substrate's mid-plane); got {n!r}",
+                )
+        if self.across is not None and not (int(self.across) == self.across >= 1):
+            raise ArgumentError("across", f"must be a whole number >= 1; got {self.across!r}")
+        if self.rows is not None:
+            rows = tuple(float(r) for r in self.rows)
+            if any(not 0 < r < 1 for r in rows) or any(b <= a for a, b in zip(rows, rows[1:])):
+                raise ArgumentError(
+                    "rows",
+                    f"must be increasing depths in (0, 1) (fractions of "
+                    f"the substrate's thickness); got {self.rows!r}",
+                )
+            object.__setattr__(self, "rows", rows)
+        if self.mesh_kind not in MESH_KINDS:
+            raise ArgumentError("mesh_kind", f"must be one of {MESH_KINDS}; got {self.mesh_kind!r}")
+        if self.symmetry_model not in ("eighth", "quarter"):
+            raise ArgumentError(
+                "symmetry_model", f"must be 'eighth' or 'quarter'; got {self.symmetry_model!r}"
+            )
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """How a scene is solved.
+
+    Parameters
+    ----------
+    path : {"auto", "bifurcation", "imperfection"}
+        How the sheet leaves the flat state: along the flat branch to the threshold λ_c and
+        onto the buckled branch by its critical mode (a trilayer: "auto" takes it), or by
+        continuation from λ = 1 under the imperfection load (a bilayer; "auto" takes it).
+    max_iter : int
+        Newton iterations allowed per continuation step before the step is cut.
+    min_step : float
+        Smallest continuation step in λ (in √(λ − λ_c) on the buckled branch) before the solve
+        gives up.
+    imperfection : float
+        Upward body load during a bilayer's continuation, as a fraction of μ_s·(t/L)³/L, t the
+        stack's thickness [-]: about the load whose linear deflection is that fraction of t.
+        Negative: downward, toward the negative state (:func:`kiricalc.fe.states`).
+    solver : {"auto", "pardiso", "superlu"}, optional
+        The sparse factorisation (:mod:`kiricalc.fe.linear`); default ``$KIRICALC_SOLVER``
+        or "auto".
+    """
+
+    path: str = "auto"
+    max_iter: int = 25
+    min_step: float = 1e-3
+    imperfection: float = 3.0
+    solver: str | None = None
+
+    def __post_init__(self):
+        if self.path not in PATHS:
+            raise ArgumentError("path", f"must be one of {PATHS}; got {self.path!r}")
+        if self.solver is not None:
+            from .linear import SOLVERS
+
+            if self.solver not in SOLVERS:
+                raise ArgumentError(
+                    "solver", f"must be one of {list(SOLVERS)}; got {self.solver!r}"
+                )
+        if not np.isfinite(self.imperfection):
+            raise ArgumentError(
+                "imperfection", f"must be a finite number; got {self.imperfection!r}"
+            )
+
+
+@dataclass(frozen=True)
+class MaterialOptions:
+    """How the layers' material is modelled beyond their Mooney-Rivlin constants.
+
+    Parameters
+    ----------
+    poisson : float
+        Small-strain Poisson ratio of every layer (sets each bulk modulus).
+    D1 : float, optional
+        Abaqus' compressibility [1/Pa] for every layer (K = 2/D1); overrides ``poisson``.
+    volumetric : {"point", "mean"}
+        How the bulk term is integrated: at every quadrature point (the default) or at each
+        tetrahedron's mean dilatation (for comparison only: softer, and its answers move
+        erratically with the element layers).
+    """
+
+    poisson: float = DEFAULT_POISSON
+    D1: float | None = None
+    volumetric: str = "point"
+
+    def __post_init__(self):
+        if self.D1 is None and not -1.0 < self.poisson < 0.5:
+            raise ArgumentError(
+                "poisson", f"must be in (-1, 0.5) (0.5 would lock); got {self.poisson!r}"
+            )
+        if self.D1 is not None and not self.D1 > 0:
+            raise ArgumentError("D1", f"must be > 0 1/Pa; got {self.D1!r}")
+        if self.volumetric not in VOLUMETRIC:
+            raise ArgumentError(
+                "volumetric", f"must be one of {VOLUMETRIC}; got {self.volumetric!r}"
+            )
+
+
+#: a scene's option groups: Scene field -> its class; their fields are also read (and given to
+#: Scene.from_design and Scene.replace) by their own names, e.g. ``scene.level``
+GROUPS = {"mesh": MeshOptions, "solving": SolverOptions, "material": MaterialOptions}
+_GROUP_OF = {f.name: g for g, cls in GROUPS.items() for f in dataclasses.fields(cls)}
+
+
+def _sorted_options(options: dict, base=None) -> dict:
+    """``options`` with the groups' own names gathered into their groups (merged into
+    ``base``'s groups where given)."""
+    out, parts = {}, {}
+    for key, value in options.items():
+        if key in _GROUP_OF:
+            parts.setdefault(_GROUP_OF[key], {})[key] = value
+        else:
+            out[key] = value
+    for group, values in parts.items():
+        if group in out:
+            raise ArgumentError(group, f"is given twice: as a group and as {sorted(values)}")
+        current = getattr(base, group) if base is not None else GROUPS[group]()
+        out[group] = dataclasses.replace(current, **values)
+    return out
+
+
+@dataclass(frozen=True)
 class Scene:
-    """A simulation request.
+    """A simulation request: what to simulate, and the mesh, solver and material options.
 
     Parameters
     ----------
@@ -172,81 +359,40 @@ class Scene:
         pattern with its own defaults; a polygon's are required).
     w_over_L : float
         Arm width of the cross over L.
-    level : int or str
-        Mesh level 1-4 or "quick", "standard", "fine", "finest".
     effects : frozenset of str
-        Which of ``EFFECTS`` to simulate.
-    poisson : float
-        Small-strain Poisson ratio of every layer (sets each bulk modulus).
-    D1 : float, optional
-        Abaqus' compressibility [1/Pa] for every layer (K = 2/D1); overrides ``poisson``.
-    imperfection : float
-        Upward body load during continuation, as a fraction of μ_s·(t/L)³/L, t the stack's
-        thickness [-]: about the load whose linear deflection is that fraction of t.
-    max_iter : int
-        Newton iterations allowed per continuation step before the step is cut.
-    min_step : float
-        Smallest continuation step in λ before the solve gives up.
-    mesh_size, edge_size, across, rows, sublayers : optional
-        Override the level's :class:`MeshLevel` fields: target edge length and element
-        length along the kirigami's edges (fractions of L), elements across the arm's half
-        width, depths of the rows beside the arm (fractions of t_s), element layers through
-        each kirigami layer (the substrate gets twice as many).
-    substrate_sublayers : int, optional
-        Element layers through the substrate (default: twice ``sublayers``). Any whole
-        number on hexahedra; an even one on tetrahedra, whose split is mirrored about the
-        substrate's mid-plane. For refinement studies through the substrate (docs/fe.md).
-    mesh_kind : {"strips", "graded"}
-        How the cross is meshed (:class:`MeshPlan`); the full cover is always "graded".
-    element : {"hex", "tet"}
-        Quadratic hexahedra (27 nodes; the default: the planar cells are cut into
-        quadrilaterals, halving every length of the level) or quadratic tetrahedra (10
-        nodes, on the planar mesh as it is). Tetrahedra are cheaper per cell. The levels of
-        docs/accuracy.md are measured on hexahedra, where with contact H/L converges through
-        the substrate's layers (docs/fe.md); tetrahedra with contact are not measured yet.
-    path : {"auto", "bifurcation", "imperfection"}
-        How the sheet leaves the flat state: along the flat branch to the threshold λ_c and
-        onto the buckled branch by its critical mode (a trilayer: "auto" takes it), or by
-        continuation from λ = 1 under the imperfection load (a bilayer; "auto" takes it).
-    solver : {"auto", "pardiso", "superlu"}, optional
-        The sparse factorisation (:mod:`kiricalc.fe.linear`); default ``$KIRICALC_SOLVER``
-        or "auto".
-    volumetric : {"point", "mean"}
-        How the bulk term is integrated: at every quadrature point (the default,
-        docs/fe.md) or at each element's mean dilatation (for comparison
-        only: softer, and its answers move erratically with the element layers).
+        Which of the registered effects (:mod:`kiricalc.fe.effects`) to simulate.
+    mesh : MeshOptions
+        The mesh level and its overrides, the element, the symmetry model.
+    solving : SolverOptions
+        The path, Newton's budget, the imperfection load, the factorisation.
+    material : MaterialOptions
+        The compressibility and the bulk term's integration.
+
+    Every option of the three groups is also an attribute of the scene by its own name
+    (``scene.level``, ``scene.max_iter``, ``scene.poisson``), and :meth:`from_design` and
+    :meth:`replace` take them by name.
     """
 
     design: Design
     lams: tuple = ()
     pattern: str = "cross"
-    w_over_L: float = 1.0 / 12.0
-    level: object = "quick"
-    effects: frozenset = DEFAULT_EFFECTS
-    poisson: float = DEFAULT_POISSON
-    D1: float | None = None
-    imperfection: float = 3.0
-    max_iter: int = 25
-    min_step: float = 1e-3
-    mesh_size: float | None = None
-    edge_size: float | None = None
-    sublayers: int | None = None
-    substrate_sublayers: int | None = None
-    across: int | None = None
-    rows: tuple | None = None
-    mesh_kind: str = "strips"
-    element: str = "hex"
-    volumetric: str = "point"
-    symmetry_model: str = "eighth"
-    path: str = "auto"
-    solver: str | None = None
     geometry: object = None
+    w_over_L: float = 1.0 / 12.0
+    effects: frozenset = DEFAULT_EFFECTS
+    mesh: MeshOptions = MeshOptions()
+    solving: SolverOptions = SolverOptions()
+    material: MaterialOptions = MaterialOptions()
 
     def __post_init__(self):
         if not isinstance(self.design, Design):
             raise ArgumentError("design", f"must be a kiricalc.Design; got {self.design!r}")
         if np.ndim(self.design.L) or np.ndim(self.design.eps) or np.ndim(self.design.n):
             raise ArgumentError("design", "must be a single design (scalar fields) for an FE check")
+        for group, cls in GROUPS.items():
+            if not isinstance(getattr(self, group), cls):
+                raise ArgumentError(
+                    group, f"must be a {cls.__name__}; got {getattr(self, group)!r}"
+                )
         lams = self.lams if len(self.lams) else (float(self.design.lam),)
         lams = tuple(float(x) for x in np.atleast_1d(lams))
         if any(not np.isfinite(x) or x < 1 for x in lams):
@@ -254,7 +400,6 @@ class Scene:
         if any(b <= a for a, b in zip(lams, lams[1:])):
             raise ArgumentError("lams", f"must be strictly increasing; got {lams!r}")
         object.__setattr__(self, "lams", lams)
-        object.__setattr__(self, "level", _level(self.level))
         effects = frozenset(self.effects)
         unknown = sorted(effects - set(_REGISTRY))  # the registry as it is now
         if unknown:
@@ -283,79 +428,30 @@ class Scene:
                 f"is for the patterns meshed from their outlines, not {self.pattern!r}; got a "
                 f"{type(self.geometry).__name__}",
             )
-        if self.D1 is None and not -1.0 < self.poisson < 0.5:
-            raise ArgumentError(
-                "poisson", f"must be in (-1, 0.5) (0.5 would lock); got {self.poisson!r}"
-            )
-        if self.D1 is not None and not self.D1 > 0:
-            raise ArgumentError("D1", f"must be > 0 1/Pa; got {self.D1!r}")
-        if self.mesh_size is not None and not 0 < self.mesh_size <= 0.5:
-            raise ArgumentError(
-                "mesh_size", f"must be in (0, 0.5] (a fraction of L); got {self.mesh_size!r}"
-            )
-        if self.edge_size is not None and not 0 < self.edge_size <= 0.5:
-            raise ArgumentError(
-                "edge_size", f"must be in (0, 0.5] (a fraction of L); got {self.edge_size!r}"
-            )
-        if self.sublayers is not None and not (int(self.sublayers) == self.sublayers >= 1):
-            raise ArgumentError("sublayers", f"must be a whole number >= 1; got {self.sublayers!r}")
-        if self.substrate_sublayers is not None:
-            n = self.substrate_sublayers
-            if not (int(n) == n >= 1):
-                raise ArgumentError(
-                    "substrate_sublayers", f"must be a whole number >= 1; got {n!r}"
-                )
-            if self.element == "tet" and int(n) % 2:
-                raise ArgumentError(
-                    "substrate_sublayers",
-                    f"must be even with element='tet' (the "
-                    f"tetrahedra split mirrored about the substrate's mid-plane); got {n!r}",
-                )
-        if self.across is not None and not (int(self.across) == self.across >= 1):
-            raise ArgumentError("across", f"must be a whole number >= 1; got {self.across!r}")
-        if self.rows is not None:
-            rows = tuple(float(r) for r in self.rows)
-            if any(not 0 < r < 1 for r in rows) or any(b <= a for a, b in zip(rows, rows[1:])):
-                raise ArgumentError(
-                    "rows",
-                    f"must be increasing depths in (0, 1) (fractions of "
-                    f"the substrate's thickness); got {self.rows!r}",
-                )
-            object.__setattr__(self, "rows", rows)
-        if self.mesh_kind not in MESH_KINDS:
-            raise ArgumentError("mesh_kind", f"must be one of {MESH_KINDS}; got {self.mesh_kind!r}")
-        if self.element not in ELEMENTS:
-            raise ArgumentError("element", f"must be one of {ELEMENTS}; got {self.element!r}")
-        if self.volumetric not in VOLUMETRIC:
-            raise ArgumentError(
-                "volumetric", f"must be one of {VOLUMETRIC}; got {self.volumetric!r}"
-            )
         if self.volumetric == "mean" and self.element != "tet":
             raise ArgumentError(
                 "volumetric",
                 "must be 'point' with element='hex' ('mean' is for tetrahedra); got 'mean'",
             )
-        if self.symmetry_model not in ("eighth", "quarter"):
-            raise ArgumentError(
-                "symmetry_model", f"must be 'eighth' or 'quarter'; got {self.symmetry_model!r}"
-            )
-        if self.path not in PATHS:
-            raise ArgumentError("path", f"must be one of {PATHS}; got {self.path!r}")
         if self.path == "bifurcation" and not self.symmetric:
             raise ArgumentError(
                 "path",
                 "can be 'bifurcation' only for a trilayer (a stack "
                 "symmetric about the substrate's mid-plane); got a bilayer",
             )
-        if self.solver is not None:
-            from .linear import SOLVERS
 
-            if self.solver not in SOLVERS:
-                raise ArgumentError(
-                    "solver", f"must be one of {list(SOLVERS)}; got {self.solver!r}"
-                )
-        if not self.imperfection >= 0:
-            raise ArgumentError("imperfection", f"must be >= 0; got {self.imperfection!r}")
+    def __getattr__(self, name):
+        # the groups' options by their own names (called only where no attribute is found)
+        group = _GROUP_OF.get(name)
+        if group is None:
+            raise AttributeError(f"'Scene' object has no attribute {name!r}")
+        return getattr(object.__getattribute__(self, group), name)
+
+    @staticmethod
+    def option_names() -> list[str]:
+        """Every option a scene takes by name: its own fields and its groups' (sorted)."""
+        own = {f.name for f in dataclasses.fields(Scene)} - set(GROUPS)
+        return sorted(own | set(_GROUP_OF))
 
     @property
     def symmetric(self) -> bool:
@@ -372,13 +468,14 @@ class Scene:
     @classmethod
     def from_design(cls, design: Design, **options) -> "Scene":
         """The scene that checks ``design``: thinning iff the design uses it, all else on.
+        ``options`` are the scene's fields or any of its groups' options by name.
 
         Examples
         --------
         >>> from kiricalc import Design, preset
-        >>> s = Scene.from_design(Design(preset("substrate"), preset("kg"), lam=1.6))
-        >>> s.lams, s.level, sorted(s.effects)
-        ((1.6,), 1, ['contact', 'imperfection', 'prestretch', 'symmetry'])
+        >>> s = Scene.from_design(Design(preset("substrate"), preset("kg"), lam=1.6), level=2)
+        >>> s.lams, s.level, s.mesh.level, sorted(s.effects)
+        ((1.6,), 2, 2, ['contact', 'imperfection', 'prestretch', 'symmetry'])
         """
         effects = {name for name, e in _REGISTRY.items() if e.default}
         if not design.thinning:
@@ -387,13 +484,14 @@ class Scene:
             # no contact surface for an outline pattern yet (the cross's is built on its arms)
             effects -= {"contact"}
         options.setdefault("effects", frozenset(effects))
-        return cls(design, **options)
+        return cls(design, **_sorted_options(options))
 
     def without(self, *effects) -> "Scene":
         return dataclasses.replace(self, effects=self.effects - set(effects))
 
     def replace(self, **changes) -> "Scene":
-        return dataclasses.replace(self, **changes)
+        """A copy with ``changes``: fields, or the groups' options by name."""
+        return dataclasses.replace(self, **_sorted_options(changes, base=self))
 
     def mesh_plan(self) -> MeshPlan:
         """The mesh this scene asks for, in metres: its level with the overrides applied.

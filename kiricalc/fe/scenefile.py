@@ -27,6 +27,7 @@
 
     [outputs]
     vtu = "cross.vtu"
+    states = "both"          # verify: also the other stable state
 
 Every key is optional; an unknown table or key is refused with a did-you-mean. A result's JSON
 holds its scene as such a document under ``scene``, so ``kiricalc verify result.json`` runs it
@@ -66,7 +67,7 @@ SCENE_KEYS = {
     "mesh": {"level": "text", "element": "text", "volumetric": "text", "substrate_layers": "count"},
     "effects": {"contact": "flag"},
     "solver": {"solver": "text", "poisson": "text", "D1": "text", "lam_max": "text"},
-    "outputs": {"vtu": "text"},
+    "outputs": {"vtu": "text", "states": "text"},
 }
 
 

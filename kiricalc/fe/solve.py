@@ -21,6 +21,7 @@ __all__ = [
     "Problem",
     "NewtonReport",
     "newton",
+    "newton_fixed",
     "continuation",
     "path_tangent",
     "Step",
@@ -265,63 +266,85 @@ def newton(
 ):
     """Minimise the problem's energy from ``u0``; returns (u, NewtonReport).
 
-    Converged when the reduced residual is below ``rtol``·force_scale. The line
-    search backtracks on the energy (Armijo); an uphill Newton direction (an
-    indefinite tangent past a bifurcation) is reversed first. Once energy changes
-    are at round-off level, a step that lowers the residual is accepted.
-
-    It gives up early when, after ``patience`` iterations, the residual is above its
-    first value: a continuation then cuts its step at once, and a solve that is still
-    converging may use all of ``max_iter``.
-
-    A contact penalty's energy jumps where a slave's pairing changes, and no step along the
-    Newton direction may then lower it. For a problem with a pairing (``problem.pairs``) Newton
-    therefore works on the pairing frozen at its start, a smooth energy. Once that converges,
-    the pairing is found afresh at the converged state, and the state is returned only if the
-    residual is below tolerance with that pairing too; otherwise Newton goes on with it, for at
-    most ``max_rounds`` new pairings. A pairing is searched afresh only where the surfaces have
-    moved since the last search by more than its terms' ``stale`` test allows (each search
-    costs about one iteration).
+    Converged when the reduced residual is below ``rtol``·force_scale (:func:`newton_fixed`
+    does the iterations). A contact penalty's energy jumps where a slave's pairing changes, and
+    no step along the Newton direction may then lower it. For a problem with a pairing
+    (``problem.pairs``) Newton therefore works on the pairing frozen at its start, a smooth
+    energy; this loop around it finds the pairing afresh at the converged state, and returns the
+    state only if the residual is below tolerance with that pairing too; otherwise Newton goes
+    on from there with it, for at most ``max_rounds`` new pairings and ``max_iter`` iterations
+    in all. A pairing is searched afresh only where the surfaces have moved since the last
+    search by more than its terms' ``stale`` test allows (each search costs about one
+    iteration).
 
     Raises
     ------
     NewtonFailure
-        when it does not converge in ``max_iter`` iterations or the line search stalls.
+        when it does not converge in ``max_iter`` iterations, the line search stalls or the
+        pairing does not settle.
+    """
+    u = np.array(u0, dtype=float)
+    if not problem.pairs:
+        return newton_fixed(
+            problem, u, max_iter=max_iter, rtol=rtol, line_search=line_search, patience=patience
+        )
+    tol = rtol * problem.force_scale
+    # a problem that cannot tell (a stand-in without ``stale``) is searched every time
+    stale = getattr(problem, "stale", lambda u: True)
+    if stale(u):
+        problem.freeze(u)
+    used, rounds = 0, 0
+    while True:
+        u, rep = newton_fixed(
+            problem,
+            u,
+            max_iter=max_iter - used,
+            rtol=rtol,
+            line_search=line_search,
+            patience=patience,
+        )
+        used += rep.iterations
+        if not stale(u):
+            return u, NewtonReport(used, rep.residual, rep.energy)
+        # converged on the frozen pairing: is it the state's own?
+        problem.freeze(u)
+        rnorm = float(np.linalg.norm(problem.residual(u)))
+        log.debug("re-paired contact: residual %.3e N", rnorm)
+        if rnorm <= tol:
+            return u, NewtonReport(used, rnorm, problem.energy(u))
+        rounds += 1
+        if rounds > max_rounds:
+            raise NewtonFailure(
+                f"the contact pairing did not settle in {max_rounds} re-pairings "
+                f"(residual {rnorm:.3e} N)"
+            )
+
+
+def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, patience=6):
+    """Newton on the problem as it stands (a frozen contact pairing stays frozen); returns
+    (u, NewtonReport). :func:`newton` is the solve to call: it re-pairs around this.
+
+    The line search backtracks on the energy (Armijo); an uphill Newton direction (an
+    indefinite tangent past a bifurcation) is reversed first. Once energy changes are at
+    round-off level, a step that lowers the residual is accepted. It gives up early when, after
+    ``patience`` iterations, the residual is above its first value: a continuation then cuts
+    its step at once, and a solve that is still converging may use all of ``max_iter``.
     """
     u = np.array(u0, dtype=float)
     tol = rtol * problem.force_scale
-    pairs = problem.pairs
-    # a pairing search costs about an iteration: kept while the surfaces have barely moved
-    stale = getattr(problem, "stale", lambda u: True)
-    if pairs and stale(u):
-        problem.freeze(u)
     energy = problem.energy(u)
     if not np.isfinite(energy):
         raise NewtonFailure("the initial guess inverts elements")
-    first, since, rounds = None, 0, 0
+    first = None
     for it in range(max_iter + 1):
         rnorm = float(np.linalg.norm(problem.residual(u)))
-        if rnorm <= tol and pairs and stale(u):
-            # converged on the frozen pairing: is it the state's own?
-            problem.freeze(u)
-            energy = problem.energy(u)
-            rnorm = float(np.linalg.norm(problem.residual(u)))
-            log.debug("re-paired contact: residual %.3e N", rnorm)
-            if rnorm > tol:
-                rounds += 1
-                if rounds > max_rounds:
-                    raise NewtonFailure(
-                        f"the contact pairing did not settle in {max_rounds} "
-                        f"re-pairings (residual {rnorm:.3e} N)"
-                    )
-                first, since = rnorm, it  # a new smooth problem: patience starts again
         log.debug("iteration %d: residual %.3e N, energy %.9e J", it, rnorm, energy)
         if rnorm <= tol:
             return u, NewtonReport(it, rnorm, energy)
         first = rnorm if first is None else first
         if it == max_iter:
             break
-        if it - since >= patience and rnorm > first:
+        if it >= patience and rnorm > first:
             # damped steps without progress: cutting the continuation step is cheaper
             raise NewtonFailure(f"residual not decreasing after {it} iterations ({rnorm:.3e} N)")
         r, K = problem.residual_tangent(u)

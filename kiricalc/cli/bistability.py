@@ -1,0 +1,140 @@
+"""The commands of bistability: ``landscape`` (the flat and buckled states' energies over λ)."""
+
+from typing import Annotated, Optional
+
+import typer
+
+from ..output import fmt, table
+from ._app import EXIT_FE_FAILED, Fail
+from .fe import (
+    D1Opt,
+    FeThinOpt,
+    Level,
+    LevelOpt,
+    PoissonOpt,
+    SolverOpt,
+    _fe_options,
+)
+from .options import (
+    C1kOpt,
+    C1sOpt,
+    C2kOpt,
+    C2sOpt,
+    Energy,
+    JsonOpt,
+    KirigamiOpt,
+    LOpt,
+    MaterialsOpt,
+    PatternFileOpt,
+    PatternName,
+    PatternOpt,
+    PatternParamOpt,
+    Shape,
+    Stack,
+    StackOpt,
+    SubstrateOpt,
+    TkOpt,
+    TsOpt,
+    build_design,
+    design_options,
+    emit,
+    fe_pattern,
+    lam_values,
+)
+from .scene import scene_command
+
+
+def _landscape(
+    substrate: SubstrateOpt = "substrate",
+    kirigami: KirigamiOpt = "kg",
+    materials: MaterialsOpt = None,
+    c1_s: C1sOpt = None,
+    c2_s: C2sOpt = None,
+    t_s: TsOpt = None,
+    c1_k: C1kOpt = None,
+    c2_k: C2kOpt = None,
+    t_k: TkOpt = None,
+    L: LOpt = None,
+    stack: StackOpt = Stack.trilayer,
+    thinning: FeThinOpt = True,
+    level: LevelOpt = Level.quick,
+    pattern: PatternOpt = PatternName.cross,
+    pattern_file: PatternFileOpt = None,
+    pattern_param: PatternParamOpt = None,
+    lam_range: Annotated[
+        str,
+        typer.Option("--lam-range", help="START:STOP:STEP of the pre-stretches (e.g. 1.2:2:0.2)."),
+    ] = "1.2:2:0.2",
+    poisson: PoissonOpt = None,
+    d1: D1Opt = None,
+    solver: SolverOpt = None,
+    plot: Annotated[
+        Optional[str],
+        typer.Option("--plot", help="Draw the energies against lambda to FILE (matplotlib)."),
+    ] = None,
+    json: JsonOpt = False,
+    scene_record: dict | None = None,
+):
+    """The energy landscape over lambda: the flat and the buckled states' strain energies.
+
+    A trilayer's flat state is an equilibrium at every lambda: a minimum below the buckling
+    threshold lambda_c, a saddle above it, where the buckled states (the positive one and its
+    mirror image) lie lower. A bilayer has no flat equilibrium: its buckled states only. Exit
+    status 5 when a solve does not converge.
+    """
+    from ..fe import FESolveError
+    from ..fe.landscape import landscape
+
+    lams = lam_values(lam_range)
+    d = build_design(
+        **design_options(
+            dict(locals(), lam=str(lams[-1]), eps=None, n=None, nu="0.5", shape=Shape.pyramid,
+                 energy=Energy.linear)
+        )
+    )  # fmt: skip
+    options = _fe_options(poisson=poisson, d1=d1, substrate_layers=None, solver=solver)
+    try:
+        land = landscape(
+            d, lams, level=level.value, **fe_pattern(pattern, pattern_file, pattern_param),
+            **options,
+        )  # fmt: skip
+    except FESolveError as err:
+        raise Fail(str(err), EXIT_FE_FAILED) from None
+    result = land.result
+    payload = dict(command="landscape", **land.as_dict(), scene=scene_record)
+    rows = [
+        [p.lam, p.flat_energy, p.flat_negative_pivots, p.buckled_energy, p.hl_mid, p.saving]
+        for p in land.points
+    ]
+    text = table(
+        ["lambda", "flat energy [J]", "flat: negative eigenvalues", "buckled energy [J]",
+         "H/L buckled", "buckling saves [J]"],
+        rows,
+        title=f"energy landscape: {d.stack} {d.substrate.name} + {d.kirigami.name}, "
+        f"{pattern.value} L = {fmt(d.L)} m, level {result.level} ({result.dofs} dofs)",
+    )  # fmt: skip
+    if land.lam_c is not None:
+        text += (
+            f"\nthe flat and buckled states part at lambda_c = {land.lam_c:.5f}: below it the "
+            "flat state is the minimum, above it a saddle (one negative eigenvalue) and the "
+            "buckled states (positive and its mirror image, equal energies) lie lower"
+        )
+    elif not result.scene.symmetric:
+        text += "\na bilayer has no flat equilibrium: it bends at once"
+    if plot:
+        _plot(land, plot, d)
+        text += f"\nwrote {plot}"
+    emit(json, payload, text)
+
+
+def _plot(land, path: str, d):
+    try:
+        from ..plots import landscape_figure, pyplot
+    except ImportError:
+        raise Fail("--plot needs matplotlib: pip install 'kiricalc[plot]'") from None
+    fig = landscape_figure(land.as_dict(), f"{d.stack} {d.substrate.name} + {d.kirigami.name}")
+    fig.savefig(path, dpi=90)
+    pyplot().close(fig)
+
+
+landscape = scene_command(_landscape, "landscape")

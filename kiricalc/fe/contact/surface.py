@@ -1,0 +1,186 @@
+"""The contact surface beside the cross's arms: a grid of sample points per kirigami corner and
+arm side, cut into triangles.
+
+Per kirigami corner (top and bottom of a trilayer) and per arm's long side in the simulated
+part (the eighth holds one: the +x arm's side y > 0; the quarter two, the whole cross eight)
+the surface is a grid: rows across the side, each following the outline from the kirigami's far
+face down its side to the corner and out along the bare surface, cut into triangles between
+neighbouring rows. Every grid point is a slave, every triangle a master
+(:mod:`kiricalc.fe.contact.search`). The points are sampled with the elements' own shape
+functions, so the surface is piecewise flat between them: their spacing is the contact's
+resolution.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..overlap import _corners, arm_geometry
+
+__all__ = ["ContactSurface", "graded", "arm_sides"]
+
+
+def graded(length, first, ratio):
+    """0, then points to ``length`` spaced ``first``, ``first``·ratio, ...; the last stretched to
+    fit.
+
+    >>> graded(1.0, 0.25, 2.0)
+    array([0.  , 0.25, 1.  ])
+    """
+    steps = [first]
+    while sum(steps) + steps[-1] * ratio < length * (1 - 1e-9):
+        steps.append(steps[-1] * ratio)
+    x = np.r_[0.0, np.cumsum(steps)]
+    x[-1] = length
+    return x
+
+
+def arm_sides(model):
+    """The long sides of the arms that the simulated part holds, as (quarter turns about z of the
+    +x arm, side: +1 for y > 0 before the turn, −1 for y < 0).
+
+    >>> arm_sides("eighth"), arm_sides("quarter")
+    ([(0, 1.0)], [(0, 1.0), (1, -1.0)])
+    """
+    if model == "eighth":
+        return [(0, 1.0)]
+    if model == "quarter":
+        # the +x arm's side y > 0 and the +y arm's side x > 0 (the +x arm's y < 0 turned by 90°)
+        return [(0, 1.0), (1, -1.0)]
+    return [(turns, side) for turns in range(4) for side in (1.0, -1.0)]
+
+
+@dataclass
+class ContactSurface:
+    """The sampled surface: its points, triangles and the topology the search needs.
+
+    Attributes
+    ----------
+    P : (3, n) the points' reference positions [m]
+    M : (n, nodes) sparse, the probes: positions x = P + (M U)ᵀ for nodal displacements U
+    Mx : (3n, ndof) sparse, M per component (x = P + Mx u, interleaved)
+    triangles : (T, 3) point indices of the masters
+    sign : (T,) the side of each triangle's normal that faces the void
+    outline_index : (n,) each point's index along its outline (neighbourhoods count samples)
+    row_start : (T,) the first point of each triangle's row
+    edges, edge_triangles, edge_far : the interior edges, their two triangles and each
+        triangle's corner off the edge
+    samples : points along one outline
+    area : (n,) the area each point stands for [m²]
+    t_s : the substrate's thickness as the mesh holds it [m]
+    spacing : the outline's finest sample spacing (at the corner) [m]
+    """
+
+    P: np.ndarray
+    M: object
+    Mx: object
+    triangles: np.ndarray
+    sign: np.ndarray
+    outline_index: np.ndarray
+    row_start: np.ndarray
+    edges: np.ndarray
+    edge_triangles: np.ndarray
+    edge_far: np.ndarray
+    samples: int
+    area: np.ndarray
+    t_s: float
+    spacing: float
+
+    @classmethod
+    def build(cls, disc, pattern, layers, along=25, spacing=0.01, ratio=1.25):
+        """The surface of the cross ``pattern`` on ``disc``: ``along`` rows along the arm, the
+        outline sampled ``spacing``·t_s apart at the corner and ``ratio`` times further per
+        sample away from it (the crease is finest at the corner)."""
+        half_w, tip, a, t_s = arm_geometry(pattern, layers)
+        eps = 1e-7 * pattern.L
+        out = min(2.0 * t_s, 0.4 * (tip - half_w))
+        # along the arm from where the bare band beside it clears the mirror plane x = y to
+        # where it still clears the substrate's edge x + y = a
+        x0, x1 = half_w + out, min(tip, a - half_w - 1.25 * out)
+        xs = np.linspace(x0, x1, along)
+        grids, points, step = [], [], spacing * t_s
+        offset = 0
+        for turns, sy in arm_sides(pattern.model):
+            for near, far in _corners(layers):
+                inward = np.sign(far - near)
+                t_k = abs(far - near)
+                # the outline's arc length: −t_k at the far face, 0 at the corner, out at the end
+                s_side = -graded(t_k, step, ratio)[::-1]
+                s_bare = graded(out, step, ratio)[1:]
+                s = np.r_[s_side, s_bare]
+                y = np.r_[np.full(s_side.size, half_w - eps), half_w + s_bare]
+                z = np.r_[near - inward * s_side, np.full(s_bare.size, near - inward * eps)]
+                z[0] -= inward * eps  # the far face itself, just inside
+                X = np.empty((3, along, len(s)))
+                c, sn = np.cos(0.5 * np.pi * turns), np.sin(0.5 * np.pi * turns)
+                X[0] = c * xs[:, None] - sn * sy * y[None, :]
+                X[1] = sn * xs[:, None] + c * sy * y[None, :]
+                X[2] = z[None, :]
+                # sample areas: trapezoid weights along the arm times along the outline
+                wx = np.gradient(xs) if along > 1 else np.ones(1)
+                grids.append(dict(offset=offset, X=X, s=s, area=wx[:, None] * np.gradient(s),
+                                  void=np.array([0.0, 0.0, inward])))  # fmt: skip
+                offset += X.shape[1] * X.shape[2]
+                points.append(X.reshape(3, -1))
+        P = np.hstack(points)
+        M = disc.probes(P)
+        from scipy.sparse import eye, kron
+
+        topology = _triangulate(grids)
+        return cls(P, M, kron(M, eye(3), format="csr"), *topology, t_s=t_s, spacing=step)
+
+    def positions(self, u) -> np.ndarray:
+        """The points' positions at the state ``u`` (3, n) [m]."""
+        return self.P + (self.M @ u.reshape(-1, 3)).T
+
+    def planes(self, x):
+        """The triangles' corners A, B, C (3, T each) at positions ``x`` and their unit normals
+        toward the void."""
+        T = self.triangles
+        A, B, C = x[:, T[:, 0]], x[:, T[:, 1]], x[:, T[:, 2]]
+        n = np.cross(B - A, C - A, axis=0)
+        size = np.linalg.norm(n, axis=0)
+        return A, B, C, n / np.where(size > 0, size, 1.0) * self.sign
+
+
+def _triangulate(grids):
+    """Master triangles of every grid (point indices), their void sides, each point's index along
+    its outline, each triangle's row start, the interior edges, the samples per outline and the
+    points' areas."""
+    tris, base, sign = [], [], []
+    for g in grids:
+        na, ns = g["X"].shape[1:]
+        idx = g["offset"] + np.arange(na * ns).reshape(na, ns)
+        a, b = idx[:-1, :-1], idx[:-1, 1:]  # row j: outline points i, i+1
+        c, d = idx[1:, 1:], idx[1:, :-1]  # row j+1
+        t = np.concatenate(
+            [np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)]
+        )
+        tris.append(t)
+        rows = np.repeat(np.arange(na - 1), ns - 1)
+        base.append(np.tile(g["offset"] + rows * ns, 2))
+        # the void's side of a triangle from its orientation in the flat reference state
+        X = g["X"].reshape(3, -1)
+        loc = t - g["offset"]
+        n = np.cross(X[:, loc[:, 1]] - X[:, loc[:, 0]], X[:, loc[:, 2]] - X[:, loc[:, 0]], axis=0)
+        bare = np.flatnonzero(g["s"][loc[:, 0] % ns] > 0)[0]
+        sign.append(np.full(len(t), np.sign(n[:, bare] @ g["void"])))
+    T = np.vstack(tris)
+    outline_index = np.concatenate(
+        [np.tile(np.arange(g["X"].shape[2], dtype=float), g["X"].shape[1]) for g in grids]
+    )
+    # the interior edges, each with its two triangles
+    pairs = np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]])
+    owner = np.tile(np.arange(len(T)), 3)
+    key = np.sort(pairs, axis=1)
+    order = np.lexsort((key[:, 1], key[:, 0]))
+    key, owner = key[order], owner[order]
+    i = np.flatnonzero(np.all(key[1:] == key[:-1], axis=1))
+    edges, edge_tris = key[i], np.c_[owner[i], owner[i + 1]]
+    # each triangle's corner off the edge
+    edge_far = T[edge_tris].sum(axis=2) - edges.sum(axis=1)[:, None]
+    area = np.concatenate([g["area"].ravel() for g in grids])
+    return (T, np.concatenate(sign), outline_index, np.concatenate(base), edges, edge_tris,
+            edge_far, grids[0]["X"].shape[2], area)  # fmt: skip

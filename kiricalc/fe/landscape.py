@@ -1,0 +1,145 @@
+"""The energy landscape over the pre-stretch: the flat and the buckled states' energies against λ.
+
+A trilayer's flat state is an equilibrium at every λ. Below the threshold λ_c it is the only
+one, and a minimum; above it the flat state is a saddle and the buckled states (the positive one
+and its mirror image, the same energy) lie below it: the two curves part at λ_c, and the
+buckled sheet's energy saving grows from there (the paper's Fig. 3F). The buckled branch comes
+from the FE check (:func:`kiricalc.fe.verify`), the flat one from its threshold search below
+λ_c and, above it, from Newton on the flat branch continued past λ_c, each state made exactly
+mirror-symmetric (the odd part that would let it fall off the saddle removed). A bilayer has
+no flat equilibrium: its landscape has the buckled states only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .solve import FESolveError, NewtonFailure, newton
+
+__all__ = ["LandscapePoint", "LandscapeResult", "landscape"]
+
+
+@dataclass
+class LandscapePoint:
+    """The states at one pre-stretch.
+
+    lam; flat_energy : the flat state's strain energy [J], whole structure (None: no flat
+    equilibrium, a bilayer); flat_negative_pivots : its tangent's negative eigenvalues (0: a
+    minimum; >= 1 past λ_c: a saddle); buckled_energy, hl_mid : the buckled state's energy [J]
+    and H/L (None where the sheet is flat); buckled_stable : whether that state is a minimum
+    """
+
+    lam: float
+    flat_energy: float | None
+    flat_negative_pivots: int | None
+    buckled_energy: float | None
+    hl_mid: float | None
+    buckled_stable: bool | None
+
+    @property
+    def saving(self) -> float | None:
+        """How much lower the buckled state's energy is than the flat one's [J]."""
+        if self.flat_energy is None or self.buckled_energy is None:
+            return None
+        return self.flat_energy - self.buckled_energy
+
+
+@dataclass
+class LandscapeResult:
+    """The landscape: the points in λ, the threshold where the curves part, the FE check."""
+
+    points: list
+    lam_c: float | None
+    result: object  # the FEResult of the buckled branch
+
+    def as_dict(self) -> dict:
+        return dict(
+            lam_c=self.lam_c,
+            lam=[p.lam for p in self.points],
+            flat_energy=[p.flat_energy for p in self.points],
+            flat_negative_pivots=[p.flat_negative_pivots for p in self.points],
+            buckled_energy=[p.buckled_energy for p in self.points],
+            hl_mid=[p.hl_mid for p in self.points],
+            buckled_stable=[p.buckled_stable for p in self.points],
+            saving=[p.saving for p in self.points],
+        )
+
+
+class _FlatBranch:
+    """The flat branch continued past λ_c: states at increasing λ, each by Newton from the
+    secant through the last two (in steps of at most ``step`` in λ), made mirror-symmetric and
+    polished; energies of the whole structure and inertia."""
+
+    def __init__(self, result, step: float = 0.05, max_iter: int = 25):
+        from .stability import mirror_map
+
+        self.built, th = result._model, result.threshold
+        L = float(result.scene.design.L)
+        self.mirror = mirror_map(self.built.disc.nodes, self.built.lmesh.substrate_mid, L)
+        self.lam, self.u, self.du = th.lam_c, th.state, th.du_dlam
+        self.lam_c, self.step, self.max_iter = th.lam_c, step, max_iter
+
+    def _solve(self, lam, guess):
+        from .stability import _even
+
+        self.built.hyper.lam = lam
+        try:
+            u, _ = newton(self.built.problem, _even(self.mirror, guess), max_iter=self.max_iter)
+            u, _ = newton(self.built.problem, _even(self.mirror, u), max_iter=self.max_iter)
+        except NewtonFailure as err:
+            raise FESolveError(f"flat state past the threshold ({err})", lam, self.lam, self.u,
+                               []) from None  # fmt: skip
+        return u
+
+    def at(self, lam: float):
+        """(energy [J], negative eigenvalues) of the flat state at ``lam`` >= the last one."""
+        pieces = max(1, int(np.ceil((lam - self.lam) / self.step - 1e-9)))
+        for target in np.linspace(self.lam, lam, pieces + 1)[1:]:
+            u = self._solve(target, self.u + (target - self.lam) * self.du)
+            self.du = (u - self.u) / (target - self.lam)
+            self.lam, self.u = float(target), u
+        built = self.built
+        energy = sum(built.hyper.energy_by_layer(self.u).values()) * built.pattern.copies
+        return float(energy), built.problem.inertia(self.u)
+
+
+def landscape(design, lams, level="quick", **scene_options) -> LandscapeResult:
+    """The energies of the flat and the buckled states of ``design`` at the pre-stretches
+    ``lams`` (increasing), and the threshold λ_c where they part.
+
+    Raises
+    ------
+    FESolveError
+        when a solve does not converge.
+
+    Examples
+    --------
+    >>> from kiricalc import Design, preset
+    >>> d = Design(preset("substrate-fe"), preset("kg-fe"), L=0.04, lam=1.6, thinning=True)
+    >>> land = landscape(d, [1.2, 1.4, 1.6])                    # doctest: +SKIP
+    >>> [round(p.saving * 1e3, 3) for p in land.points]         # doctest: +SKIP
+    [0.0, ..., ...]
+    """
+    from . import verify
+
+    lams = [float(x) for x in lams]
+    result = verify(design, level=level, lams=lams, **scene_options)
+    th = result.threshold
+    flat_branch = None
+    points = []
+    for r in result.results:
+        if not result.scene.symmetric:
+            flat, flat_neg = None, None  # a bilayer: no flat equilibrium
+        elif r.state == "flat":
+            flat, flat_neg = r.energy_full, r.negative_pivots
+        else:
+            flat_branch = flat_branch or _FlatBranch(result)
+            flat, flat_neg = flat_branch.at(r.lam)
+        buckled = r.state != "flat"
+        points.append(LandscapePoint(
+            r.lam, flat, flat_neg, r.energy_full if buckled else None,
+            r.hl_mid if buckled else None, r.stable if buckled else None,
+        ))  # fmt: skip
+    return LandscapeResult(points, None if th is None else th.lam_c, result)
