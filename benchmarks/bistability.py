@@ -1,5 +1,7 @@
-"""Bistability of the reference cross: both states at lambda = 1.6 and the landscape over five
-pre-stretches, with their wall times (the aims: the landscape over 5 values in at most 60 s).
+"""Bistability of the reference cross: both states at lambda = 1.6, the snap-through curve there
+and the landscape over five pre-stretches, with their wall times (the aims: the snap curve and
+the landscape over 5 values each in at most 60 s; the work along the curve within 0.5 % of the
+energy change).
 
 The reference cross: substrate-fe and kg-fe sheets, L = 40 mm, thinning on, the quick level.
 It prints each state (H/L, energy, stability, how it was found), the bilayer's verdict at
@@ -13,6 +15,7 @@ import time
 import kiricalc as k
 from kiricalc.fe import states
 from kiricalc.fe.landscape import landscape
+from kiricalc.fe.snap import snap
 
 
 def main():
@@ -25,6 +28,13 @@ def main():
         for s in found.states:
             print(f"  {s.name:8s} H/L {s.hl_mid:.6f}  energy {s.energy:.6e} J  stable {s.stable}"
                   f"  ({s.how})")  # fmt: skip
+    t0 = time.perf_counter()
+    curve = snap(d, steps=40)
+    seconds = time.perf_counter() - t0
+    print(f"\nsnap-through at lambda = 1.6, apex, 40 steps: {seconds:.1f} s (aim <= 60 s)")
+    print(f"  peak force {curve.peak_force:.6g} N at {curve.snap_displacement * 1e3:.4g} mm "
+          f"(from {curve.displacement[0] * 1e3:.4g} mm); barrier {curve.barrier:.6g} J; "
+          f"work within {100 * curve.work_error:.3f} % of the barrier (aim <= 0.5 %)")  # fmt: skip
     t0 = time.perf_counter()
     land = landscape(d, [1.2, 1.4, 1.6, 1.8, 2.0])
     seconds = time.perf_counter() - t0

@@ -5,7 +5,14 @@ Each function returns its matplotlib figure; the caller saves and closes it.
 
 from __future__ import annotations
 
-__all__ = ["pyplot", "sweep_figure", "paper_figures", "shape_figure", "landscape_figure"]
+__all__ = [
+    "pyplot",
+    "sweep_figure",
+    "paper_figures",
+    "shape_figure",
+    "landscape_figure",
+    "snap_figure",
+]
 
 
 def pyplot():
@@ -173,5 +180,36 @@ def landscape_figure(land: dict, title: str):
     ax.set_ylabel("strain energy [mJ]")
     ax.set_title(title)
     ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def snap_figure(snap: dict, title: str):
+    """The snap-through curve (:meth:`kiricalc.fe.snap.SnapResult.as_dict`): force [mN] and
+    strain energy [mJ] against the actuated point's displacement [mm].
+
+    Examples
+    --------
+    >>> curve = dict(displacement=[1e-3, 0.0, -1e-3], force=[0.0, -1e-3, 0.0],
+    ...              energy=[1e-3, 2e-3, 1e-3])
+    >>> fig = snap_figure(dict(curve=curve), "a snap")
+    >>> len(fig.axes)
+    2
+    >>> pyplot().close(fig)
+    """
+    import numpy as np
+
+    plt = pyplot()
+    c = snap["curve"]
+    d = 1e3 * np.asarray(c["displacement"])
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(5.5, 6), sharex=True)
+    top.plot(d, 1e3 * np.asarray(c["force"]), "o-", ms=3)
+    top.axhline(0.0, color="0.5", lw=0.8)
+    top.set_ylabel("actuator force [mN] (up +)")
+    bottom.plot(d, 1e3 * np.asarray(c["energy"]), "s-", ms=3)
+    bottom.set_ylabel("strain energy [mJ]")
+    bottom.set_xlabel("displacement of the actuated point [mm]")
+    top.invert_xaxis()
+    top.set_title(title)
     fig.tight_layout()
     return fig

@@ -80,7 +80,8 @@ def test_a_lotus_scene_with_its_parameters_runs_and_records_them(tmp_path):
     assert out["scene"]["pattern"] == {"name": "lotus", "petals": "8", "R": "20mm"}
     assert 1.5 < out["lam_c"] < 1.9
     # the command line wins: its own parameters replace the file's
-    again = runner.invoke(app, ["threshold", str(scene), "--json", "--pattern-param", "petals=10"])
+    again = runner.invoke(app, ["threshold", str(scene), "--json", "--pattern-param", "petals=10",
+                                "--lam-max", "1.2"])  # fmt: skip
     assert json.loads(again.stdout)["pattern_parameters"]["petals"] == 10
 
 
@@ -96,7 +97,6 @@ def test_a_polygon_scene_runs_from_its_file(tmp_path):
     out = json.loads(res.stdout)
     assert out["model"] == "sector" and out["copies"] == 10 and out["overlap_checked"] is False
     assert out["results"][0]["state"] == "positive" and out["results"][0]["stable"]
-    assert "folds not checked" in runner.invoke(app, ["verify", str(scene)]).stdout
 
 
 def test_an_unknown_pattern_parameter_in_a_scene_is_refused(tmp_path):

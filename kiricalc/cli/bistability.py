@@ -1,5 +1,7 @@
-"""The commands of bistability: ``landscape`` (the flat and buckled states' energies over λ)."""
+"""The commands of bistability: ``snap`` (the snap-through curve) and ``landscape`` (the flat
+and buckled states' energies over λ)."""
 
+from enum import Enum
 from typing import Annotated, Optional
 
 import typer
@@ -137,4 +139,109 @@ def _plot(land, path: str, d):
     pyplot().close(fig)
 
 
+class Actuation(str, Enum):
+    apex = "apex"
+    arms = "arms"
+
+
+def _snap(
+    substrate: SubstrateOpt = "substrate",
+    kirigami: KirigamiOpt = "kg",
+    materials: MaterialsOpt = None,
+    c1_s: C1sOpt = None,
+    c2_s: C2sOpt = None,
+    t_s: TsOpt = None,
+    c1_k: C1kOpt = None,
+    c2_k: C2kOpt = None,
+    t_k: TkOpt = None,
+    L: LOpt = None,
+    lam: Annotated[str, typer.Option("--lam", help="Pre-stretch of the sheet.")] = "1.6",
+    stack: StackOpt = Stack.trilayer,
+    thinning: FeThinOpt = True,
+    level: LevelOpt = Level.quick,
+    pattern: PatternOpt = PatternName.cross,
+    pattern_file: PatternFileOpt = None,
+    pattern_param: PatternParamOpt = None,
+    actuation: Annotated[
+        Actuation,
+        typer.Option(
+            "--actuation",
+            help="apex: the arms' ends pushed relative to the centre; arms: points half-way "
+            "along the arms (the paper's four points).",
+        ),
+    ] = Actuation.apex,
+    steps: Annotated[
+        int, typer.Option("--steps", help="Equal steps of the displacement from state to state.")
+    ] = 40,
+    poisson: PoissonOpt = None,
+    d1: D1Opt = None,
+    solver: SolverOpt = None,
+    csv: Annotated[
+        Optional[str], typer.Option("--csv", help="Write the curve to FILE (CSV).")
+    ] = None,
+    plot: Annotated[
+        Optional[str],
+        typer.Option("--plot", help="Draw force and energy against the displacement to FILE."),
+    ] = None,
+    json: JsonOpt = False,
+    scene_record: dict | None = None,
+):
+    """Snap-through: the positive state pushed into the negative one (displacement control).
+
+    The curve of force against the actuated point's displacement relative to the centre, with
+    the peak force, the displacement at snap, the energy barrier and the unstable equilibrium
+    between the states. The path keeps the simulated part's mirror planes. Exit status 5 when a
+    step does not converge.
+    """
+    from ..fe import FESolveError
+    from ..fe.snap import snap
+
+    if isinstance(lam, list):  # a scene file's [design] lam: the last of its values
+        lam = lam[-1]
+    d = build_design(
+        **design_options(
+            dict(locals(), eps=None, n=None, nu="0.5", shape=Shape.pyramid, energy=Energy.linear)
+        )
+    )
+    options = _fe_options(poisson=poisson, d1=d1, substrate_layers=None, solver=solver)
+    try:
+        r = snap(d, actuation=actuation.value, steps=steps, level=level.value,
+                 **fe_pattern(pattern, pattern_file, pattern_param), **options)  # fmt: skip
+    except FESolveError as err:
+        raise Fail(str(err), EXIT_FE_FAILED) from None
+    payload = dict(command="snap", **r.as_dict(), scene=scene_record)
+    text = (
+        f"snap-through: {d.stack} {d.substrate.name} + {d.kirigami.name}, {pattern.value} "
+        f"L = {fmt(d.L)} m, lambda = {fmt(r.lam)}, {actuation.value} actuation "
+        f"({len(r.displacement)} states, {r.seconds:.1f} s)\n"
+        f"peak force {fmt(r.peak_force)} N at displacement {fmt(r.snap_displacement)} m "
+        f"(from {fmt(r.displacement[0])} m); energy barrier {fmt(r.barrier)} J"
+    )
+    if r.unstable is not None:
+        text += (f"\nunstable equilibrium at displacement {fmt(r.unstable['displacement'])} m, "
+                 f"energy {fmt(r.unstable['energy'])} J")  # fmt: skip
+    text += (f"\nwork along the curve against the energy change: within "
+             f"{100 * r.work_error:.3f} % of the barrier")  # fmt: skip
+    if r.symmetric_path:
+        text += ("\nthe path keeps the simulated part's mirror planes: a snap through an "
+                 "asymmetric mode is not admitted")  # fmt: skip
+    if csv:
+        with open(csv, "w") as f:
+            f.write("displacement_m,force_N,energy_J,hl_mid\n")
+            for row in zip(r.displacement, r.force, r.energy, r.hl_mid):
+                f.write(",".join(repr(float(v)) for v in row) + "\n")
+        text += f"\nwrote {csv}"
+    if plot:
+        try:
+            from ..plots import pyplot, snap_figure
+        except ImportError:
+            raise Fail("--plot needs matplotlib: pip install 'kiricalc[plot]'") from None
+        fig = snap_figure(r.as_dict(), f"{d.stack} {d.substrate.name} + {d.kirigami.name}")
+        fig.savefig(plot, dpi=90)
+        pyplot().close(fig)
+        text += f"\nwrote {plot}"
+    emit(json, payload, text)
+
+
+snap_command = scene_command(_snap, "snap")
 landscape = scene_command(_landscape, "landscape")

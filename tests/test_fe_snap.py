@@ -1,0 +1,66 @@
+"""Snap-through under displacement control: the curve, its work, its limit points."""
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from kiricalc import Design, preset
+from kiricalc.cli import app
+from kiricalc.fe import FESolveError
+from kiricalc.fe.snap import snap
+
+REFERENCE = Design(preset("substrate-fe"), preset("kg-fe"), L=0.04, lam=1.6, thinning=True)
+
+
+@pytest.fixture(scope="module")
+def curve():
+    return snap(REFERENCE, steps=40)
+
+
+def test_the_work_along_the_curve_is_the_energy_change(curve):
+    # ∫ F dδ (trapezoids) against the total potential's change, all along the curve: within
+    # 0.5 % of the barrier at 40 steps (the rule's own error, O(step²))
+    assert curve.work_error < 5e-3
+    assert abs(curve.work - curve.energy_change) < 5e-3 * curve.barrier
+
+
+def test_the_symmetric_trilayer_s_curve_is_odd_and_passes_the_flat_state(curve):
+    d, F, E = (np.array(x) for x in (curve.displacement, curve.force, curve.energy))
+    # the ends: the positive state and its mirror image, no force on either
+    assert d[-1] == pytest.approx(-d[0], rel=1e-12) and E[-1] == pytest.approx(E[0], rel=1e-9)
+    assert abs(F[0]) < 1e-6 * curve.peak_force and abs(F[-1]) < 1e-6 * curve.peak_force
+    # the mirror symmetry of the stack: F(−δ) = −F(δ), E(−δ) = E(δ)
+    assert np.abs(F + F[::-1]).max() < 1e-4 * curve.peak_force
+    assert np.abs(E - E[::-1]).max() < 1e-9 * E.max()
+    # a stretch of negative stiffness between the peak push and the unstable equilibrium at
+    # F = 0 in the middle, which is the flat sheet: the barrier is flat minus buckled energy
+    assert curve.peak_force > 0 and 0 < curve.snap_displacement < d[0]
+    assert abs(curve.unstable["displacement"]) < 1e-6 * d[0]
+    middle = len(d) // 2
+    assert curve.hl_mid[middle] < 1e-6 and curve.barrier == pytest.approx(E[middle] - E[0])
+    assert curve.symmetric_path
+
+
+def test_a_starved_snap_raises_with_its_converged_curve():
+    with pytest.raises(FESolveError) as info:
+        snap(REFERENCE, steps=4, max_halvings=1, newton_iter=1)
+    err = info.value
+    assert "snap" in err.reason and len(err.curve["displacement"]) >= 1
+    assert err.curve["force"][0] == pytest.approx(0.0, abs=1e-9)
+    with pytest.raises(ValueError, match="'actuation'"):
+        snap(REFERENCE, actuation="tips")
+
+
+def test_the_snap_command_writes_the_curve(tmp_path):
+    out = tmp_path / "curve.csv"
+    res = CliRunner().invoke(
+        app, ["snap", "--substrate", "substrate-fe", "--kirigami", "kg-fe", "--lam", "1.6",
+              "--steps", "8", "--actuation", "arms", "--csv", str(out), "--json"],
+    )  # fmt: skip
+    assert res.exit_code == 0, res.output
+    payload = json.loads(res.stdout)
+    assert set(payload["curve"]) >= {"displacement", "force", "energy"}
+    assert payload["peak_force"] > 0 and payload["barrier"] > 0
+    assert len(out.read_text().splitlines()) == 1 + len(payload["curve"]["force"])
