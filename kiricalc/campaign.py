@@ -169,8 +169,77 @@ def _value(key: str, raw, where: str, names: dict | None = None):
     return parse_quantity(raw, dim, f"{where} {key!r}")
 
 
+#: a scene file's tables (kiricalc.fe.scenefile): such a file is a campaign over its λ values
+_SCENE_TABLES = ("design", "pattern", "mesh", "effects", "solver", "outputs")
+#: scene key -> campaign key: ([design] and [pattern] keys go to [grid], the others to [fe])
+_SCENE_TO_GRID = {
+    ("design", k): k
+    for k in ("lam", "L", "substrate", "kirigami", "stack", "t_s", "t_k", "thinning")
+} | {
+    ("pattern", "name"): "pattern",
+    ("pattern", "w_over_L"): "w_over_L",
+    ("mesh", "level"): "level",
+}
+_SCENE_TO_FE = {("mesh", "element"): "element", ("mesh", "volumetric"): "volumetric",
+                ("mesh", "substrate_layers"): "substrate_sublayers", ("solver", "solver"): "solver",
+                ("solver", "poisson"): "poisson", ("solver", "D1"): "D1"}  # fmt: skip
+
+
+def _lam_range(text: str, path: str) -> list:
+    """START:STOP:STEP as the pre-stretches it names."""
+    import numpy as np
+
+    from .units import parse_quantity
+
+    parts = str(text).split(":")
+    try:
+        a, b, step = (parse_quantity(x, "dimensionless", "lam_range") for x in parts)
+    except (TypeError, ValueError):
+        a = b = step = None
+    if len(parts) != 3 or a is None or not step > 0 or b < a or a < 1:
+        raise ValueError(f"campaign file {path!r}: [design] lam_range must be START:STOP:STEP "
+                         f"with 1 <= START <= STOP and STEP > 0; got {text!r}")  # fmt: skip
+    count = int(np.floor((b - a) / step + 1e-9)) + 1
+    return [float(x) for x in np.round(a + step * np.arange(count), 12)]
+
+
+def _campaign_of_scene(doc: dict, path: str) -> dict:
+    """A scene file (``kiricalc verify``'s) as a campaign: every λ of its ``[design] lam`` a
+    point, the rest of the scene the same for all; L by default the pattern's own size."""
+    from .fe.scenefile import read_scene_file
+
+    scene = read_scene_file(path)  # checked as verify checks it: unknown keys with a hint
+    grid, fe = {}, {}
+    for table, keys in scene.items():
+        for key, value in keys.items():
+            if (table, key) in _SCENE_TO_GRID:
+                grid[_SCENE_TO_GRID[(table, key)]] = value
+            elif (table, key) in _SCENE_TO_FE:
+                fe[_SCENE_TO_FE[(table, key)]] = value
+            elif (table, key) == ("design", "materials"):
+                continue  # below
+            elif (table, key) == ("design", "lam_range"):
+                grid["lam"] = _lam_range(value, path)
+            else:
+                raise ValueError(
+                    f"campaign file {path!r}: the scene key [{table}] {key} has no campaign "
+                    "counterpart (a campaign varies lam and the design; use a [grid] file for more)"
+                )
+    if "lam" not in grid:
+        raise ValueError(f"campaign file {path!r}: the scene gives no [design] lam to run")
+    if "L" not in grid:
+        from .patterns import pattern as make_pattern
+
+        grid["L"] = make_pattern(grid.get("pattern", "cross")).L
+    out = {"grid": grid, "fe": fe}
+    if "materials" in scene.get("design", {}):
+        out["materials"] = scene["design"]["materials"]
+    return out
+
+
 def load_campaign(path: str, materials: str | None = None) -> Campaign:
-    """Read a campaign file (module text) into its points.
+    """Read a campaign file (module text) into its points. A scene file (``kiricalc verify``'s
+    tables) is read as the campaign over its λ values.
 
     ``materials`` (or the file's own top-level ``materials = "FILE"`` key, a path relative to
     the campaign file) is a materials file (:func:`kiricalc.materials.read_materials`) whose
@@ -200,6 +269,8 @@ def load_campaign(path: str, materials: str | None = None) -> Campaign:
         raise ValueError(f"campaign file {path!r}: {err.strerror}") from None
     except toml_reader().TOMLDecodeError as err:
         raise ValueError(f"campaign file {path!r} is not valid TOML: {err}") from None
+    if "grid" not in doc and set(doc) & set(_SCENE_TABLES):
+        doc = _campaign_of_scene(doc, path)
     unknown = set(doc) - {"grid", "fe", "materials"}
     if unknown:
         raise ValueError(

@@ -264,3 +264,20 @@ def test_a_campaign_names_materials_of_a_file_and_its_points_carry_their_constan
         ],
     )
     assert res.exit_code == EXIT_BAD_INPUT and "none.toml" in res.stderr
+
+
+def test_a_scene_file_is_a_campaign_over_its_pre_stretches(tmp_path):
+    scene = tmp_path / "scene.toml"
+    scene.write_text('[design]\nsubstrate = "substrate-fe"\nkirigami = "kg-fe"\n'
+                     'lam_range = "1.2:1.6:0.2"\nL = "60mm"\n\n[pattern]\nname = "cross"\n'
+                     '[mesh]\nlevel = "quick"\nsubstrate_layers = 2\n')  # fmt: skip
+    c = load_campaign(str(scene))
+    assert [p["lam"] for p in c.points] == [1.2, 1.4, 1.6]
+    assert {(p["L"], p["kirigami"], p["pattern"], p["level"]) for p in c.points} == {
+        (0.06, "kg-fe", "cross", "quick")
+    }
+    assert c.fe_options == {"substrate_sublayers": 2}
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[design]\nlam = [1.4]\n\n[outputs]\nvtu = "x.vtu"\n')
+    with pytest.raises(ValueError, match="no campaign counterpart"):
+        load_campaign(str(bad))
