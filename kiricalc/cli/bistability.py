@@ -220,6 +220,15 @@ def _snap(
     if r.unstable is not None:
         text += (f"\nunstable equilibrium at displacement {fmt(r.unstable['displacement'])} m, "
                  f"energy {fmt(r.unstable['energy'])} J")  # fmt: skip
+    if d.stack == "trilayer":
+        from ..barrier import barrier_estimate, peak_force_estimate
+
+        cf = d.replace(model="calibrated", lam=r.lam)
+        payload["closed_form"] = dict(barrier=float(barrier_estimate(cf)),
+                                      peak_force=float(peak_force_estimate(cf)))  # fmt: skip
+        text += (f"\nclosed form (kiricalc.barrier, fitted to the FE of the cross): barrier "
+                 f"{fmt(payload['closed_form']['barrier'])} J, peak force "
+                 f"{fmt(payload['closed_form']['peak_force'])} N")  # fmt: skip
     text += (f"\nwork along the curve against the energy change: within "
              f"{100 * r.work_error:.3f} % of the barrier")  # fmt: skip
     if r.symmetric_path:

@@ -185,12 +185,17 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
         while i < len(deltas):
             target = deltas[i]
             h = target - d_now
-            for _ in range(max_halvings + 1):
+            for attempt in range(max_halvings + 1):
                 trial = d_now + h
                 actuator.target = trial
                 guess = u if prev is None else u + (u - prev[1]) * (h / (d_now - prev[0]))
+                # the last try lets Newton follow a local snap (a flap of bare substrate, the
+                # crease) with the continuation's budget, 80 iterations at the default 25
+                last = attempt == max_halvings
+                budget = max(newton_iter, round(3.2 * newton_iter)) if last else newton_iter
                 try:
-                    u_new, _ = newton(problem, guess, max_iter=newton_iter)
+                    u_new, _ = newton(problem, guess, max_iter=budget, patience=6 if not last
+                                      else budget)  # fmt: skip
                     break
                 except NewtonFailure:
                     h *= 0.5
