@@ -29,7 +29,7 @@ def test_a_trilayer_s_negative_state_is_its_positive_one_mirrored(trilayer):
     assert negative.hl_mid == pytest.approx(positive.hl_mid, rel=1e-13)
     assert negative.energy == pytest.approx(positive.energy, rel=1e-13)
     # and it is an equilibrium: Newton from it stays there, at the same energy to its tolerance
-    built = trilayer._model
+    built = trilayer.built
     built.hyper.lam = 1.6
     built.problem.freeze(negative.u)
     u, rep = newton(built.problem, negative.u, max_iter=10)

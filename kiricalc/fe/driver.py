@@ -238,5 +238,5 @@ def run_scene(scene, progress=None) -> FEResult:
         overlap_checked=pattern.name == "cross",
         angle=pattern.angle,
         _substrate_mid=lmesh.substrate_mid,
-        _model=built,
+        built=built,
     )

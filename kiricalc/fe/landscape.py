@@ -75,19 +75,19 @@ class _FlatBranch:
     def __init__(self, result, step: float = 0.05, max_iter: int = 25):
         from .stability import mirror_map
 
-        self.built, th = result._model, result.threshold
+        self.built, th = result.built, result.threshold
         L = float(result.scene.design.L)
         self.mirror = mirror_map(self.built.disc.nodes, self.built.lmesh.substrate_mid, L)
         self.lam, self.u, self.du = th.lam_c, th.state, th.du_dlam
         self.lam_c, self.step, self.max_iter = th.lam_c, step, max_iter
 
     def _solve(self, lam, guess):
-        from .stability import _even
+        from .stability import even_part
 
         self.built.hyper.lam = lam
         try:
-            u, _ = newton(self.built.problem, _even(self.mirror, guess), max_iter=self.max_iter)
-            u, _ = newton(self.built.problem, _even(self.mirror, u), max_iter=self.max_iter)
+            u, _ = newton(self.built.problem, even_part(self.mirror, guess), max_iter=self.max_iter)
+            u, _ = newton(self.built.problem, even_part(self.mirror, u), max_iter=self.max_iter)
         except NewtonFailure as err:
             raise FESolveError(f"flat state past the threshold ({err})", lam, self.lam, self.u,
                                []) from None  # fmt: skip

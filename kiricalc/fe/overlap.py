@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["EdgeCheck", "check_edges", "crossings", "winding_numbers"]
+__all__ = ["EdgeCheck", "check_edges", "crossings", "winding_numbers", "stack_corners"]
 
 
 @dataclass
@@ -75,7 +75,7 @@ def _crossing_pairs(p):
     return np.argwhere(cross & far)
 
 
-def _corners(layers):
+def stack_corners(layers):
     """(interface z, the kirigami's far face z) of each kirigami layer, in the mesh [m]."""
     tops = np.cumsum([s.thickness for s in layers])
     sub = [s.name for s in layers].index("substrate")
@@ -144,7 +144,7 @@ def section_outline(basis, u, pattern, layers, x, corner, side=1.0, samples=120)
     """The deformed outline across the +x arm's long side at reference ``x``, in the plane
     normal to the arm's deformed direction, relative to the corner [m].
 
-    ``corner`` indexes the kirigami layers on the substrate (``_corners``: bottom first);
+    ``corner`` indexes the kirigami layers on the substrate (``stack_corners``: bottom first);
     ``side`` is +1 for the side y > 0, −1 for y < 0 (full model only). Returns (plane, n_out,
     n_side): the points (k, 2), the first ``n_out`` of them the outline (``n_side`` down the
     side face, then out along the bare surface), the rest its closure through the material.
@@ -159,7 +159,7 @@ def _section_points(pattern, layers, x, corner, side, samples):
     half_w, _, a, t_s = arm_geometry(pattern, layers)
     eps = 1e-7 * pattern.L
     out = min(2.0 * t_s, 0.8 * (a - x - half_w))
-    near, far = _corners(layers)[corner]
+    near, far = stack_corners(layers)[corner]
     inward = np.sign(far - near)  # from the corner into the kirigami
     zk = np.linspace(far - inward * eps, near, samples // 3)
     ys = half_w + np.linspace(eps, out, samples)
@@ -247,7 +247,7 @@ def check_edges(
         _section_points(pattern, layers, x, corner, sy, samples)
         for x in xs
         for sy in sides
-        for corner in range(len(_corners(layers)))
+        for corner in range(len(stack_corners(layers)))
     ]
     M = _probes(disc, np.hstack([s[0] for s in sections]))
     start = 0

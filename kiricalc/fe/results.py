@@ -89,7 +89,7 @@ class FEResult:
     overlap_checked: bool = True
     angle: float | None = None  # the opening of the simulated sector [rad] ("sector" model)
     _substrate_mid: float = field(default=0.0, repr=False)
-    _model: object = field(default=None, repr=False)  # the build.Model it was solved on
+    built: object = field(default=None, repr=False)  # the build.Model it was solved on
 
     def midsurface(self, lam: float | None = None, whole: bool = True) -> np.ndarray:
         """The substrate mid-surface's deformed nodes at ``lam`` (the last reported by default),

@@ -145,7 +145,7 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
     if x.state != "positive":
         raise FESolveError(f"the sheet is {x.state} at this pre-stretch: nothing to snap", lam,
                            lam, result.states[lam], result.path)  # fmt: skip
-    built = result._model
+    built = result.built
     L = float(design.L)
     node = _actuated_node(built, actuation, L)
     dof = 3 * node + 2

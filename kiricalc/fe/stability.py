@@ -34,7 +34,16 @@ import numpy as np
 from .solve import FESolveError, NewtonFailure, Problem, Step, newton, path_tangent
 from .terms import PairedTerm
 
-__all__ = ["FlatPoint", "Threshold", "find_threshold", "smallest_eigenpair", "branch_guess"]
+__all__ = [
+    "FlatPoint",
+    "Threshold",
+    "find_threshold",
+    "smallest_eigenpair",
+    "branch_guess",
+    "even_part",
+    "mirror_map",
+    "follow_branch",
+]
 
 
 @dataclass
@@ -245,7 +254,7 @@ def eigenvalue_slope(problem: Problem, set_lam, u, lam, phi, tangent, step: floa
     return (up - down) / (2 * d)
 
 
-def _even(mirror, u):
+def even_part(mirror, u):
     """The mirror-symmetric part ½(u + M u) of a dof vector (u itself without a mirror)."""
     if mirror is None:
         return u
@@ -283,7 +292,7 @@ def _follow_flat_branch(
         raise FESolveError(f"flat state at lam = 1 ({err})", 1.0, 1.0, u, steps) from None
     steps.append(Step(1.0, rep.iterations, rep.residual, rep.energy, "flat branch"))
     mu, phi = smallest_eigenpair(problem, u)
-    lam, tangent = 1.0, _even(mirror, _flat_tangent(problem, set_lam, u, 1.0))
+    lam, tangent = 1.0, even_part(mirror, _flat_tangent(problem, set_lam, u, 1.0))
     slope = eigenvalue_slope(problem, set_lam, u, lam, phi, tangent)
     points = [FlatPoint(1.0, mu, problem.linear.negative, rep.iterations, slope)]
     pending = sorted(s for s in stops if s > 1.0)
@@ -327,7 +336,7 @@ def _follow_flat_branch(
         h = 1.0 / lam - 1.0 / trial
         t_tau = lam**2 * tangent
         if curvature is None:
-            curvature = _even(mirror, _flat_curvature(problem, set_lam, u, lam, t_tau))
+            curvature = even_part(mirror, _flat_curvature(problem, set_lam, u, lam, t_tau))
         guess = u + h * t_tau + 0.5 * h * h * curvature
         set_lam(trial)
         try:
@@ -346,11 +355,11 @@ def _follow_flat_branch(
                 set_lam(lam)
                 raise FESolveError(f"flat branch: {err}", trial, lam, u, steps) from None
             continue
-        u_new = _even(mirror, u_new)
+        u_new = even_part(mirror, u_new)
         mu_new, phi_new = smallest_eigenpair(problem, u_new, v0=phi)
         lam, u, phi, curvature = trial, u_new, phi_new, None
         steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "flat branch"))
-        tangent = _even(mirror, _flat_tangent(problem, set_lam, u, lam))
+        tangent = even_part(mirror, _flat_tangent(problem, set_lam, u, lam))
         slope_new = eigenvalue_slope(problem, set_lam, u, lam, phi, tangent)
         points.append(FlatPoint(lam, mu_new, problem.linear.negative, rep.iterations, slope_new))
         if progress is not None:
@@ -436,7 +445,10 @@ def _follow_flat_branch(
     u_c = (
         near[2]
         + h * t_tau
-        + 0.5 * h * h * _even(mirror, _flat_curvature(problem, set_lam, near[2], near[0], t_tau))
+        + 0.5
+        * h
+        * h
+        * even_part(mirror, _flat_curvature(problem, set_lam, near[2], near[0], t_tau))
     )
     set_lam(lam_c)
     psi, quartic = _second_order(problem, u_c, phi, amplitude, mirror)
@@ -479,7 +491,7 @@ def _second_order(problem: Problem, u_c, phi, scale, mirror=None):
     q_phi = problem.restrict(phi)
     x_b = problem.linear.solve_with_last_factor(-0.5 * r2)
     x_phi = problem.linear.solve_with_last_factor(q_phi)
-    psi = _even(mirror, problem.expand(x_b - (q_phi @ x_b) / (q_phi @ x_phi) * x_phi))
+    psi = even_part(mirror, problem.expand(x_b - (q_phi @ x_b) / (q_phi @ x_phi) * x_phi))
 
     def slope_over_a(a):
         return (

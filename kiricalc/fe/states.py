@@ -98,7 +98,7 @@ def states_of(result, lam=None, max_iter: int = 80) -> StatesResult:
     if lam not in result.states:
         raise ArgumentError("lam", f"must be a reported pre-stretch {sorted(result.states)}; "
                             f"got {lam!r}")  # fmt: skip
-    built, scene = result._model, result.scene
+    built, scene = result.built, result.scene
     reported = next(r for r in result.results if r.lam == lam)
     closed_hl = reported.hl_closed_form
     L = float(scene.design.L)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..overlap import _corners, arm_geometry
+from ..overlap import arm_geometry, stack_corners
 
 __all__ = ["ContactSurface", "graded", "arm_sides"]
 
@@ -103,7 +103,7 @@ class ContactSurface:
         grids, points, step = [], [], spacing * t_s
         offset = 0
         for turns, sy in arm_sides(pattern.model):
-            for near, far in _corners(layers):
+            for near, far in stack_corners(layers):
                 inward = np.sign(far - near)
                 t_k = abs(far - near)
                 # the outline's arc length: −t_k at the far face, 0 at the corner, out at the end
