@@ -185,24 +185,6 @@ _SCENE_TO_FE = {("mesh", "element"): "element", ("mesh", "volumetric"): "volumet
                 ("solver", "poisson"): "poisson", ("solver", "D1"): "D1"}  # fmt: skip
 
 
-def _lam_range(text: str, path: str) -> list:
-    """START:STOP:STEP as the pre-stretches it names."""
-    import numpy as np
-
-    from .units import parse_quantity
-
-    parts = str(text).split(":")
-    try:
-        a, b, step = (parse_quantity(x, "dimensionless", "lam_range") for x in parts)
-    except (TypeError, ValueError):
-        a = b = step = None
-    if len(parts) != 3 or a is None or not step > 0 or b < a or a < 1:
-        raise ValueError(f"campaign file {path!r}: [design] lam_range must be START:STOP:STEP "
-                         f"with 1 <= START <= STOP and STEP > 0; got {text!r}")  # fmt: skip
-    count = int(np.floor((b - a) / step + 1e-9)) + 1
-    return [float(x) for x in np.round(a + step * np.arange(count), 12)]
-
-
 def _campaign_of_scene(doc: dict, path: str) -> dict:
     """A scene file (``kiricalc verify``'s) as a campaign: every λ of its ``[design] lam`` a
     point, the rest of the scene the same for all; L by default the pattern's own size."""
@@ -219,7 +201,10 @@ def _campaign_of_scene(doc: dict, path: str) -> dict:
             elif (table, key) == ("design", "materials"):
                 continue  # below
             elif (table, key) == ("design", "lam_range"):
-                grid["lam"] = _lam_range(value, path)
+                from .units import stretch_range
+
+                where = f"campaign file {path!r}: [design] lam_range"
+                grid["lam"] = [float(x) for x in stretch_range(value, where)]
             else:
                 raise ValueError(
                     f"campaign file {path!r}: the scene key [{table}] {key} has no campaign "

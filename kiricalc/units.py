@@ -79,3 +79,31 @@ def parse_quantity(text, dimension: str, option: str, *, subject: str | None = N
     if other is not None:
         raise ValueError(f"{named} takes {kind}; got {text!r}, a {other}")
     raise ValueError(f"{named} takes {kind}; got {text!r}, unknown unit {unit!r}")
+
+
+def stretch_range(text: str, where: str):
+    """The pre-stretches START:STOP:STEP names, as an array (at most 100000 of them).
+
+    ``where`` names the source in the error (e.g. "option --lam-range").
+
+    Examples
+    --------
+    >>> stretch_range("1.2:1.6:0.2", "option --lam-range").tolist()
+    [1.2, 1.4, 1.6]
+    """
+    import numpy as np
+
+    parts = str(text).split(":")
+    if len(parts) != 3:
+        raise ValueError(f"{where} takes START:STOP:STEP (e.g. 1:2:0.1); got {text!r}")
+    a, b, step = (parse_quantity(x, "dimensionless", where, subject=where) for x in parts)
+    if not step > 0 or b < a:
+        raise ValueError(f"{where} needs STEP > 0 and STOP >= START; got {text!r}")
+    if a < 1:
+        raise ValueError(
+            f"{where} must start at a pre-stretch >= 1; got START = {parts[0]} in {text!r}"
+        )
+    count = int(np.floor((b - a) / step + 1e-9)) + 1
+    if count > 100_000:
+        raise ValueError(f"{where} gives {count} values; at most 100000")
+    return np.round(a + step * np.arange(count), 12)

@@ -335,23 +335,13 @@ def check_plausible(d, raw: dict):
 
 
 def lam_values(text: str, option: str = "--lam-range"):
-    """START:STOP:STEP of pre-stretches, as an array."""
-    import numpy as np
+    """START:STOP:STEP of pre-stretches, as an array (:func:`kiricalc.units.stretch_range`)."""
+    from ..units import stretch_range
 
-    parts = text.split(":")
-    if len(parts) != 3:
-        raise Fail(f"option {option} takes START:STOP:STEP (e.g. 1:2:0.1); got {text!r}")
-    a, b, step = (parse_quantity(x, "dimensionless", option) for x in parts)
-    if not step > 0 or b < a:
-        raise Fail(f"option {option} needs STEP > 0 and STOP >= START; got {text!r}")
-    if a < 1:
-        raise Fail(
-            f"option {option} must start at a pre-stretch >= 1; got START = {parts[0]} in {text!r}"
-        )
-    count = int(np.floor((b - a) / step + 1e-9)) + 1
-    if count > 100_000:
-        raise Fail(f"option {option} gives {count} values; at most 100000")
-    return np.round(a + step * np.arange(count), 12)
+    try:
+        return stretch_range(text, f"option {option}")
+    except ValueError as err:
+        raise Fail(str(err)) from None
 
 
 def design_json(d, pattern=None) -> dict:

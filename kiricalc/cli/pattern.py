@@ -2,6 +2,9 @@
 ``--pattern-param``, for the closed form (its coverage and size) and for the FE (its
 geometry)."""
 
+import functools
+import os
+
 from ..units import parse_quantity
 from ._app import Fail
 
@@ -53,8 +56,6 @@ def pattern_parameters(name: str, items) -> dict:
 def pattern_of(pattern, pattern_file=None, pattern_param=None):
     """The :class:`kiricalc.patterns.Pattern` of ``--pattern``, ``--pattern-file`` and
     ``--pattern-param``."""
-    from .. import patterns
-
     name = pattern.value
     if (name == "polygon") != (pattern_file is not None):
         raise Fail(
@@ -63,12 +64,25 @@ def pattern_of(pattern, pattern_file=None, pattern_param=None):
             else f"--pattern-file is the outline of --pattern polygon; got --pattern {name}"
         )
     params = pattern_parameters(name, pattern_param)
-    if name != "polygon":
-        return patterns.pattern(name, **params)
     try:
-        return patterns.read_polygon(pattern_file)
+        # a command asks for its pattern twice (the design's n and L, the FE's geometry): the
+        # file is read again only when it changed
+        stamp = None
+        if pattern_file is not None:
+            st = os.stat(pattern_file)
+            stamp = (st.st_mtime_ns, st.st_size)
+        return _made(name, pattern_file, tuple(sorted(params.items())), stamp)
     except OSError as err:
         raise Fail(f"option --pattern-file: cannot read {pattern_file!r}: {err.strerror}") from None
+
+
+@functools.lru_cache(maxsize=8)
+def _made(name, pattern_file, params, stamp):
+    from .. import patterns
+
+    if name != "polygon":
+        return patterns.pattern(name, **dict(params))
+    return patterns.read_polygon(pattern_file)
 
 
 def fe_pattern(pattern, pattern_file=None, pattern_param=None) -> dict:

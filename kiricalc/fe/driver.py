@@ -21,6 +21,7 @@ from .solve import (
     Step,
     continuation,
     newton,
+    snap_budget,
 )
 
 __all__ = ["run_scene", "run_threshold"]
@@ -171,8 +172,7 @@ def run_scene(scene, progress=None) -> FEResult:
                         progress=progress,
                         max_iter=2 * scene.max_iter,
                         min_ds=scene.min_step,
-                        # the continuation's snap budget, 80 at the default 25 a step
-                        snap_iter=max(1, round(3.2 * scene.max_iter)),
+                        snap_iter=snap_budget(scene.max_iter),
                     )
                 except FESolveError as err:
                     err.path = path + err.path

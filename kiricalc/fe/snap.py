@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .measure import axis_nodes
-from .solve import FESolveError, NewtonFailure, newton
+from .solve import FESolveError, NewtonFailure, newton, snap_budget
 
 __all__ = ["Actuator", "SnapResult", "snap", "ACTUATIONS"]
 
@@ -106,8 +106,9 @@ class SnapResult:
                     seconds=self.seconds)  # fmt: skip
 
 
-def _actuated_node(built, actuation: str, L: float) -> int:
-    mid, centre, axis_end = axis_nodes(built.disc, built.lmesh, L)
+def _actuated_node(built, actuation: str, L: float, nodes) -> int:
+    """The mid-surface node the actuator holds; ``nodes`` are :func:`axis_nodes`'."""
+    mid, centre, axis_end = nodes
     if actuation == "apex":
         return axis_end
     X = built.disc.nodes
@@ -147,7 +148,8 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
                            lam, result.states[lam], result.path)  # fmt: skip
     built = result.built
     L = float(design.L)
-    node = _actuated_node(built, actuation, L)
+    nodes = axis_nodes(built.disc, built.lmesh, L)
+    node = _actuated_node(built, actuation, L, nodes)
     dof = 3 * node + 2
     problem = built.problem
     built.hyper.lam = lam
@@ -163,6 +165,7 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
     problem.terms.append(actuator)
     problem.assembled[actuator.name] = 0
     copies = built.pattern.copies
+    mid = nodes[0]
     try:
         start = float(u[dof])
         deltas = list(np.linspace(start, -start, int(steps) + 1))
@@ -174,8 +177,7 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
             curve["displacement"].append(float(d))
             curve["force"].append(copies * actuator.force(state))
             curve["energy"].append(copies * float(strain))
-            curve["hl_mid"].append(float(np.ptp(xs[2][axis_nodes(built.disc, built.lmesh, L)[0]]))
-                                   / L)  # fmt: skip
+            curve["hl_mid"].append(float(np.ptp(xs[2][mid])) / L)
             # the total potential (strain, contact, actuator): its change is the work
             curve["total"].append(copies * float(problem.energy(state)))
 
@@ -190,9 +192,9 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
                 actuator.target = trial
                 guess = u if prev is None else u + (u - prev[1]) * (h / (d_now - prev[0]))
                 # the last try lets Newton follow a local snap (a flap of bare substrate, the
-                # crease) with the continuation's budget, 80 iterations at the default 25
+                # crease) with the continuation's budget
                 last = attempt == max_halvings
-                budget = max(newton_iter, round(3.2 * newton_iter)) if last else newton_iter
+                budget = snap_budget(newton_iter) if last else newton_iter
                 try:
                     u_new, _ = newton(problem, guess, max_iter=budget, patience=6 if not last
                                       else budget)  # fmt: skip

@@ -22,6 +22,7 @@ __all__ = [
     "NewtonReport",
     "newton",
     "newton_fixed",
+    "snap_budget",
     "continuation",
     "path_tangent",
     "Step",
@@ -393,6 +394,16 @@ class Step:
     residual: float
     energy: float
     kind: str = "continuation"  # or "re-solve without imperfection"
+
+
+def snap_budget(max_iter: int) -> int:
+    """Newton's iterations for following a snap to another branch: the continuation's 80 at the
+    default 25 a step, in that proportion for another budget (a starved solve stays starved).
+
+    >>> snap_budget(25), snap_budget(1)
+    (80, 3)
+    """
+    return max(int(max_iter), round(3.2 * max_iter))
 
 
 @dataclass

@@ -565,6 +565,15 @@ def _extrapolate(points, s, mirror=None):
     return out
 
 
+def _follow_snap(problem: Problem, u, rtol: float, budget: int):
+    """Newton from ``u`` with ``budget`` iterations and as much patience: (u, report), or None
+    when it does not converge."""
+    try:
+        return newton(problem, u, rtol=rtol, max_iter=budget, patience=budget)
+    except NewtonFailure:
+        return None
+
+
 def follow_branch(
     problem: Problem,
     set_lam,
@@ -688,13 +697,9 @@ def follow_branch(
                     # substrate snapping, say). Let Newton follow the snap from the last state
                     # with a generous budget, as the continuation does, once per state
                     snapped_at = lam
-                    try:
-                        u_new, rep = newton(problem, u, rtol=path_rtol, max_iter=snap_iter,
-                                            patience=snap_iter)  # fmt: skip
-                    except NewtonFailure:
-                        pass
-                    else:
-                        lam, u = trial, u_new
+                    snapped = _follow_snap(problem, u, path_rtol, snap_iter)
+                    if snapped is not None:
+                        (u, rep), lam = snapped, trial
                         history = [(s_trial, u - flat(lam))]  # no extrapolation across a snap
                         steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "snap"))
                         ds = 4 * min_ds
