@@ -17,6 +17,7 @@ UNITS = {
     "length": {"m": 0, "cm": -2, "mm": -3, "um": -6, "µm": -6, "μm": -6},
     "modulus": {"Pa": 0, "kPa": 3, "MPa": 6, "GPa": 9},
     "density": {"kg/m3": 0, "kg/m^3": 0, "g/cm3": 3, "g/cm^3": 3},
+    "acceleration": {"m/s2": 0, "m/s^2": 0},
     "dimensionless": {},
 }
 DIMENSIONS = tuple(UNITS)

@@ -47,7 +47,7 @@ def test_predict_json_matches_api_field_by_field():
         "C2": 185800.0,
         "thickness": 0.0014,
         "E": KW.E,
-        "density": None,
+        "density": 1070.0,
         "stretch_range": [1.0, 2.0],
     }
     assert out["design"]["pattern"] == "full" and out["valid"] is True and out["validity"] is None

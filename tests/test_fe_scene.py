@@ -242,7 +242,7 @@ def test_vtu_export(quick_cross, tmp_path):
 
 def test_scene_validation():
     with pytest.raises(ValueError, match="'effects' must be drawn from"):
-        Scene.from_design(design(), effects=frozenset({"gravity"}))
+        Scene.from_design(design(), effects=frozenset({"magnetism"}))
     with pytest.raises(ValueError, match="'level' must be one of"):
         Scene.from_design(design(), level="ultra")
     with pytest.raises(ValueError, match="strictly increasing"):

@@ -68,13 +68,12 @@ def test_energy_increases_with_stretch_for_kw(e1, e2):
 
 
 def test_presets_are_the_paper_table():
-    assert k.preset("substrate") == k.Material(
-        22.1e3, 1.7e3, 1.1e-3, name="substrate", stretch_range=(1.0, 2.0)
-    )
-    assert k.preset("kg") == k.Material(17.9e3, 84.5e3, 1.6e-3, name="kg", stretch_range=(1.0, 2.0))
-    assert k.preset("kw") == k.Material(
-        -2.6e3, 185.8e3, 1.4e-3, name="kw", stretch_range=(1.0, 2.0)
-    )
+    # the constants are the paper's Table 1; the density (which the paper does not give) is
+    # the value assumed for every sheet
+    same = dict(stretch_range=(1.0, 2.0), density=1070.0)
+    assert k.preset("substrate") == k.Material(22.1e3, 1.7e3, 1.1e-3, name="substrate", **same)
+    assert k.preset("kg") == k.Material(17.9e3, 84.5e3, 1.6e-3, name="kg", **same)
+    assert k.preset("kw") == k.Material(-2.6e3, 185.8e3, 1.4e-3, name="kw", **same)
     assert {"substrate", "kg", "kw"} <= set(k.presets())
 
 

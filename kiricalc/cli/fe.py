@@ -39,6 +39,7 @@ from .options import (
 )
 from .progress import solve_with_progress
 from .scene import scene_command
+from .weight import weight_line, weight_options
 
 
 class Level(str, Enum):
@@ -169,6 +170,28 @@ def _verify(
         ),
     ] = True,
     solver: SolverOpt = None,
+    gravity: Annotated[
+        bool,
+        typer.Option(
+            "--gravity/--no-gravity",
+            help="Weigh the sheet (the materials' density x g, downward), carried by a mount "
+            "under its centre: the two states then differ (docs/bistability.md).",
+        ),
+    ] = False,
+    g: Annotated[
+        Optional[str],
+        typer.Option(
+            "--g",
+            help="With --gravity: g [m/s^2] (default 9.80665; negative: the sheet upside down).",
+        ),
+    ] = None,
+    mount_radius: Annotated[
+        Optional[str],
+        typer.Option(
+            "--mount-radius",
+            help="With --gravity: radius of the mount under the centre (default L/24).",
+        ),
+    ] = None,
     states: Annotated[
         StatesChoice,
         typer.Option(
@@ -204,10 +227,8 @@ def _verify(
         **design_options(dict(locals(), lam=str(lams[-1]), eps=None, energy=Energy.linear))
     )
     options = _fe_options(poisson=poisson, d1=d1, substrate_layers=substrate_layers, solver=solver)
-    if not contact:
-        from ..fe import Scene
-
-        options["effects"] = Scene.from_design(d).effects - {"contact"}
+    options |= weight_options(d, pattern, contact=contact, gravity=gravity, g=g,
+                               mount_radius=mount_radius)  # fmt: skip
     result = solve_with_progress(
         fe_verify,
         d,
@@ -283,6 +304,7 @@ def _verify(
             "pass through the kirigami unseen"
         )
     text += "\n" + _threshold_line(result.branch, result.lam_c, result.threshold)
+    text += weight_line(result)
     if vtu:
         text += f"\nwrote {vtu}"
     overlapping = [r for r in result.results if r.surface_overlap]
@@ -312,9 +334,16 @@ def _both_states(result, payload) -> str:
     found = [states_of(result, r.lam) for r in result.results]
     payload["states"] = [dict(lam=f.lam, **s.as_dict()) for f in found for s in f.states]
     payload["bistable"] = [dict(lam=f.lam, bistable=f.bistable, note=f.note) for f in found]
-    rows = [[f.lam, s.name, s.hl_mid, s.energy, s.stable, s.how] for f in found for s in f.states]
+    weighed = result.weight_options() is not None
+    rows = [
+        [f.lam, s.name, s.hl_mid, s.energy] + ([s.potential] if weighed else []) + [s.stable, s.how]
+        for f in found
+        for s in f.states
+    ]
     text = "\n" + table(
-        ["lambda", "state", "H/L mid-surface", "strain energy [J]", "stable", "found as"],
+        ["lambda", "state", "H/L mid-surface", "strain energy [J]"]
+        + (["strain + weight [J]"] if weighed else [])
+        + ["stable", "found as"],
         rows,
         title="both states",
     )

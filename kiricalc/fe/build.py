@@ -73,6 +73,7 @@ class Model:
     load: object
     problem: object
     thickness: float
+    weight: object = None  # the gravity effect's weight term (None: a weightless scene)
 
 
 def build_model(scene) -> Model:
@@ -113,7 +114,7 @@ def build_model(scene) -> Model:
         disc, materials, sub_index, thinning="thinning" in effects, volumetric=scene.volumetric
     )
     thickness = sum(s.thickness for s in layers)
-    parts = ModelParts(disc, pattern, layers, materials, sub_index, thickness, L)
+    parts = ModelParts(disc, pattern, layers, materials, sub_index, thickness, L, hyper)
     terms, by_effect = [hyper], {}
     for name, effect in EFFECTS.items():
         # an effect's terms exist only in a scene that names it
@@ -121,7 +122,13 @@ def build_model(scene) -> Model:
             by_effect[name] = effect.build(scene, parts)
             terms.extend(by_effect[name])
     load = (by_effect.get("imperfection") or [None])[0]
-    free, weights = mirror_constraints(disc, lmesh, pattern.model, pattern.angle)
+    weight = (by_effect.get("gravity") or [None])[0]
+    # a term that holds the sheet vertically (the gravity effect's mount) replaces the hold of
+    # the centre in z
+    supported = any(getattr(t, "supports", False) for t in terms)
+    free, weights = mirror_constraints(
+        disc, lmesh, pattern.model, pattern.angle, hold_centre=not supported
+    )
     # residual tolerance relative to μ t²: small enough to resolve the imperfection load and
     # bending forces of thin stacks (which scale with t³), large enough to reach in float64
     problem = Problem(
@@ -133,4 +140,6 @@ def build_model(scene) -> Model:
         solver=scene.solver,
         weights=weights,
     )
-    return Model(pattern, plan, layers, sub_index, lmesh, disc, hyper, load, problem, thickness)
+    return Model(
+        pattern, plan, layers, sub_index, lmesh, disc, hyper, load, problem, thickness, weight
+    )

@@ -7,7 +7,8 @@ import numpy as np
 __all__ = ["mirror_constraints"]
 
 
-def mirror_constraints(disc, lmesh, model: str, angle: float | None = None):
+def mirror_constraints(disc, lmesh, model: str, angle: float | None = None,
+                       hold_centre: bool = True):  # fmt: skip
     """The dof -> unknown map of the model's mirror planes, with no rigid motion left, and the
     dofs' weights on their unknowns (None: all 1).
 
@@ -15,7 +16,8 @@ def mirror_constraints(disc, lmesh, model: str, angle: float | None = None):
     the plane at ``angle`` to the x axis, no displacement across it: u_x = cos α·s and
     u_y = sin α·s with one unknown s (a weighted tie). Quarter: u_x = 0 on x = 0 and u_y = 0
     on y = 0. Full: the centre line held in plane and one axis node held in y. In all four the
-    centre of the substrate's mid-plane is held in z.
+    centre of the substrate's mid-plane is held in z, unless ``hold_centre`` is False (a term
+    then holds the sheet vertically: the gravity effect's mount).
     """
     from .solve import dof_index
 
@@ -46,7 +48,7 @@ def mirror_constraints(disc, lmesh, model: str, angle: float | None = None):
         fixed[line, 1] = True
         axis = np.flatnonzero(on_y0 & (X[0] > tol) & (np.abs(X[2] - lmesh.substrate_mid) < tol))
         fixed[axis[np.argmax(X[0, axis])], 1] = True  # no spin about z
-    fixed[centre, 2] = True
+    fixed[centre, 2] = hold_centre
     fixed[tie, 1] = True  # numbered below as its node's u_x
     index = dof_index(~fixed.ravel()).reshape(-1, 3)
     index[tie, 1] = index[tie, 0]

@@ -98,36 +98,52 @@ def run_scene(scene, progress=None) -> FEResult:
     results, states, solves = [], {}, []
     opts = ContinuationOptions(max_iter=scene.max_iter, min_step=scene.min_step)
 
-    def measure(lam, u, iterations):
+    weight, weight_steps = built.weight, []
+    if weight is not None:
+        weight.scale = 0.0  # the path is solved weightless; each reported state with its weight
+
+    def resolved(term, during, lam, u, path, what):
+        """``u`` solved again with ``term.scale`` at ``during`` (restored after), by Newton with
+        a generous budget (it may fall a long way: to flat, below the threshold)."""
+        before, term.scale = term.scale, during
+        try:
+            return newton(
+                problem, u, max_iter=opts.snap_iter, rtol=opts.rtol, patience=opts.snap_iter
+            )
+        except NewtonFailure as err:
+            last = path[-1].lam if path else lam
+            raise FESolveError(f"{what} did not converge ({err})", lam, last, u, path) from None
+        finally:
+            term.scale = before
+
+    def measure(lam, u, iterations, path=None):
+        if weight is not None:
+            u, rep = resolved(weight, 1.0, lam, u, path or [], "re-solve with the sheet's weight")
+            solves.append(f"re-solve with the weight at lam = {lam:g}")
+            # kept apart from the path's own steps, which its predictor reads
+            weight_steps.append(
+                Step(lam, rep.iterations, rep.residual, rep.energy, "re-solve with weight")
+            )
+            iterations += rep.iterations
+            weight.scale = 1.0  # measured as weighed
         ref = float(closed_hl[scene.lams.index(lam)])
-        results.append(measure_state(built, lam, u, iterations, ref, (mid, centre, axis_end)))
+        try:
+            results.append(measure_state(built, lam, u, iterations, ref, (mid, centre, axis_end)))
+        finally:
+            if weight is not None:
+                weight.scale = 0.0
         states[lam] = u
 
     def on_target(lam, u, path):
         if load is None:
-            measure(lam, u, 0)
+            measure(lam, u, 0, path)
             return
-        load.scale = 0.0
-        try:
-            # may have to fall back a long way (to flat, below the threshold): a generous budget
-            u_clean, rep = newton(
-                problem, u, max_iter=opts.snap_iter, rtol=opts.rtol, patience=opts.snap_iter
-            )
-        except NewtonFailure as err:
-            raise FESolveError(
-                f"re-solve without the imperfection did not converge ({err})",
-                lam,
-                path[-1].lam,
-                u,
-                path,
-            ) from None
-        finally:
-            load.scale = 1.0
+        u_clean, rep = resolved(load, 0.0, lam, u, path, "re-solve without the imperfection")
         solves.append(f"re-solve without imperfection at lam = {lam:g}")
         path.append(
             Step(lam, rep.iterations, rep.residual, rep.energy, "re-solve without imperfection")
         )
-        measure(lam, u_clean, rep.iterations)
+        measure(lam, u_clean, rep.iterations, path)
 
     def set_lam(lam):
         hyper.lam = lam
@@ -153,7 +169,7 @@ def run_scene(scene, progress=None) -> FEResult:
                 mirror=mirror,
                 lam_max=max(3.0, scene.lams[-1]),
                 stops=scene.lams,
-                on_stop=lambda lam, u, steps: measure(lam, u, 0),
+                on_stop=lambda lam, u, steps: measure(lam, u, 0, steps),
                 progress=progress,
             )
             path = list(threshold.steps)
@@ -168,7 +184,7 @@ def run_scene(scene, progress=None) -> FEResult:
                         above,
                         orient=orient,
                         mirror=mirror,
-                        on_target=lambda lam, u, steps: measure(lam, u, 0),
+                        on_target=lambda lam, u, steps: measure(lam, u, 0, steps),
                         progress=progress,
                         max_iter=2 * scene.max_iter,
                         min_ds=scene.min_step,
@@ -206,6 +222,10 @@ def run_scene(scene, progress=None) -> FEResult:
         err.results = sorted(results, key=lambda r: r.lam)
         err.lam_c = None if threshold is None else threshold.lam_c
         raise
+    finally:
+        if weight is not None:
+            weight.scale = 1.0  # the model as built: weighed (states and snaps solve on it)
+    path = path + weight_steps
     results.sort(key=lambda r: r.lam)
     seconds = dict(
         setup=t_setup,

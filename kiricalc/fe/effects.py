@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-__all__ = ["Effect", "EFFECTS", "register_effect", "ModelParts"]
+__all__ = ["Effect", "EFFECTS", "register_effect", "ModelParts", "refuse_effect"]
 
 
 @dataclass
@@ -25,7 +25,8 @@ class ModelParts:
 
     disc : the Discretisation; pattern : the fe.geometry.Pattern simulated; layers : the
     stack's LayerSpecs bottom up; laws : layer index -> MooneyRivlin; sub_index : the
-    substrate's layer; thickness : the stack's mesh thickness [m]; L : the design's size [m]
+    substrate's layer; thickness : the stack's mesh thickness [m]; L : the design's size [m];
+    hyper : the HyperelasticLayers term (its ``lam`` is the path's pre-stretch)
     """
 
     disc: object
@@ -35,6 +36,7 @@ class ModelParts:
     sub_index: int
     thickness: float
     L: float
+    hyper: object = None  # the HyperelasticLayers (its pre-stretch, set along the path)
 
 
 @dataclass(frozen=True)
@@ -75,6 +77,30 @@ def _contact(scene, parts: ModelParts) -> list:
     return [EdgeContact(parts.disc, parts.pattern, parts.layers, modulus=mu)]
 
 
+def _gravity(scene, parts: ModelParts) -> list:
+    from .gravity import build_gravity
+
+    design = scene.design
+    densities = {
+        i: (design.substrate if i == parts.sub_index else design.kirigami).density
+        for i in range(len(parts.layers))
+    }
+    radius = scene.weight.radius(parts.L)
+    mu = parts.laws[parts.sub_index].mu
+    return build_gravity(parts.disc, parts.hyper, densities, scene.g, radius, mu,
+                         parts.L)  # fmt: skip
+
+
+def refuse_effect(scene_options: dict, name: str, why: str) -> None:
+    """Raise when the scene options a study was given ask for the effect ``name``, which that
+    study does not model (``why`` says so)."""
+    effects = scene_options.get("effects")
+    if effects is not None and name in effects:
+        from .._validate import ArgumentError
+
+        raise ArgumentError("effects", f"cannot hold {name!r} here: {why}; got {sorted(effects)}")
+
+
 #: name -> Effect, in build order
 EFFECTS: dict[str, Effect] = {}
 
@@ -107,5 +133,8 @@ for _effect in (
            reads="geometry (the model: eighth, quarter, sector or full)"),
     Effect("contact", True, "the bare substrate may not pass through itself or the kirigami's "
            "side face (the cross)", build=_contact),
+    Effect("gravity", False, "the layers' weight (density x g, downward), carried by a mount "
+           "under the centre; the path is solved weightless, each reported state with its "
+           "weight", build=_gravity, keeps_mirror=False),
 ):  # fmt: skip
     register_effect(_effect)

@@ -123,7 +123,10 @@ def landscape(design, lams, level="quick", **scene_options) -> LandscapeResult:
     [0.0, ..., ...]
     """
     from . import verify
+    from .effects import refuse_effect
 
+    refuse_effect(scene_options, "gravity", "the landscape compares the flat and buckled "
+                  "states of a weightless sheet (a weighed one is never flat)")  # fmt: skip
     lams = [float(x) for x in lams]
     result = verify(design, level=level, lams=lams, **scene_options)
     th = result.threshold

@@ -45,6 +45,7 @@ def measure_state(built, lam: float, u, iterations: int, hl_closed_form: float, 
     total = sum(by_layer.values())
     negative = built.problem.inertia(u)
     edges = check_edges(disc, u, pattern, built.layers)
+    weight = getattr(built, "weight", None)
     return LamResult(
         lam,
         H_mid / L,
@@ -63,4 +64,6 @@ def measure_state(built, lam: float, u, iterations: int, hl_closed_form: float, 
         None if negative is None else negative == 0,
         None if edges is None else edges.overlap,
         None if edges is None else edges.fold_depth,
+        None if weight is None else weight.potential(u) * pattern.copies,
+        None if weight is None else weight.mass() * pattern.copies,
     )

@@ -53,6 +53,9 @@ class LamResult:
     # is not a possible deformation, so H/L and the energy are not
     # trusted (None: the pattern has no such edge)
     fold_depth: float | None = None  # how far that surface folds back under the arm [m]
+    weight_energy: float | None = None  # potential of the whole structure's weight, g Σ m u_z,
+    # against the flat mesh [J] (None: a weightless scene)
+    mass: float | None = None  # of the whole structure [kg] (None: a weightless scene)
 
 
 @dataclass
@@ -161,6 +164,7 @@ class FEResult:
             mesh=dataclasses.asdict(self.mesh),
             height_definition="hl_mid: substrate mid-surface max z - min z over L (default); "
             "hl_nodes: all nodes, as the paper's FE",
+            weight=self.weight_options(),
             results=[dataclasses.asdict(r) for r in self.results],
             path=[dataclasses.asdict(s) for s in self.path],
             assembled=self.assembled,
@@ -168,6 +172,12 @@ class FEResult:
             seconds=self.seconds,
             peak_memory_mb=self.peak_memory_mb,
         )
+
+    def weight_options(self) -> dict | None:
+        """g [m/s²] and the mount's radius [m] of a scene with the gravity effect (else None)."""
+        if "gravity" not in self.scene.effects:
+            return None
+        return dict(g=self.scene.g, mount_radius=self.scene.weight.radius(self.scene.design.L))
 
     def write_vtu(self, path: str, lam: float | None = None):
         """Write the deformed state at ``lam`` (default: the last) for ParaView (needs meshio)."""

@@ -37,10 +37,19 @@ import numpy as np
 from .._validate import ArgumentError
 from ..design import Design
 from .effects import EFFECTS as _REGISTRY
+from .gravity import STANDARD_GRAVITY
 from .mesh import ELEMENTS
 from .model import VOLUMETRIC
 
-__all__ = ["Scene", "LEVELS", "MeshLevel", "MeshPlan", "EFFECTS", "DEFAULT_POISSON"]
+__all__ = [
+    "Scene",
+    "LEVELS",
+    "MeshLevel",
+    "MeshPlan",
+    "EFFECTS",
+    "DEFAULT_POISSON",
+    "WeightOptions",
+]
 
 
 @dataclass(frozen=True)
@@ -314,9 +323,44 @@ class MaterialOptions:
             )
 
 
+@dataclass(frozen=True)
+class WeightOptions:
+    """How the ``gravity`` effect loads and holds the sheet (read only when it is on).
+
+    Parameters
+    ----------
+    g : float
+        Acceleration of free fall along −z [m/s²] (negative: the sheet held upside down).
+    mount_radius : float, optional
+        Radius of the mount under the centre that carries the weight [m] (the column of nodes
+        within it, :mod:`kiricalc.fe.gravity`); default L/24, the cross's arm half-width at
+        w/L = 1/12.
+    """
+
+    g: float = STANDARD_GRAVITY
+    mount_radius: float | None = None
+
+    def __post_init__(self):
+        if not np.isfinite(self.g):
+            raise ArgumentError("g", f"must be a finite acceleration in m/s^2; got {self.g!r}")
+        if self.mount_radius is not None and not (
+            np.isfinite(self.mount_radius) and self.mount_radius > 0
+        ):
+            raise ArgumentError("mount_radius", f"must be > 0 m; got {self.mount_radius!r}")
+
+    def radius(self, L) -> float:
+        """The mount's radius [m] for a design of size ``L`` [m] (L/24 unless given)."""
+        return float(L) / 24.0 if self.mount_radius is None else float(self.mount_radius)
+
+
 #: a scene's option groups: Scene field -> its class; their fields are also read (and given to
 #: Scene.from_design and Scene.replace) by their own names, e.g. ``scene.level``
-GROUPS = {"mesh": MeshOptions, "solving": SolverOptions, "material": MaterialOptions}
+GROUPS = {
+    "mesh": MeshOptions,
+    "solving": SolverOptions,
+    "material": MaterialOptions,
+    "weight": WeightOptions,
+}
 _GROUP_OF = {f.name: g for g, cls in GROUPS.items() for f in dataclasses.fields(cls)}
 
 
@@ -367,6 +411,8 @@ class Scene:
         The path, Newton's budget, the imperfection load, the factorisation.
     material : MaterialOptions
         The compressibility and the bulk term's integration.
+    weight : WeightOptions
+        g and the mount's radius, for the ``gravity`` effect.
 
     Every option of the three groups is also an attribute of the scene by its own name
     (``scene.level``, ``scene.max_iter``, ``scene.poisson``), and :meth:`from_design` and
@@ -382,6 +428,7 @@ class Scene:
     mesh: MeshOptions = MeshOptions()
     solving: SolverOptions = SolverOptions()
     material: MaterialOptions = MaterialOptions()
+    weight: WeightOptions = WeightOptions()
 
     def __post_init__(self):
         if not isinstance(self.design, Design):
@@ -428,6 +475,21 @@ class Scene:
                 f"is for the patterns meshed from their outlines, not {self.pattern!r}; got a "
                 f"{type(self.geometry).__name__}",
             )
+        if "gravity" in effects:
+            d = self.design
+            for role, m in (("substrate", d.substrate), ("kirigami", d.kirigami)):
+                if m.density is None:
+                    raise ArgumentError(
+                        "effects",
+                        f"can hold 'gravity' only when both materials have a density: the "
+                        f"{role} {m.name!r} has none (give it one in a materials file); got "
+                        f"{sorted(effects)}",
+                    )
+            r = self.weight.mount_radius
+            if r is not None and not r < 0.5 * float(self.design.L):
+                raise ArgumentError(
+                    "mount_radius", f"must be < L/2 = {0.5 * float(self.design.L):g} m; got {r!r}"
+                )
         if self.volumetric == "mean" and self.element != "tet":
             raise ArgumentError(
                 "volumetric",

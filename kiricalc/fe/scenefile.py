@@ -21,6 +21,7 @@
 
     [effects]
     contact = true
+    gravity = false          # the sheet's weight; with it g = "9.81m/s2", mount_radius = "2mm"
 
     [solver]
     solver = "auto"
@@ -65,7 +66,7 @@ SCENE_KEYS = {
     },
     "pattern": {"name": "text", "file": "text"},
     "mesh": {"level": "text", "element": "text", "volumetric": "text", "substrate_layers": "count"},
-    "effects": {"contact": "flag"},
+    "effects": {"contact": "flag", "gravity": "flag", "g": "text", "mount_radius": "text"},
     "solver": {"solver": "text", "poisson": "text", "D1": "text", "lam_max": "text"},
     "outputs": {"vtu": "text", "states": "text"},
 }

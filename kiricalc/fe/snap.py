@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .effects import refuse_effect
 from .measure import axis_nodes
 from .solve import FESolveError, NewtonFailure, newton, snap_budget
 
@@ -138,6 +139,8 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
         raise ArgumentError("actuation", f"must be one of {ACTUATIONS}; got {actuation!r}")
     if int(steps) != steps or steps < 4:
         raise ArgumentError("steps", f"must be a whole number >= 4; got {steps!r}")
+    refuse_effect(scene_options, "gravity", "the snap's actuator pushes relative to the "
+                  "centre, which the weight's mount lets move (not modelled)")  # fmt: skip
     t0 = time.perf_counter()
     lams = None if lam is None else [float(lam)]
     result = verify(design, level=level, lams=lams, **scene_options)

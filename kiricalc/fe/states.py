@@ -1,15 +1,17 @@
 """Both stable states of a buckled sheet: the positive one the path finds, and the negative one.
 
-A trilayer is mirror-symmetric about its substrate's mid-plane, and so is its energy: the mirror
-image M u of an equilibrium u is an equilibrium with the same energy and the same inertia (M is
-orthogonal and K(M u) = M K(u) M). For such a stack, with no effect that breaks the symmetry
-(``Effect.keeps_mirror``), the negative state is derived from the positive one with no second
-solve, and its inertia is checked by one factorisation. For any other stack (a bilayer) the
-negative state is solved for: by Newton from the mirrored positive state where the mesh has a
-mirror image, else (a bilayer, whose kirigami is on one side) by the path again with the
-imperfection load pushing down instead of up, removed before measuring. It may not exist: the
-solve then returns to the positive state, ends flat or finds a saddle, and the result says so
-(``bistable`` False) instead of reporting a second state.
+A trilayer is mirror-symmetric about its substrate's mid-plane, and so is its strain energy:
+the mirror image M u of an equilibrium u is an equilibrium with the same energy and the same
+inertia (M is orthogonal and K(M u) = M K(u) M). For such a stack, with no effect that breaks
+the symmetry (``Effect.keeps_mirror``), the negative state is derived from the positive one with
+no second solve, and its inertia is checked by one factorisation. For any other scene (a
+bilayer; a sheet with its weight, ``gravity``, whose two states differ) the negative state is
+solved for: by Newton from the mirrored positive state where the mesh has a mirror image, else
+(a bilayer, whose kirigami is on one side) by the path again with the imperfection load pushing
+down instead of up, removed before measuring. It may not exist: the solve then returns to the
+positive state, ends flat or finds a saddle, and the result says so (``bistable`` False)
+instead of reporting a second state. A weighed sheet's states are compared by their total
+potential (strain energy plus the weight's, ``State.potential``).
 """
 
 from __future__ import annotations
@@ -39,7 +41,8 @@ class State:
     energy : strain energy of the whole structure [J]; stable : no negative eigenvalue of the
     reduced tangent (a local minimum; None: unknown); negative_pivots : how many there are;
     how : "solved", "mirror image (no solve)", "solved from the mirror image" or "the path
-    pushed downward"
+    pushed downward"; weight_energy : the potential of the weight [J] (None: weightless), so
+    that ``energy + weight_energy`` is the total potential the states compare by
     """
 
     name: str
@@ -50,11 +53,18 @@ class State:
     negative_pivots: int | None
     how: str
     u: np.ndarray = field(default=None, repr=False)
+    weight_energy: float | None = None
+
+    @property
+    def potential(self) -> float:
+        """Strain energy plus the weight's potential [J] (the strain energy when weightless)."""
+        return self.energy + (self.weight_energy or 0.0)
 
     def as_dict(self) -> dict:
         return dict(name=self.name, hl_mid=self.hl_mid, hl_nodes=self.hl_nodes,
-                    energy=self.energy, stable=self.stable, negative_pivots=self.negative_pivots,
-                    how=self.how)  # fmt: skip
+                    energy=self.energy, weight_energy=self.weight_energy,
+                    potential=self.potential, stable=self.stable,
+                    negative_pivots=self.negative_pivots, how=self.how)  # fmt: skip
 
 
 @dataclass
@@ -80,7 +90,8 @@ def _state(built, lam, u, how, closed_hl, nodes):
     if built.problem.pairs:
         built.problem.freeze(u)  # the contact pairing of this state, not the last one's
     r = measure_state(built, lam, u, 0, closed_hl, nodes)
-    return State(r.state, r.hl_mid, r.hl_nodes, r.energy_full, r.stable, r.negative_pivots, how, u)
+    return State(r.state, r.hl_mid, r.hl_nodes, r.energy_full, r.stable, r.negative_pivots, how, u,
+                 r.weight_energy)  # fmt: skip
 
 
 def states_of(result, lam=None, max_iter: int = 80) -> StatesResult:
@@ -105,7 +116,8 @@ def states_of(result, lam=None, max_iter: int = 80) -> StatesResult:
     nodes = axis_nodes(built.disc, built.lmesh, L)
     built.hyper.lam = lam
     own = State(reported.state, reported.hl_mid, reported.hl_nodes, reported.energy_full,
-                reported.stable, reported.negative_pivots, SOLVED, result.states[lam])  # fmt: skip
+                reported.stable, reported.negative_pivots, SOLVED, result.states[lam],
+                reported.weight_energy)  # fmt: skip
     if reported.state == "flat":
         return StatesResult(lam, [own], False, "the sheet is flat here: no buckled state")
     mirror = mirror_map(built.disc.nodes, built.lmesh.substrate_mid, L)
@@ -134,7 +146,7 @@ def states_of(result, lam=None, max_iter: int = 80) -> StatesResult:
                                 "other state was not found, nor shown not to exist")  # fmt: skip
         x = down.results[0]
         other = State(x.state, x.hl_mid, x.hl_nodes, x.energy_full, x.stable, x.negative_pivots,
-                      PUSHED, down.states[lam])  # fmt: skip
+                      PUSHED, down.states[lam], x.weight_energy)  # fmt: skip
         return _verdict(lam, own, other, "the path pushed downward")
     source, sign = mirror
     guess = sign * u[source]

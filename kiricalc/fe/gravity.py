@@ -1,0 +1,176 @@
+"""The sheet's weight, and the mount at its centre that carries it (the ``gravity`` effect).
+
+Gravity pulls every layer down (−z) with its density ρ times g. The substrate is meshed in its
+bonded, stretched plan: its natural-state volume is the mesh volume divided by det M(λ)
+(:func:`kiricalc.fe.model.prestretch_map`), so its mass per mesh volume is ρ_s/det M(λ) and its
+weight follows the pre-stretch along the path. The potential of the weight is
+E_g = g Σ_a m_a u_z,a, with m_a = ∫ ρ φ_a dV the node's share of the mass: linear in u, so
+it has no tangent.
+
+A weight on a sheet held at one node would hang on that node: a point load, whose local dent
+has no limit under mesh refinement. The weight is carried instead by a mount under the centre,
+the column of nodes within ``radius`` of the sheet's axis: a stiff spring ½ k c² on the mean
+vertical displacement c = Σ w_a u_z,a of that column (w_a ∝ m_a, Σ w_a = 1). It spreads the
+reaction over the column in proportion to each node's mass share, replaces the hold of the
+centre in z (the sheet's only vertical rigid motion), and costs nothing where no net vertical
+force acts: a weightless state has c = 0 exactly, so the weightless path is the same problem.
+
+The column is mirror-symmetric about the substrate's mid-plane (a trilayer's mesh is), so the
+mount keeps the up-down mirror of the strain energy; the weight breaks it
+(``Effect.keeps_mirror`` False): the two states of a weighted sheet differ.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .model import prestretch_map
+
+__all__ = ["STANDARD_GRAVITY", "Gravity", "Mount", "mount_column", "build_gravity"]
+
+#: standard acceleration of free fall [m/s²] (the CGPM's conventional value)
+STANDARD_GRAVITY = 9.80665
+
+
+def _mass_shares(disc, elements) -> np.ndarray:
+    """∫ φ_a dV of every dof's node over ``elements``, on the z dofs (ndof,), per unit density."""
+    local = np.einsum("aeq,eq->ea", disc.phi[:, elements], disc.dx[elements])  # (E, nb)
+    vec = np.zeros(local.shape + (3,))
+    vec[:, :, 2] = local
+    return disc.scatter(vec.reshape(len(elements), -1), elements)
+
+
+@dataclass
+class Gravity:
+    """The weight of every layer, g downward (an energy term without tangent).
+
+    disc : the Discretisation; densities : layer index -> ρ [kg/m³] in its natural state;
+    hyper : the HyperelasticLayers whose ``lam`` and ``thinning`` set the substrate's mass per
+    mesh volume; g : the acceleration [m/s²] along −z (negative: the sheet upside down);
+    scale : 0 while a path is solved weightless, 1 for the weighted states
+
+    Examples
+    --------
+    The reference cross at λ = 1.6 weighs 1.3 g (the presets' 1070 kg/m³):
+
+    >>> from kiricalc import Design, preset
+    >>> from kiricalc.fe import Scene
+    >>> from kiricalc.fe.build import build_model
+    >>> d = Design(preset("substrate-fe"), preset("kg-fe"), L=0.04, lam=1.6, thinning=True)
+    >>> scene = Scene.from_design(d, effects=Scene.from_design(d).effects | {"gravity"})
+    >>> built = build_model(scene)
+    >>> built.hyper.lam = 1.6
+    >>> round(built.weight.mass() * built.pattern.copies * 1e3, 4)  # the whole cross [g]
+    1.3169
+    """
+
+    disc: object
+    densities: dict
+    hyper: object
+    g: float = STANDARD_GRAVITY
+    scale: float = 1.0
+    name: str = "gravity"
+    _shares: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self):
+        for li, rho in self.densities.items():
+            elements = np.flatnonzero(self.disc.layer == li)
+            self._shares[li] = _mass_shares(self.disc, elements) * float(rho)
+
+    def _per_mesh_volume(self, li) -> float:
+        """1/det M: the natural-state volume of a unit of layer ``li``'s mesh volume."""
+        if li != self.hyper.substrate_layer:
+            return 1.0
+        return 1.0 / float(np.prod(prestretch_map(self.hyper.lam, self.hyper.thinning)))
+
+    def nodal_masses(self) -> np.ndarray:
+        """m_a on the z dofs (ndof,) [kg] at the current pre-stretch: the simulated part's."""
+        return sum(m * self._per_mesh_volume(li) for li, m in self._shares.items())
+
+    def mass(self) -> float:
+        """Mass of the simulated part [kg] at the current pre-stretch (with thinning the
+        substrate's natural piece is its bonded plan shrunk by λ: it weighs less at larger λ)."""
+        return float(self.nodal_masses().sum())
+
+    def potential(self, u) -> float:
+        """g Σ m_a u_z,a [J]: the weight's potential against the flat mesh, whatever ``scale``."""
+        return self.g * float(self.nodal_masses() @ u)
+
+    def energy(self, u) -> float:
+        return self.scale * self.potential(u)
+
+    def residual(self, u) -> np.ndarray:
+        return self.scale * self.g * self.nodal_masses()
+
+
+def mount_column(disc, radius: float) -> np.ndarray:
+    """The nodes within ``radius`` [m] of the sheet's axis (x = y = 0), all through the stack."""
+    r = np.hypot(disc.nodes[0], disc.nodes[1])
+    nodes = np.flatnonzero(r <= radius * (1.0 + 1e-9))
+    if len(nodes) == 0:
+        raise ValueError("the mount holds no node: the mesh has none on its axis")
+    return nodes
+
+
+@dataclass
+class Mount:
+    """A stiff spring ½ k c² on the mean vertical displacement c of a column of nodes (an
+    energy term with a rank-one tangent); it carries the sheet's weight at its centre.
+
+    dofs : the column's z dofs; weights : each one's share w_a of the mean (Σ w_a = 1);
+    stiffness : k [N/m]; ndof : the length of a dof vector
+    """
+
+    dofs: np.ndarray
+    weights: np.ndarray
+    stiffness: float
+    ndof: int
+    name: str = "mount"
+    #: this term holds the sheet vertically: the constraints leave the centre free in z
+    supports: bool = True
+
+    def mean_displacement(self, u) -> float:
+        """c = Σ w_a u_z,a [m]."""
+        return float(self.weights @ u[self.dofs])
+
+    def reaction(self, u) -> float:
+        """The force the mount pushes up with [N] (the simulated part's weight at rest)."""
+        return -self.stiffness * self.mean_displacement(u)
+
+    def energy(self, u) -> float:
+        c = self.mean_displacement(u)
+        return 0.5 * self.stiffness * c * c
+
+    def residual(self, u) -> np.ndarray:
+        r = np.zeros(self.ndof)
+        r[self.dofs] = self.stiffness * self.mean_displacement(u) * self.weights
+        return r
+
+    def sparse_tangent(self, u):
+        from scipy.sparse import coo_matrix
+
+        rows = np.repeat(self.dofs, len(self.dofs))
+        cols = np.tile(self.dofs, len(self.dofs))
+        vals = self.stiffness * np.outer(self.weights, self.weights).ravel()
+        K = coo_matrix((vals, (rows, cols)), shape=(self.ndof, self.ndof)).tocsr()
+        return self.residual(u), K
+
+
+def build_gravity(disc, hyper, densities: dict, g: float, radius: float, modulus: float,
+                  L: float) -> list:  # fmt: skip
+    """The gravity effect's terms: the weight and the mount that carries it.
+
+    The mount's stiffness is 1e3 μ L (μ the substrate's shear modulus): its give under the
+    weight of the reference cross is below 1e-7 of L, while its column's entries in the tangent
+    stay within a few orders of the sheet's own.
+    """
+    weight = Gravity(disc, densities, hyper, g=g)
+    nodes = mount_column(disc, radius)
+    dofs = 3 * nodes + 2
+    share = weight.nodal_masses()[dofs]
+    if not np.all(share > 0):
+        share = np.ones(len(dofs))  # a node of no mass (none on the hexahedra's Lagrange nodes)
+    mount = Mount(dofs, share / share.sum(), 1e3 * modulus * L, disc.ndof)
+    return [weight, mount]
