@@ -65,8 +65,9 @@ def parse_quantity(text, dimension: str, option: str, *, subject: str | None = N
     if isinstance(text, (int, float)) and not isinstance(text, bool):
         return float(text)
     match = _QUANTITY.match(str(text))
-    allowed = [u for u in UNITS[dimension] if u not in ("µm", "μm", "kg/m^3", "g/cm^3")]
-    kind = f"a {dimension} ({', '.join(allowed)})" if allowed else "a plain number"
+    allowed = [u for u in UNITS[dimension] if u not in ("µm", "μm", "kg/m^3", "g/cm^3", "m/s^2")]
+    article = "an" if dimension[0] in "aeiou" else "a"
+    kind = f"{article} {dimension} ({', '.join(allowed)})" if allowed else "a plain number"
     named = subject or f"option {option}"
     if not match:
         raise ValueError(f"{named} takes {kind}; got {text!r}")
@@ -78,7 +79,9 @@ def parse_quantity(text, dimension: str, option: str, *, subject: str | None = N
         return float(Decimal(number).scaleb(UNITS[dimension][unit]))
     other = _unit_dimension(unit)
     if other is not None:
-        raise ValueError(f"{named} takes {kind}; got {text!r}, a {other}")
+        raise ValueError(
+            f"{named} takes {kind}; got {text!r}, {'an' if other[0] in 'aeiou' else 'a'} {other}"
+        )
     raise ValueError(f"{named} takes {kind}; got {text!r}, unknown unit {unit!r}")
 
 

@@ -62,7 +62,7 @@ def test_the_mount_carries_the_whole_weight_and_gravity_lowers_the_arms(weighed)
     mount = next(t for t in weighed.built.problem.terms if t.name == "mount")
     w = weighed.built.weight
     # equilibrium: the mount pushes up with the simulated part's weight
-    assert mount.reaction(weighed.states[1.6]) == pytest.approx(w.g * w.mass(), rel=1e-6)
+    assert mount.force(weighed.states[1.6]) == pytest.approx(w.g * w.mass(), rel=1e-6)
     # the weight pulls the arms' ends down: the positive state (ends up) is lower than weightless
     assert x.state == "positive" and x.stable
     assert x.hl_mid < 0.2737590330 * (1 - 0.005)
@@ -124,6 +124,10 @@ def test_verify_gravity_on_the_command_line():
     bad = runner.invoke(app, base + ["--g", "9.81m/s2"])
     assert bad.exit_code != 0 and "--g and --mount-radius need --gravity" in bad.output
     assert "Traceback" not in bad.output
+    wide = runner.invoke(app, base + ["--gravity", "--mount-radius", "30mm"])
+    assert wide.exit_code != 0 and "option --mount-radius must be < L/2 = 0.02 m" in wide.output
+    unit = runner.invoke(app, base + ["--gravity", "--g", "9.81kPa"])
+    assert unit.exit_code != 0 and "option --g takes an acceleration (m/s2)" in unit.output
 
 
 def test_a_scene_file_weighs_the_sheet(tmp_path):

@@ -39,6 +39,8 @@ OPTION_OF_ARGUMENT = {
     "poisson": "--poisson",
     "D1": "--D1",
     "substrate_sublayers": "--substrate-layers",
+    "g": "--g",
+    "mount_radius": "--mount-radius",
 }
 
 
