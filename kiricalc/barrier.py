@@ -33,7 +33,7 @@ __all__ = ["BARRIER_CONSTANT", "FORCE_CONSTANT", "barrier_estimate", "peak_force
 #: c_E, fitted to the FE's barriers of the paper's cross (benchmarks/barrier_fit.py)
 BARRIER_CONSTANT = 0.05192
 #: c_F, fitted to the FE's peak forces of the paper's cross (benchmarks/barrier_fit.py)
-FORCE_CONSTANT = 1.573
+FORCE_CONSTANT = 1.638
 
 
 def _trilayer(design):

@@ -41,6 +41,6 @@ def test_the_peak_force_is_the_barrier_over_the_height():
     H = float(d.predict().hl) * 0.04
     assert peak_force_estimate(d) == pytest.approx(FORCE_CONSTANT * barrier_estimate(d) / H,
                                                    rel=1e-13)  # fmt: skip
-    # the FE of the reference cross at 1.6 (docs/bistability.md): 3.656e-4 J and 0.0503 N
+    # the FE of the reference cross at 1.6 (docs/bistability.md): 3.656e-4 J and 0.0524 N
     assert barrier_estimate(d) == pytest.approx(3.656e-4, rel=0.25)
-    assert peak_force_estimate(d) == pytest.approx(0.0503, rel=0.25)
+    assert peak_force_estimate(d) == pytest.approx(0.0524, rel=0.25)

@@ -22,7 +22,7 @@ def curve():
 def test_the_work_along_the_curve_is_the_energy_change(curve):
     # ∫ F dδ (trapezoids) against the total potential's change, all along the curve: within
     # 0.5 % of the barrier at 40 steps (the rule's own error, O(step²))
-    assert curve.work_error < 5e-3
+    assert curve.work_error < 5e-3 and curve.jumps == []
     assert abs(curve.work - curve.energy_change) < 5e-3 * curve.barrier
 
 
@@ -41,6 +41,34 @@ def test_the_symmetric_trilayer_s_curve_is_odd_and_passes_the_flat_state(curve):
     middle = len(d) // 2
     assert curve.hl_mid[middle] < 1e-6 and curve.barrier == pytest.approx(E[middle] - E[0])
     assert curve.symmetric_path
+    # and it is stable all along with the actuator holding it: no bifurcation in the eighth
+    assert curve.controlled_stable and len(curve.negative_pivots) == len(d)
+
+
+@pytest.mark.slow
+def test_the_quarter_model_follows_the_same_path_and_finds_it_stable(curve):
+    # the quarter admits modes that break the eighth's diagonal mirror, and pushes two arms
+    # with two pins: the same curve, every state stable under the pins, so no such mode
+    # branches off the symmetric path
+    quarter = snap(REFERENCE, steps=40, symmetry_model="quarter")
+    assert quarter.result.model == "quarter" and quarter.controlled_stable
+    assert np.allclose(quarter.force, curve.force, rtol=1e-8, atol=1e-9 * curve.peak_force)
+    assert quarter.barrier == pytest.approx(curve.barrier, rel=1e-9)
+
+
+@pytest.mark.slow
+def test_a_local_snap_on_the_way_is_a_jump_with_its_released_energy():
+    # the 60 mm cross at 1.6: past the flat state the crease at the arm's long edge snaps at a
+    # fixed push; the curve goes on from the state it jumps to, and the work identity holds
+    # once the energy the jump released is counted
+    big = REFERENCE.replace(L=0.06)
+    curve = snap(big, steps=40)
+    assert len(curve.jumps) == 1
+    jump = curve.jumps[0]
+    assert jump["released"] > 0.01 * curve.barrier and jump["displacement"] < 0
+    assert abs(jump["at"][1]) == pytest.approx(0.06 / 24, rel=1e-9)  # the arm's long edge
+    assert curve.work_error < 5e-3
+    assert curve.work - curve.energy_change == pytest.approx(jump["released"], rel=0.02)
 
 
 def test_a_starved_snap_raises_with_its_converged_curve():

@@ -63,3 +63,48 @@ def test_a_pairing_found_at_convergence_is_solved_for_too():
 def test_a_pairing_that_never_settles_fails():
     with pytest.raises(NewtonFailure, match="pairing did not settle in 4 re-pairings"):
         newton(Wall(toggle=True), np.zeros(2), rtol=1e-12, max_rounds=4)
+
+
+class DoubleWell:
+    """E = (x² − 1)² + ½ y²: minima at (±1, 0), a saddle at the origin, where the tangent is
+    indefinite (d²E/dx² = 12x² − 4 < 0 for |x| < 1/√3)."""
+
+    pairs = False
+    force_scale = 1.0
+    length_scale = 1.0
+
+    def __init__(self):
+        self.linear = SimpleNamespace(solve=self._solve, negative=None)
+        self.factored_state = None
+
+    def _solve(self, K, r):
+        A = K.toarray()
+        self.linear.negative = int(np.sum(np.linalg.eigvalsh(A) < 0))
+        return np.linalg.solve(A, r)
+
+    def energy(self, u):
+        return float((u[0] ** 2 - 1.0) ** 2 + 0.5 * u[1] ** 2)
+
+    def residual(self, u):
+        return np.array([4.0 * u[0] * (u[0] ** 2 - 1.0), u[1]])
+
+    def residual_tangent(self, u):
+        from scipy.sparse import csc_matrix
+
+        return self.residual(u), csc_matrix(np.diag([12.0 * u[0] ** 2 - 4.0, 1.0]))
+
+    def expand(self, q):
+        return q
+
+
+def test_a_damped_newton_descends_from_an_unstable_state_to_a_minimum():
+    well = DoubleWell()
+    u, rep = newton(well, np.array([1e-3, 0.3]), rtol=1e-12, max_iter=60, patience=60,
+                    damped=True)  # fmt: skip
+    assert abs(u[0]) == pytest.approx(1.0, abs=1e-12) and abs(u[1]) < 1e-12
+    assert well.linear.negative == 0  # the last factor was K's own: positive definite
+    # where the tangent is positive definite already, it is Newton itself
+    plain, rep_plain = newton(DoubleWell(), np.array([1.2, 0.1]), rtol=1e-12)
+    damped, rep_damped = newton(DoubleWell(), np.array([1.2, 0.1]), rtol=1e-12, damped=True)
+    assert rep_damped.iterations == rep_plain.iterations
+    assert np.array_equal(plain, damped)

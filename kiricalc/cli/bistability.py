@@ -229,8 +229,19 @@ def _snap(
         text += (f"\nclosed form (kiricalc.barrier, fitted to the FE of the cross): barrier "
                  f"{fmt(payload['closed_form']['barrier'])} J, peak force "
                  f"{fmt(payload['closed_form']['peak_force'])} N")  # fmt: skip
+    for jump in r.jumps:
+        x, y, z = (fmt(c * 1e3) for c in jump["at"])
+        text += (f"\njump at displacement {fmt(jump['displacement'])} m: a local snap releases "
+                 f"{fmt(jump['released'])} J, moving most at ({x}, {y}, {z}) mm")  # fmt: skip
     text += (f"\nwork along the curve against the energy change: within "
-             f"{100 * r.work_error:.3f} % of the barrier")  # fmt: skip
+             f"{100 * r.work_error:.3f} % of the barrier"
+             + (", the jumps' released energy counted" if r.jumps else ""))  # fmt: skip
+    if r.controlled_stable is False:
+        bad = [fmt(dd) for dd, p in zip(r.displacement, r.negative_pivots) if p]
+        text += (f"\nnot stable under the actuator at displacement {', '.join(bad)} m: the path "
+                 "passes a bifurcation there, and the sheet would leave it")  # fmt: skip
+    elif r.controlled_stable:
+        text += "\nevery state of the curve is stable with the actuator holding it"
     if r.symmetric_path:
         text += ("\nthe path keeps the simulated part's mirror planes: a snap through an "
                  "asymmetric mode is not admitted")  # fmt: skip

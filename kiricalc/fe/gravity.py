@@ -10,10 +10,10 @@ it has no tangent.
 A weight on a sheet held at one node would hang on that node: a point load, whose local dent
 has no limit under mesh refinement. The weight is carried instead by a mount under the centre,
 the column of nodes within ``radius`` of the sheet's axis: a stiff spring ½ k c² on the mean
-vertical displacement c = Σ w_a u_z,a of that column (w_a ∝ m_a, Σ w_a = 1). It spreads the
-reaction over the column in proportion to each node's mass share, replaces the hold of the
-centre in z (the sheet's only vertical rigid motion), and costs nothing where no net vertical
-force acts: a weightless state has c = 0 exactly, so the weightless path is the same problem.
+vertical displacement c of that column (:class:`kiricalc.fe.springs.HeightSpring`). It spreads
+the reaction over the column, replaces the hold of the centre in z (the sheet's only vertical
+rigid motion), and costs nothing where no net vertical force acts: a weightless state has
+c = 0 exactly, so the weightless path is the same problem.
 
 The column is mirror-symmetric about the substrate's mid-plane (a trilayer's mesh is), so the
 mount keeps the up-down mirror of the strain energy; the weight breaks it
@@ -27,8 +27,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .model import prestretch_map
+from .springs import HeightSpring, patch_nodes, volume_shares
 
-__all__ = ["STANDARD_GRAVITY", "Gravity", "Mount", "mount_column", "build_gravity"]
+__all__ = ["STANDARD_GRAVITY", "Gravity", "build_gravity"]
 
 #: standard acceleration of free fall [m/s²] (the CGPM's conventional value)
 STANDARD_GRAVITY = 9.80665
@@ -105,59 +106,6 @@ class Gravity:
         return self.scale * self.g * self.nodal_masses()
 
 
-def mount_column(disc, radius: float) -> np.ndarray:
-    """The nodes within ``radius`` [m] of the sheet's axis (x = y = 0), all through the stack."""
-    r = np.hypot(disc.nodes[0], disc.nodes[1])
-    nodes = np.flatnonzero(r <= radius * (1.0 + 1e-9))
-    if len(nodes) == 0:
-        raise ValueError("the mount holds no node: the mesh has none on its axis")
-    return nodes
-
-
-@dataclass
-class Mount:
-    """A stiff spring ½ k c² on the mean vertical displacement c of a column of nodes (an
-    energy term with a rank-one tangent); it carries the sheet's weight at its centre.
-
-    dofs : the column's z dofs; weights : each one's share w_a of the mean (Σ w_a = 1);
-    stiffness : k [N/m]; ndof : the length of a dof vector
-    """
-
-    dofs: np.ndarray
-    weights: np.ndarray
-    stiffness: float
-    ndof: int
-    name: str = "mount"
-    #: this term holds the sheet vertically: the constraints leave the centre free in z
-    supports: bool = True
-
-    def mean_displacement(self, u) -> float:
-        """c = Σ w_a u_z,a [m]."""
-        return float(self.weights @ u[self.dofs])
-
-    def reaction(self, u) -> float:
-        """The force the mount pushes up with [N] (the simulated part's weight at rest)."""
-        return -self.stiffness * self.mean_displacement(u)
-
-    def energy(self, u) -> float:
-        c = self.mean_displacement(u)
-        return 0.5 * self.stiffness * c * c
-
-    def residual(self, u) -> np.ndarray:
-        r = np.zeros(self.ndof)
-        r[self.dofs] = self.stiffness * self.mean_displacement(u) * self.weights
-        return r
-
-    def sparse_tangent(self, u):
-        from scipy.sparse import coo_matrix
-
-        rows = np.repeat(self.dofs, len(self.dofs))
-        cols = np.tile(self.dofs, len(self.dofs))
-        vals = self.stiffness * np.outer(self.weights, self.weights).ravel()
-        K = coo_matrix((vals, (rows, cols)), shape=(self.ndof, self.ndof)).tocsr()
-        return self.residual(u), K
-
-
 def build_gravity(disc, hyper, densities: dict, g: float, radius: float, modulus: float,
                   L: float) -> list:  # fmt: skip
     """The gravity effect's terms: the weight and the mount that carries it.
@@ -167,10 +115,7 @@ def build_gravity(disc, hyper, densities: dict, g: float, radius: float, modulus
     stay within a few orders of the sheet's own.
     """
     weight = Gravity(disc, densities, hyper, g=g)
-    nodes = mount_column(disc, radius)
-    dofs = 3 * nodes + 2
-    share = weight.nodal_masses()[dofs]
-    if not np.all(share > 0):
-        share = np.ones(len(dofs))  # a node of no mass (none on the hexahedra's Lagrange nodes)
-    mount = Mount(dofs, share / share.sum(), 1e3 * modulus * L, disc.ndof)
+    nodes = patch_nodes(disc, (0.0, 0.0), radius)
+    mount = HeightSpring(3 * nodes + 2, volume_shares(disc, nodes), 1e3 * modulus * L, disc.ndof,
+                         name="mount", supports=True)  # fmt: skip
     return [weight, mount]

@@ -1,19 +1,26 @@
 """Snap-through: pushing the positive state into the negative one, under displacement control.
 
-The actuator holds one vertical displacement w of the sheet relative to its centre (which the
-constraints hold in z): the ends of the arms on the axes ("apex": the apex pushed relative to the
-arm tips), or points half-way along the arms ("arms", the paper's four points). It is a stiff
-spring ½ k (u_z(p) − δ)² on that node's vertical dof, k about a thousand times the sheet's own
-stiffness there, so the actuator's force F = −k (u_z(p) − δ) and the prescribed δ differ from
-exact displacement control by F/k. δ goes from the positive state's own value to its mirror
-image's in equal steps; each state is solved by Newton from the secant through the last two,
-with the step halved where Newton fails. Displacement control passes the force's limit points
+The actuator holds the mean height δ of a patch on each arm relative to the sheet's centre
+(which the constraints hold in z), like the pins of one pusher: at the arm's end ("apex": the
+apex pushed relative to the arm tips) or half-way along it ("arms", the paper's four points),
+each patch the nodes within L/24 of that point through the stack. Each pin is a stiff spring
+½ k (c − δ)² on its patch's mean vertical displacement c
+(:class:`kiricalc.fe.springs.HeightSpring`), k about a thousand times the sheet's own
+stiffness for it, so its force −k (c − δ) and the prescribed δ differ from exact displacement
+control by that force over k; the force F is the pins' sum, and it spreads over each patch (a
+push on one node would fold the soft substrate under it before the sheet snaps). δ
+goes from the positive state's own value to its mirror image's in equal steps; each state is
+solved by Newton from the secant through the last two, with the step halved where Newton
+fails. Displacement control passes the force's limit points
 (the curve has a stretch of negative stiffness between the peak force and the unstable
 equilibrium at F = 0), which force control could not.
 
-The model keeps the simulated part's mirror planes (an eighth of the cross): the path is the
-symmetric one, and a snap through an asymmetric mode, which a full model might find lower, is
-not admitted; ``SnapResult.symmetric_path`` says so.
+The model keeps the simulated part's mirror planes (an eighth of the cross by default): the path
+is the symmetric one, and ``SnapResult.symmetric_path`` says so. Each state's inertia with the
+pins holding it is recorded: a negative eigenvalue would mark a bifurcation of the controlled
+path into a mode the simulated part admits. The quarter (``symmetry_model="quarter"``) or the
+whole sheet (without the ``symmetry`` effect) admit modes that break the eighth's mirrors, so a
+snap there tells whether the symmetric path is the one the sheet takes.
 
 The work ∫ F dδ along the curve equals the change of the total energy (strain energy and the
 actuator spring's) between its ends: the test of the curve.
@@ -28,47 +35,18 @@ import numpy as np
 from .effects import refuse_effect
 from .measure import axis_nodes
 from .solve import FESolveError, NewtonFailure, newton, snap_budget
+from .springs import HeightSpring, patch_nodes, volume_shares
 
-__all__ = ["Actuator", "SnapResult", "snap", "ACTUATIONS"]
+__all__ = ["SnapResult", "snap", "ACTUATIONS", "actuated_patches"]
 
 ACTUATIONS = ("apex", "arms")
-
-
-@dataclass
-class Actuator:
-    """A stiff spring that holds the vertical dof ``dof`` at ``target`` [m] (an energy term)."""
-
-    dof: int
-    stiffness: float  # [N/m]
-    target: float = 0.0
-    name: str = "actuator"
-
-    def energy(self, u) -> float:
-        g = u[self.dof] - self.target
-        return 0.5 * self.stiffness * g * g
-
-    def residual(self, u) -> np.ndarray:
-        r = np.zeros(len(u))
-        r[self.dof] = self.stiffness * (u[self.dof] - self.target)
-        return r
-
-    def sparse_tangent(self, u):
-        from scipy.sparse import csr_matrix
-
-        n = len(u)
-        K = csr_matrix(([self.stiffness], ([self.dof], [self.dof])), shape=(n, n))
-        return self.residual(u), K
-
-    def force(self, u) -> float:
-        """The force the actuator puts on the sheet, upward positive [N]."""
-        return -self.stiffness * (u[self.dof] - self.target)
 
 
 @dataclass
 class SnapResult:
     """The snap-through curve of one design.
 
-    displacement : δ, the actuated point's prescribed height relative to the centre [m];
+    displacement : δ, the actuated patch's prescribed mean height relative to the centre [m];
     force : the actuator's force on the whole structure, upward positive [N]; energy : the
     strain energy of the whole structure [J]; hl_mid : H/L along the path; peak_force : the
     largest pushing (downward) force [N] and ``snap_displacement`` where it acts [m];
@@ -76,7 +54,13 @@ class SnapResult:
     unstable : the equilibrium between the states where the force changes sign (δ, energy);
     work, energy_change : ∫ F dδ (trapezoids) and the total energy's change between the ends
     [J]; work_error : the largest gap between the two along the curve, over the total energy's
-    rise (the barrier's size) [-]
+    rise (the barrier's size) [-], the jumps' released energy counted; jumps : the steps where
+    the sheet jumps at (nearly) fixed δ to a state of lower energy, a local snap the
+    displacement control cannot follow: each with its
+    ``displacement`` [m], the energy it ``released`` [J] (dissipated, in a real sheet) and
+    the point (x, y, z) of the flat mesh that moved most in it, ``at`` [m]; negative_pivots :
+    each state's negative eigenvalues of the tangent with the actuator (``controlled_stable``:
+    all none)
     """
 
     actuation: str
@@ -95,27 +79,47 @@ class SnapResult:
     symmetric_path: bool
     seconds: float
     result: object = field(default=None, repr=False)
+    jumps: list = field(default_factory=list)
+    negative_pivots: list = field(default_factory=list)
+
+    @property
+    def controlled_stable(self) -> bool | None:
+        """Whether every state of the curve is stable with the actuator holding it (no negative
+        eigenvalue of the tangent with the actuator's spring; None: not known). A state that is
+        not lies past a bifurcation of the controlled path: the sheet would leave it, by a mode
+        the simulated part admits."""
+        if any(p is None for p in self.negative_pivots):
+            return None
+        return all(p == 0 for p in self.negative_pivots)
 
     def as_dict(self) -> dict:
         return dict(actuation=self.actuation, lam=self.lam,
                     curve=dict(displacement=self.displacement, force=self.force,
-                               energy=self.energy, hl_mid=self.hl_mid),
+                               energy=self.energy, hl_mid=self.hl_mid,
+                               negative_pivots=self.negative_pivots),
+                    controlled_stable=self.controlled_stable,
                     peak_force=self.peak_force, snap_displacement=self.snap_displacement,
                     barrier=self.barrier, unstable=self.unstable, work=self.work,
                     energy_change=self.energy_change, work_error=self.work_error,
+                    jumps=self.jumps,
                     symmetric_path=self.symmetric_path,
                     seconds=self.seconds)  # fmt: skip
 
 
-def _actuated_node(built, actuation: str, L: float, nodes) -> int:
-    """The mid-surface node the actuator holds; ``nodes`` are :func:`axis_nodes`'."""
-    mid, centre, axis_end = nodes
-    if actuation == "apex":
-        return axis_end
+def actuated_patches(built, actuation: str, L: float, nodes, radius: float | None = None):
+    """The patches the actuator pushes, one per arm of the cross inside the simulated part (the
+    eighth holds one, the quarter two, the whole four): the nodes within ``radius`` (default
+    L/24, the cross's arm half-width) of the arm's end ("apex") or of the point half-way along it
+    ("arms"), through the stack; ``nodes`` are :func:`axis_nodes`'."""
+    _, _, axis_end = nodes
     X = built.disc.nodes
-    on_axis = np.flatnonzero(mid & (np.abs(X[1]) < 1e-9 * L) & (X[0] > 0))
-    half = 0.5 * X[0, axis_end]
-    return int(on_axis[np.argmin(np.abs(X[0, on_axis] - half))])
+    reach = float(X[0, axis_end]) * (1.0 if actuation == "apex" else 0.5)
+    radius = L / 24.0 if radius is None else radius
+    patches = []
+    for cx, cy in ((reach, 0.0), (0.0, reach), (-reach, 0.0), (0.0, -reach)):
+        if np.min(np.hypot(X[0] - cx, X[1] - cy)) <= radius:
+            patches.append(patch_nodes(built.disc, (cx, cy), radius))
+    return patches
 
 
 def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=None,
@@ -152,35 +156,49 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
     built = result.built
     L = float(design.L)
     nodes = axis_nodes(built.disc, built.lmesh, L)
-    node = _actuated_node(built, actuation, L, nodes)
-    dof = 3 * node + 2
+    patches = actuated_patches(built, actuation, L, nodes)
     problem = built.problem
     built.hyper.lam = lam
     if built.load is not None:
         built.load.scale = 0.0  # no imperfection on the snap
     u = result.states[lam]
-    # the spring's stiffness: a thousand times the sheet's own at the actuated dof, from the
-    # tangent's diagonal there (its free unknown)
+    # one stiff spring a patch (the pins of one pusher), each a thousand times the sheet's own
+    # stiffness for that patch's mean height (the tangent's quadratic form on its weights)
     _, K = problem.residual_tangent(u)
-    q = problem.index[dof]
-    k = 1e3 * float(K[q, q])
-    actuator = Actuator(dof, k, float(u[dof]))
-    problem.terms.append(actuator)
-    problem.assembled[actuator.name] = 0
+    actuators = []
+    for patch in patches:
+        dofs, w = 3 * patch + 2, volume_shares(built.disc, patch)
+        wq = np.zeros(problem.unknowns)
+        np.add.at(wq, problem.index[dofs], w)
+        actuators.append(HeightSpring(dofs, w, 1e3 * float(wq @ (K @ wq)), len(u),
+                                      name="actuator"))  # fmt: skip
+    start = float(np.mean([a.mean_displacement(u) for a in actuators]))
+    for a in actuators:
+        a.target = start
+    problem.terms.extend(actuators)
+    problem.assembled["actuator"] = 0
+
+    def push_force(state):
+        return sum(a.force(state) for a in actuators)
+
     copies = built.pattern.copies
     mid = nodes[0]
     try:
-        start = float(u[dof])
         deltas = list(np.linspace(start, -start, int(steps) + 1))
-        curve = dict(displacement=[], force=[], energy=[], hl_mid=[], total=[])
+        curve = dict(displacement=[], force=[], energy=[], hl_mid=[], negative_pivots=[],
+                     total=[])  # fmt: skip
+        moved = []
 
         def record(d, state):
             xs = built.disc.nodes + state.reshape(-1, 3).T
             strain = sum(built.hyper.energy_by_layer(state).values())
             curve["displacement"].append(float(d))
-            curve["force"].append(copies * actuator.force(state))
+            curve["force"].append(copies * push_force(state))
             curve["energy"].append(copies * float(strain))
             curve["hl_mid"].append(float(np.ptp(xs[2][mid])) / L)
+            # stable under the actuator's control: no negative eigenvalue of the tangent with
+            # its spring (from Newton's last factor, which lies at the state)
+            curve["negative_pivots"].append(problem.inertia(state))
             # the total potential (strain, contact, actuator): its change is the work
             curve["total"].append(copies * float(problem.energy(state)))
 
@@ -192,7 +210,8 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
             h = target - d_now
             for attempt in range(max_halvings + 1):
                 trial = d_now + h
-                actuator.target = trial
+                for a in actuators:
+                    a.target = trial
                 guess = u if prev is None else u + (u - prev[1]) * (h / (d_now - prev[0]))
                 # the last try lets Newton follow a local snap (a flap of bare substrate, the
                 # crease) with the continuation's budget
@@ -200,7 +219,7 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
                 budget = snap_budget(newton_iter) if last else newton_iter
                 try:
                     u_new, _ = newton(problem, guess, max_iter=budget, patience=6 if not last
-                                      else budget)  # fmt: skip
+                                      else budget, damped=last)  # fmt: skip
                     break
                 except NewtonFailure:
                     h *= 0.5
@@ -211,12 +230,15 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
                 )  # fmt: skip
                 err.curve = {k_: v for k_, v in curve.items() if k_ != "total"}
                 raise err
+            # where the sheet moved most in the step (where a jump happens)
+            moved.append(int(np.argmax(np.linalg.norm((u_new - u).reshape(-1, 3), axis=1))))
             prev, u, d_now = (d_now, u), u_new, trial
             record(trial, u)
             if abs(trial - target) <= 1e-12 * L:
                 i += 1
     finally:
-        problem.terms.remove(actuator)
+        for a in actuators:
+            problem.terms.remove(a)
         if built.load is not None:
             built.load.scale = 1.0
     d, F, E = (np.array(curve[k_]) for k_ in ("displacement", "force", "energy"))
@@ -224,9 +246,16 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
     steps_work = np.r_[0.0, np.cumsum(0.5 * (F[1:] + F[:-1]) * np.diff(d))]
     total = np.array(curve["total"])
     work, change = float(steps_work[-1]), float(total[-1] - total[0])
-    # the identity along the whole curve, against the barrier's size
+    # the identity along the whole curve, against the barrier's size; a step whose work falls
+    # short of its energy change by more than 1 % of that is a jump, its gap the energy released
     scale = max(float(total.max() - total[0]), 1e-300)
-    work_error = float(np.max(np.abs(steps_work - (total - total[0]))) / scale)
+    gap = np.diff(steps_work) - np.diff(total)
+    jumped = np.flatnonzero(gap > 0.01 * scale)
+    X = built.disc.nodes
+    jumps = [dict(displacement=float(d[j + 1]), released=float(gap[j]),
+                  at=[float(c) for c in X[:, moved[j]]]) for j in jumped]  # fmt: skip
+    released = np.r_[0.0, np.cumsum(np.where(gap > 0.01 * scale, gap, 0.0))]
+    work_error = float(np.max(np.abs(steps_work - released - (total - total[0]))) / scale)
     push = int(np.argmin(F))  # the largest downward force
     unstable = None
     sign = np.flatnonzero(np.diff(np.sign(F[push:])) != 0)
@@ -238,5 +267,6 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
     return SnapResult(
         actuation, lam, d.tolist(), F.tolist(), E.tolist(), curve["hl_mid"],
         float(-F[push]), float(d[push]), float(E.max() - E[0]), unstable, work, change,
-        work_error, built.pattern.model != "full", time.perf_counter() - t0, result,
+        work_error, built.pattern.model != "full", time.perf_counter() - t0, result, jumps,
+        curve["negative_pivots"],
     )  # fmt: skip

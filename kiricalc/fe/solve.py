@@ -263,7 +263,15 @@ class NewtonReport:
 
 
 def newton(
-    problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, patience=6, max_rounds=10
+    problem: Problem,
+    u0,
+    *,
+    max_iter=30,
+    rtol=1e-9,
+    line_search=True,
+    patience=6,
+    max_rounds=10,
+    damped=False,
 ):
     """Minimise the problem's energy from ``u0``; returns (u, NewtonReport).
 
@@ -287,7 +295,13 @@ def newton(
     u = np.array(u0, dtype=float)
     if not problem.pairs:
         return newton_fixed(
-            problem, u, max_iter=max_iter, rtol=rtol, line_search=line_search, patience=patience
+            problem,
+            u,
+            max_iter=max_iter,
+            rtol=rtol,
+            line_search=line_search,
+            patience=patience,
+            damped=damped,
         )
     tol = rtol * problem.force_scale
     # a problem that cannot tell (a stand-in without ``stale``) is searched every time
@@ -303,6 +317,7 @@ def newton(
             rtol=rtol,
             line_search=line_search,
             patience=patience,
+            damped=damped,
         )
         used += rep.iterations
         if not stale(u):
@@ -321,7 +336,30 @@ def newton(
             )
 
 
-def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, patience=6):
+def _damped_direction(problem: Problem, K, r, sigma: float):
+    """−(K + σD)⁻¹ r with D the tangent's diagonal magnitudes and σ >= the given one, raised
+    until K + σD has no negative pivot (the step of a Levenberg-Marquardt minimiser); returns
+    (step, σ)."""
+    from scipy.sparse import diags
+
+    d = np.abs(K.diagonal())
+    d = np.maximum(d, 1e-12 * d.max())
+    while True:
+        A = K if sigma == 0.0 else (K + diags(sigma * d, format="csc")).tocsc()
+        try:
+            du = -problem.linear.solve(A, r)
+        except RuntimeError:
+            du = None  # exactly singular: damp more
+        negative = problem.linear.negative
+        if du is not None and (negative == 0 or (negative is None and float(r @ du) < 0)):
+            return du, sigma
+        sigma = max(4.0 * sigma, 1e-4)
+        if sigma > 1e8:
+            raise NewtonFailure("the damped tangent stays indefinite")
+
+
+def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, patience=6,
+                 damped=False):  # fmt: skip
     """Newton on the problem as it stands (a frozen contact pairing stays frozen); returns
     (u, NewtonReport). :func:`newton` is the solve to call: it re-pairs around this.
 
@@ -330,6 +368,11 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
     round-off level, a step that lowers the residual is accepted. It gives up early when, after
     ``patience`` iterations, the residual is above its first value: a continuation then cuts
     its step at once, and a solve that is still converging may use all of ``max_iter``.
+
+    ``damped`` makes it a descent to a minimum from a state that is none (past a fold, where
+    the sheet jumps): each step solves (K + σD) du = −r with σ raised until K + σD is positive
+    definite, lowered fourfold after a full step and raised after a cut one, so that far from
+    a minimum it goes downhill and near one it is Newton again (σ = 0).
     """
     u = np.array(u0, dtype=float)
     tol = rtol * problem.force_scale
@@ -337,6 +380,7 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
     if not np.isfinite(energy):
         raise NewtonFailure("the initial guess inverts elements")
     first = None
+    sigma = 0.0
     for it in range(max_iter + 1):
         rnorm = float(np.linalg.norm(problem.residual(u)))
         log.debug("iteration %d: residual %.3e N, energy %.9e J", it, rnorm, energy)
@@ -349,12 +393,16 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
             # damped steps without progress: cutting the continuation step is cheaper
             raise NewtonFailure(f"residual not decreasing after {it} iterations ({rnorm:.3e} N)")
         r, K = problem.residual_tangent(u)
-        try:
-            du_free = -problem.linear.solve(K, r)
-        except RuntimeError as err:  # exactly singular tangent
-            problem.factored_state = None
-            raise NewtonFailure(f"singular tangent ({err})") from None
-        problem.factored_state = u
+        if damped:
+            du_free, sigma = _damped_direction(problem, K, r, sigma)
+        else:
+            try:
+                du_free = -problem.linear.solve(K, r)
+            except RuntimeError as err:  # exactly singular tangent
+                problem.factored_state = None
+                raise NewtonFailure(f"singular tangent ({err})") from None
+        # the factor's inertia is the state's only when it is K's own (not K + σD)
+        problem.factored_state = u if sigma == 0.0 else None
         du = problem.expand(du_free)
         slope = float(r @ du_free)
         if slope > 0:
@@ -379,6 +427,10 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
                 )
         if alpha < 1.0:
             log.debug("line search: step %g", alpha)
+        if damped:
+            # a full step: trust the tangent more; a cut one: less
+            full = 0.25 * sigma if sigma > 1e-6 else 0.0
+            sigma = full if alpha == 1.0 else max(4 * sigma, 1e-4)
         u = u + alpha * du
         # the accepted trial's energy is the new state's (the pairing is frozen meanwhile)
         energy = problem.energy(u) if e_trial is None else e_trial
