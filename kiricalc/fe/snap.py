@@ -177,6 +177,7 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
         a.target = start
     problem.terms.extend(actuators)
     problem.assembled["actuator"] = 0
+    problem.factored_state = None  # the last factor is of the tangent without the pins
 
     def push_force(state):
         return sum(a.force(state) for a in actuators)
@@ -239,6 +240,7 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
     finally:
         for a in actuators:
             problem.terms.remove(a)
+        problem.factored_state = None  # its last factor held the pins
         if built.load is not None:
             built.load.scale = 1.0
     d, F, E = (np.array(curve[k_]) for k_ in ("displacement", "force", "energy"))
