@@ -35,14 +35,6 @@ __all__ = ["STANDARD_GRAVITY", "Gravity", "build_gravity"]
 STANDARD_GRAVITY = 9.80665
 
 
-def _mass_shares(disc, elements) -> np.ndarray:
-    """∫ φ_a dV of every dof's node over ``elements``, on the z dofs (ndof,), per unit density."""
-    local = np.einsum("aeq,eq->ea", disc.phi[:, elements], disc.dx[elements])  # (E, nb)
-    vec = np.zeros(local.shape + (3,))
-    vec[:, :, 2] = local
-    return disc.scatter(vec.reshape(len(elements), -1), elements)
-
-
 @dataclass
 class Gravity:
     """The weight of every layer, g downward (an energy term without tangent).
@@ -78,7 +70,9 @@ class Gravity:
     def __post_init__(self):
         for li, rho in self.densities.items():
             elements = np.flatnonzero(self.disc.layer == li)
-            self._shares[li] = _mass_shares(self.disc, elements) * float(rho)
+            shares = np.zeros(self.disc.ndof)  # on the z dofs: the weight acts along z
+            shares[2::3] = self.disc.node_volumes(elements) * float(rho)
+            self._shares[li] = shares
 
     def _per_mesh_volume(self, li) -> float:
         """1/det M: the natural-state volume of a unit of layer ``li``'s mesh volume."""

@@ -45,7 +45,7 @@ def measure_state(built, lam: float, u, iterations: int, hl_closed_form: float, 
     total = sum(by_layer.values())
     negative = built.problem.inertia(u)
     edges = check_edges(disc, u, pattern, built.layers)
-    weight = getattr(built, "weight", None)
+    weight = built.weight
     return LamResult(
         lam,
         H_mid / L,

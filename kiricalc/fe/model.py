@@ -144,6 +144,13 @@ class Discretisation:
             (values.ravel(), (rows.ravel(), self.edofs[:, cell].ravel())), shape=(n, self.n_nodes)
         )
 
+    def node_volumes(self, elements=slice(None)) -> np.ndarray:
+        """∫ φ_a dV of every node over ``elements`` (all by default), shape (n_nodes,) [m³]."""
+        local = np.einsum("aeq,eq->ea", self.phi[:, elements], self.dx[elements])  # (E, nb)
+        return np.bincount(
+            self.edofs[:, elements].T.ravel(), weights=local.ravel(), minlength=self.n_nodes
+        )
+
     def scatter(self, local, elements):
         """Sum element vectors (E, nb·3) into a global vector."""
         return np.bincount(
@@ -377,10 +384,8 @@ class BodyLoad:
     name: str = "body load"
 
     def __post_init__(self):
-        d = self.disc
-        local = np.einsum("aeq,eq->ea", d.phi, d.dx)  # ∫ φ_a
-        vec = local[:, :, None] * np.asarray(self.force, float)[None, None, :]  # (E, nb, 3)
-        self._load = d.scatter(vec.reshape(vec.shape[0], -1), slice(None))
+        volumes = self.disc.node_volumes()  # ∫ φ_a
+        self._load = (volumes[:, None] * np.asarray(self.force, float)[None, :]).ravel()
 
     def energy(self, u) -> float:
         return -self.scale * float(self._load @ u)

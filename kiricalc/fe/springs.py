@@ -33,9 +33,7 @@ def patch_nodes(disc, centre_xy, radius: float) -> np.ndarray:
 def volume_shares(disc, nodes) -> np.ndarray:
     """Each node's share of the mesh volume, ∫φ_a dV [m³], normalised to sum 1 over ``nodes``
     (equal shares where a node has none of its own: a 10-node tetrahedron's vertices)."""
-    local = np.einsum("aeq,eq->ea", disc.phi, disc.dx)  # (E, nb)
-    share = np.bincount(disc.edofs.T.ravel(), weights=local.ravel(),
-                        minlength=disc.n_nodes)[nodes]  # fmt: skip
+    share = disc.node_volumes()[nodes]
     if not np.all(share > 0):
         share = np.ones(len(nodes))
     return share / share.sum()
