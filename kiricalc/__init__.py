@@ -20,6 +20,7 @@ from .design import (
     rescale_to_trilayer,
     size_for_height,
 )
+from .flap import arm_stretch, flap_slack_height, flap_slack_height_of
 from .laminate import (
     bending_stiffness_bilayer,
     bending_stiffness_trilayer,
@@ -71,4 +72,7 @@ __all__ = [
     "trilayer_excess_stiffness",
     "critical_mismatch",
     "threshold_estimate",
+    "arm_stretch",
+    "flap_slack_height",
+    "flap_slack_height_of",
 ]
