@@ -45,6 +45,26 @@ def test_the_symmetric_trilayer_s_curve_is_odd_and_passes_the_flat_state(curve):
     assert curve.controlled_stable and len(curve.negative_pivots) == len(d)
 
 
+def test_the_vtu_series_holds_every_state_in_order(curve, tmp_path):
+    import xml.etree.ElementTree as ET
+
+    import meshio
+
+    files = curve.write_vtu(str(tmp_path / "snap.vtu"))
+    assert len(files) == len(curve.displacement) + 1 and files[-1].endswith("snap.pvd")
+    sets = ET.parse(files[-1]).getroot().find("Collection").findall("DataSet")
+    assert [float(x.get("timestep")) for x in sets] == curve.displacement
+    assert [x.get("file") for x in sets] == [f"snap_{i:03d}.vtu" for i in range(len(sets))]
+    # the middle state is the flat one, mirrored halves apart: its displacement is the one
+    # the curve recorded there, read back from the file
+    middle = len(sets) // 2
+    mesh = meshio.read(tmp_path / sets[middle].get("file"))
+    u = curve.states[middle].reshape(-1, 3)[: len(mesh.points)]
+    assert np.allclose(mesh.point_data["displacement"], u, rtol=0, atol=1e-15)
+    z = mesh.points[:, 2] + mesh.point_data["displacement"][:, 2]
+    assert np.ptp(z) < 1.2 * curve.result.built.thickness  # flat: no taller than the stack
+
+
 @pytest.mark.slow
 def test_the_quarter_model_follows_the_same_path_and_finds_it_stable(curve):
     # the quarter admits modes that break the eighth's diagonal mirror, and pushes two arms

@@ -81,6 +81,32 @@ class SnapResult:
     result: object = field(default=None, repr=False)
     jumps: list = field(default_factory=list)
     negative_pivots: list = field(default_factory=list)
+    states: list = field(default_factory=list, repr=False)  # each state's dofs
+
+    def write_vtu(self, path: str) -> list:
+        """Write every state of the curve for ParaView: state i to ``path``
+        with ``.vtu`` replaced by ``_iii.vtu``, and ``path`` with ``.pvd`` as the collection
+        that lists them with the displacement δ [m] as their time. Returns the files written,
+        the collection last."""
+        from pathlib import Path
+
+        from .results import write_vtu_fields
+
+        base = Path(path)
+        stem = base.with_suffix("") if base.suffix == ".vtu" else base
+        disc = self.result.built.disc
+        written, rows = [], []
+        for i, (d, u) in enumerate(zip(self.displacement, self.states)):
+            out = stem.parent / f"{stem.name}_{i:03d}.vtu"
+            write_vtu_fields(disc, str(out), displacement=u)
+            written.append(str(out))
+            rows.append(f'    <DataSet timestep="{d!r}" part="0" file="{out.name}"/>')
+        collection = stem.with_suffix(".pvd")
+        collection.write_text(
+            '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n'
+            "  <Collection>\n" + "\n".join(rows) + "\n  </Collection>\n</VTKFile>\n"
+        )
+        return written + [str(collection)]
 
     @property
     def controlled_stable(self) -> bool | None:
@@ -188,6 +214,7 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
         deltas = list(np.linspace(start, -start, int(steps) + 1))
         curve = dict(displacement=[], force=[], energy=[], hl_mid=[], negative_pivots=[],
                      total=[])  # fmt: skip
+        states = []  # each state's displacement (dofs), for the VTU series
         moved = []
 
         def record(d, state):
@@ -202,6 +229,7 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
             curve["negative_pivots"].append(problem.inertia(state))
             # the total potential (strain, contact, actuator): its change is the work
             curve["total"].append(copies * float(problem.energy(state)))
+            states.append(np.array(state, copy=True))
 
         record(start, u)
         prev = None
@@ -270,5 +298,5 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
         actuation, lam, d.tolist(), F.tolist(), E.tolist(), curve["hl_mid"],
         float(-F[push]), float(d[push]), float(E.max() - E[0]), unstable, work, change,
         work_error, built.pattern.model != "full", time.perf_counter() - t0, result, jumps,
-        curve["negative_pivots"],
+        curve["negative_pivots"], states,
     )  # fmt: skip
