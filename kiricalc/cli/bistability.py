@@ -183,6 +183,14 @@ def _snap(
         Optional[str],
         typer.Option("--plot", help="Draw force and energy against the displacement to FILE."),
     ] = None,
+    vtu: Annotated[
+        Optional[str],
+        typer.Option(
+            "--vtu",
+            help="Write each state of the path to FILE_NNN.vtu and their series to FILE.pvd "
+            "(ParaView).",
+        ),
+    ] = None,
     json: JsonOpt = False,
     scene_record: dict | None = None,
 ):
@@ -251,6 +259,9 @@ def _snap(
             for row in zip(r.displacement, r.force, r.energy, r.hl_mid):
                 f.write(",".join(repr(float(v)) for v in row) + "\n")
         text += f"\nwrote {csv}"
+    if vtu:
+        files = r.write_vtu(vtu)
+        text += f"\nwrote {len(files) - 1} states and their series {files[-1]}"
     if plot:
         try:
             from ..plots import pyplot, snap_figure
@@ -265,3 +276,148 @@ def _snap(
 
 snap_command = scene_command(_snap, "snap")
 landscape = scene_command(_landscape, "landscape")
+
+
+class SymmetryModel(str, Enum):
+    eighth = "eighth"
+    quarter = "quarter"
+
+
+def _modes(
+    substrate: SubstrateOpt = "substrate",
+    kirigami: KirigamiOpt = "kg",
+    materials: MaterialsOpt = None,
+    c1_s: C1sOpt = None,
+    c2_s: C2sOpt = None,
+    t_s: TsOpt = None,
+    c1_k: C1kOpt = None,
+    c2_k: C2kOpt = None,
+    t_k: TkOpt = None,
+    L: LOpt = None,
+    thinning: FeThinOpt = True,
+    level: LevelOpt = Level.quick,
+    pattern: PatternOpt = PatternName.cross,
+    pattern_file: PatternFileOpt = None,
+    pattern_param: PatternParamOpt = None,
+    lam_range: Annotated[
+        str,
+        typer.Option("--lam-range", help="START:STOP:STEP of the pre-stretches (e.g. 1.2:2:0.2)."),
+    ] = "1.2:2:0.2",
+    seeds: Annotated[
+        int,
+        typer.Option("--seeds", help="How many of the flat state's unstable modes seed a search."),
+    ] = 2,
+    seed_at: Annotated[
+        Optional[str],
+        typer.Option(
+            "--seed-at",
+            help="Pre-stretches to seed at, comma-separated (default: half-way between where "
+            "the flap goes slack and the highest lambda).",
+        ),
+    ] = None,
+    symmetry_model: Annotated[
+        SymmetryModel,
+        typer.Option(
+            "--symmetry-model",
+            help="The simulated part: eighth (keeps the cross's mirror planes) or quarter "
+            "(admits modes that break its diagonal one).",
+        ),
+    ] = SymmetryModel.eighth,
+    poisson: PoissonOpt = None,
+    d1: D1Opt = None,
+    solver: SolverOpt = None,
+    csv: Annotated[
+        Optional[str], typer.Option("--csv", help="Write the states to FILE (CSV).")
+    ] = None,
+    json: JsonOpt = False,
+    scene_record: dict | None = None,
+):
+    """The buckling modes of a trilayer: every stable state the seeds reach, each positive and
+    negative, and the lambda where each mode beyond the first appears.
+
+    Mode 1 is the state the path from the flat sheet finds. The seeds are the flat state's
+    unstable modes, each solved by a damped Newton, at a lambda where the flap between two
+    arms is slack (or --seed-at); a landing unlike every known state is a new mode, followed
+    down in lambda until it falls onto mode 1, and up. Each negative state is its positive
+    one mirrored. Exit status 5 when the path finds no buckled state.
+    """
+    from ..fe import FESolveError
+    from ..fe.modes import modes
+
+    lams = lam_values(lam_range)
+    d = build_design(
+        **design_options(
+            dict(locals(), lam=str(lams[-1]), stack=Stack.trilayer, eps=None, n=None, nu="0.5",
+                 shape=Shape.pyramid, energy=Energy.linear)
+        )
+    )  # fmt: skip
+    options = _fe_options(poisson=poisson, d1=d1, substrate_layers=None, solver=solver)
+    at = None
+    if seed_at is not None:
+        from ..units import parse_quantity
+
+        try:
+            at = [parse_quantity(x, "dimensionless", "--seed-at") for x in seed_at.split(",")]
+        except ValueError as err:
+            raise Fail(str(err)) from None
+    try:
+        m = modes(d, lams, level=level.value, seeds=seeds, seed_at=at,
+                  symmetry_model=symmetry_model.value,
+                  **fe_pattern(pattern, pattern_file, pattern_param), **options)  # fmt: skip
+    except FESolveError as err:
+        raise Fail(str(err), EXIT_FE_FAILED) from None
+    payload = dict(command="modes", **m.as_dict(), scene=scene_record)
+    rows = [
+        [p.lam, s.mode, s.name, s.hl_mid, p.slack_hl, s.energy, s.stable, p.apart.get(s.mode)]
+        for p in m.points
+        for s in p.states
+    ]
+    text = table(
+        ["lambda", "mode", "state", "H/L", "flap slack H/L", "energy [J]", "stable",
+         "apart from mode 1 [m]"],
+        rows,
+        title=f"buckling modes: {d.stack} {d.substrate.name} + {d.kirigami.name}, "
+        f"{pattern.value} L = {fmt(d.L)} m, {symmetry_model.value} ({m.dofs} unknowns, "
+        f"{m.seconds:.0f} s)",
+    )  # fmt: skip
+    if m.points:
+        last = m.points[-1]
+        text += (f"\n{m.count} mode(s); {sum(bool(x.stable) for x in last.states)} stable "
+                 f"states at lambda = {last.lam:g}")  # fmt: skip
+    for mode, bracket in sorted(m.onsets.items()):
+        if bracket is None:
+            text += f"\nmode {mode} stands down to the lowest lambda followed"
+        else:
+            text += (f"\nmode {mode} appears between lambda = {bracket[0]:.4f} (followed down, "
+                     f"it falls onto mode 1) and {bracket[1]:.4f}")  # fmt: skip
+    if m.slack_onset is not None:
+        text += (f"\nclosed form (kiricalc.flap): the flap's edge between two arms goes slack, "
+                 f"so a second mode can exist, where mode 1's H/L exceeds 1/2 sqrt(s^2 - "
+                 f"lambda^-2): from lambda = {m.slack_onset:.4f} on this path")  # fmt: skip
+    for p in m.points:
+        for mode, at in p.differs_at.items():
+            if p is m.points[-1]:
+                x, y, z = (fmt(c * 1e3) for c in at)
+                text += (f"\nat lambda = {p.lam:g} mode {mode} differs most from mode 1 at "
+                         f"({x}, {y}, {z}) mm, by {fmt(p.apart[mode])} m")  # fmt: skip
+    for s in m.seeds:
+        where = "no stable state" if s.mode is None else f"mode {s.mode} ({s.name})"
+        text += (f"\nseed {s.index} at lambda = {s.lam:g} (eigenvalue {fmt(s.eigenvalue)}): "
+                 f"{where}; {s.note}")  # fmt: skip
+    if m.agree is not None:
+        text += "\nthe seeds that reached a mode agree" if m.agree else (
+            "\nthe seeds that reached one mode disagree")  # fmt: skip
+    for lam, why in m.failed:
+        text += f"\nmode 1 not solved at lambda = {lam:g}: {why}"
+    if csv:
+        with open(csv, "w") as f:
+            f.write("lam,mode,state,hl_mid,hl_nodes,energy_J,stable,negative_pivots\n")
+            for p in m.points:
+                for s in p.states:
+                    f.write(f"{p.lam!r},{s.mode},{s.name},{s.hl_mid!r},{s.hl_nodes!r},"
+                            f"{s.energy!r},{s.stable},{s.negative_pivots}\n")  # fmt: skip
+        text += f"\nwrote {csv}"
+    emit(json, payload, text)
+
+
+modes_command = scene_command(_modes, "modes")

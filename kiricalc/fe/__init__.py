@@ -15,8 +15,11 @@ Examples
 
 from .._validate import ArgumentError
 from .geometry import Pattern, cross, full_cover
+from .landscape import landscape
+from .modes import modes
 from .results import FEResult, LamResult, ThresholdResult
 from .scene import DEFAULT_POISSON, EFFECTS, LEVELS, Scene
+from .snap import snap
 from .solve import FESolveError
 from .states import State, StatesResult, states, states_of
 
@@ -30,6 +33,9 @@ __all__ = [
     "FESolveError",
     "states",
     "states_of",
+    "snap",
+    "landscape",
+    "modes",
     "State",
     "StatesResult",
     "EFFECTS",

@@ -221,6 +221,8 @@ def run_scene(scene, progress=None) -> FEResult:
     except FESolveError as err:
         err.results = sorted(results, key=lambda r: r.lam)
         err.lam_c = None if threshold is None else threshold.lam_c
+        # a study that goes on from the targets reached (kiricalc.fe.modes) needs the model
+        err.built, err.states, err.threshold, err.scene = built, states, threshold, scene
         raise
     finally:
         if weight is not None:

@@ -67,16 +67,16 @@ class LandscapeResult:
         )
 
 
-class _FlatBranch:
+class FlatBranch:
     """The flat branch continued past λ_c: states at increasing λ, each by Newton from the
     secant through the last two (in steps of at most ``step`` in λ), made mirror-symmetric and
-    polished; energies of the whole structure and inertia."""
+    polished; energies of the whole structure and inertia. ``built`` is the model, ``th`` its
+    :class:`~kiricalc.fe.stability.Threshold`, ``L`` the pattern's size [m]."""
 
-    def __init__(self, result, step: float = 0.05, max_iter: int = 25):
+    def __init__(self, built, th, L: float, step: float = 0.05, max_iter: int = 25):
         from .stability import mirror_map
 
-        self.built, th = result.built, result.threshold
-        L = float(result.scene.design.L)
+        self.built = built
         self.mirror = mirror_map(self.built.disc.nodes, self.built.lmesh.substrate_mid, L)
         self.lam, self.u, self.du = th.lam_c, th.state, th.du_dlam
         self.lam_c, self.step, self.max_iter = th.lam_c, step, max_iter
@@ -138,7 +138,7 @@ def landscape(design, lams, level="quick", **scene_options) -> LandscapeResult:
         elif r.state == "flat":
             flat, flat_neg = r.energy_full, r.negative_pivots
         else:
-            flat_branch = flat_branch or _FlatBranch(result)
+            flat_branch = flat_branch or FlatBranch(result.built, th, float(result.scene.design.L))
             flat, flat_neg = flat_branch.at(r.lam)
         buckled = r.state != "flat"
         points.append(LandscapePoint(

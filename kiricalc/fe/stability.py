@@ -110,6 +110,32 @@ def smallest_eigenpair(problem: Problem, u, v0=None):
     return _rayleigh(problem, u, phi), phi
 
 
+def unstable_modes(problem: Problem, u, count: int):
+    """The ``count`` most negative eigenvalues of the reduced tangent at ``u`` and their
+    eigenvectors (dofs), most negative first; fewer when it has fewer negative eigenvalues.
+
+    The factorisation's inertia counts them. A shift −c below all of them (c doubled from a
+    hundredth of the tangent's mean diagonal until K + cI has no negative pivot) makes them the
+    eigenvalues nearest −c, which shift-invert Lanczos about −c finds first.
+    """
+    from scipy.sparse import identity
+    from scipy.sparse.linalg import eigsh
+
+    _, K = problem.residual_tangent(u)
+    negative = problem.linear.negative_pivots(K) or 0
+    problem.factored_state = None  # the factors below are of shifted matrices
+    k = min(int(count), negative)
+    if k == 0:
+        return np.zeros(0), []
+    eye = identity(K.shape[0], format="csc")
+    c = 1e-2 * float(np.mean(np.abs(K.diagonal())))
+    while problem.linear.negative_pivots(K + c * eye) != 0:
+        c *= 2.0
+    vals, vecs = eigsh(K.tocsc(), k=k, sigma=-c, which="LM", tol=1e-8)
+    order = np.argsort(vals)
+    return vals[order], [problem.expand(vecs[:, i]) for i in order]
+
+
 def _flat_tangent(problem: Problem, set_lam, u, lam):
     """du/dλ on the flat branch at the converged (u, λ), from the last factor."""
     t = path_tangent(problem, set_lam, u, lam)
