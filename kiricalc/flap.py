@@ -99,9 +99,32 @@ def flap_slack_height(s, *, lam=None, eps=None):
     """
     e = v.prestrain(lam, eps)
     s = v.check("s", s, lo=0.0, hi=1.0, lo_open=True)
-    # s² − 1/(1+e)² = (s(1+e) − 1)(s(1+e) + 1)/(1+e)², without the cancellation near s = 1/λ
-    gap = np.maximum((s - 1.0) + s * e, 0.0)  # s(1+e) − 1; s − 1 is exact for s in [½, 1]
-    return v.scalar_or_array(0.5 * np.sqrt(gap * (s * (1.0 + e) + 1.0)) / (1.0 + e))
+    # s² − λ⁻² = (sλ − 1)(sλ + 1)/λ², and sλ − 1 cancels near s = 1/λ. It is formed from
+    # exact products: for s >= ½ as (s − 1) + s·ε (s − 1 exact; near the cancellation fl(s·ε)
+    # lies within a factor 2 of 1 − s, so their sum is exact too), which keeps the digits of a
+    # small ε; below ½ (λ > 2, where 1 + ε is exact) as sλ − 1 (fl(sλ) − 1 exact likewise)
+    lam_ = 1.0 + e
+    q, q_err = _two_product(s, e)
+    p, p_err = _two_product(s, lam_)
+    gap = np.where(s >= 0.5, ((s - 1.0) + q) + q_err, (p - 1.0) + p_err)
+    gap = np.maximum(gap, 0.0)
+    return v.scalar_or_array(0.5 * np.sqrt(gap * (s * lam_ + 1.0)) / lam_)
+
+
+def _two_product(a, b):
+    """(p, err) with p = fl(a·b) and p + err = a·b exactly (Dekker, Veltkamp's split)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    p = a * b
+    split = 134217729.0  # 2**27 + 1
+
+    def halves(x):
+        t = split * x
+        hi = t - (t - x)
+        return hi, x - hi
+
+    ah, al = halves(a)
+    bh, bl = halves(b)
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
 
 
 def flap_slack_height_of(design):

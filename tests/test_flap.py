@@ -29,7 +29,12 @@ def _slack_ref(s, lam):
     def gap(h):
         return mp.sqrt(2) * mp.sqrt(s**2 - (2 * h) ** 2) - mp.sqrt(2) / lam
 
-    return mp.findroot(gap, (mp.mpf(0), s / 2), solver="anderson")
+    # bisection: the chord shrinks as the arms rise, so the gap falls through zero once
+    lo, hi = mp.mpf(0), s / 2
+    for _ in range(400):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if gap(mid) > 0 else (lo, mid)
+    return (lo + hi) / 2
 
 
 @settings(max_examples=60, deadline=None)
@@ -42,6 +47,13 @@ def test_the_arm_stretch_balances_the_layers(C_s, C_k, lam):
     got = arm_stretch(C_s, C_k, lam=lam)
     assert got == pytest.approx(float(_stretch_ref(C_s, C_k, lam)), rel=1e-14)
     assert 1 / lam - 1e-15 <= got <= 1.0
+
+
+@pytest.mark.parametrize("s, lam", [(0.3, 3.333984375), (0.5, 2.0 + 2**-40), (0.999, 1.001002)])
+def test_the_slack_height_keeps_its_digits_where_the_edge_just_goes_slack(s, lam):
+    # s·λ within a few 1e-4 (or 1e-12) of 1: s² − λ⁻² cancels, the product must be exact
+    ref = _slack_ref(s, lam)
+    assert flap_slack_height(s, lam=lam) == pytest.approx(float(ref), rel=1e-13)
 
 
 @settings(max_examples=60, deadline=None)
