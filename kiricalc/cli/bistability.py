@@ -394,12 +394,11 @@ def _modes(
         text += (f"\nclosed form (kiricalc.flap): the flap's edge between two arms goes slack, "
                  f"so a second mode can exist, where mode 1's H/L exceeds 1/2 sqrt(s^2 - "
                  f"lambda^-2): from lambda = {m.slack_onset:.4f} on this path")  # fmt: skip
-    for p in m.points:
-        for mode, at in p.differs_at.items():
-            if p is m.points[-1]:
-                x, y, z = (fmt(c * 1e3) for c in at)
-                text += (f"\nat lambda = {p.lam:g} mode {mode} differs most from mode 1 at "
-                         f"({x}, {y}, {z}) mm, by {fmt(p.apart[mode])} m")  # fmt: skip
+    last = m.points[-1] if m.points else None
+    for mode, at in last.differs_at.items() if last else ():
+        x, y, z = (fmt(c * 1e3) for c in at)
+        text += (f"\nat lambda = {last.lam:g} mode {mode} differs most from mode 1 at "
+                 f"({x}, {y}, {z}) mm, by {fmt(last.apart[mode])} m")  # fmt: skip
     for s in m.seeds:
         where = "no stable state" if s.mode is None else f"mode {s.mode} ({s.name})"
         text += (f"\nseed {s.index} at lambda = {s.lam:g} (eigenvalue {fmt(s.eigenvalue)}): "
