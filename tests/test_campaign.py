@@ -89,14 +89,23 @@ def test_the_key_is_a_content_hash_of_the_scene_and_the_version(tmp_path, monkey
     assert scene_key(p, {}) != before
 
 
+#: a grid whose one solve fails fast (the fixture ``small``)
+FAILING = (
+    '[grid]\nlam = 1.6\nL = "40mm"\nstack = "bilayer"\n'
+    "[fe]\nmax_iter = 1\nmin_step = 0.05\nsubstrate_sublayers = 1\n"
+)
+
+
 @pytest.fixture(scope="module")
 def small(tmp_path_factory):
-    """Two real FE checks (one flat below the threshold, one buckled), and one whose solve fails
-    (Newton held to two iterations a step, the step in s to at least 0.05)."""
+    """Two real FE checks (one flat below the threshold, one buckled), and one whose solve fails:
+    a bilayer, Newton held to one iteration a step and the step to at least 0.05, on one element
+    layer through the substrate given explicitly, so that the quick level's retry on two layers
+    is not made and the failure costs one short path."""
     tmp = tmp_path_factory.mktemp("campaign")
     good, bad = tmp / "small.toml", tmp / "failing.toml"
     good.write_text('[grid]\nlam = [1.2, 1.4]\nL = "40mm"\n')
-    bad.write_text('[grid]\nlam = 1.6\nL = "40mm"\n[fe]\nmax_iter = 1\nmin_step = 0.05\n')
+    bad.write_text(FAILING)
     cache = str(tmp / "cache")
     seen = []
     c = load_campaign(str(good))
@@ -178,9 +187,7 @@ def test_the_command_writes_the_csv_and_says_what_it_solved(small, tmp_path):
     # the same two scenes as the fixture's: lookups
     assert payload["points"] == 2 and payload["solved"] == 0 and payload["cached"] == 2
     assert out.exists() and len(out.read_text().splitlines()) == 3
-    bad = _write(
-        tmp_path, '[grid]\nlam = 1.6\nL = "40mm"\n[fe]\nmax_iter = 1\nmin_step = 0.05\n', "bad.toml"
-    )
+    bad = _write(tmp_path, FAILING, "bad.toml")  # the fixture's failed point: a lookup too
     res = CliRunner().invoke(app, ["campaign", bad, "--out", str(out), "--cache", cache])
     assert res.exit_code == EXIT_FE_FAILED and "FESolveError" in res.stderr
     assert len(out.read_text().splitlines()) == 2  # the failed point's row is written
@@ -203,13 +210,12 @@ def test_points_that_differ_in_lam_share_one_path_and_keep_what_it_reached(small
     flat, buckled, _ = small["rows"]
     assert flat["path_points"] == buckled["path_points"] == 2
     assert flat["seconds"] == buckled["seconds"] and 0 < flat["iterations"] < buckled["iterations"]
-    # a path that fails on its way to λ = 1.6 (Newton held to one iteration a step) still
-    # answers for λ = 1.2, which it reached, and records the failure for 1.6
-    c = load_campaign(
-        _write(
-            tmp_path, '[grid]\nlam = [1.2, 1.6]\nL = "40mm"\n[fe]\nmax_iter = 1\nmin_step = 0.05\n'
-        )
-    )
+    # a path that fails on its way to λ = 1.6 (Newton held to one iteration a step; one
+    # substrate layer given, so no retry on two) still answers for λ = 1.2, which it reached,
+    # and records the failure for 1.6
+    grid = '[grid]\nlam = [1.2, 1.6]\nL = "40mm"\n'
+    fe = "[fe]\nmax_iter = 1\nmin_step = 0.05\nsubstrate_sublayers = 1\n"
+    c = load_campaign(_write(tmp_path, grid + fe))
     rows = solve_path(list(c.points), c.fe_options, keys=list(c.keys))
     assert rows[0]["error"] is None and rows[0]["state"] == "flat" and rows[0]["trusted"] is True
     assert rows[1]["error"].startswith("FESolveError") and rows[1]["hl_mid"] is None

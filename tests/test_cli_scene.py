@@ -37,11 +37,10 @@ def test_a_scene_file_runs_and_its_result_runs_again_with_an_override(tmp_path):
     again = json.loads(runner.invoke(app, ["verify", str(out), "--json"]).stdout)
     assert again["results"][0]["hl_mid"] == pytest.approx(first["results"][0]["hl_mid"], rel=1e-9)
     assert again["scene"] == first["scene"]
-    # the command line wins over the file
-    other = json.loads(
-        runner.invoke(app, ["verify", str(scene), "--stack", "bilayer", "--json"]).stdout
-    )
-    assert other["design"]["stack"] == "bilayer" and other["scene"]["design"]["stack"] == "bilayer"
+    # the command line wins over the file (λ = 1.2, below the threshold: a short flat path)
+    other = json.loads(runner.invoke(app, ["verify", str(scene), "--lam", "1.2", "--json"]).stdout)
+    assert other["scene"]["design"]["lam"] == ["1.2"] and other["results"][0]["lam"] == 1.2
+    assert other["results"][0]["state"] == "flat"
 
 
 def test_threshold_reads_the_same_file_and_leaves_out_what_it_does_not_take(tmp_path):
@@ -68,6 +67,8 @@ def test_a_bad_scene_is_one_line_and_status_2(tmp_path, text, message):
     assert missing.exit_code == EXIT_BAD_INPUT and "cannot read" in missing.stderr
 
 
+# the lotus's sector and the star's tenth are solved in seconds but not in few of them: slow
+@pytest.mark.slow
 def test_a_lotus_scene_with_its_parameters_runs_and_records_them(tmp_path):
     scene = tmp_path / "lotus.toml"
     scene.write_text('[design]\nsubstrate = "substrate"\nkirigami = "kg"\n\n'
@@ -85,6 +86,7 @@ def test_a_lotus_scene_with_its_parameters_runs_and_records_them(tmp_path):
     assert json.loads(again.stdout)["pattern_parameters"]["petals"] == 10
 
 
+@pytest.mark.slow
 def test_a_polygon_scene_runs_from_its_file(tmp_path):
     from pathlib import Path
 

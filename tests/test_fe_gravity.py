@@ -69,6 +69,8 @@ def test_the_mount_carries_the_whole_weight_and_gravity_lowers_the_arms(weighed)
     assert x.weight_energy > 0 and x.mass == pytest.approx(w.mass() * 8, rel=1e-12)
 
 
+# two full paths to λ = 1.6 for one identity: slow
+@pytest.mark.slow
 def test_without_g_the_mount_gives_the_weightless_answer():
     free = verify(REFERENCE)
     none = verify(REFERENCE, effects=WEIGHED, g=0.0)

@@ -140,6 +140,8 @@ def _models_agree(scene, rel):
     return a, b, c
 
 
+# three models of one scene, each a full path: slow
+@pytest.mark.slow
 @pytest.mark.parametrize("element, size", [("tet", 1 / 6), ("hex", 1 / 3)])
 def test_eighth_quarter_and_full_model_agree(element, size):
     # a fully covered square bilayer: coarse enough to solve the full model in seconds (the
@@ -191,7 +193,11 @@ def _hard_case(case):
 HARD = {"onset": 0.0, "bilayer": 0.3112, "kw": 0.1652, "thin": 0.3987}
 
 
-@pytest.mark.parametrize("case", list(HARD))
+#: the thin stack (a tenth of the thicknesses) takes many steps to its multistable state: slow
+CASES = [pytest.param(c, marks=pytest.mark.slow) if c == "thin" else c for c in HARD]
+
+
+@pytest.mark.parametrize("case", CASES)
 def test_hard_cases_reach_their_documented_states(case):
     d, lams = _hard_case(case)
     res = verify(d, level="quick", lams=lams)
@@ -220,7 +226,10 @@ def test_hard_cases_reach_their_documented_states(case):
 
 
 def test_starved_solve_raises_with_last_converged_state():
-    scene = Scene.from_design(design(), lams=(1.6,), max_iter=2, min_step=0.05)
+    # one substrate layer given, so that the quick level does not retry the failed path on two
+    scene = Scene.from_design(
+        design(), lams=(1.6,), max_iter=2, min_step=0.05, substrate_sublayers=1
+    )
     with pytest.raises(FESolveError) as info:
         scene.run()
     err = info.value
@@ -305,6 +314,7 @@ def test_substrate_sublayers_reach_the_mesh(n):
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "patterns"
 
 
+@pytest.mark.slow
 def test_a_star_polygon_buckles_in_its_tenth_and_unfolds_into_a_five_fold_shape():
     from kiricalc import patterns
 

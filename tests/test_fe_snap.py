@@ -91,6 +91,7 @@ def test_a_local_snap_on_the_way_is_a_jump_with_its_released_energy():
     assert curve.work - curve.energy_change == pytest.approx(jump["released"], rel=0.02)
 
 
+@pytest.mark.slow
 def test_a_starved_snap_raises_with_its_converged_curve():
     with pytest.raises(FESolveError) as info:
         snap(REFERENCE, steps=4, max_halvings=1, newton_iter=1)
@@ -104,8 +105,8 @@ def test_a_starved_snap_raises_with_its_converged_curve():
 def test_the_snap_command_writes_the_curve(tmp_path):
     out = tmp_path / "curve.csv"
     res = CliRunner().invoke(
-        app, ["snap", "--substrate", "substrate-fe", "--kirigami", "kg-fe", "--lam", "1.6",
-              "--steps", "8", "--actuation", "arms", "--csv", str(out), "--json"],
+        app, ["snap", "--substrate", "substrate-fe", "--kirigami", "kg-fe", "--lam", "1.4",
+              "--steps", "12", "--actuation", "arms", "--csv", str(out), "--json"],
     )  # fmt: skip
     assert res.exit_code == 0, res.output
     payload = json.loads(res.stdout)
