@@ -152,7 +152,7 @@ def _law(stack, s, s_c, c, slender=1.0):
     return x, c["m_bilayer"] * _arcs(x)
 
 
-def calibrated(design, e, stack, L, constants=None):
+def calibrated(design, e, stack, L, constants=None, *, lam_c=None):
     """κL and H/L of the calibrated law at pre-strain ``e`` and size ``L`` (module text).
 
     Parameters
@@ -169,6 +169,9 @@ def calibrated(design, e, stack, L, constants=None):
         beta_trilayer, q_trilayer, beta_bilayer, q_bilayer, r_bilayer, m_bilayer,
         threshold_constant, threshold_coverage_exponent; by default the shipped fit
         (:func:`calibration`).
+    lam_c : float or ndarray, optional
+        A trilayer's threshold λ_c [-] to use instead of the law's (e.g. the FE's, from
+        ``kiricalc threshold``).
 
     Returns
     -------
@@ -191,7 +194,9 @@ def calibrated(design, e, stack, L, constants=None):
     s = e / (1.0 + e)
     L = np.asarray(L, dtype=float)
     if stack == "trilayer":
-        return _law(stack, s, _threshold_q(design, c) / L**2, c)
+        if lam_c is None:
+            return _law(stack, s, _threshold_q(design, c) / L**2, c)
+        return _law(stack, s, 1.0 - 1.0 / np.asarray(lam_c, dtype=float), c)
     return _law(stack, s, 0.0, c, L / np.asarray(design.kirigami.thickness, dtype=float))
 
 

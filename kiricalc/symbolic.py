@@ -403,6 +403,54 @@ def _pitchfork() -> Derivation:
     )
 
 
+def _snap() -> Derivation:
+    th = _threshold()
+    U = th.steps[2][1].rhs  # the disc's energy in κ² (stretching + bending)
+    k2 = sp.Symbol("kappa_sq", positive=True)
+    K0 = sp.Symbol("K_0", positive=True)
+    a, Y = sp.symbols("a Y", positive=True)
+    delta, d_star = sp.symbols("delta delta_star", positive=True)
+    # the symmetric path: the cap is held at a curvature κ, i.e. its apex at δ = κa²/2 above
+    # its rim, by a force at the apex; κ² = K_0 − K_0c is the buckled state, κ = 0 the flat one
+    K0_c = th.steps[4][1].rhs
+    U_delta = U.subs(k2, (2 * delta / a**2) ** 2)
+    force = sp.diff(U_delta, delta)
+    k_star = sp.sqrt(K0 - K0_c)
+    star = sp.simplify(k_star * a**2 / 2)
+    # the force is a cubic in δ with roots 0 and ±δ*: F = (4ΔE/δ*⁴) δ(δ² − δ*²)
+    barrier = sp.simplify(U.subs(k2, 0) - U.subs(k2, k_star**2))
+    assert sp.simplify(barrier - sp.pi * Y * a**6 * (K0 - K0_c) ** 2 / 384) == 0
+    assert sp.simplify(sp.expand(force - 4 * barrier / star**4 * delta * (delta**2 - star**2))) == 0
+    # the largest push lies between the buckled state and the flat one, at δ*/√3
+    dE, F_max = sp.symbols("Delta_E F_max", positive=True)
+    cubic = 4 * dE / d_star**4 * delta * (delta**2 - d_star**2)
+    peak_at = [p for p in sp.solve(sp.diff(cubic, delta), delta) if p.is_positive]
+    assert len(peak_at) == 1 and sp.simplify(peak_at[0] - d_star / sp.sqrt(3)) == 0
+    per_height = sp.simplify(-cubic.subs(delta, peak_at[0]))
+    assert sp.simplify(per_height - 8 * dE / (3 * sp.sqrt(3) * d_star)) == 0
+    return Derivation(
+        "snap",
+        "(not in the paper)",
+        F_max,
+        per_height,
+        [
+            (
+                "the threshold's disc held at the curvature κ by a push at its apex, which then "
+                "lies δ = κa²/2 above the rim: its energy",
+                sp.Eq(sp.Symbol("U"), U_delta),
+            ),
+            ("the push F = dU/dδ: a cubic with roots 0 and ±δ*", sp.Eq(sp.Symbol("F"), force)),
+            ("the buckled state's apex height", sp.Eq(d_star, star)),
+            (
+                "the barrier: the flat state's energy (δ = 0) minus the buckled one's",
+                sp.Eq(dE, sp.pi * Y * a**6 * (K0 - K0_c) ** 2 / 384),
+            ),
+            ("so F = (4ΔE/δ*⁴) δ (δ² − δ*²)", sp.Eq(sp.Symbol("F"), cubic)),
+            ("the largest push, at δ = δ*/√3", sp.Eq(F_max, per_height)),
+        ],
+    )
+
+
 _BUILDERS = {
     "stress": _stress,
     "neutral_axis": _neutral_axis,
@@ -414,6 +462,7 @@ _BUILDERS = {
     "rescale": _rescale,
     "threshold": _threshold,
     "pitchfork": _pitchfork,
+    "snap": _snap,
 }
 NAMES = tuple(_BUILDERS)
 

@@ -112,4 +112,8 @@ def test_the_snap_command_writes_the_curve(tmp_path):
     payload = json.loads(res.stdout)
     assert set(payload["curve"]) >= {"displacement", "force", "energy"}
     assert payload["peak_force"] > 0 and payload["barrier"] > 0
+    # the closed-form estimates beside it, at the FE's threshold and at the closed form's
+    at_fe, closed = payload["closed_form"], payload["closed_form_threshold"]
+    assert at_fe["lam_c"] == pytest.approx(1.3167, abs=1e-3) and 1.0 < closed["lam_c"] < 1.4
+    assert at_fe["barrier"] > 0 and at_fe["peak_force"] > 0 and closed["peak_force"] > 0
     assert len(out.read_text().splitlines()) == 1 + len(payload["curve"]["force"])

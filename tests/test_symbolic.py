@@ -1,5 +1,6 @@
 """The sympy derivations agree with the numeric closed form at random points."""
 
+import mpmath as mp
 import numpy as np
 import pytest
 
@@ -79,3 +80,28 @@ def test_the_disc_past_its_threshold_has_a_size_free_pitchfork():
         s_c = th.evaluate(D=D, Y=Y, L=L, beta=beta, nu=0.5)
         got = sym.derive("pitchfork").evaluate(beta=beta, s=s, s_c=s_c)
         assert got == pytest.approx(16 * beta * (s - s_c), rel=1e-14)
+
+
+def test_the_disc_pushed_through_peaks_at_8_over_3_root_3_of_its_barrier_over_its_height():
+    # the threshold's disc, U(δ) = πYa⁶(K₀ − 4δ²/a⁴)²/384 + 4πD(1 + ν)δ²/a² with the apex at
+    # δ = κa²/2, pushed from its buckled state δ* to the flat one: the largest push found by
+    # mpmath at 40 digits, the barrier U(0) − U(δ*)
+    mp.mp.dps = 40
+    D, Y, a, nu = mp.mpf("2e-4"), mp.mpf(150), mp.mpf("0.02"), mp.mpf("0.5")
+    K0 = 3 * 192 * (1 + nu) * D / (Y * a**4)  # three times the threshold's
+
+    def U(d):
+        return (
+            mp.pi * Y * a**6 * (K0 - 4 * d**2 / a**4) ** 2 / 384
+            + 4 * mp.pi * D * (1 + nu) * d**2 / a**2
+        )
+
+    def F(d):
+        return mp.diff(U, d)
+
+    star = mp.findroot(lambda d: F(d) / d, a / 4)  # the root other than the flat state
+    peak_at = mp.findroot(lambda d: mp.diff(U, d, 2), star / 2)
+    barrier = U(0) - U(star)
+    got = sym.derive("snap").evaluate(Delta_E=float(barrier), delta_star=float(star))
+    assert got == pytest.approx(float(-F(peak_at)), rel=1e-13)
+    assert float(peak_at / star) == pytest.approx(float(1 / mp.sqrt(3)), rel=1e-13)

@@ -230,13 +230,23 @@ def _snap(
                  f"energy {fmt(r.unstable['energy'])} J")  # fmt: skip
     if d.stack == "trilayer":
         from ..barrier import barrier_estimate, peak_force_estimate
+        from ..threshold import threshold_estimate
 
         cf = d.replace(model="calibrated", lam=r.lam)
-        payload["closed_form"] = dict(barrier=float(barrier_estimate(cf)),
-                                      peak_force=float(peak_force_estimate(cf)))  # fmt: skip
-        text += (f"\nclosed form (kiricalc.barrier, fitted to the FE of the cross): barrier "
-                 f"{fmt(payload['closed_form']['barrier'])} J, peak force "
-                 f"{fmt(payload['closed_form']['peak_force'])} N")  # fmt: skip
+        # beside the FE's: the estimates at the FE's threshold (where the path found one) and
+        # at the closed form's, which is all a design without the FE has
+        closed = float(threshold_estimate(cf))
+        thresholds = [("closed_form_threshold", "the closed form's", closed)]
+        if r.result.lam_c is not None:
+            thresholds.insert(0, ("closed_form", "the FE's", float(r.result.lam_c)))
+        for key, which, lam_c in thresholds:
+            e = dict(lam_c=lam_c, barrier=float(barrier_estimate(cf, lam_c=lam_c)),
+                     peak_force=float(peak_force_estimate(cf, lam_c=lam_c)))  # fmt: skip
+            payload[key] = e
+            text += (f"\nclosed form (kiricalc.barrier) at {which} threshold lambda_c = "
+                     f"{fmt(lam_c)}: barrier {fmt(e['barrier'])} J, peak force "
+                     f"{fmt(e['peak_force'])} N")  # fmt: skip
+        payload.setdefault("closed_form", payload["closed_form_threshold"])
     for jump in r.jumps:
         x, y, z = (fmt(c * 1e3) for c in jump["at"])
         text += (f"\njump at displacement {fmt(jump['displacement'])} m: a local snap releases "
