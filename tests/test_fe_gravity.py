@@ -111,6 +111,7 @@ def test_gravity_needs_densities_and_is_refused_where_not_modelled():
         landscape(REFERENCE, [1.6], effects=WEIGHED)
 
 
+@pytest.mark.slow
 def test_verify_gravity_on_the_command_line():
     runner = CliRunner()
     base = ["verify", "--lam", "1.6", "--L", "40mm", "--substrate", "substrate-fe",

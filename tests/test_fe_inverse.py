@@ -77,6 +77,7 @@ def test_a_search_out_of_solves_says_so_with_its_last_check():
     assert v.hl == v.solves[0]["hl"] > 0
 
 
+@pytest.mark.slow
 def test_design_verify_on_the_command_line(verified):
     runner = CliRunner()
     res = runner.invoke(

@@ -43,6 +43,7 @@ def test_a_bilayer_has_no_flat_equilibrium():
     assert all(p.flat_energy is None and p.buckled_energy > 0 for p in land.points)
 
 
+@pytest.mark.slow
 def test_the_landscape_command_reports_its_curves(tmp_path):
     res = CliRunner().invoke(
         app, ["landscape", "--substrate", "substrate-fe", "--kirigami", "kg-fe",

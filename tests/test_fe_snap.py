@@ -19,6 +19,9 @@ def curve():
     return snap(REFERENCE, steps=40)
 
 
+# the 40-step curve of the fixture takes half a minute: its tests are slow (the command's
+# test below snaps a coarser curve in the default run)
+@pytest.mark.slow
 def test_the_work_along_the_curve_is_the_energy_change(curve):
     # ∫ F dδ (trapezoids) against the total potential's change, all along the curve: within
     # 0.5 % of the barrier at 40 steps (the rule's own error, O(step²))
@@ -26,6 +29,7 @@ def test_the_work_along_the_curve_is_the_energy_change(curve):
     assert abs(curve.work - curve.energy_change) < 5e-3 * curve.barrier
 
 
+@pytest.mark.slow
 def test_the_symmetric_trilayer_s_curve_is_odd_and_passes_the_flat_state(curve):
     d, F, E = (np.array(x) for x in (curve.displacement, curve.force, curve.energy))
     # the ends: the positive state and its mirror image, no force on either
@@ -45,6 +49,7 @@ def test_the_symmetric_trilayer_s_curve_is_odd_and_passes_the_flat_state(curve):
     assert curve.controlled_stable and len(curve.negative_pivots) == len(d)
 
 
+@pytest.mark.slow
 def test_the_vtu_series_holds_every_state_in_order(curve, tmp_path):
     import xml.etree.ElementTree as ET
 

@@ -131,7 +131,9 @@ def unstable_modes(problem: Problem, u, count: int):
     c = 1e-2 * float(np.mean(np.abs(K.diagonal())))
     while problem.linear.negative_pivots(K + c * eye) != 0:
         c *= 2.0
-    vals, vecs = eigsh(K.tocsc(), k=k, sigma=-c, which="LM", tol=1e-8)
+    # a fixed start vector: the same modes on every run (ARPACK's own start is random)
+    start = np.random.default_rng(0).standard_normal(K.shape[0])
+    vals, vecs = eigsh(K.tocsc(), k=k, sigma=-c, which="LM", tol=1e-10, v0=start)
     order = np.argsort(vals)
     return vals[order], [problem.expand(vecs[:, i]) for i in order]
 
