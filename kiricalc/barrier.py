@@ -129,11 +129,11 @@ def peak_force_estimate(design, *, constant=None, barrier_constant=None, lam_c=N
 
     _trilayer(design)
     c = FORCE_CONSTANT if constant is None else float(v.positive("constant", constant))
+    threshold = _threshold(design, lam_c)  # once, for the barrier and the height
     barrier = np.asarray(
-        barrier_estimate(design, constant=barrier_constant, lam_c=lam_c), dtype=float
+        barrier_estimate(design, constant=barrier_constant, lam_c=threshold), dtype=float
     )
     L = np.asarray(design.L, dtype=float)
-    threshold = _threshold(design, lam_c)
     _, hl = calibrated(design, design.eps, "trilayer", L, lam_c=threshold)
     H = np.asarray(hl, dtype=float) * L
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -45,6 +45,11 @@ from .options import (
 )
 from .scene import scene_command
 
+#: the pre-stretches of landscape and modes
+LamRangeOpt = Annotated[
+    str, typer.Option("--lam-range", help="START:STOP:STEP of the pre-stretches (e.g. 1.2:2:0.2).")
+]
+
 
 def _landscape(
     substrate: SubstrateOpt = "substrate",
@@ -63,10 +68,7 @@ def _landscape(
     pattern: PatternOpt = PatternName.cross,
     pattern_file: PatternFileOpt = None,
     pattern_param: PatternParamOpt = None,
-    lam_range: Annotated[
-        str,
-        typer.Option("--lam-range", help="START:STOP:STEP of the pre-stretches (e.g. 1.2:2:0.2)."),
-    ] = "1.2:2:0.2",
+    lam_range: LamRangeOpt = "1.2:2:0.2",
     poisson: PoissonOpt = None,
     d1: D1Opt = None,
     solver: SolverOpt = None,
@@ -309,10 +311,7 @@ def _modes(
     pattern: PatternOpt = PatternName.cross,
     pattern_file: PatternFileOpt = None,
     pattern_param: PatternParamOpt = None,
-    lam_range: Annotated[
-        str,
-        typer.Option("--lam-range", help="START:STOP:STEP of the pre-stretches (e.g. 1.2:2:0.2)."),
-    ] = "1.2:2:0.2",
+    lam_range: LamRangeOpt = "1.2:2:0.2",
     seeds: Annotated[
         int,
         typer.Option("--seeds", help="How many of the flat state's unstable modes seed a search."),
