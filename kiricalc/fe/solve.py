@@ -460,7 +460,7 @@ def snap_budget(max_iter: int) -> int:
 
 @dataclass
 class ContinuationOptions:
-    first_step: float = 0.1
+    first_step: float = 0.025
     max_step: float = 0.3
     min_step: float = 1e-3
     max_iter: int = 25
@@ -539,13 +539,21 @@ def continuation(
     history = [(1.0, u.copy())]
     tangent = path_tangent(problem, set_lam, u, lam) if opts.tangent_predictor else None
     step = opts.first_step
+    earlier = None  # (λ, du/dλ) of the state before the last
     for target in targets:
         while lam < target - 1e-12:
             trial = min(lam + step, target)
             if target - trial < 0.25 * step:
                 trial = target  # no sliver steps just before a target
             if tangent is not None:
-                guess = u + (trial - lam) * tangent
+                h = trial - lam
+                guess = u + h * tangent
+                if earlier is not None:
+                    # second order: the tangent's change since the state before, per unit λ
+                    # (a bilayer's arms curl faster than λ grows; the first-order guess
+                    # overshoots there and Newton needs line searches)
+                    lam_0, tangent_0 = earlier
+                    guess = guess + 0.5 * h * h * (tangent - tangent_0) / (lam - lam_0)
             elif len(history) >= 2:
                 (l0, u0_), (l1, u1_) = history[-2], history[-1]
                 guess = u1_ + (u1_ - u0_) * ((trial - l1) / (l1 - l0))
@@ -585,6 +593,8 @@ def continuation(
             history = (history + [(lam, u.copy())])[-2:]
             path.append(Step(lam, rep.iterations, rep.residual, rep.energy))
             if opts.tangent_predictor:
+                # the tangent at the state before, unless a snap came in between
+                earlier = None if tangent is None or len(history) < 2 else (history[-2][0], tangent)
                 tangent = path_tangent(problem, set_lam, u, lam)
             if progress is not None:
                 progress(lam)
