@@ -1,17 +1,21 @@
-"""Fit the closed-form barrier (kiricalc.barrier) to the FE, and the errors of it and of the
-peak force, at the FE's thresholds and at the closed form's.
+"""Fit the closed-form barrier and peak force (kiricalc.barrier) to the FE, and their errors at
+the FE's thresholds and at the closed form's.
 
-The FE data: the energy landscape (barrier = flat minus buckled energy, the symmetric path's) of
-the paper's cross, substrate-fe and kg-fe at L = 40 mm and λ = 1.4-2.0 (the fit), and held out:
-the same at L = 60 mm and the kw kirigami at 40 mm; the peak force of the snap-through curve
-(24 steps, apex actuation) at 40 mm and λ = 1.4-2.0, and held out at 60 mm (λ = 1.4, 1.6) and
-for kw at 40 mm (λ = 1.6, 1.8). A run that fails is reported and left out.
+The FE data:
+- the energy landscape (barrier = flat minus buckled energy, the symmetric path's) of the
+  paper's cross, substrate-fe and kg-fe at L = 40 mm and λ = 1.4-2.0 (c_E's fit), and held out
+  the same at L = 60 mm and for the kw kirigami at 40 mm;
+- the snap-through curves (24 steps, apex actuation) of crosses of 40-80 mm, kg-fe and kw,
+  λ = 1.4-1.8 (SNAPS): their peak forces fit the knee h₀ and slope a of the force factor
+  (least squares on the relative error of the whole estimate at each design's FE threshold),
+  and each is also predicted by the knee fitted without it (leave one out).
 
-c_E is the geometric mean of FE over formula on the fit set, with each design's FE threshold;
-the peak force's c_F = 8/(3√3) is the disc's (``kiricalc derive snap``) and is not fitted. It
-prints c_E, the disc's check on each FE curve (F_max·δ*/ΔE against 8/(3√3) = 1.540, the peak's
-δ/δ* against 1/√3 = 0.577, δ* the buckled state's apex height above the pushed points), every
-point's FE value and both estimates with their errors, and the rms and worst errors. Nothing is
+c_E is the geometric mean of FE over formula on the landscapes' fit set, with each design's FE
+threshold. The force's shallow constant 8/(3√3) is the disc's (``kiricalc derive snap``). It
+prints c_E, each snap's F_max·H/ΔE (H the FE's apex height above the pushed points, ΔE the FE's
+barrier) beside the FE's H/L, the knee's fit, every point's FE value and both estimates with
+their errors, and the rms and worst errors: over all points, and over those at least 0.1 above
+their FE threshold (the height law's own margin). Two processes share the snaps. Nothing is
 asserted.
 
 Run:  python benchmarks/barrier_fit.py
@@ -19,25 +23,28 @@ Run:  python benchmarks/barrier_fit.py
 
 import math
 import warnings
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 import kiricalc as k
-from kiricalc.barrier import barrier_estimate, peak_force_estimate
-from kiricalc.fe import FESolveError
-from kiricalc.fe.landscape import landscape
-from kiricalc.fe.snap import snap
+from kiricalc import barrier
+from kiricalc.barrier import barrier_estimate, peak_force_factor
+from kiricalc.calibration import calibrated
 
 LAMS = (1.4, 1.6, 1.8, 2.0)
 #: (kirigami, L [m], held out?)
 LANDSCAPES = (("kg-fe", 0.04, False), ("kg-fe", 0.06, True), ("kw", 0.04, True))
-#: (kirigami, L [m], λ, held out?)
-SNAPS = [("kg-fe", 0.04, lam, False) for lam in LAMS] + [
-    ("kg-fe", 0.06, 1.4, True),
-    ("kg-fe", 0.06, 1.6, True),
-    ("kw", 0.04, 1.6, True),
-    ("kw", 0.04, 1.8, True),
-]
+#: (kirigami, L [m], λ): shallow to deep, both kirigami
+SNAPS = [
+    ("kg-fe", 0.04, 1.4), ("kg-fe", 0.04, 1.5), ("kg-fe", 0.04, 1.6), ("kg-fe", 0.04, 1.8),
+    ("kg-fe", 0.045, 1.8), ("kg-fe", 0.05, 1.6), ("kg-fe", 0.05, 1.8), ("kg-fe", 0.055, 1.6),
+    ("kg-fe", 0.06, 1.4), ("kg-fe", 0.06, 1.6), ("kg-fe", 0.06, 1.8), ("kg-fe", 0.065, 1.4),
+    ("kg-fe", 0.07, 1.4), ("kg-fe", 0.07, 1.5), ("kg-fe", 0.08, 1.4),
+    ("kw", 0.04, 1.6), ("kw", 0.04, 1.8), ("kw", 0.05, 1.6), ("kw", 0.05, 1.8),
+    ("kw", 0.06, 1.6), ("kw", 0.07, 1.5), ("kw", 0.08, 1.4),
+]  # fmt: skip
+MARGIN = 0.1
 
 
 def design(kirigami, L, lam):
@@ -45,68 +52,136 @@ def design(kirigami, L, lam):
                     n=k.cross_area_fraction(), thinning=True, model="calibrated")  # fmt: skip
 
 
-def _summary(label, errors):
-    for held in (False, True):
-        err = np.array(errors[held])
-        if err.size:
-            rms, worst = 100 * np.sqrt(np.mean(err**2)), 100 * np.max(np.abs(err))
-            print(f"  {label}, {'held out' if held else 'fit'}: rms {rms:.1f} %, "
-                  f"worst {worst:.1f} %")  # fmt: skip
+def _snap(spec):
+    """One snap curve's figures, or the error's text."""
+    from kiricalc.fe import FESolveError
+    from kiricalc.fe.snap import snap
+
+    warnings.simplefilter("ignore")
+    try:
+        curve = snap(design(*spec), steps=24)
+    except FESolveError as err:
+        return spec, str(err)
+    star = curve.displacement[0]
+    return spec, dict(
+        peak=curve.peak_force,
+        lam_c=curve.result.lam_c,
+        ratio=curve.peak_force * star / curve.barrier,
+        at=curve.snap_displacement / star,
+        jumps=len(curve.jumps),
+        hl=curve.result.results[0].hl_mid,
+    )
+
+
+def _pieces(spec, lam_c):
+    """The estimate's parts at a threshold: (closed-form barrier, calibrated H/L, L)."""
+    d = design(*spec)
+    lc = float(k.threshold_estimate(d)) if lam_c is None else lam_c
+    _, hl = calibrated(d, d.eps, "trilayer", spec[1], lam_c=lc)
+    return float(barrier_estimate(d, lam_c=lc)), float(hl), spec[1]
+
+
+def _force(pieces, knee, slope):
+    b, hl, L = pieces
+    depth = min(max(hl - knee, 0.0), barrier.STEEP_LIMIT - knee)
+    return barrier.FORCE_CONSTANT * (1.0 - slope * depth) * b / (hl * L)
+
+
+def _fit_knee(rows):
+    from scipy.optimize import least_squares
+
+    def residuals(p):
+        return [_force(r["at_fe"], *p) / r["peak"] - 1.0 for r in rows]
+
+    return least_squares(residuals, [barrier.STEEP_KNEE, barrier.STEEP_SLOPE]).x
+
+
+def _summary(label, errors, near):
+    err, near = np.array(errors), np.array(near)
+    for name, keep in (("all", np.ones_like(near)), (f"lambda >= lambda_c + {MARGIN}", ~near)):
+        e = err[keep]
+        if e.size:
+            print(f"  {label}, {name} ({e.size}): rms {100 * np.sqrt(np.mean(e**2)):.1f} %, "
+                  f"worst {100 * np.max(np.abs(e)):.1f} %")  # fmt: skip
 
 
 def main():
+    from kiricalc.fe import FESolveError
+    from kiricalc.fe.landscape import landscape
+
     warnings.simplefilter("ignore")
-    barriers = []  # (held out?, kirigami, L, λ, FE barrier, FE λ_c)
-    for kirigami, L, held in LANDSCAPES:
-        try:
-            land = landscape(design(kirigami, L, LAMS[-1]), LAMS)
-        except FESolveError as err:
-            print(f"landscape of {kirigami} at L = {L * 1e3:.0f} mm: {err}")
-            continue
-        for p in land.points:
-            if p.saving is not None and p.saving > 0:
-                barriers.append((held, kirigami, L, p.lam, p.saving, land.lam_c))
-    forces = []  # (held out?, kirigami, L, λ, FE peak force, FE λ_c)
-    print("the disc's check on each snap curve: F_max delta*/barrier (8/(3 sqrt 3) = 1.540), "
-          "delta at the peak / delta* (1/sqrt 3 = 0.577)")  # fmt: skip
-    for kirigami, L, lam, held in SNAPS:
-        try:
-            curve = snap(design(kirigami, L, lam), steps=24)
-        except FESolveError as err:
-            print(f"  snap of {kirigami} at L = {L * 1e3:.0f} mm, lambda = {lam}: {err}")
-            continue
-        star = curve.displacement[0]
-        print(f"  {kirigami:6s} {L * 1e3:4.0f} {lam:4.1f}  "
-              f"{curve.peak_force * star / curve.barrier:.3f}  "
-              f"{curve.snap_displacement / star:.3f}  ({len(curve.jumps)} jumps)")  # fmt: skip
-        forces.append((held, kirigami, L, lam, curve.peak_force, curve.result.lam_c))
+    with ProcessPoolExecutor(2) as pool:
+        snaps = pool.map(_snap, SNAPS)
+        barriers = []  # (held out?, kirigami, L, λ, FE barrier, FE λ_c)
+        for kirigami, L, held in LANDSCAPES:
+            try:
+                land = landscape(design(kirigami, L, LAMS[-1]), LAMS)
+            except FESolveError as err:
+                print(f"landscape of {kirigami} at L = {L * 1e3:.0f} mm: {err}")
+                continue
+            for p in land.points:
+                if p.saving is not None and p.saving > 0:
+                    barriers.append((held, kirigami, L, p.lam, p.saving, land.lam_c))
+        snaps = list(snaps)
 
     ratios = [fe / barrier_estimate(design(kir, L, lam), constant=1.0, lam_c=lc)
               for held, kir, L, lam, fe, lc in barriers if not held]  # fmt: skip
     c_E = math.exp(np.mean(np.log(ratios)))
-    print(f"\nc_E = {c_E:.5f} (at the FE's thresholds, on the fit set)")
+    print(f"c_E = {c_E:.5f} (at the FE's thresholds, on the landscapes' fit set; shipped "
+          f"{barrier.BARRIER_CONSTANT})")  # fmt: skip
+    print("\nbarrier [J]: kirigami, L [mm], lambda, FE lambda_c, FE, estimate at the FE's "
+          "lambda_c, error, at the closed form's, error")  # fmt: skip
+    errs = {"fe": [], "cf": [], "near": []}
+    for held, kir, L, lam, fe, lc in barriers:
+        d = design(kir, L, lam)
+        a, b = float(barrier_estimate(d, lam_c=lc)), float(barrier_estimate(d))
+        errs["fe"].append(a / fe - 1)
+        errs["cf"].append(b / fe - 1)
+        errs["near"].append(lam < lc + MARGIN)
+        print(f"  {kir:6s} {L * 1e3:4.0f} {lam:4.1f}  {lc:.4f}  {fe:.4e}  {a:.4e} "
+              f"{100 * (a / fe - 1):+6.1f} %  {b:.4e} {100 * (b / fe - 1):+6.1f} %"
+              + ("  (held out)" if held else ""))  # fmt: skip
+    _summary("at the FE's threshold", errs["fe"], errs["near"])
+    _summary("at the closed-form threshold", errs["cf"], errs["near"])
 
-    estimates = (
-        ("barrier [J]", barriers, lambda d, lc: barrier_estimate(d, constant=c_E, lam_c=lc)),
-        ("peak force [N]", forces,
-         lambda d, lc: peak_force_estimate(d, barrier_constant=c_E, lam_c=lc)),
-    )  # fmt: skip
-    for name, rows, est in estimates:
-        print(f"\n{name}: kirigami, L [mm], lambda, FE lambda_c, closed-form lambda_c, FE, "
-              "estimate at the FE's lambda_c, error, at the closed form's, error")  # fmt: skip
-        at_fe, closed = {False: [], True: []}, {False: [], True: []}
-        for held, kir, L, lam, fe, lc in rows:
-            d = design(kir, L, lam)
-            a, b = float(est(d, lc)), float(est(d, None))
-            at_fe[held].append(a / fe - 1)
-            closed[held].append(b / fe - 1)
-            tag = "  (held out)" if held else ""
-            print(f"  {kir:6s} {L * 1e3:4.0f} {lam:4.1f}  {lc:.4f}  "
-                  f"{float(k.threshold_estimate(d)):.4f}  {fe:.4e}  {a:.4e} "
-                  f"{100 * (a / fe - 1):+6.1f} %  {b:.4e} "
-                  f"{100 * (b / fe - 1):+6.1f} %{tag}")  # fmt: skip
-        _summary("at the FE's threshold", at_fe)
-        _summary("at the closed-form threshold", closed)
+    print("\nsnap curves: kirigami, L [mm], lambda, FE H/L, F_max H/dE (the disc: 8/(3 sqrt 3) "
+          "= 1.540), peak at delta/delta*, jumps")  # fmt: skip
+    rows = []
+    for spec, rec in snaps:
+        kir, L, lam = spec
+        if isinstance(rec, str):
+            print(f"  {kir:6s} {L * 1e3:4.0f} {lam:4.1f}  failed: {rec}")
+            continue
+        print(f"  {kir:6s} {L * 1e3:4.0f} {lam:4.1f}  {rec['hl']:.3f}  {rec['ratio']:.3f}  "
+              f"{rec['at']:.3f}  {rec['jumps']}")  # fmt: skip
+        rows.append(dict(rec, spec=spec, at_fe=_pieces(spec, rec["lam_c"]),
+                         closed=_pieces(spec, None)))  # fmt: skip
+
+    knee, slope = _fit_knee(rows)
+    print(f"\nthe force factor's knee h0 = {knee:.4f}, slope a = {slope:.3f} (all snaps, at the "
+          f"FE's thresholds; shipped {barrier.STEEP_KNEE}, {barrier.STEEP_SLOPE})")  # fmt: skip
+    print("\npeak force [N]: kirigami, L [mm], lambda, FE lambda_c, calibrated H/L, factor, FE, "
+          "estimate at the FE's lambda_c, error, left out of the knee's fit, at the closed "
+          "form's, error")  # fmt: skip
+    errs = {"fe": [], "loo": [], "cf": [], "disc": [], "near": []}
+    for i, r in enumerate(rows):
+        kir, L, lam = r["spec"]
+        a = _force(r["at_fe"], barrier.STEEP_KNEE, barrier.STEEP_SLOPE)
+        loo = _force(r["at_fe"], *_fit_knee(rows[:i] + rows[i + 1 :]))
+        b = _force(r["closed"], barrier.STEEP_KNEE, barrier.STEEP_SLOPE)
+        disc = _force(r["at_fe"], barrier.STEEP_KNEE, 0.0)
+        fe = r["peak"]
+        for key, x in (("fe", a), ("loo", loo), ("cf", b), ("disc", disc)):
+            errs[key].append(x / fe - 1)
+        errs["near"].append(lam < r["lam_c"] + MARGIN)
+        factor = float(peak_force_factor(r["at_fe"][1]))
+        print(f"  {kir:6s} {L * 1e3:4.0f} {lam:4.1f}  {r['lam_c']:.4f}  {r['at_fe'][1]:.3f}  "
+              f"{factor:.3f}  {fe:.4e}  {a:.4e} {100 * (a / fe - 1):+6.1f} %  "
+              f"{100 * (loo / fe - 1):+6.1f} %  {b:.4e} {100 * (b / fe - 1):+6.1f} %")  # fmt: skip
+    _summary("at the FE's threshold", errs["fe"], errs["near"])
+    _summary("at the FE's threshold, each left out of the knee's fit", errs["loo"], errs["near"])
+    _summary("at the closed-form threshold", errs["cf"], errs["near"])
+    _summary("the disc's constant alone, at the FE's threshold", errs["disc"], errs["near"])
 
 
 if __name__ == "__main__":

@@ -19,20 +19,27 @@ substrate's, E_s t_s, and the pattern's share β is what the fit sets:
 **The peak force.** The same disc pushed at its apex along the symmetric path has an energy
 U(δ) of the apex height δ above its rim, and the push F = dU/dδ is a cubic with roots at the
 flat state and the buckled states ±δ*: F = (4ΔE/δ*⁴) δ (δ² − δ*²). Its largest value lies at
-δ*/√3:
+δ*/√3, F_max = (8/(3√3)) ΔE/δ*, with δ* the height H. The FE's snap curves of the cross bear
+this out while the sheet is shallow (F_max H/ΔE = 1.54-1.51 up to H/L ≈ 0.29). A deeper sheet
+leaves the disc's path: its centre inverts before its arms do, the unstable state moves past
+the flat sheet and the crease beside the arm snaps there, and the push is spread over a longer,
+flatter stretch; F_max H/ΔE falls to about 1.1 at H/L ≈ 0.37. So the disc's constant falls
+linearly past a knee h₀:
 
-.. math:: F_\max = \frac{8}{3\sqrt 3} \frac{\Delta E}{H}
+.. math:: F_\max = \frac{8}{3\sqrt 3}\,
+          \bigl(1 - a \max(0, H/L - h_0)\bigr) \frac{\Delta E}{H}
 
-with δ* the height H. No constant is fitted here; the FE's snap curves of the cross bear the
-relation out (``python benchmarks/barrier_fit.py`` prints F_max δ*/ΔE and the peak's δ/δ* for
-each).
+with h₀ and a fitted to the FE's peak forces (:data:`STEEP_KNEE`, :data:`STEEP_SLOPE`), H/L
+held at :data:`STEEP_LIMIT` (the deepest sheet fitted) above it.
 
 λ_c is the closed-form threshold (:func:`kiricalc.threshold_estimate`) unless a threshold is
 given (``lam_c``, e.g. the FE's from ``kiricalc threshold``); H is the calibrated height law's
 at the same threshold. c_E is fitted to FE landscapes of the paper's cross at their FE
-thresholds (``python benchmarks/barrier_fit.py`` prints the fit and its errors, with either
-threshold; docs/bistability.md). Assumptions: a trilayer (a bilayer has no flat equilibrium to
-pass), the symmetric path, the pre-stretch past the threshold; below it there is no barrier (0).
+thresholds, h₀ and a to the FE's snap curves of crosses of 40-80 mm (kg-fe and kw,
+λ = 1.4-1.8); ``python benchmarks/barrier_fit.py`` prints the fits and their errors, with
+either threshold (docs/bistability.md). Assumptions: a trilayer (a bilayer has no flat
+equilibrium to pass), the symmetric path, the pre-stretch past the threshold; below it there is
+no barrier (0).
 """
 
 from __future__ import annotations
@@ -41,13 +48,28 @@ import numpy as np
 
 from . import _validate as v
 
-__all__ = ["BARRIER_CONSTANT", "FORCE_CONSTANT", "barrier_estimate", "peak_force_estimate"]
+__all__ = [
+    "BARRIER_CONSTANT",
+    "FORCE_CONSTANT",
+    "STEEP_KNEE",
+    "STEEP_SLOPE",
+    "STEEP_LIMIT",
+    "barrier_estimate",
+    "peak_force_factor",
+    "peak_force_estimate",
+]
 
 #: c_E, fitted to the FE's barriers of the paper's cross at the FE's thresholds
 #: (benchmarks/barrier_fit.py)
 BARRIER_CONSTANT = 0.07892
 #: c_F = 8/(3√3), the threshold's disc pushed through (``kiricalc derive snap``): not fitted
 FORCE_CONSTANT = 8.0 / (3.0 * np.sqrt(3.0))
+#: h₀: the H/L past which the FE's peak force falls below the disc's (benchmarks/barrier_fit.py)
+STEEP_KNEE = 0.2858
+#: a: how fast F_max H/ΔE falls, relative to the disc's, per unit H/L past h₀ (fitted with h₀)
+STEEP_SLOPE = 4.432
+#: the largest calibrated H/L among the fitted snaps: the factor is held at its value there
+STEEP_LIMIT = 0.364
 
 
 def _trilayer(design):
@@ -101,17 +123,43 @@ def barrier_estimate(design, *, constant=None, lam_c=None):
     return v.scalar_or_array(c * E_s * t_s * L * L * excess * excess)
 
 
+def peak_force_factor(hl, *, constant=None):
+    r"""F_max H/ΔE of the snap-through at the height H/L [-] (module text): the disc's
+    :math:`c_F` up to :data:`STEEP_KNEE`, falling by :data:`STEEP_SLOPE` c_F per unit H/L past
+    it, held at its value at :data:`STEEP_LIMIT` beyond.
+
+    Parameters
+    ----------
+    hl : float or array_like
+        H/L of the buckled state [-], in [0, ½].
+    constant : float, optional
+        c_F, the shallow sheet's value; by default :data:`FORCE_CONSTANT`, the disc's 8/(3√3).
+
+    Examples
+    --------
+    >>> f"{peak_force_factor(0.2):.4f}"     # a shallow sheet: the disc's 8/(3 sqrt 3)
+    '1.5396'
+    >>> f"{peak_force_factor(0.36):.4f}"
+    '1.0333'
+    """
+    c = FORCE_CONSTANT if constant is None else float(v.positive("constant", constant))
+    hl = np.asarray(v.check("hl", hl, lo=0.0, hi=0.5), dtype=float)
+    depth = np.clip(hl - STEEP_KNEE, 0.0, STEEP_LIMIT - STEEP_KNEE)
+    return v.scalar_or_array(c * (1.0 - STEEP_SLOPE * depth))
+
+
 def peak_force_estimate(design, *, constant=None, barrier_constant=None, lam_c=None):
-    r"""The peak force of the symmetric snap-through on the whole sheet [N] (module text):
-    :math:`c_F \Delta E / H`, c_F = 8/(3√3), H the calibrated height law's at the same
-    threshold; 0 where the sheet is flat.
+    r"""The peak force of the snap-through on the whole sheet [N] (module text):
+    :math:`c(H/L)\, \Delta E / H`, c the disc's 8/(3√3) falling past H/L = h₀
+    (:func:`peak_force_factor`), H the calibrated height law's at the same threshold; 0 where
+    the sheet is flat.
 
     Parameters
     ----------
     design : kiricalc.Design
         A trilayer; every field broadcasts.
     constant : float, optional
-        c_F; by default :data:`FORCE_CONSTANT`, the disc's 8/(3√3).
+        c_F of a shallow sheet; by default :data:`FORCE_CONSTANT`, the disc's 8/(3√3).
     barrier_constant : float, optional
         c_E of :func:`barrier_estimate`.
     lam_c : float or array_like, optional
@@ -128,14 +176,15 @@ def peak_force_estimate(design, *, constant=None, barrier_constant=None, lam_c=N
     from .calibration import calibrated
 
     _trilayer(design)
-    c = FORCE_CONSTANT if constant is None else float(v.positive("constant", constant))
     threshold = _threshold(design, lam_c)  # once, for the barrier and the height
     barrier = np.asarray(
         barrier_estimate(design, constant=barrier_constant, lam_c=threshold), dtype=float
     )
     L = np.asarray(design.L, dtype=float)
     _, hl = calibrated(design, design.eps, "trilayer", L, lam_c=threshold)
-    H = np.asarray(hl, dtype=float) * L
+    hl = np.asarray(hl, dtype=float)
+    c = np.asarray(peak_force_factor(hl, constant=constant), dtype=float)
+    H = hl * L
     with np.errstate(divide="ignore", invalid="ignore"):
         force = np.where(H > 0, c * barrier / np.where(H > 0, H, 1.0), 0.0)
     return v.scalar_or_array(force)

@@ -8,10 +8,14 @@ import kiricalc as k
 from kiricalc.barrier import (
     BARRIER_CONSTANT,
     FORCE_CONSTANT,
+    STEEP_KNEE,
+    STEEP_LIMIT,
+    STEEP_SLOPE,
     barrier_estimate,
     peak_force_estimate,
+    peak_force_factor,
 )
-from kiricalc.calibration import calibration
+from kiricalc.calibration import calibrated, calibration
 
 
 def reference(lam=1.6, **changes):
@@ -52,19 +56,39 @@ def test_the_force_constant_is_the_disc_s_8_over_3_root_3():
     assert FORCE_CONSTANT == pytest.approx(float(8 / (3 * mp.sqrt(3))), rel=1e-15)
 
 
+def test_the_force_factor_is_the_disc_s_up_to_the_knee_then_falls_linearly():
+    hl = np.array([0.0, 0.1, STEEP_KNEE, 0.31, 0.34, STEEP_LIMIT, 0.45, 0.5])
+    c = np.asarray(peak_force_factor(hl))
+    assert np.all(c[:3] == FORCE_CONSTANT)
+    # past the knee a straight line, the slope a relative to the disc's constant
+    slope = np.diff(c[2:6]) / np.diff(hl[2:6])
+    assert slope == pytest.approx(np.full(3, -STEEP_SLOPE * FORCE_CONSTANT), rel=1e-9)
+    assert c[6] == c[7] == c[5]  # held beyond the deepest sheet fitted
+    assert peak_force_factor(0.2, constant=2.0) == 2.0
+    with pytest.raises(ValueError, match=r"'hl' must be in \[0, 0.5\]; got 0.7"):
+        peak_force_factor(0.7)
+
+
+def _factor(hl):
+    # the knee's line, written out here: c_F (1 − a (min(H/L, limit) − h₀)⁺)
+    return float(FORCE_CONSTANT * (1 - STEEP_SLOPE * max(0.0, min(hl, STEEP_LIMIT) - STEEP_KNEE)))
+
+
 def test_the_peak_force_is_the_barrier_over_the_height():
     d = reference()
-    H = float(d.predict().hl) * 0.04
-    assert peak_force_estimate(d) == pytest.approx(FORCE_CONSTANT * barrier_estimate(d) / H,
+    hl = float(d.predict().hl)
+    H = hl * 0.04
+    assert peak_force_estimate(d) == pytest.approx(_factor(hl) * barrier_estimate(d) / H,
                                                    rel=1e-13)  # fmt: skip
     # at a given threshold the height is the calibrated law's at that threshold: with
     # (κL)² = β s^q (s − s_c), s = 1 − 1/λ, and the pyramid H/L = κL/(2√((κL)² + 16))
     c = calibration()["constants"]
     s, s_c = 1 - 1 / 1.6, 1 - 1 / 1.3
     x = np.sqrt(c["beta_trilayer"] * s ** c["q_trilayer"] * (s - s_c))
-    H = 0.04 * x / (2 * np.sqrt(x * x + 16))
+    hl = x / (2 * np.sqrt(x * x + 16))
+    assert hl > STEEP_KNEE  # the knee's line is in play here
     assert peak_force_estimate(d, lam_c=1.3) == pytest.approx(
-        FORCE_CONSTANT * barrier_estimate(d, lam_c=1.3) / H, rel=1e-13
+        _factor(hl) * barrier_estimate(d, lam_c=1.3) / (0.04 * hl), rel=1e-13
     )
 
 
@@ -75,3 +99,15 @@ def test_the_estimates_beside_the_fe_of_the_reference_cross():
     for lam_c in (None, 1.3167):
         assert barrier_estimate(d, lam_c=lam_c) == pytest.approx(3.656e-4, rel=0.25)
         assert peak_force_estimate(d, lam_c=lam_c) == pytest.approx(0.0522, rel=0.25)
+
+
+def test_a_deep_cross_s_peak_force_falls_below_the_disc_s():
+    # the FE of the 60 mm cross at 1.6 (docs/bistability.md): a peak push of 0.158 N at its
+    # threshold 1.1135, F_max δ*/ΔE = 1.14 against the disc's 1.54; the knee's estimate is
+    # within 25 % of it, the disc's constant alone 50 % above
+    d = reference(L=0.06)
+    lam_c = 1.1135
+    assert peak_force_estimate(d, lam_c=lam_c) == pytest.approx(0.158, rel=0.25)
+    _, hl = calibrated(d, d.eps, "trilayer", 0.06, lam_c=lam_c)
+    disc = FORCE_CONSTANT * barrier_estimate(d, lam_c=lam_c) / (float(hl) * 0.06)
+    assert disc > 1.4 * 0.158
