@@ -10,10 +10,10 @@ stiffness for it, so its force −k (c − δ) and the prescribed δ differ from
 control by that force over k; the force F is the pins' sum, and it spreads over each patch (a
 push on one node would fold the soft substrate under it before the sheet snaps). δ
 goes from the positive state's own value to its mirror image's in equal steps; each state is
-solved by Newton from the secant through the last two, with the step halved where Newton
-fails. Displacement control passes the force's limit points
-(the curve has a stretch of negative stiffness between the peak force and the unstable
-equilibrium at F = 0), which force control could not.
+solved by Newton from the parabola in δ through the last three states (the secant after the
+first step), with the step halved where Newton fails. Displacement control passes the force's
+limit points (the curve has a stretch of negative stiffness between the peak force and the
+unstable equilibrium at F = 0), which force control could not.
 
 The model keeps the simulated part's mirror planes (an eighth of the cross by default): the path
 is the symmetric one, and ``SnapResult.symmetric_path`` says so. Each state's inertia with the
@@ -148,6 +148,19 @@ def actuated_patches(built, actuation: str, L: float, nodes, radius: float | Non
     return patches
 
 
+def _predict(history, d):
+    """The state at push d: the polynomial in the push through the last states (up to three:
+    quadratic; the curve bends smoothly between its steps), Lagrange's form."""
+    out = 0.0
+    for i, (di, ui) in enumerate(history):
+        w = 1.0
+        for j, (dj, _) in enumerate(history):
+            if j != i:
+                w *= (d - dj) / (di - dj)
+        out = out + w * ui
+    return out
+
+
 def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=None,
          max_halvings: int = 6, newton_iter: int = 25, **scene_options) -> SnapResult:  # fmt: skip
     """The snap-through curve of ``design`` at its pre-stretch (or ``lam``): the positive
@@ -232,7 +245,7 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
             states.append(np.array(state, copy=True))
 
         record(start, u)
-        prev = None
+        history = [(start, u)]  # the last (up to three) states: the predictor's points
         i, d_now = 1, start
         while i < len(deltas):
             target = deltas[i]
@@ -241,7 +254,7 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
                 trial = d_now + h
                 for a in actuators:
                     a.target = trial
-                guess = u if prev is None else u + (u - prev[1]) * (h / (d_now - prev[0]))
+                guess = _predict(history, trial) if history else u
                 # the last try lets Newton follow a local snap (a flap of bare substrate, the
                 # crease) with the continuation's budget
                 last = attempt == max_halvings
@@ -261,7 +274,8 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
                 raise err
             # where the sheet moved most in the step (where a jump happens)
             moved.append(int(np.argmax(np.linalg.norm((u_new - u).reshape(-1, 3), axis=1))))
-            prev, u, d_now = (d_now, u), u_new, trial
+            history = (history + [(trial, u_new)])[-3:]
+            u, d_now = u_new, trial
             record(trial, u)
             if abs(trial - target) <= 1e-12 * L:
                 i += 1
