@@ -254,7 +254,7 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
                 trial = d_now + h
                 for a in actuators:
                     a.target = trial
-                guess = _predict(history, trial) if history else u
+                guess = _predict(history, trial)
                 # the last try lets Newton follow a local snap (a flap of bare substrate, the
                 # crease) with the continuation's budget
                 last = attempt == max_halvings
