@@ -83,8 +83,7 @@ def _pieces(spec, lam_c):
 
 def _force(pieces, knee, slope):
     b, hl, L = pieces
-    depth = min(max(hl - knee, 0.0), barrier.STEEP_LIMIT - knee)
-    return barrier.FORCE_CONSTANT * (1.0 - slope * depth) * b / (hl * L)
+    return float(peak_force_factor(hl, knee=knee, slope=slope)) * b / (hl * L)
 
 
 def _fit_knee(rows):
@@ -93,7 +92,11 @@ def _fit_knee(rows):
     def residuals(p):
         return [_force(r["at_fe"], *p) / r["peak"] - 1.0 for r in rows]
 
-    return least_squares(residuals, [barrier.STEEP_KNEE, barrier.STEEP_SLOPE]).x
+    start, limits = (
+        [barrier.STEEP_KNEE, barrier.STEEP_SLOPE],
+        ([0.0, 0.0], [barrier.STEEP_LIMIT, np.inf]),
+    )
+    return least_squares(residuals, start, bounds=limits).x
 
 
 def _summary(label, errors, near):

@@ -123,7 +123,7 @@ def barrier_estimate(design, *, constant=None, lam_c=None):
     return v.scalar_or_array(c * E_s * t_s * L * L * excess * excess)
 
 
-def peak_force_factor(hl, *, constant=None):
+def peak_force_factor(hl, *, constant=None, knee=None, slope=None):
     r"""F_max H/ΔE of the snap-through at the height H/L [-] (module text): the disc's
     :math:`c_F` up to :data:`STEEP_KNEE`, falling by :data:`STEEP_SLOPE` c_F per unit H/L past
     it, held at its value at :data:`STEEP_LIMIT` beyond.
@@ -134,6 +134,9 @@ def peak_force_factor(hl, *, constant=None):
         H/L of the buckled state [-], in [0, ½].
     constant : float, optional
         c_F, the shallow sheet's value; by default :data:`FORCE_CONSTANT`, the disc's 8/(3√3).
+    knee, slope : float, optional
+        h₀ and a; by default the fitted :data:`STEEP_KNEE` and :data:`STEEP_SLOPE` (a fit passes
+        its own).
 
     Examples
     --------
@@ -143,9 +146,11 @@ def peak_force_factor(hl, *, constant=None):
     '1.0333'
     """
     c = FORCE_CONSTANT if constant is None else float(v.positive("constant", constant))
+    h0 = STEEP_KNEE if knee is None else float(v.check("knee", knee, lo=0.0, hi=STEEP_LIMIT))
+    a = STEEP_SLOPE if slope is None else float(v.check("slope", slope, lo=0.0))
     hl = np.asarray(v.check("hl", hl, lo=0.0, hi=0.5), dtype=float)
-    depth = np.clip(hl - STEEP_KNEE, 0.0, STEEP_LIMIT - STEEP_KNEE)
-    return v.scalar_or_array(c * (1.0 - STEEP_SLOPE * depth))
+    depth = np.clip(hl - h0, 0.0, STEEP_LIMIT - h0)
+    return v.scalar_or_array(c * (1.0 - a * depth))
 
 
 def peak_force_estimate(design, *, constant=None, barrier_constant=None, lam_c=None):

@@ -65,6 +65,8 @@ def test_the_force_factor_is_the_disc_s_up_to_the_knee_then_falls_linearly():
     assert slope == pytest.approx(np.full(3, -STEEP_SLOPE * FORCE_CONSTANT), rel=1e-9)
     assert c[6] == c[7] == c[5]  # held beyond the deepest sheet fitted
     assert peak_force_factor(0.2, constant=2.0) == 2.0
+    # a fit's own knee and slope
+    assert peak_force_factor(0.3, knee=0.25, slope=2.0) == pytest.approx(FORCE_CONSTANT * 0.9)
     with pytest.raises(ValueError, match=r"'hl' must be in \[0, 0.5\]; got 0.7"):
         peak_force_factor(0.7)
 

@@ -34,7 +34,7 @@ import numpy as np
 
 from .effects import refuse_effect
 from .measure import axis_nodes
-from .solve import FESolveError, NewtonFailure, newton, snap_budget
+from .solve import FESolveError, NewtonFailure, newton, polynomial_through, snap_budget
 from .springs import HeightSpring, patch_nodes, volume_shares
 
 __all__ = ["SnapResult", "snap", "ACTUATIONS", "actuated_patches"]
@@ -148,19 +148,6 @@ def actuated_patches(built, actuation: str, L: float, nodes, radius: float | Non
     return patches
 
 
-def _predict(history, d):
-    """The state at push d: the polynomial in the push through the last states (up to three:
-    quadratic; the curve bends smoothly between its steps), Lagrange's form."""
-    out = 0.0
-    for i, (di, ui) in enumerate(history):
-        w = 1.0
-        for j, (dj, _) in enumerate(history):
-            if j != i:
-                w *= (d - dj) / (di - dj)
-        out = out + w * ui
-    return out
-
-
 def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=None,
          max_halvings: int = 6, newton_iter: int = 25, **scene_options) -> SnapResult:  # fmt: skip
     """The snap-through curve of ``design`` at its pre-stretch (or ``lam``): the positive
@@ -254,7 +241,8 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
                 trial = d_now + h
                 for a in actuators:
                     a.target = trial
-                guess = _predict(history, trial)
+                # the parabola in the push through the last three states (a secant at first)
+                guess = polynomial_through(history, trial)
                 # the last try lets Newton follow a local snap (a flap of bare substrate, the
                 # crease) with the continuation's budget
                 last = attempt == max_halvings

@@ -471,6 +471,23 @@ class ContinuationOptions:
     tangent_predictor: bool = True
 
 
+def polynomial_through(points, x):
+    """The polynomial through ``points`` [(x_k, value_k)] (values: numbers or arrays),
+    evaluated at x (Lagrange's form): a path's predictor from its last states.
+
+    >>> float(polynomial_through([(0.0, 1.0), (1.0, 2.0), (2.0, 5.0)], 3.0))  # 1 + x²
+    10.0
+    """
+    out = 0.0
+    for i, (xi, vi) in enumerate(points):
+        weight = 1.0
+        for j, (xj, _) in enumerate(points):
+            if j != i:
+                weight *= (x - xj) / (xi - xj)
+        out = out + weight * vi
+    return out
+
+
 def path_tangent(problem: Problem, set_lam, u, lam):
     """du/dλ along the equilibrium path at the converged (u, λ): K du/dλ = −∂R/∂λ.
 
@@ -555,8 +572,7 @@ def continuation(
                     lam_0, tangent_0 = earlier
                     guess = guess + 0.5 * h * h * (tangent - tangent_0) / (lam - lam_0)
             elif len(history) >= 2:
-                (l0, u0_), (l1, u1_) = history[-2], history[-1]
-                guess = u1_ + (u1_ - u0_) * ((trial - l1) / (l1 - l0))
+                guess = polynomial_through(history, trial)  # the secant through the last two
             else:
                 guess = u if shift is None else u + shift(lam, trial)
             # at small steps the path may have passed a fold: let Newton follow the snap to the

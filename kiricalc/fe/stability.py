@@ -31,7 +31,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .solve import FESolveError, NewtonFailure, Problem, Step, newton, path_tangent
+from .solve import (
+    FESolveError,
+    NewtonFailure,
+    Problem,
+    Step,
+    newton,
+    path_tangent,
+    polynomial_through,
+)
 from .terms import PairedTerm
 
 __all__ = [
@@ -583,14 +591,7 @@ def _extrapolate(points, s, mirror=None):
             if sk != 0.0:
                 nodes += [(sk, wk), (-sk, sign * wk[source])]
         points = nodes
-    out = 0.0
-    for i, (si, wi) in enumerate(points):
-        weight = 1.0
-        for j, (sj, _) in enumerate(points):
-            if j != i:
-                weight *= (s - sj) / (si - sj)
-        out = out + weight * wi
-    return out
+    return polynomial_through(points, s)
 
 
 def _follow_snap(problem: Problem, u, rtol: float, budget: int):
