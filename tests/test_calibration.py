@@ -298,8 +298,10 @@ def test_the_shipped_calibration_states_its_provenance_range_and_held_out_error(
     rows = cal.read_rows(data)
     assert len(rows) == doc["provenance"]["rows"]
     refit = cal.fit(rows)["constants"]
+    # the least-squares minimum is flat enough that another machine's BLAS kernels move the
+    # constants' eighth digit (seen: 6e-9 relative)
     for key, value in doc["constants"].items():
-        assert refit[key] == pytest.approx(value, rel=1e-9), key
+        assert refit[key] == pytest.approx(value, rel=1e-7), key
 
 
 def test_the_shipped_law_is_near_the_fe_on_the_reference_cross():
