@@ -489,8 +489,9 @@ def solve_point(
 ) -> dict:
     """One point's row: from the cache, else solved (and stored there).
 
-    Runs in a Dask worker (one thread: MKL is held to one thread unless the environment says
-    otherwise). Never raises for a bad design or a failed solve: the row carries the error.
+    Runs in a Dask worker (one thread: MKL and the assembly are held to one thread unless the
+    environment says otherwise). Never raises for a bad design or a failed solve: the row
+    carries the error.
     """
     return solve_path([point], fe_options, cache_dir, retry_failed, [key])[0]
 
@@ -513,6 +514,7 @@ def solve_path(
     not solved. Never raises for a bad design or a failed solve.
     """
     os.environ.setdefault("MKL_NUM_THREADS", "1")
+    os.environ.setdefault("KIRICALC_THREADS", "1")
     keys = [k or scene_key(p, fe_options) for p, k in zip(points, keys or [None] * len(points))]
     rows: list = [None] * len(points)
     todo = []

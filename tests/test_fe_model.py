@@ -349,3 +349,32 @@ def test_scaling_a_tie_s_unknown_changes_nothing_but_the_unknowns():
     assert r1 < 1e-6 and r2 < 1e-6
     assert np.abs(u1 - u2).max() <= 1e-9 * L
     assert e2 == pytest.approx(e1, rel=1e-10)
+
+
+def test_the_batched_gradient_and_stress_integral_are_the_index_sums_they_stand_for():
+    m, d, hyper, _ = _bare_substrate(False, "point")
+    rng = np.random.default_rng(4)
+    u = _large_smooth_deformation(d, rng)
+    elements = np.array([3, 0, 7, 2])  # not a run: the gathers, not the views
+    U = u.reshape(-1, 3)[d.edofs[:, elements]]  # (nb, E, 3)
+    grad = np.einsum("aei,aJeq->iJeq", U, d.dphi[:, :, elements])
+    assert np.abs(d.gradient(u, elements) - grad).max() <= 1e-13 * np.abs(grad).max()
+    P = rng.standard_normal((3, 3, len(elements), d.dx.shape[1]))
+    ref = np.einsum("iJeq,aJeq,eq->eai", P, d.dphi[:, :, elements], d.dx[elements])
+    assert np.abs(d.integrate_stress(P, elements) - ref).max() <= 1e-13 * np.abs(ref).max()
+    # and a run of elements (a view) gives the same as its indices
+    run = np.arange(2, 6)
+    assert np.array_equal(d.gradient(u, run), d.gradient(u, list(run)))
+
+
+def test_the_tangent_does_not_depend_on_the_assembly_s_thread_count(monkeypatch):
+    m, d, hyper, _ = _bare_substrate(True, "point")
+    hyper.lam = 1.6
+    u = _large_smooth_deformation(d, np.random.default_rng(5))
+    monkeypatch.setenv("KIRICALC_THREADS", "1")
+    R1, K1 = hyper.tangent(u)
+    monkeypatch.setenv("KIRICALC_THREADS", "2")
+    R2, K2 = hyper.tangent(u)
+    assert np.array_equal(R1, R2) and np.array_equal(K1, K2)
+    # the tangent's residual is the residual's
+    assert np.abs(R1 - hyper.residual(u)).max() <= 1e-12 * np.abs(R1).max()

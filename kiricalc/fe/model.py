@@ -17,6 +17,7 @@ import numpy as np
 
 from .._validate import ArgumentError
 from .mesh import LaminateMesh
+from .threads import map_batches
 
 __all__ = ["Discretisation", "HyperelasticLayers", "BodyLoad", "prestretch_map", "VOLUMETRIC"]
 
@@ -65,11 +66,30 @@ class Discretisation:
         self.layer = lmesh.layer
         self._pattern = None
         self._scale = None
+        # the gradients element-major for batched products: (E, nb, Q·3) with the point index
+        # outer, that times the weights, and (E, Q, 3, nb); the assembly's loops are matrix
+        # products over these instead of einsums over (nb, 3, E, Q)
+        E, Q = self.dx.shape
+        self.dphi_e = np.ascontiguousarray(self.dphi.transpose(2, 0, 3, 1)).reshape(
+            E, self.nb, Q * 3
+        )
+        self.wdphi_e = (self.dphi_e.reshape(E, self.nb, Q, 3) * self.dx[:, None, :, None]).reshape(
+            E, self.nb, Q * 3
+        )
+        self.dphi_t = np.ascontiguousarray(self.dphi.transpose(2, 3, 1, 0))
 
     def gradient(self, u, elements=slice(None)):
         """∇u at the quadrature points, shape (3, 3, E, Q)."""
         U = u.reshape(-1, 3)[self.edofs[:, elements]]  # (nb, E, 3)
-        return np.einsum("aei,aJeq->iJeq", U, self.dphi[:, :, elements])
+        G = np.matmul(U.transpose(1, 2, 0), self.dphi_e[_rows(elements)])  # (E, i, q J)
+        E = G.shape[0]
+        return np.ascontiguousarray(G.reshape(E, 3, -1, 3).transpose(1, 3, 0, 2))
+
+    def integrate_stress(self, P, elements):
+        """Σ_q P_iJ ∂φ_a/∂X_J dx per element, (E, nb, 3), for a stress P (3, 3, E, Q)."""
+        E = P.shape[2]
+        W = self.wdphi_e[_rows(elements)]
+        return np.matmul(W, P.transpose(2, 3, 1, 0).reshape(E, -1, 3))
 
     def probes(self, points):
         """The basis functions at ``points`` (3, n): a sparse (n, nodes) matrix M, so that a nodal
@@ -306,7 +326,7 @@ class HyperelasticLayers:
         for _, elements, law, K, m, w in self._groups():
             Fe = self._deformation(u, elements, m)
             P = law.stress(Fe) * (w * m)[None, :, None, None]
-            local = np.einsum("iJeq,aJeq,eq->eai", P, d.dphi[:, :, elements], d.dx[elements])
+            local = d.integrate_stress(P, elements)
             if self.volumetric == "mean":
                 # δ(V U(J̄)) = U'(J̄) ∫ J Fe⁻ᵀ : δFe dV
                 dU, J, B = self._volumetric_parts(Fe, elements, m, K)
@@ -321,56 +341,72 @@ class HyperelasticLayers:
         d = self.disc
         R = np.zeros(d.ndof)
         Ke = np.empty((d.edofs.shape[1], d.nb * 3, d.nb * 3))
-        n = d.nb * 3
-        for elements, law, K, m, w in self._chunks(TANGENT_CHUNK):
-            Fe = self._deformation(u, elements, m)
-            P, A = law.stress_and_tangent(Fe)
-            P = P * (w * m)[None, :, None, None]
-            A = A * (w * np.einsum("j,l->jl", m, m))[None, :, None, :, None, None]
-            dphi = d.dphi[:, :, elements]
-            wdphi = dphi * d.dx[elements][None, None]
-            local = np.einsum("iJeq,aJeq->eai", P, wdphi)
-            ke = _element_stiffness(A, dphi, wdphi)
-            if self.volumetric == "mean":
-                dU, J, B = self._volumetric_parts(Fe, elements, m, K)
-                wJ = J * d.dx[elements]
-                g = np.einsum("aieq,eq->eai", B, wJ).reshape(len(elements), n)  # ∫ ∂J/∂u
-                local = local + w * dU[:, None, None] * g.reshape(len(elements), d.nb, 3)
-                # V U''(J̄) (∂J̄/∂u)(∂J̄/∂u)ᵀ + U'(J̄) ∫ ∂²J/∂u², ∂²J/∂F_iJ∂F_kL = J (G_iJ G_kL −
-                # G_iL G_kJ)
-                # X_eaibk = Σ_q J B_ai B_bk dx as one batched product; the second term is X with i,
-                # k swapped
-                Bt = np.moveaxis(B, (2, 3), (0, 1)).reshape(len(elements), -1, n)  # (E, Q, n)
-                X = np.matmul(np.swapaxes(Bt * wJ[:, :, None], 1, 2), Bt).reshape(
-                    len(elements), d.nb, 3, d.nb, 3
-                )
-                second = (X - X.transpose(0, 1, 4, 3, 2)).reshape(len(elements), n, n)
-                ke = (
-                    ke
-                    + w
-                    * (K / self._volume[elements])[:, None, None]
-                    * g[:, :, None]
-                    * g[:, None, :]
-                    + w * dU[:, None, None] * second
-                )
+        batches = list(self._chunks(TANGENT_CHUNK))
+        for (elements, *_), (local, ke) in zip(
+            batches, map_batches(lambda b: self._batch_tangent(u, *b), batches)
+        ):
             R += d.scatter(local.reshape(len(elements), -1), elements)
             Ke[elements] = ke
         return R, Ke
 
+    def _batch_tangent(self, u, elements, law, K, m, w):
+        """One batch's element residuals (E, nb, 3) and tangents (E, nb·3, nb·3)."""
+        d = self.disc
+        n = d.nb * 3
+        Fe = self._deformation(u, elements, m)
+        P, A = law.stress_and_tangent(Fe)
+        P = P * (w * m)[None, :, None, None]
+        A = A * (w * np.einsum("j,l->jl", m, m))[None, :, None, :, None, None]
+        local = d.integrate_stress(P, elements)
+        rows = _rows(elements)
+        ke = _element_stiffness(A, d.dphi_t[rows], d.wdphi_e[rows])
+        if self.volumetric == "mean":
+            dU, J, B = self._volumetric_parts(Fe, elements, m, K)
+            wJ = J * d.dx[elements]
+            g = np.einsum("aieq,eq->eai", B, wJ).reshape(len(elements), n)  # ∫ ∂J/∂u
+            local = local + w * dU[:, None, None] * g.reshape(len(elements), d.nb, 3)
+            # V U''(J̄) (∂J̄/∂u)(∂J̄/∂u)ᵀ + U'(J̄) ∫ ∂²J/∂u², ∂²J/∂F_iJ∂F_kL = J (G_iJ G_kL −
+            # G_iL G_kJ)
+            # X_eaibk = Σ_q J B_ai B_bk dx as one batched product; the second term is X with i,
+            # k swapped
+            Bt = np.moveaxis(B, (2, 3), (0, 1)).reshape(len(elements), -1, n)  # (E, Q, n)
+            X = np.matmul(np.swapaxes(Bt * wJ[:, :, None], 1, 2), Bt).reshape(
+                len(elements), d.nb, 3, d.nb, 3
+            )
+            second = (X - X.transpose(0, 1, 4, 3, 2)).reshape(len(elements), n, n)
+            ke = (
+                ke
+                + w * (K / self._volume[elements])[:, None, None] * g[:, :, None] * g[:, None, :]
+                + w * dU[:, None, None] * second
+            )
+        return local, ke
 
-def _element_stiffness(A, dphi, wdphi):
-    """K_e[a i, b k] = Σ_q Σ_JL w ∂φ_a/∂X_J A_iJkL ∂φ_b/∂X_L, shape (E, nb·3, nb·3).
+
+def _rows(elements):
+    """A run of consecutive element indices as a slice (a view, not a copy, of the arrays it
+    indexes), other indices as they are."""
+    if (
+        isinstance(elements, np.ndarray)
+        and len(elements)
+        and (elements[-1] - elements[0] == len(elements) - 1)
+        and np.all(np.diff(elements) == 1)
+    ):
+        return slice(int(elements[0]), int(elements[-1]) + 1)
+    return elements
+
+
+def _element_stiffness(A, G, W):
+    """K_e[a i, b k] = Σ_q Σ_JL w ∂φ_a/∂X_J A_iJkL ∂φ_b/∂X_L, shape (E, nb·3, nb·3), from
+    A (3, 3, 3, 3, E, Q), G = ∂φ_b/∂X_L as (E, Q, 3, nb) and W = w ∂φ_a/∂X_J as (E, nb, Q·3).
 
     Two batched matrix products over (element, point) instead of one einsum: numpy's
     einsum spends most of its time transposing the large intermediate here.
     """
-    nb, _, E, Q = dphi.shape
-    G = np.ascontiguousarray(dphi.transpose(2, 3, 1, 0))  # (E, Q, L, b)
+    E, Q, _, nb = G.shape
     Am = np.ascontiguousarray(A.transpose(4, 5, 0, 1, 2, 3)).reshape(E, Q, 27, 3)  # (E, Q, iJk, L)
     T = np.matmul(Am, G).reshape(E, Q, 3, 3, 3, nb)  # (E, Q, i, J, k, b)
     T = T.transpose(0, 1, 3, 2, 4, 5).reshape(E, Q * 3, 9 * nb)  # (E, qJ, ikb)
-    W = wdphi.transpose(2, 3, 1, 0).reshape(E, Q * 3, nb)  # (E, qJ, a)
-    ke = np.matmul(W.transpose(0, 2, 1), T).reshape(E, nb, 3, 3, nb)  # (E, a, i, k, b)
+    ke = np.matmul(W, T).reshape(E, nb, 3, 3, nb)  # (E, a, i, k, b)
     return ke.transpose(0, 1, 2, 4, 3).reshape(E, nb * 3, nb * 3)
 
 

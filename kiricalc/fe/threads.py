@@ -1,0 +1,78 @@
+"""The assembly's element batches on the machine's cores.
+
+numpy's batched products release the GIL, so a few threads over element batches use every
+core without copying the state. OpenBLAS's own threads would split each of those small
+products again, and on two cores that makes one batch about twice as slow as on one thread,
+so while the batches run OpenBLAS is held to one thread (threadpoolctl; PARDISO's MKL threads
+are left alone).
+
+``KIRICALC_THREADS`` sets the number of threads (default: the cores this process may use);
+``KIRICALC_THREADS=1`` runs the batches one after another, as a campaign's single-threaded
+Dask workers do.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+__all__ = ["workers", "map_batches"]
+
+_ENV = "KIRICALC_THREADS"
+_pool: ThreadPoolExecutor | None = None
+_openblas = None
+
+
+def workers() -> int:
+    """Threads for the assembly: ``$KIRICALC_THREADS``, else the cores this process may use.
+
+    >>> workers() >= 1
+    True
+    """
+    value = os.environ.get(_ENV, "").strip()
+    if value:
+        try:
+            n = int(value)
+        except ValueError:
+            n = 0
+        if n < 1:
+            raise ValueError(
+                f"environment variable {_ENV} must be a whole number >= 1; got {value!r}"
+            )
+        return n
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _one_blas_thread():
+    """A context that holds every loaded OpenBLAS to one thread (a no-op without threadpoolctl
+    or OpenBLAS)."""
+    global _openblas
+    if _openblas is None:
+        try:
+            from threadpoolctl import ThreadpoolController
+        except ImportError:  # pragma: no cover - a declared dependency
+            _openblas = False
+        else:
+            _openblas = ThreadpoolController().select(internal_api="openblas")
+    if not _openblas:
+        return contextlib.nullcontext()
+    return _openblas.limit(limits=1)
+
+
+def map_batches(fn, batches) -> list:
+    """``[fn(b) for b in batches]``, in order, the batches spread over :func:`workers` threads
+    with OpenBLAS on one thread meanwhile. The results do not depend on the thread count."""
+    global _pool
+    n = workers()
+    with _one_blas_thread():
+        if n == 1 or len(batches) < 2:
+            return [fn(b) for b in batches]
+        if _pool is None or _pool._max_workers != n:
+            if _pool is not None:
+                _pool.shutdown(wait=False)
+            _pool = ThreadPoolExecutor(n, thread_name_prefix="kiricalc-assembly")
+        return list(_pool.map(fn, batches))
