@@ -146,3 +146,35 @@ def test_a_pairing_is_stale_once_the_surfaces_have_moved_a_quarter_of_its_reach(
     finally:
         c.thaw()
     assert c.stale(u)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_pruned_search_finds_what_the_exhaustive_one_finds(term, seed, monkeypatch):
+    # the search prunes its (slave, triangle) and (slave, edge) candidates by matrix products
+    # over each strip before its exact tests; handing the exact tests every candidate of every
+    # strip instead must give the same pairing, to the bit
+    from kiricalc.fe.contact import search
+
+    c, disc = term
+    rng = np.random.default_rng(seed)
+    u = _fold(disc, 3e-4, 2e-4) + 2e-6 * rng.standard_normal(disc.ndof)
+    surface = c.surface
+    m = 2 * surface.samples
+
+    def every_face(strips, P, origin, A, B, C, n, *rest):
+        tr = np.repeat(np.arange(len(surface.triangles)), m)
+        return surface.row_start[tr] + np.tile(np.arange(m), len(surface.triangles)), tr
+
+    def every_edge(strips, P, origin, x, A, n, t1, *rest):
+        ed = np.repeat(np.arange(len(t1)), m)
+        return surface.row_start[t1[ed]] + np.tile(np.arange(m), len(t1)), ed
+
+    for reach in (0.0, 2e-5):
+        pruned = c.find_pairs(u, reach=reach)
+        with monkeypatch.context() as patch:
+            patch.setattr(search, "_face_candidates", every_face)
+            patch.setattr(search, "_edge_candidates", every_edge)
+            exhaustive = c.find_pairs(u, reach=reach)
+        assert len(exhaustive) > 0
+        for name in ("slave", "masters", "weights", "normal", "gap", "triangle"):
+            assert np.array_equal(getattr(pruned, name), getattr(exhaustive, name)), name

@@ -81,18 +81,20 @@ def find_pairs(surface, u, *, reach=0.0, deepest=np.inf, exclusion=6.0) -> Pairs
     x = surface.positions(u)
     A, B, C, n = surface.planes(x)
     T = surface.triangles
-    ns = surface.samples
 
-    def candidates(base):
-        # the slaves of a strip's two rows
-        sl = (base[:, None] + np.arange(2 * ns)[None, :]).ravel()
-        return sl, np.repeat(np.arange(len(base)), 2 * ns)
-
+    strips = _strips(surface)
     # faces: the slave's foot on the triangle's plane lies in the triangle
-    sl, tr = candidates(surface.row_start)
-    p = x[:, sl]
     centre = (A + B + C) / 3.0
     radius2 = np.max([np.sum((V - centre) ** 2, axis=0) for V in (A, B, C)], axis=0)
+    # the strips' slaves (S, m, 3), each strip about its mean point: that keeps the round-off
+    # of the candidates' products small
+    P = np.moveaxis(x[:, strips.slaves], 0, -1)
+    origin = P.mean(axis=1, keepdims=True)
+    P = P - origin
+    sl, tr = _face_candidates(
+        strips, P, origin, A, B, C, n, reach, deepest, surface.outline_index[T], exclusion
+    )
+    p = x[:, sl]
     rel = p - centre[:, tr]
     g = np.einsum("ij,ij->j", n[:, tr], rel)  # the plane passes through the centroid
     # a foot inside the triangle lies within its vertices' largest distance from the centroid:
@@ -113,7 +115,9 @@ def find_pairs(surface, u, *, reach=0.0, deepest=np.inf, exclusion=6.0) -> Pairs
     t1, t2 = ET[:, 0], ET[:, 1]
     reflex = np.einsum("ij,ij->j", n[:, t1], x[:, surface.edge_far[:, 1]] - A[:, t1]) > 0
     E, t1, t2, F = E[reflex], t1[reflex], t2[reflex], surface.edge_far[reflex]
-    sl_e, ed = candidates(surface.row_start[t1])
+    sl_e, ed = _edge_candidates(
+        strips, P, origin, x, A, n, t1, t2, E, surface.outline_index[E], exclusion
+    )
     p = x[:, sl_e]
     g1 = np.einsum("ij,ij->j", n[:, t1[ed]], p - A[:, t1[ed]])
     g2 = np.einsum("ij,ij->j", n[:, t2[ed]], p - A[:, t2[ed]])
@@ -155,3 +159,106 @@ def find_pairs(surface, u, *, reach=0.0, deepest=np.inf, exclusion=6.0) -> Pairs
     sl = both.slave
     first = np.r_[True, sl[1:] != sl[:-1]] if len(sl) else np.zeros(0, dtype=bool)
     return both.take(first)
+
+
+@dataclass
+class _Strips:
+    """The surface by strips (the triangles between two neighbouring rows): each strip's
+    triangles (S, t) and candidate slaves, its two rows' points (S, m), and each triangle's
+    strip and place in it."""
+
+    triangles: np.ndarray
+    slaves: np.ndarray
+    strip: np.ndarray
+    place: np.ndarray
+    index: np.ndarray  # each point's index along its outline
+
+
+def _strips(surface) -> _Strips:
+    cached = getattr(surface, "_strips", None)
+    if cached is not None:
+        return cached
+    bases, strip = np.unique(surface.row_start, return_inverse=True)
+    order = np.lexsort((np.arange(len(strip)), strip))
+    counts = np.bincount(strip)
+    if not np.all(counts == counts[0]):
+        raise ValueError("contact surface: every strip must hold as many triangles")
+    triangles = order.reshape(len(bases), counts[0])
+    place = np.empty(len(strip), dtype=int)
+    place[triangles] = np.arange(counts[0])[None, :]
+    slaves = bases[:, None] + np.arange(2 * surface.samples)[None, :]
+    out = _Strips(triangles, slaves, strip, place, surface.outline_index)
+    surface._strips = out
+    return out
+
+
+def _face_candidates(strips, P, origin, A, B, C, n, reach, deepest, corners, exclusion):
+    """(slave, triangle) pairs that the face test might keep, in the order of the exhaustive
+    list (triangle, then slave: each triangle with the slaves of its strip).
+
+    The test's quantities are affine in the slave's position p: its distance to the plane
+    g = n·(p − A) and its foot's barycentric weights w₁ = α·(p − A), w₂ = β·(p − A) (α, β
+    from the triangle's edges), so for all of a strip's pairs at once they are one matrix
+    product. Kept: g within (−deepest, reach) and every weight above −10⁻⁹, each with a margin
+    far above the product's round-off; the exact test follows on these. So does the outline's
+    exclusion: a foot lies between its triangle's corners along the outline (``corners``,
+    (T, 3) their indices along it), so a triangle whose corners all lie within ``exclusion``
+    samples of the slave cannot pair it.
+    """
+    tri = strips.triangles
+    a = np.moveaxis(A[:, tri], 0, -1) - origin  # (S, t, 3)
+    e1 = np.moveaxis(B[:, tri] - A[:, tri], 0, -1)
+    e2 = np.moveaxis(C[:, tri] - A[:, tri], 0, -1)
+    d11, d12, d22 = (e1 * e1).sum(-1), (e1 * e2).sum(-1), (e2 * e2).sum(-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        det = (d11 * d22 - d12**2)[..., None]
+        alpha = (d22[..., None] * e1 - d12[..., None] * e2) / det
+        beta = (d11[..., None] * e2 - d12[..., None] * e1) / det
+    rows = np.stack([np.moveaxis(n[:, tri], 0, -1), alpha, beta], axis=2)  # (S, t, 3, 3)
+    S, t = tri.shape
+    Y = (rows.reshape(S, 3 * t, 3) @ np.swapaxes(P, 1, 2)).reshape(S, t, 3, -1)
+    Y = Y - np.einsum("stkj,stj->stk", rows, a)[..., None]
+    g, w1, w2 = Y[:, :, 0], Y[:, :, 1], Y[:, :, 2]
+    slack = 1e-9 * max(float(np.max(np.abs(P))), 1e-300)
+    index = strips.index[strips.slaves][:, None, :]  # (S, 1, m)
+    lo = corners.min(axis=1)[tri][:, :, None]
+    hi = corners.max(axis=1)[tri][:, :, None]
+    inside = (lo > index - exclusion + 1e-6) & (hi < index + exclusion - 1e-6)
+    w_min = -1e-9 - 1e-7
+    keep = (
+        ~inside
+        & (g < reach + slack)
+        & (g > -deepest - slack)
+        & (w1 >= w_min)
+        & (w2 >= w_min)
+        & (1.0 - w1 - w2 >= w_min)
+    )
+    s, k, m = np.nonzero(keep)
+    tr, sl = tri[s, k], strips.slaves[s, m]
+    order = np.lexsort((sl, tr))
+    return sl[order], tr[order]
+
+
+def _edge_candidates(strips, P, origin, x, A, n, t1, t2, E, ends, exclusion):
+    """(slave, edge) pairs that the edge test might keep, in the order of the exhaustive list
+    (edge, then the slaves of its first triangle's strip): the slave behind both faces' planes
+    (t1, t2 the edges' triangles), its nearest point on the edge's line between the ends E
+    (edges, 2), and more than ``exclusion`` samples from the edge along the outline (``ends``:
+    the ends' indices along it); each with a margin far above round-off. P, origin: the
+    strips' slaves about their strips' origins, as for :func:`_face_candidates`."""
+    strip = strips.strip[t1]
+    o = origin[strip, 0].T  # (3, edges)
+    xa = x[:, E[:, 0]] - o
+    d = x[:, E[:, 1]] - o - xa
+    rows = np.stack([n[:, t1].T, n[:, t2].T, (d / np.sum(d * d, axis=0)).T], axis=1)  # (e, 3, 3)
+    base = np.stack([A[:, t1] - o, A[:, t2] - o, xa], axis=1).T  # (e, 3, 3)
+    Y = rows @ np.swapaxes(P[strip], 1, 2) - np.einsum("ekj,ekj->ek", rows, base)[..., None]
+    g1, g2, tau = Y[:, 0], Y[:, 1], Y[:, 2]
+    slack = 1e-9 * max(float(np.max(np.abs(P))) if P.size else 0.0, 1e-300)
+    slaves = strips.slaves[strip]  # (edges, m)
+    index = strips.index[slaves]
+    lo, hi = ends.min(axis=1)[:, None], ends.max(axis=1)[:, None]
+    inside = (lo > index - exclusion + 1e-6) & (hi < index + exclusion - 1e-6)
+    keep = ~inside & (g1 < slack) & (g2 < slack) & (tau >= -1e-7) & (tau <= 1.0 + 1e-7)
+    e, m = np.nonzero(keep)
+    return slaves[e, m], e
