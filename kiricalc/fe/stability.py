@@ -113,7 +113,9 @@ def smallest_eigenpair(problem: Problem, u, v0=None):
     solve = problem.linear.solve_with_last_factor
     op = LinearOperator((n, n), matvec=lambda x: solve(np.ravel(x)), dtype=float)
     start = np.ones(n) if v0 is None else problem.restrict(v0)
-    _, vecs = eigsh(op, k=1, sigma=0.0, OPinv=op, which="LM", tol=1e-8, v0=start, ncv=8)
+    # μ comes from the Rayleigh quotient below, whose error is second order in the vector's:
+    # a loose tolerance and a short basis (k + 3) suffice
+    _, vecs = eigsh(op, k=1, sigma=0.0, OPinv=op, which="LM", tol=1e-6, v0=start, ncv=4)
     phi = problem.expand(vecs[:, 0])
     return _rayleigh(problem, u, phi), phi
 
