@@ -189,6 +189,11 @@ class _Pardiso:
                 self._call(-1, np.zeros(n))  # release the old analysis
             self._solver.iparm[:] = 0  # PARDISO's defaults
             self._call(11, np.zeros(n))
+            # the analysis wrote the defaults it chose into iparm (iparm[0] = 1: use them); of
+            # those, iterative refinement after every solve (iparm[7] = 2) is dropped for
+            # refinement only where pivots were perturbed (0): solve() checks each answer's
+            # residual and refines itself, and the two steps tripled a back-solve's cost
+            self._solver.iparm[7] = 0
             self._pattern = (K.indptr.copy(), K.indices)
             self.analyses += 1
         else:
