@@ -403,9 +403,10 @@ def _element_stiffness(A, G, W):
     einsum spends most of its time transposing the large intermediate here.
     """
     E, Q, _, nb = G.shape
-    Am = np.ascontiguousarray(A.transpose(4, 5, 0, 1, 2, 3)).reshape(E, Q, 27, 3)  # (E, Q, iJk, L)
-    T = np.matmul(Am, G).reshape(E, Q, 3, 3, 3, nb)  # (E, Q, i, J, k, b)
-    T = T.transpose(0, 1, 3, 2, 4, 5).reshape(E, Q * 3, 9 * nb)  # (E, qJ, ikb)
+    # A with J first among (J, i, k): the first product's rows then run (q J)(i k b) as the
+    # second needs them, without a transposing copy of the large intermediate
+    Am = np.ascontiguousarray(A.transpose(4, 5, 1, 0, 2, 3)).reshape(E, Q, 27, 3)  # (E, Q, Jik, L)
+    T = np.matmul(Am, G).reshape(E, Q * 3, 9 * nb)  # (E, qJ, ikb)
     ke = np.matmul(W, T).reshape(E, nb, 3, 3, nb)  # (E, a, i, k, b)
     return ke.transpose(0, 1, 2, 4, 3).reshape(E, nb * 3, nb * 3)
 
