@@ -33,7 +33,9 @@ def grid():
 
 
 def check(point):
+    # two designs at a time on two cores: each on one thread
     os.environ.setdefault("MKL_NUM_THREADS", "1")
+    os.environ.setdefault("KIRICALC_THREADS", "1")
     import kiricalc as k
     from kiricalc.fe import FESolveError, verify
 

@@ -598,11 +598,16 @@ def _extrapolate(points, s, mirror=None):
 
 def _follow_snap(problem: Problem, u, rtol: float, budget: int):
     """Newton from ``u`` with ``budget`` iterations and as much patience: (u, report), or None
-    when it does not converge."""
-    try:
-        return newton(problem, u, rtol=rtol, max_iter=budget, patience=budget)
-    except NewtonFailure:
-        return None
+    when it does not converge. Where plain Newton does not land, a damped one (a descent to a
+    minimum, :func:`~kiricalc.fe.solve.newton` with ``damped``) gets the same budget: past a
+    fold of the branch the state it left is no equilibrium's neighbour, and Newton's steps
+    toward the nearest equilibrium (a saddle, say) need not lead down to the next minimum."""
+    for damped in (False, True):
+        try:
+            return newton(problem, u, rtol=rtol, max_iter=budget, patience=budget, damped=damped)
+        except NewtonFailure:
+            continue
+    return None
 
 
 def follow_branch(
