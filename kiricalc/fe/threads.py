@@ -21,6 +21,7 @@ __all__ = ["workers", "map_batches"]
 
 _ENV = "KIRICALC_THREADS"
 _pool: ThreadPoolExecutor | None = None
+_pool_size = 0
 _openblas = None
 
 
@@ -66,13 +67,13 @@ def _one_blas_thread():
 def map_batches(fn, batches) -> list:
     """``[fn(b) for b in batches]``, in order, the batches spread over :func:`workers` threads
     with OpenBLAS on one thread meanwhile. The results do not depend on the thread count."""
-    global _pool
+    global _pool, _pool_size
     n = workers()
     with _one_blas_thread():
         if n == 1 or len(batches) < 2:
             return [fn(b) for b in batches]
-        if _pool is None or _pool._max_workers != n:
+        if _pool_size != n:
             if _pool is not None:
                 _pool.shutdown(wait=False)
-            _pool = ThreadPoolExecutor(n, thread_name_prefix="kiricalc-assembly")
+            _pool, _pool_size = ThreadPoolExecutor(n, thread_name_prefix="kiricalc-assembly"), n
         return list(_pool.map(fn, batches))

@@ -192,6 +192,13 @@ def _strips(surface) -> _Strips:
     return out
 
 
+def _excluded(lo, hi, index, exclusion):
+    """Whether a part of the outline between the indices lo and hi along it lies wholly within
+    ``exclusion`` samples of a slave at ``index`` (with a margin above the foot's round-off):
+    no foot on it can pair the slave."""
+    return (lo > index - exclusion + 1e-6) & (hi < index + exclusion - 1e-6)
+
+
 def _face_candidates(strips, P, origin, A, B, C, n, reach, deepest, corners, exclusion):
     """(slave, triangle) pairs that the face test might keep, in the order of the exhaustive
     list (triangle, then slave: each triangle with the slaves of its strip).
@@ -223,7 +230,7 @@ def _face_candidates(strips, P, origin, A, B, C, n, reach, deepest, corners, exc
     index = strips.index[strips.slaves][:, None, :]  # (S, 1, m)
     lo = corners.min(axis=1)[tri][:, :, None]
     hi = corners.max(axis=1)[tri][:, :, None]
-    inside = (lo > index - exclusion + 1e-6) & (hi < index + exclusion - 1e-6)
+    inside = _excluded(lo, hi, index, exclusion)
     w_min = -1e-9 - 1e-7
     keep = (
         ~inside
@@ -257,8 +264,7 @@ def _edge_candidates(strips, P, origin, x, A, n, t1, t2, E, ends, exclusion):
     slack = 1e-9 * max(float(np.max(np.abs(P))) if P.size else 0.0, 1e-300)
     slaves = strips.slaves[strip]  # (edges, m)
     index = strips.index[slaves]
-    lo, hi = ends.min(axis=1)[:, None], ends.max(axis=1)[:, None]
-    inside = (lo > index - exclusion + 1e-6) & (hi < index + exclusion - 1e-6)
+    inside = _excluded(ends.min(axis=1)[:, None], ends.max(axis=1)[:, None], index, exclusion)
     keep = ~inside & (g1 < slack) & (g2 < slack) & (tau >= -1e-7) & (tau <= 1.0 + 1e-7)
     e, m = np.nonzero(keep)
     return slaves[e, m], e
