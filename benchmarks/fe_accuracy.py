@@ -88,6 +88,8 @@ def run_level(label):
             memory_mb=sweep.peak_memory_mb,
             lam_c=sweep.lam_c,
             factorizations=sweep.factorizations,
+            # the run's factorisations up to each target: a further step's cost is the difference
+            factorizations_at=[r.factorizations for r in sweep.results],
             solver=sweep.solver,
         )
     except FESolveError as err:
@@ -297,6 +299,15 @@ def main(levels):
                 f"{e[2:].max():.1%} at λ ≥ 1.6, in {r['t_sweep']:.1f} s: "
                 f"{'meets' if ok else 'misses'} the aim (6 % at 1.4, 3 % above, in ≤ 20 s)"
             )
+            at = r.get("factorizations_at")
+            if at and all(f is not None for f in at):
+                # from the first buckled target on (the one before is the flat branch's)
+                per = [b - a for a, b in zip(at[1:], at[2:])]
+                aims.append(
+                    f"- factorisations per further sweep step, {_name(r['level'])} (λ 1.4 → 1.6"
+                    f" → 1.8 → 2.0, stability checks included): {' / '.join(map(str, per))}: "
+                    f"{'meets' if max(per) <= 6 else 'misses'} the aim (at most 6)"
+                )
     if aims:
         lines += ["Against the aims (wall times of the loaded machine):", ""] + aims + [""]
     lines += ["![error against time](accuracy.png)", ""]

@@ -228,7 +228,7 @@ def test_hard_cases_reach_their_documented_states(case):
 def test_starved_solve_raises_with_last_converged_state():
     # one substrate layer given, so that the quick level does not retry the failed path on two
     scene = Scene.from_design(
-        design(), lams=(1.6,), max_iter=2, min_step=0.05, substrate_sublayers=1
+        design(), lams=(1.6,), max_iter=1, min_step=0.05, substrate_sublayers=1
     )
     with pytest.raises(FESolveError) as info:
         scene.run()

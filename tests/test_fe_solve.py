@@ -1,11 +1,26 @@
 """Newton on a frozen pairing (a contact's), re-paired at convergence."""
 
-from types import SimpleNamespace
-
 import numpy as np
 import pytest
 
 from kiricalc.fe.solve import NewtonFailure, newton
+
+
+class DenseSolver:
+    """The factorisation's protocol for small dense stand-ins: solve, the last factor reused,
+    its inertia and counters."""
+
+    def __init__(self):
+        self.A, self.negative, self.factorizations = None, None, 0
+
+    def solve(self, K, r):
+        self.A = K.toarray() if hasattr(K, "toarray") else np.asarray(K, dtype=float)
+        self.factorizations += 1
+        self.negative = int(np.sum(np.linalg.eigvalsh(self.A) < 0))
+        return np.linalg.solve(self.A, r)
+
+    def solve_with_last_factor(self, r):
+        return None if self.A is None else np.linalg.solve(self.A, r)
 
 
 class Wall:
@@ -19,11 +34,12 @@ class Wall:
 
     def __init__(self, k=100.0, toggle=False):
         self.k, self.toggle, self.paired, self.freezes = k, toggle, False, 0
-        self.linear = SimpleNamespace(solve=lambda K, r: np.linalg.solve(K, r))
+        self.linear, self.factored_state, self.chord_steps = DenseSolver(), None, 0
 
     def freeze(self, u):
         self.freezes += 1
         self.paired = (not self.paired) if self.toggle else bool(u[0] > 1.0)
+        self.factored_state = None  # the factor was the other pairing's
 
     def _push(self, u):
         return self.paired and u[0] > 1.0
@@ -74,13 +90,7 @@ class DoubleWell:
     length_scale = 1.0
 
     def __init__(self):
-        self.linear = SimpleNamespace(solve=self._solve, negative=None)
-        self.factored_state = None
-
-    def _solve(self, K, r):
-        A = K.toarray()
-        self.linear.negative = int(np.sum(np.linalg.eigvalsh(A) < 0))
-        return np.linalg.solve(A, r)
+        self.linear, self.factored_state, self.chord_steps = DenseSolver(), None, 0
 
     def energy(self, u):
         return float((u[0] ** 2 - 1.0) ** 2 + 0.5 * u[1] ** 2)
@@ -108,3 +118,44 @@ def test_a_damped_newton_descends_from_an_unstable_state_to_a_minimum():
     damped, rep_damped = newton(DoubleWell(), np.array([1.2, 0.1]), rtol=1e-12, damped=True)
     assert rep_damped.iterations == rep_plain.iterations
     assert np.array_equal(plain, damped)
+
+
+def test_chord_steps_reach_the_same_minimum_with_fewer_factorisations():
+    # near the minimum at (1, 0) the tangent barely changes: steps that shrink the residual
+    # fourfold hand their factor on, and the chord converges to the same state
+    full, rep_full = newton(DoubleWell(), np.array([1.3, 0.2]), rtol=1e-13)
+    well = DoubleWell()
+    chord, rep_chord = newton(well, np.array([1.3, 0.2]), rtol=1e-13, chord=0.25)
+    assert chord == pytest.approx(full, abs=1e-13) and rep_chord.residual <= 1e-13
+    assert well.chord_steps == rep_chord.chords > 0 and rep_full.chords == 0
+    assert well.linear.factorizations == rep_chord.newton_steps < rep_full.iterations
+
+
+def test_a_chord_that_stalls_hands_back_to_newton():
+    # a chord kept while the residual shrinks by a quarter: from far out the stale factor
+    # soon shrinks it less (or needs a shorter step), and a fresh factor takes over each time
+    well = DoubleWell()
+    u, rep = newton(well, np.array([6.0, 1.0]), rtol=1e-12, max_iter=80, patience=80,
+                    chord=0.75)  # fmt: skip
+    assert abs(u[0]) == pytest.approx(1.0, abs=1e-12) and abs(u[1]) < 1e-12
+    assert well.chord_steps > 0 and well.linear.factorizations > 1
+
+
+class WalledWell(DoubleWell):
+    """The double well with states past x = 1.02 impossible (infinite energy, like inverted
+    elements)."""
+
+    def energy(self, u):
+        return np.inf if u[0] > 1.02 else super().energy(u)
+
+
+def test_a_damped_step_the_energy_rejects_is_damped_more():
+    # just past the inflection x = 1/√3 the tangent is positive but tiny: the undamped step
+    # leaps about 5000 past the wall, so that even a 1024th of it is impossible. Cutting it
+    # further would stall; raising σ turns it toward the gradient, and the descent goes on
+    u0 = np.array([0.57737, 0.3])
+    assert 0 < 12 * u0[0] ** 2 - 4 < 1e-3
+    u, rep = newton(WalledWell(), u0, rtol=1e-12, max_iter=80, patience=80, damped=True)
+    assert u[0] == pytest.approx(1.0, abs=1e-12) and abs(u[1]) < 1e-12
+    with pytest.raises(NewtonFailure, match="line search stalled"):
+        newton(WalledWell(), u0, rtol=1e-12, max_iter=80, patience=80)  # plain Newton

@@ -66,4 +66,5 @@ def measure_state(built, lam: float, u, iterations: int, hl_closed_form: float, 
         None if edges is None else edges.fold_depth,
         None if weight is None else weight.potential(u) * pattern.copies,
         None if weight is None else weight.mass() * pattern.copies,
+        built.problem.linear.factorizations,
     )

@@ -56,6 +56,8 @@ class LamResult:
     weight_energy: float | None = None  # potential of the whole structure's weight, g Σ m u_z,
     # against the flat mesh [J] (None: a weightless scene)
     mass: float | None = None  # of the whole structure [kg] (None: a weightless scene)
+    factorizations: int | None = None  # tangent factorisations of the run up to this state,
+    # its stability check included (a sweep's cost per target is the difference)
 
 
 @dataclass

@@ -108,6 +108,7 @@ class Problem:
         self.linear = TangentSolver(self.solver)
         self._union = None  # the grown sparsity pattern (see _on_union_pattern)
         self.factored_state = None  # the state whose tangent was factored last (see inertia)
+        self.chord_steps = 0  # Newton steps that reused the last factor (newton_fixed)
         from scipy.sparse import csr_matrix
 
         # T, the sparse map of the unknowns to the dofs (u = T q), for dof-level matrices
@@ -260,6 +261,13 @@ class NewtonReport:
     iterations: int
     residual: float
     energy: float
+    chords: int = 0  # of the iterations, those that reused the last factor (no factorisation)
+
+    @property
+    def newton_steps(self) -> int:
+        """Iterations that assembled and factored the tangent: what a path's step size reads
+        (a chord step costs a small part of one)."""
+        return self.iterations - self.chords
 
 
 def newton(
@@ -272,6 +280,8 @@ def newton(
     patience=6,
     max_rounds=10,
     damped=False,
+    chord=0.0,
+    polish=False,
 ):
     """Minimise the problem's energy from ``u0``; returns (u, NewtonReport).
 
@@ -284,7 +294,8 @@ def newton(
     on from there with it, for at most ``max_rounds`` new pairings and ``max_iter`` iterations
     in all. A pairing is searched afresh only where the surfaces have moved since the last
     search by more than its terms' ``stale`` test allows (each search costs about one
-    iteration).
+    iteration). ``chord`` is the contraction that lets a step reuse the last factor, and
+    ``polish`` ends a chord on one Newton step (:func:`newton_fixed`; by default neither).
 
     Raises
     ------
@@ -302,13 +313,15 @@ def newton(
             line_search=line_search,
             patience=patience,
             damped=damped,
+            chord=chord,
+            polish=polish,
         )
     tol = rtol * problem.force_scale
     # a problem that cannot tell (a stand-in without ``stale``) is searched every time
     stale = getattr(problem, "stale", lambda u: True)
     if stale(u):
         problem.freeze(u)
-    used, rounds = 0, 0
+    used, rounds, chords = 0, 0, 0
     while True:
         u, rep = newton_fixed(
             problem,
@@ -318,16 +331,19 @@ def newton(
             line_search=line_search,
             patience=patience,
             damped=damped,
+            chord=chord,
+            polish=polish,
         )
         used += rep.iterations
+        chords += rep.chords
         if not stale(u):
-            return u, NewtonReport(used, rep.residual, rep.energy)
+            return u, NewtonReport(used, rep.residual, rep.energy, chords)
         # converged on the frozen pairing: is it the state's own?
         problem.freeze(u)
         rnorm = float(np.linalg.norm(problem.residual(u)))
         log.debug("re-paired contact: residual %.3e N", rnorm)
         if rnorm <= tol:
-            return u, NewtonReport(used, rnorm, problem.energy(u))
+            return u, NewtonReport(used, rnorm, problem.energy(u), chords)
         rounds += 1
         if rounds > max_rounds:
             raise NewtonFailure(
@@ -358,8 +374,32 @@ def _damped_direction(problem: Problem, K, r, sigma: float):
             raise NewtonFailure("the damped tangent stays indefinite")
 
 
+#: where a solve takes chord steps (newton_fixed's ``chord``; the buckled branch's states
+#: between targets): a Newton step that shrank the residual at least this much lets the next
+#: step reuse its factor (no tangent, no factorisation), and the chord goes on while each of its
+#: steps shrinks the residual as much
+CHORD_CONTRACTION = 0.25
+
+
+def _polished(problem: Problem, u, rnorm: float, energy: float):
+    """One Newton step from the converged ``u`` when it lowers the residual: (u, ‖r‖, energy).
+    The factor is then that of the state before the step, within the step's length of it."""
+    r, K = problem.residual_tangent(u)
+    try:
+        du_free = -problem.linear.solve(K, r)
+    except RuntimeError:
+        return u, rnorm, energy
+    problem.factored_state = u
+    u_new = u + problem.expand(du_free)
+    r_new = float(np.linalg.norm(problem.residual(u_new)))
+    if not r_new < rnorm:
+        return u, rnorm, energy
+    e_new = problem.energy(u_new)
+    return (u_new, r_new, e_new) if np.isfinite(e_new) else (u, rnorm, energy)
+
+
 def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, patience=6,
-                 damped=False):  # fmt: skip
+                 damped=False, chord=0.0, polish=False):  # fmt: skip
     """Newton on the problem as it stands (a frozen contact pairing stays frozen); returns
     (u, NewtonReport). :func:`newton` is the solve to call: it re-pairs around this.
 
@@ -372,7 +412,21 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
     ``damped`` makes it a descent to a minimum from a state that is none (past a fold, where
     the sheet jumps): each step solves (K + σD) du = −r with σ raised until K + σD is positive
     definite, lowered fourfold after a full step and raised after a cut one, so that far from
-    a minimum it goes downhill and near one it is Newton again (σ = 0).
+    a minimum it goes downhill and near one it is Newton again (σ = 0). A damped step that
+    would need cutting below a sixteenth is not taken: σ rises sixteenfold and the step is
+    solved again from the same state (a Levenberg-Marquardt rejection, one iteration).
+
+    Near the solution the tangent barely changes between iterates, and its factorisation costs
+    more than the rest of an iteration. So after a step that shrank the residual by at least
+    ``chord`` (and took the full step), the next one reuses the last factor (a chord step of
+    modified Newton, converging linearly at a rate set by the tangent's change); the chord
+    goes on while its steps shrink the residual as much, and the first that does not, or that
+    needs a shorter step, hands back to full Newton. ``chord=0`` (the default) turns it off:
+    a chord ends just below the tolerance, where Newton's last step lands far below it, and
+    it leaves an older factor for whatever reads the last one next. ``polish`` answers both:
+    a solve that converged on a chord step takes one more Newton step from there (the
+    tangent at the converged state, factored: what a stability check of it needs anyway).
+    Damped steps never reuse a factor (theirs is K + σD).
     """
     u = np.array(u0, dtype=float)
     tol = rtol * problem.force_scale
@@ -381,28 +435,52 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
         raise NewtonFailure("the initial guess inverts elements")
     first = None
     sigma = 0.0
+    previous = None  # the residual before the last step, when that step may lead a chord
+    chords = 0
+    kept = None  # (r, K) at the state whose damped step the energy rejected
     for it in range(max_iter + 1):
-        rnorm = float(np.linalg.norm(problem.residual(u)))
+        r = problem.residual(u)
+        rnorm = float(np.linalg.norm(r))
         log.debug("iteration %d: residual %.3e N, energy %.9e J", it, rnorm, energy)
         if rnorm <= tol:
-            return u, NewtonReport(it, rnorm, energy)
+            if polish and previous is not None and problem.factored_state is not None:
+                u, rnorm, energy = _polished(problem, u, rnorm, energy)
+            return u, NewtonReport(it, rnorm, energy, chords)
         first = rnorm if first is None else first
         if it == max_iter:
             break
         if it >= patience and rnorm > first:
             # damped steps without progress: cutting the continuation step is cheaper
             raise NewtonFailure(f"residual not decreasing after {it} iterations ({rnorm:.3e} N)")
-        r, K = problem.residual_tangent(u)
-        if damped:
+        du_free = None
+        if kept is not None:
+            # the last damped step was rejected at this very state: its tangent again, damped more
+            (r, K), kept = kept, None
             du_free, sigma = _damped_direction(problem, K, r, sigma)
-        else:
-            try:
-                du_free = -problem.linear.solve(K, r)
-            except RuntimeError as err:  # exactly singular tangent
-                problem.factored_state = None
-                raise NewtonFailure(f"singular tangent ({err})") from None
-        # the factor's inertia is the state's only when it is K's own (not K + σD)
-        problem.factored_state = u if sigma == 0.0 else None
+        elif (
+            not damped
+            and previous is not None
+            and rnorm <= chord * previous
+            and problem.factored_state is not None
+        ):
+            du_free = problem.linear.solve_with_last_factor(-r)
+            if du_free is None or not np.all(np.isfinite(du_free)):
+                du_free = None
+            else:
+                problem.chord_steps += 1
+                chords += 1
+        if du_free is None:
+            r, K = problem.residual_tangent(u)
+            if damped:
+                du_free, sigma = _damped_direction(problem, K, r, sigma)
+            else:
+                try:
+                    du_free = -problem.linear.solve(K, r)
+                except RuntimeError as err:  # exactly singular tangent
+                    problem.factored_state = None
+                    raise NewtonFailure(f"singular tangent ({err})") from None
+            # the factor's inertia is the state's only when it is K's own (not K + σD)
+            problem.factored_state = u if sigma == 0.0 else None
         du = problem.expand(du_free)
         slope = float(r @ du_free)
         if slope > 0:
@@ -412,6 +490,7 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
         alpha = 1.0
         round_off = abs(slope) <= 1e-10 * problem.force_scale * problem.length_scale
         e_trial = None
+        rejected = False
         while line_search:
             e_trial = problem.energy(u + alpha * du)
             if np.isfinite(e_trial):
@@ -421,16 +500,33 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
                 if round_off and np.linalg.norm(problem.residual(u + alpha * du)) < rnorm:
                     break
             alpha *= 0.5
+            if damped and alpha < 1.0 / 16:
+                rejected = True  # a damped step this far off: damp it more instead
+                break
             if alpha < 1.0 / 1024:
                 raise NewtonFailure(
                     f"line search stalled at iteration {it + 1} (residual {rnorm:.3e} N)"
                 )
+        if rejected:
+            # Levenberg-Marquardt: the energy rejects the step, so the tangent is trusted less
+            # (σ up), and the state stays where it is for the next, shorter and steeper one
+            sigma = max(16.0 * sigma, 1e-3)
+            if sigma > 1e8:
+                raise NewtonFailure(
+                    f"the damped step finds no descent at iteration {it + 1} "
+                    f"(residual {rnorm:.3e} N)"
+                )
+            kept = (r, K)
+            previous = None
+            continue
         if alpha < 1.0:
             log.debug("line search: step %g", alpha)
         if damped:
             # a full step: trust the tangent more; a cut one: less
             full = 0.25 * sigma if sigma > 1e-6 else 0.0
             sigma = full if alpha == 1.0 else max(4 * sigma, 1e-4)
+        # a full step may lead (or continue) a chord; a shortened one hands back to Newton
+        previous = rnorm if alpha == 1.0 and chord > 0 else None
         u = u + alpha * du
         # the accepted trial's energy is the new state's (the pairing is frozen meanwhile)
         energy = problem.energy(u) if e_trial is None else e_trial
@@ -614,9 +710,9 @@ def continuation(
                 tangent = path_tangent(problem, set_lam, u, lam)
             if progress is not None:
                 progress(lam)
-            if rep.iterations <= 2:
+            if rep.newton_steps <= 2:
                 step = min(step * 2.0, opts.max_step)
-            elif rep.iterations <= opts.easy_iterations:
+            elif rep.newton_steps <= opts.easy_iterations:
                 step = min(step * 1.5, opts.max_step)
         if on_target is not None:
             on_target(lam, u, path)

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .solve import (
+    CHORD_CONTRACTION,
     FESolveError,
     NewtonFailure,
     Problem,
@@ -723,8 +724,15 @@ def follow_branch(
             if not np.isfinite(problem.energy(guess)):
                 guess = u
             try:
+                # chord steps (newton_fixed); a target ends on a full Newton step, whose
+                # factor its stability check reads
                 u_new, rep = newton(
-                    problem, guess, rtol=rtol if trial == target else path_rtol, max_iter=max_iter
+                    problem,
+                    guess,
+                    rtol=rtol if trial == target else path_rtol,
+                    max_iter=max_iter,
+                    chord=CHORD_CONTRACTION,
+                    polish=trial == target,
                 )
             except NewtonFailure as err:
                 ds = 0.5 * (s_trial - s)  # the step actually tried, halved
@@ -765,9 +773,9 @@ def follow_branch(
             steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "buckled branch"))
             if progress is not None:
                 progress(lam)
-            if rep.iterations <= 4:
+            if rep.newton_steps <= 4:
                 ds = min(1.5 * ds, max_ds)
-            elif rep.iterations > 8:
+            elif rep.newton_steps > 8:
                 ds *= 0.7
         if on_target is not None:
             on_target(lam, u, steps)
