@@ -724,15 +724,19 @@ def follow_branch(
             if not np.isfinite(problem.energy(guess)):
                 guess = u
             try:
-                # chord steps (newton_fixed); a target ends on a full Newton step, whose
-                # factor its stability check reads
+                # a target's last iterations are chord steps (newton_fixed) and end on one
+                # Newton step, whose factor its stability check reads. The states between
+                # targets carry the predictor: plain Newton there, whose states lie far below
+                # the tolerance (with chords there, the path through a fold changes: at 65 mm
+                # kg-fe λ = 2.0 stopped at 1.79)
+                at_target = trial == target
                 u_new, rep = newton(
                     problem,
                     guess,
-                    rtol=rtol if trial == target else path_rtol,
+                    rtol=rtol if at_target else path_rtol,
                     max_iter=max_iter,
-                    chord=CHORD_CONTRACTION,
-                    polish=trial == target,
+                    chord=CHORD_CONTRACTION if at_target else 0.0,
+                    polish=at_target,
                 )
             except NewtonFailure as err:
                 ds = 0.5 * (s_trial - s)  # the step actually tried, halved
