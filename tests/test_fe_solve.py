@@ -159,3 +159,15 @@ def test_a_damped_step_the_energy_rejects_is_damped_more():
     assert u[0] == pytest.approx(1.0, abs=1e-12) and abs(u[1]) < 1e-12
     with pytest.raises(NewtonFailure, match="line search stalled"):
         newton(WalledWell(), u0, rtol=1e-12, max_iter=80, patience=80)  # plain Newton
+
+
+def test_a_polished_chord_ends_as_far_below_the_tolerance_as_newton():
+    # a chord stops just below the tolerance; one Newton step from there lands far below it
+    # (Newton's quadratic convergence), on the same minimum
+    start = np.array([1.3, 0.2])
+    _, rep_chord = newton(DoubleWell(), start, rtol=1e-6, chord=0.25)
+    well = DoubleWell()
+    u, rep = newton(well, start, rtol=1e-6, chord=0.25, polish=True)
+    assert rep_chord.chords > 0 and 1e-9 < rep_chord.residual <= 1e-6
+    assert rep.residual < 1e-12 and u == pytest.approx([1.0, 0.0], abs=1e-13)
+    assert well.linear.factorizations == rep.newton_steps + 1  # the polishing step's

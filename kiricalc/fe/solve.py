@@ -374,10 +374,10 @@ def _damped_direction(problem: Problem, K, r, sigma: float):
             raise NewtonFailure("the damped tangent stays indefinite")
 
 
-#: where a solve takes chord steps (newton_fixed's ``chord``; the buckled branch's states
-#: between targets): a Newton step that shrank the residual at least this much lets the next
-#: step reuse its factor (no tangent, no factorisation), and the chord goes on while each of its
-#: steps shrinks the residual as much
+#: where a solve takes chord steps (newton_fixed's ``chord``; a target's solve on the buckled
+#: branch): a Newton step that shrank the residual at least this much lets the next step reuse
+#: its factor (no tangent, no factorisation), and the chord goes on while each of its steps
+#: shrinks the residual as much
 CHORD_CONTRACTION = 0.25
 
 
@@ -436,14 +436,14 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
     first = None
     sigma = 0.0
     previous = None  # the residual before the last step, when that step may lead a chord
-    chords = 0
+    chords, on_chord = 0, False  # on_chord: the last step was a chord step
     kept = None  # (r, K) at the state whose damped step the energy rejected
     for it in range(max_iter + 1):
         r = problem.residual(u)
         rnorm = float(np.linalg.norm(r))
         log.debug("iteration %d: residual %.3e N, energy %.9e J", it, rnorm, energy)
         if rnorm <= tol:
-            if polish and previous is not None and problem.factored_state is not None:
+            if polish and on_chord and problem.factored_state is not None:
                 u, rnorm, energy = _polished(problem, u, rnorm, energy)
             return u, NewtonReport(it, rnorm, energy, chords)
         first = rnorm if first is None else first
@@ -452,7 +452,7 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
         if it >= patience and rnorm > first:
             # damped steps without progress: cutting the continuation step is cheaper
             raise NewtonFailure(f"residual not decreasing after {it} iterations ({rnorm:.3e} N)")
-        du_free = None
+        du_free, on_chord = None, False
         if kept is not None:
             # the last damped step was rejected at this very state: its tangent again, damped more
             (r, K), kept = kept, None
@@ -468,7 +468,7 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
                 du_free = None
             else:
                 problem.chord_steps += 1
-                chords += 1
+                chords, on_chord = chords + 1, True
         if du_free is None:
             r, K = problem.residual_tangent(u)
             if damped:
