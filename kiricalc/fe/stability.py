@@ -727,8 +727,7 @@ def follow_branch(
                 # a target's last iterations are chord steps (newton_fixed) and end on one
                 # Newton step, whose factor its stability check reads. The states between
                 # targets carry the predictor: plain Newton there, whose states lie far below
-                # the tolerance (with chords there, the path through a fold changes: at 65 mm
-                # kg-fe λ = 2.0 stopped at 1.79)
+                # the tolerance (chord-converged ones move the path through a fold)
                 at_target = trial == target
                 u_new, rep = newton(
                     problem,
