@@ -242,6 +242,32 @@ def test_starved_solve_raises_with_last_converged_state():
     assert all(step.lam <= err.lam_converged + 1e-3 for step in err.path)
 
 
+@pytest.mark.parametrize("one, two", [(1.88, 1.63), (1.63, 1.88), (1.7, 1.7)])
+def test_when_the_retry_fails_too_the_attempt_that_got_farther_is_reported(monkeypatch, one, two):
+    # the quick level's two attempts stand in: each fails where its layer count says
+    import kiricalc.fe.driver
+
+    stopped = {1: one, 2: two}
+
+    def failing(scene, progress=None):
+        layers = scene.mesh_plan().substrate_sublayers
+        err = FESolveError("step too small", stopped[layers] + 0.01, stopped[layers],
+                           np.full(3, float(layers)), [])  # fmt: skip
+        err.results, err.scene = [f"targets of {layers}"], scene
+        raise err
+
+    monkeypatch.setattr(kiricalc.fe.driver, "run_scene", failing)
+    with pytest.raises(FESolveError) as info:
+        Scene.from_design(design(), lams=(2.0,)).run()
+    err = info.value
+    layers = 1 if one > two else 2
+    assert err.lam_converged == max(one, two) and np.all(err.state == layers)
+    assert err.results == [f"targets of {layers}"]
+    assert err.scene.mesh_plan().substrate_sublayers == layers
+    other = "two" if layers == 1 else "one"
+    assert f"with {other} the path stopped at lam = {min(one, two):g}" in str(err)
+
+
 def test_vtu_export(quick_cross, tmp_path):
     path = quick_cross.write_vtu(str(tmp_path / "cross.vtu"))
     mesh = meshio.read(path)

@@ -136,6 +136,31 @@ DEFAULT_POISSON = 0.475
 BUILT_IN_FE_PATTERNS = ("cross", "full")
 
 
+def _farther(one_layer, two_layers):
+    """Of the quick level's two failed attempts (one and two substrate layers), the error of
+    the one whose last converged λ is the larger (two layers on a tie), its reason naming where
+    the other stopped; the attributes the driver put on it (targets reached, model, states)
+    are kept, so its state is read on its own mesh."""
+    from .solve import FESolveError
+
+    if one_layer.lam_converged > two_layers.lam_converged:
+        far, near, name, other = one_layer, two_layers, "one", "two"
+    else:
+        far, near, name, other = two_layers, one_layer, "two", "one"
+    err = FESolveError(
+        f"{far.reason} (with {name} substrate layers; with {other} the path stopped at "
+        f"lam = {near.lam_converged:.6g})",
+        far.lam_failed,
+        far.lam_converged,
+        far.state,
+        far.path,
+    )
+    for key in ("results", "lam_c", "built", "states", "threshold", "scene"):
+        if hasattr(far, key):
+            setattr(err, key, getattr(far, key))
+    return err
+
+
 def is_outline_pattern(name) -> bool:
     """Whether the FE meshes the pattern ``name`` from its outlines (not a built-in geometry)."""
     return name not in BUILT_IN_FE_PATTERNS
@@ -599,8 +624,9 @@ class Scene:
         at the arm's edge; at large pre-stretch (λ ≈ 1.97 on the reference cross) it snaps
         there, and the path may not find the far side. When the quick level (with no
         through-thickness override) fails, the scene is solved again with two substrate
-        layers, and the result says so (``solves``, ``mesh``); if that fails too, its error
-        is raised.
+        layers, and the result says so (``solves``, ``mesh``); if that fails too, the error of
+        the attempt that got farther along the path is raised (its last converged state is
+        the better start), its reason naming where the other stopped.
         """
         from .driver import run_scene
         from .solve import FESolveError
@@ -614,7 +640,10 @@ class Scene:
                 raise
             first = err
         retry = self.replace(substrate_sublayers=2)
-        result = run_scene(retry, progress=progress)
+        try:
+            result = run_scene(retry, progress=progress)
+        except FESolveError as second:
+            raise _farther(first, second) from None
         result.solves.insert(
             0,
             f"quick level with one substrate layer failed ({first}); solved again "
