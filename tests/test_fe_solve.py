@@ -34,7 +34,7 @@ class Wall:
 
     def __init__(self, k=100.0, toggle=False):
         self.k, self.toggle, self.paired, self.freezes = k, toggle, False, 0
-        self.linear, self.factored_state, self.chord_steps = DenseSolver(), None, 0
+        self.linear, self.factored_state = DenseSolver(), None
 
     def freeze(self, u):
         self.freezes += 1
@@ -90,7 +90,7 @@ class DoubleWell:
     length_scale = 1.0
 
     def __init__(self):
-        self.linear, self.factored_state, self.chord_steps = DenseSolver(), None, 0
+        self.linear, self.factored_state = DenseSolver(), None
 
     def energy(self, u):
         return float((u[0] ** 2 - 1.0) ** 2 + 0.5 * u[1] ** 2)
@@ -127,7 +127,7 @@ def test_chord_steps_reach_the_same_minimum_with_fewer_factorisations():
     well = DoubleWell()
     chord, rep_chord = newton(well, np.array([1.3, 0.2]), rtol=1e-13, chord=0.25)
     assert chord == pytest.approx(full, abs=1e-13) and rep_chord.residual <= 1e-13
-    assert well.chord_steps == rep_chord.chords > 0 and rep_full.chords == 0
+    assert rep_chord.chords > 0 and rep_full.chords == 0
     assert well.linear.factorizations == rep_chord.newton_steps < rep_full.iterations
 
 
@@ -138,7 +138,7 @@ def test_a_chord_that_stalls_hands_back_to_newton():
     u, rep = newton(well, np.array([6.0, 1.0]), rtol=1e-12, max_iter=80, patience=80,
                     chord=0.75)  # fmt: skip
     assert abs(u[0]) == pytest.approx(1.0, abs=1e-12) and abs(u[1]) < 1e-12
-    assert well.chord_steps > 0 and well.linear.factorizations > 1
+    assert rep.chords > 0 and well.linear.factorizations > 1
 
 
 class WalledWell(DoubleWell):

@@ -155,9 +155,8 @@ def _farther(one_layer, two_layers):
         far.state,
         far.path,
     )
-    for key in ("results", "lam_c", "built", "states", "threshold", "scene"):
-        if hasattr(far, key):
-            setattr(err, key, getattr(far, key))
+    for key, value in vars(far).items():
+        vars(err).setdefault(key, value)
     return err
 
 

@@ -108,7 +108,6 @@ class Problem:
         self.linear = TangentSolver(self.solver)
         self._union = None  # the grown sparsity pattern (see _on_union_pattern)
         self.factored_state = None  # the state whose tangent was factored last (see inertia)
-        self.chord_steps = 0  # Newton steps that reused the last factor (newton_fixed)
         from scipy.sparse import csr_matrix
 
         # T, the sparse map of the unknowns to the dofs (u = T q), for dof-level matrices
@@ -439,7 +438,8 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
     chords, on_chord = 0, False  # on_chord: the last step was a chord step
     kept = None  # (r, K) at the state whose damped step the energy rejected
     for it in range(max_iter + 1):
-        r = problem.residual(u)
+        # after a rejected damped step the state, and so its residual, are those kept
+        r = problem.residual(u) if kept is None else kept[0]
         rnorm = float(np.linalg.norm(r))
         log.debug("iteration %d: residual %.3e N, energy %.9e J", it, rnorm, energy)
         if rnorm <= tol:
@@ -455,7 +455,7 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
         du_free, on_chord = None, False
         if kept is not None:
             # the last damped step was rejected at this very state: its tangent again, damped more
-            (r, K), kept = kept, None
+            K, kept = kept[1], None
             du_free, sigma = _damped_direction(problem, K, r, sigma)
         elif (
             not damped
@@ -467,7 +467,6 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
             if du_free is None or not np.all(np.isfinite(du_free)):
                 du_free = None
             else:
-                problem.chord_steps += 1
                 chords, on_chord = chords + 1, True
         if du_free is None:
             r, K = problem.residual_tangent(u)
