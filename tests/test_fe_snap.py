@@ -122,3 +122,30 @@ def test_the_snap_command_writes_the_curve(tmp_path):
     assert at_fe["lam_c"] == pytest.approx(1.3167, abs=1e-3) and 1.0 < closed["lam_c"] < 1.4
     assert at_fe["barrier"] > 0 and at_fe["peak_force"] > 0 and closed["peak_force"] > 0
     assert len(out.read_text().splitlines()) == 1 + len(payload["curve"]["force"])
+
+
+def test_the_last_try_of_a_step_is_a_descent_from_the_last_state(monkeypatch):
+    # the second step's first try fails here (a stand-in that raises); its last try must then
+    # start from the last converged state, not from the extrapolation through the two before:
+    # a jump's landing lies off the curve the predictor follows
+    import importlib
+
+    from kiricalc.fe.solve import NewtonFailure
+
+    module = importlib.import_module("kiricalc.fe.snap")
+    real, tries = module.newton, []
+
+    def first_try_fails(problem, u0, **kw):
+        tries.append((bool(kw.get("damped")), np.array(u0, copy=True)))
+        if len(tries) == 2:  # the first step took one try
+            raise NewtonFailure("stand-in: the first try of the step fails")
+        return real(problem, u0, **kw)
+
+    monkeypatch.setattr(module, "newton", first_try_fails)
+    curve = snap(REFERENCE, lam=1.4, steps=4, max_halvings=1)
+    (plain, predicted), (damped, start) = tries[1:3]
+    assert not plain and damped
+    # the descent began at the first step's state, which the secant had left by a step's motion
+    assert np.array_equal(start, curve.states[1]) and not np.array_equal(predicted, start)
+    d = curve.displacement
+    assert d[2] - d[1] == pytest.approx(0.5 * (d[1] - d[0]), rel=1e-9)  # the halved step

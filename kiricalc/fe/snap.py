@@ -11,9 +11,10 @@ control by that force over k; the force F is the pins' sum, and it spreads over 
 push on one node would fold the soft substrate under it before the sheet snaps). δ
 goes from the positive state's own value to its mirror image's in equal steps; each state is
 solved by Newton from the parabola in δ through the last three states (the secant after the
-first step), with the step halved where Newton fails. Displacement control passes the force's
-limit points (the curve has a stretch of negative stiffness between the peak force and the
-unstable equilibrium at F = 0), which force control could not.
+first step), with the step halved where Newton fails; the last try is a damped Newton descent
+from the last state, which finds the state a local snap (a jump) lands in. Displacement control
+passes the force's limit points (the curve has a stretch of negative stiffness between the peak
+force and the unstable equilibrium at F = 0), which force control could not.
 
 The model keeps the simulated part's mirror planes (an eighth of the cross by default): the path
 is the symmetric one, and ``SnapResult.symmetric_path`` says so. Each state's inertia with the
@@ -241,11 +242,14 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
                 trial = d_now + h
                 for a in actuators:
                     a.target = trial
-                # the parabola in the push through the last three states (a secant at first)
-                guess = polynomial_through(history, trial)
                 # the last try lets Newton follow a local snap (a flap of bare substrate, the
-                # crease) with the continuation's budget
+                # crease) with the continuation's budget, as a descent from the last state: the
+                # state a jump lands in lies off the curve that the predictor extrapolates
                 last = attempt == max_halvings
+                # the parabola in the push through the last three states (a secant at first)
+                guess = u if last else polynomial_through(history, trial)
+                if not np.isfinite(problem.energy(guess)):
+                    guess = u  # the extrapolation inverts elements: start from the last state
                 budget = snap_budget(newton_iter) if last else newton_iter
                 try:
                     u_new, _ = newton(problem, guess, max_iter=budget, patience=6 if not last
