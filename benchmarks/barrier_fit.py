@@ -18,10 +18,15 @@ their errors, and the rms and worst errors: over all points, and over those at l
 their FE threshold (the height law's own margin). Two processes share the snaps. Nothing is
 asserted.
 
+The FE's figures are kept in benchmarks/.barrier_fit_cache.json (delete it after changing the
+FE), so that a refit after a change to the closed form runs no FE.
+
 Run:  python benchmarks/barrier_fit.py
 """
 
+import json
 import math
+import os
 import warnings
 from concurrent.futures import ProcessPoolExecutor
 
@@ -70,6 +75,7 @@ def _snap(spec):
         at=curve.snap_displacement / star,
         jumps=len(curve.jumps),
         hl=curve.result.results[0].hl_mid,
+        barrier=curve.barrier,
     )
 
 
@@ -99,6 +105,25 @@ def _fit_knee(rows):
     return least_squares(residuals, start, bounds=limits).x
 
 
+def _fit_barrier(points, keys, kirigami=True):
+    """(c_E, c_K) by least squares on the logarithm of estimate over FE, each at its FE
+    threshold (c_K = 0 without ``kirigami``)."""
+    from scipy.optimize import least_squares
+
+    specs = [(design(*key), *points[key]) for key in keys]
+
+    def residuals(p):
+        c_k = p[1] if kirigami else 0.0
+        return [math.log(float(barrier_estimate(d, constant=math.exp(p[0]),
+                                                kirigami_constant=c_k, lam_c=lc)) / fe)
+                for d, fe, lc in specs]  # fmt: skip
+
+    start = [math.log(barrier.BARRIER_CONSTANT), barrier.KIRIGAMI_CONSTANT]
+    bounds = ([-np.inf, 0.0], np.inf) if kirigami else (-np.inf, np.inf)
+    p = least_squares(residuals, start if kirigami else start[:1], bounds=bounds).x
+    return math.exp(p[0]), (float(p[1]) if kirigami else 0.0)
+
+
 def _summary(label, errors, near):
     err, near = np.array(errors), np.array(near)
     for name, keep in (("all", np.ones_like(near)), (f"lambda >= lambda_c + {MARGIN}", ~near)):
@@ -108,11 +133,19 @@ def _summary(label, errors, near):
                   f"worst {100 * np.max(np.abs(e)):.1f} %")  # fmt: skip
 
 
-def main():
+CACHE = os.path.join(os.path.dirname(os.path.abspath(__file__)), ".barrier_fit_cache.json")
+
+
+def _fe_figures():
+    """(snaps, barriers) of the FE: from the cache when it holds every design, else solved."""
     from kiricalc.fe import FESolveError
     from kiricalc.fe.landscape import landscape
 
-    warnings.simplefilter("ignore")
+    if os.path.exists(CACHE):
+        saved = json.load(open(CACHE))
+        snaps = [(tuple(spec), rec) for spec, rec in saved["snaps"]]
+        if [s for s, _ in snaps] == [tuple(s) for s in SNAPS]:
+            return snaps, [tuple(b) for b in saved["barriers"]]
     with ProcessPoolExecutor(2) as pool:
         snaps = pool.map(_snap, SNAPS)
         barriers = []  # (held out?, kirigami, L, λ, FE barrier, FE λ_c)
@@ -126,26 +159,48 @@ def main():
                 if p.saving is not None and p.saving > 0:
                     barriers.append((held, kirigami, L, p.lam, p.saving, land.lam_c))
         snaps = list(snaps)
+    json.dump(dict(snaps=snaps, barriers=barriers), open(CACHE, "w"))
+    return snaps, barriers
 
-    ratios = [fe / barrier_estimate(design(kir, L, lam), constant=1.0, lam_c=lc)
-              for held, kir, L, lam, fe, lc in barriers if not held]  # fmt: skip
-    c_E = math.exp(np.mean(np.log(ratios)))
-    print(f"c_E = {c_E:.5f} (at the FE's thresholds, on the landscapes' fit set; shipped "
-          f"{barrier.BARRIER_CONSTANT})")  # fmt: skip
+
+def main():
+    warnings.simplefilter("ignore")
+    snaps, barriers = _fe_figures()
+
+    # every FE barrier once: the landscapes', and the snaps' at other sizes (the same
+    # quantity, the flat state's energy minus the buckled one's, on the symmetric path)
+    points = {(kir, L, lam): (fe, lc) for _, kir, L, lam, fe, lc in barriers}
+    for (kir, L, lam), rec in snaps:
+        if not isinstance(rec, str):
+            points.setdefault((kir, L, lam), (rec["barrier"], rec["lam_c"]))
+    keys = sorted(points)
+    c_E, c_K = _fit_barrier(points, keys)
+    disc = _fit_barrier(points, keys, kirigami=False)[0]
+    print(f"c_E = {c_E:.5f}, c_K = {c_K:.4f} (all {len(keys)} FE barriers at their FE "
+          f"thresholds; shipped {barrier.BARRIER_CONSTANT}, {barrier.KIRIGAMI_CONSTANT}); "
+          f"the disc's alone (c_K = 0): c_E = {disc:.5f}")  # fmt: skip
     print("\nbarrier [J]: kirigami, L [mm], lambda, FE lambda_c, FE, estimate at the FE's "
-          "lambda_c, error, at the closed form's, error")  # fmt: skip
-    errs = {"fe": [], "cf": [], "near": []}
-    for held, kir, L, lam, fe, lc in barriers:
+          "lambda_c, error, with its design left out of the fit, at the closed form's, error, "
+          "the disc's alone")  # fmt: skip
+    errs = {"fe": [], "lodo": [], "cf": [], "disc": [], "near": []}
+    for kir, L, lam in keys:
+        fe, lc = points[(kir, L, lam)]
         d = design(kir, L, lam)
         a, b = float(barrier_estimate(d, lam_c=lc)), float(barrier_estimate(d))
-        errs["fe"].append(a / fe - 1)
-        errs["cf"].append(b / fe - 1)
+        rest = [q for q in keys if q[:2] != (kir, L)]
+        c1, c2 = _fit_barrier(points, rest)
+        lodo = float(barrier_estimate(d, constant=c1, kirigami_constant=c2, lam_c=lc))
+        plain = float(barrier_estimate(d, constant=disc, kirigami_constant=0.0, lam_c=lc))
+        for key, x in (("fe", a), ("lodo", lodo), ("cf", b), ("disc", plain)):
+            errs[key].append(x / fe - 1)
         errs["near"].append(lam < lc + MARGIN)
         print(f"  {kir:6s} {L * 1e3:4.0f} {lam:4.1f}  {lc:.4f}  {fe:.4e}  {a:.4e} "
-              f"{100 * (a / fe - 1):+6.1f} %  {b:.4e} {100 * (b / fe - 1):+6.1f} %"
-              + ("  (held out)" if held else ""))  # fmt: skip
+              f"{100 * (a / fe - 1):+6.1f} %  {100 * (lodo / fe - 1):+6.1f} %  {b:.4e} "
+              f"{100 * (b / fe - 1):+6.1f} %  {100 * (plain / fe - 1):+6.1f} %")  # fmt: skip
     _summary("at the FE's threshold", errs["fe"], errs["near"])
+    _summary("at the FE's threshold, its design left out of the fit", errs["lodo"], errs["near"])
     _summary("at the closed-form threshold", errs["cf"], errs["near"])
+    _summary("the disc's alone (c_K = 0), at the FE's threshold", errs["disc"], errs["near"])
 
     print("\nsnap curves: kirigami, L [mm], lambda, FE H/L, F_max H/dE (the disc: 8/(3 sqrt 3) "
           "= 1.540), peak at delta/delta*, jumps")  # fmt: skip

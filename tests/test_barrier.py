@@ -8,6 +8,7 @@ import kiricalc as k
 from kiricalc.barrier import (
     BARRIER_CONSTANT,
     FORCE_CONSTANT,
+    KIRIGAMI_CONSTANT,
     STEEP_KNEE,
     STEEP_LIMIT,
     STEEP_SLOPE,
@@ -24,14 +25,46 @@ def reference(lam=1.6, **changes):
     return d.replace(**changes)
 
 
+def _barrier(d, lam, lam_c, c_E=BARRIER_CONSTANT, c_K=KIRIGAMI_CONSTANT):
+    """c_E E_s t_s L² (1/λ_c − 1/λ)² (1 + c_K ρ s_c) at 50 digits, written out here from the
+    presets' Mooney-Rivlin constants (E = 6(C1 + C2)): ρ = 2nE_k t_k/(E_s t_s), s_c = 1 − 1/λ_c."""
+    mp.mp.dps = 50
+    E_s = 6 * (mp.mpf(d.substrate.C1) + mp.mpf(d.substrate.C2))
+    E_k = 6 * (mp.mpf(d.kirigami.C1) + mp.mpf(d.kirigami.C2))
+    t_s, t_k, n, L = (mp.mpf(x) for x in (d.substrate.thickness, d.kirigami.thickness, d.n, d.L))
+    lam, lam_c = mp.mpf(lam), mp.mpf(lam_c)
+    rho = 2 * n * E_k * t_k / (E_s * t_s)
+    excess = 1 / lam_c - 1 / lam
+    return float(c_E * E_s * t_s * L**2 * excess**2 * (1 + c_K * rho * (1 - 1 / lam_c)))
+
+
 def test_the_barrier_is_its_formula():
     d = reference()
     lam_c = float(k.threshold_estimate(d))
-    # c E_s t_s L² (1/λ_c − 1/λ)², written out here from the preset's constants
-    E_s, t_s = 6 * (d.substrate.C1 + d.substrate.C2), d.substrate.thickness
-    expected = BARRIER_CONSTANT * E_s * t_s * 0.04**2 * (1 / lam_c - 1 / 1.6) ** 2
-    assert barrier_estimate(d) == pytest.approx(expected, rel=1e-13)
-    assert barrier_estimate(d, constant=2.0) == pytest.approx(2.0 * expected / BARRIER_CONSTANT)
+    assert barrier_estimate(d) == pytest.approx(_barrier(d, 1.6, lam_c), rel=1e-13)
+    assert barrier_estimate(d, constant=2.0) == pytest.approx(_barrier(d, 1.6, lam_c, c_E=2.0),
+                                                              rel=1e-13)  # fmt: skip
+    # c_K = 0 is the disc's barrier alone, without the kirigami's stiffening
+    assert barrier_estimate(d, kirigami_constant=0.0) == pytest.approx(
+        _barrier(d, 1.6, lam_c, c_K=0.0), rel=1e-13
+    )
+    with pytest.raises(ValueError, match="'kirigami_constant' must be >= 0; got -1"):
+        barrier_estimate(d, kirigami_constant=-1.0)
+
+
+def test_a_stiffer_kirigami_raises_the_barrier_less_on_a_larger_sheet():
+    # kw's layers are stiffer in-plane than kg-fe's; the stiffening goes as ρ s_c, and s_c
+    # falls as 1/L²: the ratio of the two barriers at the same λ and λ_c falls toward 1
+    ratios = []
+    for L, lam_c in ((0.04, 1.32), (0.08, 1.06)):
+        kg, kw = reference(L=L), reference(L=L, kirigami=k.preset("kw"))
+        ratios.append(barrier_estimate(kw, lam_c=lam_c) / barrier_estimate(kg, lam_c=lam_c))
+    assert ratios[0] > ratios[1] > 1.0
+    # at a threshold of 1 (an endless sheet) the kirigami has no say
+    big = reference(L=5.0)
+    assert barrier_estimate(big, lam_c=1.0) == pytest.approx(
+        barrier_estimate(big, lam_c=1.0, kirigami_constant=0.0), rel=1e-15
+    )
 
 
 def test_no_barrier_below_the_threshold_and_none_for_a_bilayer():
@@ -44,9 +77,7 @@ def test_no_barrier_below_the_threshold_and_none_for_a_bilayer():
 
 def test_a_given_threshold_replaces_the_closed_form_s():
     d = reference()
-    E_s, t_s = 6 * (d.substrate.C1 + d.substrate.C2), d.substrate.thickness
-    expected = BARRIER_CONSTANT * E_s * t_s * 0.04**2 * (1 / 1.3 - 1 / 1.6) ** 2
-    assert barrier_estimate(d, lam_c=1.3) == pytest.approx(expected, rel=1e-13)
+    assert barrier_estimate(d, lam_c=1.3) == pytest.approx(_barrier(d, 1.6, 1.3), rel=1e-13)
     assert barrier_estimate(d, lam_c=1.6) == 0.0 and peak_force_estimate(d, lam_c=1.7) == 0.0
     with pytest.raises(ValueError, match="'lam_c' must be >= 1; got 0.9"):
         barrier_estimate(d, lam_c=0.9)
@@ -85,12 +116,13 @@ def test_the_peak_force_is_the_barrier_over_the_height():
     # at a given threshold the height is the calibrated law's at that threshold: with
     # (κL)² = β s^q (s − s_c), s = 1 − 1/λ, and the pyramid H/L = κL/(2√((κL)² + 16))
     c = calibration()["constants"]
-    s, s_c = 1 - 1 / 1.6, 1 - 1 / 1.3
+    deep = reference(lam=1.8)
+    s, s_c = 1 - 1 / 1.8, 1 - 1 / 1.3
     x = np.sqrt(c["beta_trilayer"] * s ** c["q_trilayer"] * (s - s_c))
     hl = x / (2 * np.sqrt(x * x + 16))
     assert hl > STEEP_KNEE  # the knee's line is in play here
-    assert peak_force_estimate(d, lam_c=1.3) == pytest.approx(
-        _factor(hl) * barrier_estimate(d, lam_c=1.3) / (0.04 * hl), rel=1e-13
+    assert peak_force_estimate(deep, lam_c=1.3) == pytest.approx(
+        _factor(hl) * barrier_estimate(deep, lam_c=1.3) / (0.04 * hl), rel=1e-13
     )
 
 
@@ -104,12 +136,12 @@ def test_the_estimates_beside_the_fe_of_the_reference_cross():
 
 
 def test_a_deep_cross_s_peak_force_falls_below_the_disc_s():
-    # the FE of the 60 mm cross at 1.6 (docs/bistability.md): a peak push of 0.158 N at its
+    # the FE of the 60 mm cross at 1.6 (docs/bistability.md): a peak push of 0.1577 N at its
     # threshold 1.1135, F_max δ*/ΔE = 1.14 against the disc's 1.54; the knee's estimate is
-    # within 25 % of it, the disc's constant alone 50 % above
+    # within 3 % of it (15 % asked here), the disc's constant alone 38 % above
     d = reference(L=0.06)
     lam_c = 1.1135
-    assert peak_force_estimate(d, lam_c=lam_c) == pytest.approx(0.158, rel=0.25)
+    assert peak_force_estimate(d, lam_c=lam_c) == pytest.approx(0.1577, rel=0.15)
     _, hl = calibrated(d, d.eps, "trilayer", 0.06, lam_c=lam_c)
     disc = FORCE_CONSTANT * barrier_estimate(d, lam_c=lam_c) / (float(hl) * 0.06)
-    assert disc > 1.4 * 0.158
+    assert disc > 1.3 * 0.1577
