@@ -122,6 +122,17 @@ def test_the_snap_command_writes_the_curve(tmp_path):
     assert at_fe["lam_c"] == pytest.approx(1.3167, abs=1e-3) and 1.0 < closed["lam_c"] < 1.4
     assert at_fe["barrier"] > 0 and at_fe["peak_force"] > 0 and closed["peak_force"] > 0
     assert len(out.read_text().splitlines()) == 1 + len(payload["curve"]["force"])
+    assert "contact" in payload["effects"]
+
+
+def test_the_snap_command_runs_without_contact_when_told():
+    res = CliRunner().invoke(
+        app, ["snap", "--substrate", "substrate-fe", "--kirigami", "kg-fe", "--lam", "1.4",
+              "--steps", "4", "--no-contact", "--json"],
+    )  # fmt: skip
+    assert res.exit_code == 0, res.output
+    payload = json.loads(res.stdout)
+    assert "contact" not in payload["effects"] and "prestretch" in payload["effects"]
 
 
 def test_the_last_try_of_a_step_is_a_descent_from_the_last_state(monkeypatch):

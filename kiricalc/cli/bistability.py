@@ -9,6 +9,7 @@ import typer
 from ..output import fmt, table
 from ._app import EXIT_FE_FAILED, Fail
 from .fe import (
+    ContactOpt,
     D1Opt,
     FeThinOpt,
     Level,
@@ -175,6 +176,7 @@ def _snap(
     steps: Annotated[
         int, typer.Option("--steps", help="Equal steps of the displacement from state to state.")
     ] = 40,
+    contact: ContactOpt = True,
     poisson: PoissonOpt = None,
     d1: D1Opt = None,
     solver: SolverOpt = None,
@@ -214,6 +216,10 @@ def _snap(
         )
     )
     options = _fe_options(poisson=poisson, d1=d1, substrate_layers=None, solver=solver)
+    if not contact:
+        from ..fe import Scene
+
+        options["effects"] = Scene.from_design(d).effects - {"contact"}
     try:
         r = snap(d, actuation=actuation.value, steps=steps, level=level.value,
                  **fe_pattern(pattern, pattern_file, pattern_param), **options)  # fmt: skip

@@ -79,6 +79,14 @@ PoissonOpt = Annotated[
 D1Opt = Annotated[
     Optional[str], typer.Option("--D1", help="Abaqus compressibility D1 [1/Pa] (K = 2/D1).")
 ]
+ContactOpt = Annotated[
+    bool,
+    typer.Option(
+        "--contact/--no-contact",
+        help="Keep the bare substrate's surface from folding through itself and the kirigami's "
+        "edge (a penalty, docs/fe.md); --no-contact for comparison only.",
+    ),
+]
 SolverOpt = Annotated[
     Optional[SolverName],
     typer.Option(
@@ -161,14 +169,7 @@ def _verify(
             "level has 1; 2 resolves the crease at the arm's edge; docs/accuracy.md).",
         ),
     ] = None,
-    contact: Annotated[
-        bool,
-        typer.Option(
-            "--contact/--no-contact",
-            help="Keep the bare substrate's surface from folding through itself and the kirigami's "
-            "edge (a penalty, docs/fe.md); --no-contact for comparison only.",
-        ),
-    ] = True,
+    contact: ContactOpt = True,
     solver: SolverOpt = None,
     gravity: Annotated[
         bool,

@@ -130,6 +130,7 @@ class SnapResult:
                     energy_change=self.energy_change, work_error=self.work_error,
                     jumps=self.jumps,
                     symmetric_path=self.symmetric_path,
+                    effects=sorted(self.result.scene.effects),
                     seconds=self.seconds)  # fmt: skip
 
 
