@@ -23,10 +23,12 @@ from .solve import (
     newton,
     snap_budget,
 )
+from .threads import one_blas_thread
 
 __all__ = ["run_scene", "run_threshold"]
 
 
+@one_blas_thread
 def run_threshold(scene, lam_max: float = 3.0, progress=None) -> ThresholdResult:
     """The flat branch of ``scene`` and its critical pre-stretch (a bilayer: none)."""
     t_start = time.perf_counter()
@@ -73,6 +75,7 @@ def run_threshold(scene, lam_max: float = 3.0, progress=None) -> ThresholdResult
     )
 
 
+@one_blas_thread
 def run_scene(scene, progress=None) -> FEResult:
     """Build and solve ``scene``; see :class:`kiricalc.fe.Scene`."""
     t_start = time.perf_counter()

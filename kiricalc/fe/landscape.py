@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .solve import FESolveError, NewtonFailure, newton
+from .threads import one_blas_thread
 
 __all__ = ["LandscapePoint", "LandscapeResult", "landscape"]
 
@@ -105,6 +106,7 @@ class FlatBranch:
         return float(energy), built.problem.inertia(self.u)
 
 
+@one_blas_thread
 def landscape(design, lams, level="quick", **scene_options) -> LandscapeResult:
     """The energies of the flat and the buckled states of ``design`` at the pre-stretches
     ``lams`` (increasing), and the threshold λ_c where they part.

@@ -32,6 +32,7 @@ import numpy as np
 
 from .solve import FESolveError, NewtonFailure, newton
 from .states import State
+from .threads import one_blas_thread
 
 __all__ = ["ModeState", "ModesPoint", "Seed", "ModesResult", "modes", "PAPER_LAMS"]
 
@@ -228,6 +229,7 @@ def _check_design(design, scene_options):
                             f"need the flat branch); got {scene_options['path']!r}")  # fmt: skip
 
 
+@one_blas_thread
 def modes(
     design,
     lams=None,

@@ -37,6 +37,7 @@ from .effects import refuse_effect
 from .measure import axis_nodes
 from .solve import FESolveError, NewtonFailure, newton, polynomial_through, snap_budget
 from .springs import HeightSpring, patch_nodes, volume_shares
+from .threads import one_blas_thread
 
 __all__ = ["SnapResult", "snap", "ACTUATIONS", "actuated_patches"]
 
@@ -150,6 +151,7 @@ def actuated_patches(built, actuation: str, L: float, nodes, radius: float | Non
     return patches
 
 
+@one_blas_thread
 def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=None,
          max_halvings: int = 6, newton_iter: int = 25, **scene_options) -> SnapResult:  # fmt: skip
     """The snap-through curve of ``design`` at its pre-stretch (or ``lam``): the positive

@@ -24,6 +24,7 @@ from .effects import EFFECTS
 from .measure import axis_nodes, measure_state
 from .solve import NewtonFailure, newton
 from .stability import mirror_map
+from .threads import one_blas_thread
 
 __all__ = ["State", "StatesResult", "states_of", "states"]
 
@@ -94,6 +95,7 @@ def _state(built, lam, u, how, closed_hl, nodes):
                  r.weight_energy)  # fmt: skip
 
 
+@one_blas_thread
 def states_of(result, lam=None, max_iter: int = 80) -> StatesResult:
     """Both states of ``result`` (an :class:`~kiricalc.fe.FEResult`) at ``lam`` (its last
     reported pre-stretch by default): its own state, and the other one (see the module's text).

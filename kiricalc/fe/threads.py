@@ -4,7 +4,9 @@ numpy's batched products release the GIL, so a few threads over element batches 
 core without copying the state. OpenBLAS's own threads would split each of those small
 products again, and on two cores that makes one batch about twice as slow as on one thread,
 so while the batches run OpenBLAS is held to one thread (threadpoolctl; PARDISO's MKL threads
-are left alone).
+are left alone). A whole FE run holds it so too (:func:`one_blas_thread`): between the batches
+its few BLAS calls on long vectors would wake OpenBLAS's threads, which then spin idle for a
+while and, on a machine with few cores, take one from PARDISO's factorisation.
 
 ``KIRICALC_THREADS`` sets the number of threads (default: the cores this process may use);
 ``KIRICALC_THREADS=1`` runs the batches one after another, as a campaign's single-threaded
@@ -14,10 +16,11 @@ Dask workers do.
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 from concurrent.futures import ThreadPoolExecutor
 
-__all__ = ["workers", "map_batches"]
+__all__ = ["workers", "map_batches", "one_blas_thread"]
 
 _ENV = "KIRICALC_THREADS"
 _pool: ThreadPoolExecutor | None = None
@@ -48,20 +51,45 @@ def workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _one_blas_thread():
+def _one_blas_thread(rescan=False):
     """A context that holds every loaded OpenBLAS to one thread (a no-op without threadpoolctl
-    or OpenBLAS)."""
+    or OpenBLAS). The libraries are found once and kept; ``rescan`` looks for them afresh, as
+    one loaded since (scipy's own, say, beside numpy's) would otherwise be left out."""
     global _openblas
-    if _openblas is None:
+    if _openblas is None or (rescan and _openblas is not False):
         try:
             from threadpoolctl import ThreadpoolController
         except ImportError:  # pragma: no cover - a declared dependency
             _openblas = False
         else:
+            # an FE run loads scipy's own OpenBLAS (its sparse and dense linear algebra)
+            # beside numpy's: load it first, so that the scan finds both
+            import scipy.linalg  # noqa: F401
+
             _openblas = ThreadpoolController().select(internal_api="openblas")
     if not _openblas:
         return contextlib.nullcontext()
     return _openblas.limit(limits=1)
+
+
+def one_blas_thread(run):
+    """Decorate an FE run (a scene, a threshold, a snap...) to hold OpenBLAS to one thread
+    while it runs (module text); the setting the caller had is restored after. Nested runs
+    hold it once more, harmlessly.
+
+    >>> @one_blas_thread
+    ... def run(x):
+    ...     return 2 * x
+    >>> run(3), run.__wrapped__(3)
+    (6, 6)
+    """
+
+    @functools.wraps(run)
+    def held(*args, **kwargs):
+        with _one_blas_thread(rescan=True):
+            return run(*args, **kwargs)
+
+    return held
 
 
 def map_batches(fn, batches) -> list:
