@@ -183,12 +183,13 @@ def main():
           "lambda_c, error, with its design left out of the fit, at the closed form's, error, "
           "the disc's alone")  # fmt: skip
     errs = {"fe": [], "lodo": [], "cf": [], "disc": [], "near": []}
+    # each design (kirigami, L) left out of the fit once, for all its λ
+    left_out = {q[:2]: _fit_barrier(points, [p for p in keys if p[:2] != q[:2]]) for q in keys}
     for kir, L, lam in keys:
         fe, lc = points[(kir, L, lam)]
         d = design(kir, L, lam)
         a, b = float(barrier_estimate(d, lam_c=lc)), float(barrier_estimate(d))
-        rest = [q for q in keys if q[:2] != (kir, L)]
-        c1, c2 = _fit_barrier(points, rest)
+        c1, c2 = left_out[(kir, L)]
         lodo = float(barrier_estimate(d, constant=c1, kirigami_constant=c2, lam_c=lc))
         plain = float(barrier_estimate(d, constant=disc, kirigami_constant=0.0, lam_c=lc))
         for key, x in (("fe", a), ("lodo", lodo), ("cf", b), ("disc", plain)):

@@ -134,8 +134,9 @@ def barrier_estimate(design, *, constant=None, kirigami_constant=None, lam_c=Non
         else float(v.check("kirigami_constant", kirigami_constant, lo=0.0))
     )
     lam = 1.0 + np.asarray(design.eps, dtype=float)
-    lam_c = np.asarray(_threshold(design, lam_c), dtype=float)
-    excess = np.clip(1.0 / lam_c - 1.0 / lam, 0.0, None)
+    # a threshold so high that nothing buckles (inf) has 1/λ_c = 0: no excess, s_c = 1
+    inverse = 1.0 / np.asarray(_threshold(design, lam_c), dtype=float)
+    excess = np.clip(inverse - 1.0 / lam, 0.0, None)
     E_s = np.asarray(design.substrate.E, dtype=float)
     t_s = np.asarray(design.substrate.thickness, dtype=float)
     L = np.asarray(design.L, dtype=float)
@@ -146,9 +147,7 @@ def barrier_estimate(design, *, constant=None, kirigami_constant=None, lam_c=Non
         * np.asarray(design.kirigami.thickness, dtype=float)
         / (E_s * t_s)
     )
-    # a threshold so high that s_c ≥ 1 buckles nothing: excess is 0 there (1/inf = 0 ≤ 1/λ)
-    s_c = np.where(np.isfinite(lam_c), 1.0 - 1.0 / lam_c, 1.0)
-    stiffening = 1.0 + c_k * rho * s_c
+    stiffening = 1.0 + c_k * rho * (1.0 - inverse)  # s_c = 1 − 1/λ_c
     return v.scalar_or_array(c * E_s * t_s * L * L * excess * excess * stiffening)
 
 

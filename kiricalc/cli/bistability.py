@@ -45,6 +45,7 @@ from .options import (
     lam_values,
 )
 from .scene import scene_command
+from .weight import weight_options
 
 #: the pre-stretches of landscape and modes
 LamRangeOpt = Annotated[
@@ -216,10 +217,7 @@ def _snap(
         )
     )
     options = _fe_options(poisson=poisson, d1=d1, substrate_layers=None, solver=solver)
-    if not contact:
-        from ..fe import Scene
-
-        options["effects"] = Scene.from_design(d).effects - {"contact"}
+    options |= weight_options(d, pattern, contact=contact, gravity=False, g=None, mount_radius=None)
     try:
         r = snap(d, actuation=actuation.value, steps=steps, level=level.value,
                  **fe_pattern(pattern, pattern_file, pattern_param), **options)  # fmt: skip

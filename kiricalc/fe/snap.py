@@ -249,10 +249,13 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
                 # crease) with the continuation's budget, as a descent from the last state: the
                 # state a jump lands in lies off the curve that the predictor extrapolates
                 last = attempt == max_halvings
-                # the parabola in the push through the last three states (a secant at first)
-                guess = u if last else polynomial_through(history, trial)
-                if not np.isfinite(problem.energy(guess)):
-                    guess = u  # the extrapolation inverts elements: start from the last state
+                guess = u
+                if not last:
+                    # the parabola in the push through the last three states (a secant at first),
+                    # unless it inverts elements
+                    guess = polynomial_through(history, trial)
+                    if not np.isfinite(problem.energy(guess)):
+                        guess = u
                 budget = snap_budget(newton_iter) if last else newton_iter
                 try:
                     u_new, _ = newton(problem, guess, max_iter=budget, patience=6 if not last

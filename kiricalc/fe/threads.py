@@ -51,12 +51,11 @@ def workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _one_blas_thread(rescan=False):
+def _one_blas_thread():
     """A context that holds every loaded OpenBLAS to one thread (a no-op without threadpoolctl
-    or OpenBLAS). The libraries are found once and kept; ``rescan`` looks for them afresh, as
-    one loaded since (scipy's own, say, beside numpy's) would otherwise be left out."""
+    or OpenBLAS). The libraries are found once, at the first call, and kept."""
     global _openblas
-    if _openblas is None or (rescan and _openblas is not False):
+    if _openblas is None:
         try:
             from threadpoolctl import ThreadpoolController
         except ImportError:  # pragma: no cover - a declared dependency
@@ -86,7 +85,7 @@ def one_blas_thread(run):
 
     @functools.wraps(run)
     def held(*args, **kwargs):
-        with _one_blas_thread(rescan=True):
+        with _one_blas_thread():
             return run(*args, **kwargs)
 
     return held
