@@ -68,7 +68,13 @@ def main(out):
             f"  {stack:9s} {model:10s}: worst {np.nanmax(grid):6.1%}, median cell "
             f"{np.nanmedian(grid):6.1%}"
         )
-    print(f"  threshold law, held out: worst |lambda_c - FE| = {cv['threshold_max_abs_error']:.4f}")
+    inside = cv["threshold_in_range"]
+    print(
+        f"  threshold law, held out: worst |lambda_c - FE| = {cv['threshold_max_abs_error']:.4f}; "
+        f"where the FE's or the law's lambda_c <= {inside['lam_max']:g}: worst "
+        f"{inside['max_abs_error']:.4f}, rms {inside['rms_error']:.4f}, "
+        f"{inside['within_003']} of {inside['geometries']} within 0.03"
+    )
     exps = free_exponents(rows)
     print(
         "  free fit of (kappa L)^2/(s - s_c) over the trilayers (FE kappa L from H/L by the "

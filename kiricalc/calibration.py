@@ -20,15 +20,20 @@ designs (the cross, the substrate thinned to t_s/λ²) does neither, far from it
 
 So the calibrated law is, with κL the dimensionless curvature,
 
-    trilayer:  (κL)² = β_t s^q_t (s − s_c)  (flat for s <= s_c),  H/L = κL / (2 √((κL)² + 16)),
-    bilayer:   κL = β_b s^q_b (L/t_k)^r_b,  H/L = m_b (1 − cos(κL/2)) / κL  (2 m_b/κL past κL = 2π),
+    trilayer:  (κL)² = β_t s^q_t (L/t_k)^r_t (s − s_c)  (flat for s <= s_c),
+               H/L = κL / (2 √((κL)² + 16)),
+    bilayer:   κ₀ = β_b s^q_b (L/t_k)^(r_b + r_s s),   κL = κ₀ / (1 + κ₀/K),
+               H/L = m_b (1 − cos(κL/2)) / κL  (2 m_b/κL past κL = 2π),
 
 the trilayer's height the pyramid of eq50 (saturating below ½), the bilayer's that of two arms
-curling as circular arcs of length L/2 (a maximum 0.362 m_b at κL = 4.66), and
-s_c = c n^b D/(Y L²) the threshold law. The eight constants (β, q of each stack, r_b and m_b,
-the threshold's c and b) are fitted by :func:`fit` to an FE campaign over cross designs
-(``kiricalc calibrate``); the fit, its data, the range it covers and its cross-validated error
-ship in ``kiricalc/data/calibration.json`` and ``kiricalc/data/calibration.csv``.
+curling as circular arcs of length L/2 (a maximum 0.362 m_b at κL = 4.66), their curl κ₀
+saturating at K, and s_c the threshold law of :mod:`kiricalc.threshold` (c, b, k, g). The
+thirteen constants (β, q, r of each stack, the bilayer's r_s, K and m_b, the threshold's four)
+are fitted by :func:`fit` to an FE campaign over cross designs (``kiricalc calibrate``); the
+fit, its data, the range it covers and its cross-validated error ship in
+``kiricalc/data/calibration.json`` and ``kiricalc/data/calibration.csv``. A calibration file
+written before r_t, r_s, K, k or g existed reads without them (0, 0, ∞, 0, 0: the law as it
+was).
 
 Only numpy is imported (scipy inside :func:`fit`).
 """
@@ -99,7 +104,7 @@ def calibration() -> dict:
     --------
     >>> c = calibration()
     >>> sorted(c["constants"])[:3]
-    ['beta_bilayer', 'beta_trilayer', 'm_bilayer']
+    ['beta_bilayer', 'beta_trilayer', 'curl_limit_bilayer']
     """
     return _load(_path())
 
@@ -108,22 +113,27 @@ def _constants(constants=None) -> dict:
     return calibration()["constants"] if constants is None else constants
 
 
-def _threshold_q(design, constants):
-    """s_c · L² = c n^b D/Y [m²] of the trilayer (:mod:`kiricalc.threshold`)."""
-    from .threshold import stiffness_ratio
+def _threshold_s(design, L, constants):
+    """s_c of the trilayer of ``design`` at size ``L`` under ``constants`` (the threshold law,
+    :func:`kiricalc.threshold.critical_mismatch`) [-]."""
+    from .threshold import critical_mismatch
 
-    n = np.asarray(design.n, dtype=float)
-    return (
-        constants["threshold_constant"]
-        * n ** constants["threshold_coverage_exponent"]
-        * np.asarray(stiffness_ratio(design.replace(stack="trilayer")))
+    return np.asarray(
+        critical_mismatch(
+            design.replace(stack="trilayer", L=L),
+            constant=constants["threshold_constant"],
+            exponent=constants["threshold_coverage_exponent"],
+            kirigami=constants.get("threshold_kirigami_constant", 0.0),
+            saturation=constants.get("threshold_saturation", 0.0),
+        ),
+        dtype=float,
     )
 
 
 def threshold_of(design, L, constants=None):
     """λ_c = 1/(1 − s_c) of the trilayer of ``design`` at size ``L`` under ``constants`` [-]
     (inf where s_c >= 1)."""
-    s_c = _threshold_q(design, _constants(constants)) / np.asarray(L, dtype=float) ** 2
+    s_c = _threshold_s(design, np.asarray(L, dtype=float), _constants(constants))
     safe = np.where(s_c < 1.0, s_c, 0.0)
     return np.where(s_c < 1.0, 1.0 + safe / (1.0 - safe), np.inf)
 
@@ -142,13 +152,19 @@ def _arcs(x):
     return np.where(x > 0, curl, 0.0)
 
 
-def _law(stack, s, s_c, c, slender=1.0):
-    """κL and H/L of the law for mismatch s (a trilayer's threshold s_c; a bilayer's L/t_k)."""
+def _law(stack, s, s_c, c, slender):
+    """κL and H/L of the law for mismatch s, a trilayer's threshold s_c and L/t_k ``slender``."""
+    slender = np.asarray(slender, dtype=float)
     if stack == "trilayer":
         excess = np.clip(s - s_c, 0.0, None)
-        x = np.sqrt(c["beta_trilayer"] * s ** c["q_trilayer"] * excess)
+        x2 = c["beta_trilayer"] * s ** c["q_trilayer"] * excess
+        x = np.sqrt(x2 * slender ** c.get("r_trilayer", 0.0))
         return x, _pyramid(x)
-    x = c["beta_bilayer"] * s ** c["q_bilayer"] * np.asarray(slender, dtype=float) ** c["r_bilayer"]
+    r = c["r_bilayer"] + c.get("r_strain_bilayer", 0.0) * s
+    free = c["beta_bilayer"] * s ** c["q_bilayer"] * slender**r
+    # a curl that saturates: κL tends to the limit K once the free curl passes it
+    limit = c.get("curl_limit_bilayer", np.inf)
+    x = free / (1.0 + free / limit)
     return x, c["m_bilayer"] * _arcs(x)
 
 
@@ -166,9 +182,10 @@ def calibrated(design, e, stack, L, constants=None, *, lam_c=None):
     L : float or ndarray
         Size [m].
     constants : dict, optional
-        beta_trilayer, q_trilayer, beta_bilayer, q_bilayer, r_bilayer, m_bilayer,
-        threshold_constant, threshold_coverage_exponent; by default the shipped fit
-        (:func:`calibration`).
+        beta_trilayer, q_trilayer, r_trilayer, beta_bilayer, q_bilayer, r_bilayer,
+        r_strain_bilayer, curl_limit_bilayer, m_bilayer, threshold_constant,
+        threshold_coverage_exponent, threshold_kirigami_constant, threshold_saturation (the
+        optional ones: module text); by default the shipped fit (:func:`calibration`).
     lam_c : float or ndarray, optional
         A trilayer's threshold λ_c [-] to use instead of the law's (e.g. the FE's, from
         ``kiricalc threshold``).
@@ -193,11 +210,12 @@ def calibrated(design, e, stack, L, constants=None, *, lam_c=None):
     e = np.asarray(e, dtype=float)
     s = e / (1.0 + e)
     L = np.asarray(L, dtype=float)
+    slender = L / np.asarray(design.kirigami.thickness, dtype=float)
     if stack == "trilayer":
         if lam_c is None:
-            return _law(stack, s, _threshold_q(design, c) / L**2, c)
-        return _law(stack, s, 1.0 - 1.0 / np.asarray(lam_c, dtype=float), c)
-    return _law(stack, s, 0.0, c, L / np.asarray(design.kirigami.thickness, dtype=float))
+            return _law(stack, s, _threshold_s(design, L, c), c, slender)
+        return _law(stack, s, 1.0 - 1.0 / np.asarray(lam_c, dtype=float), c, slender)
+    return _law(stack, s, 0.0, c, slender)
 
 
 def _range_values(design, e, L):
@@ -318,22 +336,24 @@ def _design_of(row):
 
 
 def _features(rows):
-    """Per row: (is trilayer, λ, D/(Y L²) of its trilayer, H/L, FE λ_c, geometry id, n, L/t_k)."""
-    from .threshold import stiffness_ratio
+    """Per row: (is trilayer, λ, D/(Y L²) of its trilayer, H/L, FE λ_c, geometry id, n, L/t_k,
+    the kirigami's share ρ of the trilayer's stretching stiffness)."""
+    from .threshold import kirigami_share, stiffness_ratio
 
     out = []
     for r in rows:
-        d = _design_of(r)
+        d = _design_of(r).replace(stack="trilayer")
         out.append(
             (
                 r["stack"] == "trilayer",
                 r["lam"],
-                float(stiffness_ratio(d.replace(stack="trilayer"))) / r["L"] ** 2,
+                float(stiffness_ratio(d)) / r["L"] ** 2,
                 r["hl_mid"],
                 r["lam_c"],
                 _geometry(r),
                 float(d.n),
                 r["L"] / float(d.kirigami.thickness),
+                float(kirigami_share(d)),
             )
         )
     return out
@@ -345,54 +365,93 @@ def _geometry(r) -> str:
     )
 
 
-_HEIGHT_KEYS = (
-    "beta_trilayer",
-    "q_trilayer",
-    "beta_bilayer",
-    "q_bilayer",
-    "r_bilayer",
-    "m_bilayer",
-)
+#: the height law's fitted parameters (log β and log K, so that they stay positive), a start
+_HEIGHT_START = (4.4, 0.35, 0.0, -0.8, 0.2, 0.5, 1.8, 2.3, 0.88)
 
 
 def _height_constants(params) -> dict:
-    """The fit's parameters (log β so that β stays positive) as the law's constants."""
-    log_bt, q_t, log_bb, q_b, r_b, m_b = params
+    """The fit's parameters as the law's constants."""
+    log_bt, q_t, r_t, log_bb, q_b, r_b, r_s, log_k, m_b = params
     return dict(
         beta_trilayer=float(np.exp(log_bt)),
         q_trilayer=float(q_t),
+        r_trilayer=float(r_t),
         beta_bilayer=float(np.exp(log_bb)),
         q_bilayer=float(q_b),
         r_bilayer=float(r_b),
+        r_strain_bilayer=float(r_s),
+        curl_limit_bilayer=float(np.exp(log_k)),
         m_bilayer=float(m_b),
     )
 
 
+def _threshold_constants(threshold) -> dict:
+    c, b, k, g = threshold
+    return dict(
+        threshold_constant=c,
+        threshold_coverage_exponent=b,
+        threshold_kirigami_constant=k,
+        threshold_saturation=g,
+    )
+
+
+def _critical(threshold, ratio, n, rho):
+    """s_c of the threshold law (:mod:`kiricalc.threshold`) from the features."""
+    c, b, k, g = threshold
+    q = c * n**b * (1.0 + k * rho) * ratio
+    return q / (1.0 + g * q)
+
+
 def _predict(params, threshold, cols):
-    tri, lam, ratio, n, slender = cols
+    tri, lam, ratio, n, slender, rho = cols
     c = _height_constants(params)
     s = 1.0 - 1.0 / lam
-    s_c = threshold[0] * n ** threshold[1] * ratio
-    return np.where(tri, _law("trilayer", s, s_c, c)[1], _law("bilayer", s, 0.0, c, slender)[1])
+    s_c = _critical(threshold, ratio, n, rho)
+    return np.where(
+        tri, _law("trilayer", s, s_c, c, slender)[1], _law("bilayer", s, 0.0, c, slender)[1]
+    )
+
+
+def _threshold_points(feats):
+    """One (D/(Y L²), s_c of the FE, n, ρ) per trilayer geometry with an FE threshold."""
+    by_geometry = {}
+    for tri, _, ratio, _, lam_c, g, n, _, rho in feats:
+        if tri and lam_c:
+            by_geometry[g] = (ratio, 1.0 - 1.0 / lam_c, n, rho)
+    return [np.array(v) for v in zip(*by_geometry.values())]
 
 
 def _threshold_fit(feats):
-    """c and b of s_c = c n^b D/(Y L²) from the FE thresholds of the trilayer geometries (least
-    squares in logarithms, the law linear in D/(Y L²)); also the exponent of √(D/Y)/L of a fit
-    that leaves it free (the plate model's 2)."""
-    by_geometry = {}
-    for tri, _, ratio, _, lam_c, g, n, _ in feats:
-        if tri and lam_c:
-            by_geometry[g] = (ratio, 1.0 - 1.0 / lam_c, n)
-    x, s, n = (np.array(v) for v in zip(*by_geometry.values()))
-    if len(set(np.round(n, 12))) > 1:
+    """c, b, k and g of the threshold law from the FE thresholds of the trilayer geometries
+    (least squares in logarithms); also the exponent of √(D/Y)/L of the bare plate's law
+    c n^b D/(Y L²) fitted with the exponent left free (the plate model's 2)."""
+    from scipy.optimize import least_squares
+
+    x, s, n, rho = _threshold_points(feats)
+    several_n = len(set(np.round(n, 12))) > 1
+    # the bare plate's c and b first (linear in logarithms): the start of the full fit
+    if several_n:
         M = np.column_stack([np.ones_like(x), np.log(n)])
         (log_c, b), *_ = np.linalg.lstsq(M, np.log(s / x), rcond=None)
     else:
         log_c, b = float(np.mean(np.log(s / x))), 0.0
     M = np.column_stack([np.ones_like(x), np.log(n), np.log(x)])
     free = np.linalg.lstsq(M, np.log(s), rcond=None)[0][2] if len(x) > 3 else 1.0
-    return (float(np.exp(log_c)), float(b)), 2.0 * float(free), len(by_geometry)
+
+    def unpack(p):
+        # k and g as exponentials stay positive; one coverage alone fixes no exponent b
+        return (np.exp(p[0]), p[1] if several_n else 0.0, np.exp(p[2]), np.exp(p[3]))
+
+    def residual(p):
+        return np.log(_critical(unpack(p), x, n, rho) / s)
+
+    start = [log_c + 0.5, b, -2.3, -1.5]
+    if len(x) >= 4:
+        res = least_squares(residual, start, xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        threshold = tuple(float(t) for t in unpack(res.x))
+    else:  # too few thresholds for four constants: the bare plate's law
+        threshold = (float(np.exp(log_c)), float(b), 0.0, 0.0)
+    return threshold, 2.0 * float(free), len(x)
 
 
 def _used(feats, margin):
@@ -402,19 +461,20 @@ def _used(feats, margin):
     return np.array(
         [
             (not tri) or (lam_c is not None and lam >= lam_c + margin)
-            for tri, lam, _, _, lam_c, _, _, _ in feats
+            for tri, lam, _, _, lam_c, *_ in feats
         ]
     )
 
 
 def _columns(feats):
-    tri, lam, ratio, hl, _, _, n, slender = zip(*feats)
+    tri, lam, ratio, hl, _, _, n, slender, rho = zip(*feats)
     return (
         np.array(tri, dtype=bool),
         np.array(lam),
         np.array(ratio),
         np.array(n),
         np.array(slender),
+        np.array(rho),
     ), np.array(hl)
 
 
@@ -427,9 +487,7 @@ def _fit_heights(feats, threshold, use):
     def residual(params):
         return _predict(params, threshold, args) / hl[use] - 1.0
 
-    res = least_squares(
-        residual, [4.5, 0.4, 1.5, 0.75, 0.3, 0.85], xtol=1e-15, ftol=1e-15, gtol=1e-15
-    )
+    res = least_squares(residual, _HEIGHT_START, xtol=1e-15, ftol=1e-15, gtol=1e-15)
     return [float(x) for x in res.x]
 
 
@@ -459,11 +517,8 @@ def fit(rows, *, margin=0.1) -> dict:
     params = _fit_heights(feats, threshold, use)
     err = _relative_errors(params, threshold, feats, use)[use]
     lam_err = _threshold_errors(feats, threshold)
-    constants = dict(
-        _height_constants(params),
-        threshold_constant=threshold[0],
-        threshold_coverage_exponent=threshold[1],
-    )
+    lam_max = max(r["lam"] for r in rows)
+    constants = dict(_height_constants(params), **_threshold_constants(threshold))
     return dict(
         constants=constants,
         fit=dict(
@@ -473,18 +528,46 @@ def fit(rows, *, margin=0.1) -> dict:
             margin=margin,
             threshold_geometries=geometries,
             threshold_exponent=exponent,
-            threshold_max_abs_error=float(np.max(np.abs(lam_err))) if len(lam_err) else None,
+            **_threshold_summary(lam_err, lam_max),
         ),
     )
 
 
 def _threshold_errors(feats, threshold):
-    c, b = threshold
+    """The law's λ_c minus the FE's, one per trilayer geometry, and with it the smaller of the
+    two (where both lie past the campaign's λ, no design of it is decided by the threshold)."""
     seen = {}
-    for tri, _, ratio, _, lam_c, g, n, _ in feats:
+    for tri, _, ratio, _, lam_c, g, n, _, rho in feats:
         if tri and lam_c:
-            seen[g] = 1.0 / (1.0 - min(c * n**b * ratio, 1.0 - 1e-12)) - lam_c
-    return np.array(list(seen.values()))
+            s_c = float(_critical(threshold, ratio, n, rho))
+            law = 1.0 / (1.0 - min(s_c, 1.0 - 1e-12))
+            seen[g] = (law - lam_c, min(law, lam_c))
+    return np.array(list(seen.values())).reshape(-1, 2)
+
+
+def _threshold_summary(errors, lam_max) -> dict:
+    """The threshold's worst and rms |Δλ_c|, over all geometries and over those whose FE or law
+    λ_c lies within the campaign's λ (<= ``lam_max``)."""
+    d, low = errors[:, 0], errors[:, 1]
+    inside = d[low <= lam_max + 1e-12]
+
+    def worst(x):
+        return float(np.max(np.abs(x))) if len(x) else None
+
+    def rms(x):
+        return float(np.sqrt(np.mean(x**2))) if len(x) else None
+
+    return dict(
+        threshold_max_abs_error=worst(d),
+        threshold_rms_error=rms(d),
+        threshold_in_range=dict(
+            lam_max=float(lam_max),
+            geometries=int(len(inside)),
+            max_abs_error=worst(inside),
+            rms_error=rms(inside),
+            within_003=int(np.sum(np.abs(inside) <= 0.03)),
+        ),
+    )
 
 
 def cross_validate(rows, *, folds=8, margin=0.1, seed=0) -> dict:
@@ -516,7 +599,7 @@ def cross_validate(rows, *, folds=8, margin=0.1, seed=0) -> dict:
         if not test:
             continue
         predicted[held] = _predict(params, threshold, _columns(test)[0])
-        lam_c_err.extend(_threshold_errors(test, threshold))
+        lam_c_err.extend(_threshold_errors(test, threshold).tolist())
     hl = np.array([f[3] for f in feats])
     tri = np.array([f[0] for f in feats])
     err = np.where(use, predicted / np.where(use, hl, 1.0) - 1.0, 0.0)
@@ -527,7 +610,7 @@ def cross_validate(rows, *, folds=8, margin=0.1, seed=0) -> dict:
         points=int(use.sum()),
         max_rel_error=float(np.max(np.abs(err[use]))),
         rms_rel_error=float(np.sqrt(np.mean(err[use] ** 2))),
-        threshold_max_abs_error=float(np.max(np.abs(lam_c_err))) if lam_c_err else None,
+        **_threshold_summary(np.array(lam_c_err).reshape(-1, 2), max(r["lam"] for r in rows)),
     )
     for stack, mask in (("trilayer", tri), ("bilayer", ~tri)):
         m = use & mask
@@ -582,10 +665,12 @@ def calibrate(rows, *, source: str = "", folds: int = 8, margin: float = 0.1) ->
     cv.pop("rows")
     levels = sorted({str(r.get("level")) for r in rows})
     return dict(
-        law="trilayer: (kappa L)^2 = beta_t s^q_t (s - s_c), "
+        law="trilayer: (kappa L)^2 = beta_t s^q_t (L/t_k)^r_t (s - s_c), "
         "H/L = kappa L/(2 sqrt((kappa L)^2 + 16)); "
-        "bilayer: kappa L = beta_b s^q_b (L/t_k)^r_b, H/L = m_b (1 - cos(kappa L/2))/(kappa L); "
-        "s = 1 - 1/lam, s_c = c n^b D/(Y L^2)",
+        "bilayer: k0 = beta_b s^q_b (L/t_k)^(r_b + r_s s), kappa L = k0/(1 + k0/K), "
+        "H/L = m_b (1 - cos(kappa L/2))/(kappa L); "
+        "s = 1 - 1/lam, s_c = q/(1 + g q), q = c n^b (1 + k rho) D/(Y L^2), "
+        "rho = 2 n E_k t_k/(E_s t_s)",
         constants=fitted["constants"],
         fit=fitted["fit"],
         cross_validation=cv,

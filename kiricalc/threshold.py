@@ -7,15 +7,26 @@ curvature, which a flat plate can only hold by stretching. It buckles where bend
 curvature costs less than the stretching it saves: for a free plate of size L with bending
 stiffness D and stretching stiffness Y (per unit width), at a mismatch strain
 
-    s_c = c · n^b · D / (Y L²),        s = 1 − 1/λ,   so   λ_c = 1/(1 − s_c),
+    s_c = c · D / (Y L²),        s = 1 − 1/λ,   so   λ_c = 1/(1 − s_c),
 
 (the derivation, with its assumptions: ``kiricalc.symbolic.derive("threshold")``), D and Y of
 the unstretched stack with the design's coverage n. The plate model fixes the form and the
-exponent 2 of √(D/Y)/L. How the mismatch is spread over the pattern it does not say: the FE
-thresholds of the cross rise with the arm width much faster than D/Y does, as a power b of the
-coverage. c and b are fitted to FE thresholds of the cross (L = 30-80 mm, arm widths 1/16 and
-1/10 of L, two kirigami thicknesses, kg and kw: ``kiricalc calibrate``); they ship with the
+exponent 2 of √(D/Y)/L. How the mismatch is spread over the pattern it does not say, and the
+FE thresholds of the cross depart from the bare plate in three ways, each given a factor:
+
+    q = c · n^b · (1 + k ρ) · D / (Y L²),     s_c = q / (1 + g q),
+
+* they rise with the arm width much faster than D/Y does, as a power b of the coverage n;
+* they rise with the kirigami's share of the in-plane stiffness, ρ = 2 n E_k t_k / (E_s t_s)
+  (stiffer arms hold the bare substrate's shrinkage back and take more of the mismatch as
+  stretch before the sheet bends);
+* where the threshold is large (a small, thick sheet: λ_c of 1.5 and more) they grow more
+  slowly than 1/L², as s_c/(1 + g s_c) does.
+
+c, b, k and g are fitted to FE thresholds of the cross (L = 30-80 mm, arm widths 1/16 and 1/10
+of L, two kirigami thicknesses, kg and kw: ``kiricalc calibrate``); they ship with the
 calibrated height law in ``kiricalc/data/calibration.json`` (:mod:`kiricalc.calibration`).
+With k = g = 0 the law is the bare plate's (with the coverage factor).
 
 Only numpy is imported.
 """
@@ -31,35 +42,40 @@ __all__ = [
     "threshold_estimate",
     "critical_mismatch",
     "stiffness_ratio",
+    "kirigami_share",
     "threshold_constant",
     "coverage_exponent",
 ]
 
 
+def _fitted(name: str) -> float:
+    from .calibration import calibration
+
+    # a calibration written before a factor existed has none: the factor is then 1
+    return float(calibration()["constants"].get(name, 0.0))
+
+
 def threshold_constant() -> float:
-    """The fitted constant c of s_c = c n^b D/(Y L²) [-] (``kiricalc/data/calibration.json``).
+    """The fitted constant c of q = c n^b (1 + k ρ) D/(Y L²) [-]
+    (``kiricalc/data/calibration.json``).
 
     Examples
     --------
     >>> threshold_constant() > 0
     True
     """
-    from .calibration import calibration
-
-    return float(calibration()["constants"]["threshold_constant"])
+    return _fitted("threshold_constant")
 
 
 def coverage_exponent() -> float:
-    """The fitted exponent b of the coverage n in s_c = c n^b D/(Y L²) [-].
+    """The fitted exponent b of the coverage n in the threshold law [-].
 
     Examples
     --------
     >>> 0 < coverage_exponent() < 3
     True
     """
-    from .calibration import calibration
-
-    return float(calibration()["constants"]["threshold_coverage_exponent"])
+    return _fitted("threshold_coverage_exponent")
 
 
 def _ratio(design):
@@ -92,24 +108,60 @@ def stiffness_ratio(design):
     return v.scalar_or_array(_ratio(design))
 
 
-def critical_mismatch(design, *, constant=None, exponent=None):
-    """s_c = c n^b D/(Y L²): the mismatch strain 1 − 1/λ at which the trilayer buckles [-].
+def kirigami_share(design):
+    """ρ = 2 n E_k t_k / (E_s t_s): the two kirigami layers' stretching stiffness over the
+    substrate's [-] (both unstretched), the threshold law's measure of how stiff the arms are.
+
+    Examples
+    --------
+    >>> import kiricalc as k
+    >>> d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.3, n=0.25)
+    >>> s, kg = k.preset("substrate-fe"), k.preset("kg-fe")
+    >>> abs(kirigami_share(d) - 0.5 * kg.E * kg.thickness / (s.E * s.thickness)) < 1e-15
+    True
+    """
+    n = np.asarray(design.n, dtype=float)
+    E_s, t_s = design.substrate.E, np.asarray(design.substrate.thickness, dtype=float)
+    return v.scalar_or_array(2.0 * n * design.kirigami.E * design.kirigami.thickness / (E_s * t_s))
+
+
+def critical_mismatch(design, *, constant=None, exponent=None, kirigami=None, saturation=None):
+    """s_c = q/(1 + g q), q = c n^b (1 + k ρ) D/(Y L²): the mismatch strain 1 − 1/λ at which
+    the trilayer buckles [-] (module text).
+
+    Parameters
+    ----------
+    design : kiricalc.Design
+    constant, exponent, kirigami, saturation : float, optional
+        c, b, k and g; by default the ones fitted to the FE.
 
     Examples
     --------
     >>> import kiricalc as k
     >>> d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.3, n=0.263)
-    >>> s = critical_mismatch(d, constant=30.0, exponent=1.0)
+    >>> s = critical_mismatch(d, constant=30.0, exponent=1.0, kirigami=0.0, saturation=0.0)
     >>> abs(s - 30.0 * 0.263 * stiffness_ratio(d) / 0.04 ** 2) < 1e-15
     True
     """
-    c = threshold_constant() if constant is None else float(v.positive("constant", constant))
+    c = threshold_constant() if constant is None else float(v.nonnegative("constant", constant))
     b = coverage_exponent() if exponent is None else float(v.check("exponent", exponent, lo=0.0))
+    k = (
+        _fitted("threshold_kirigami_constant")
+        if kirigami is None
+        else float(v.nonnegative("kirigami", kirigami))
+    )
+    g = (
+        _fitted("threshold_saturation")
+        if saturation is None
+        else float(v.nonnegative("saturation", saturation))
+    )
     n = np.asarray(design.n, dtype=float)
-    return v.scalar_or_array(c * n**b * _ratio(design) / np.asarray(design.L, dtype=float) ** 2)
+    rho = np.asarray(kirigami_share(design), dtype=float)
+    q = c * n**b * (1.0 + k * rho) * _ratio(design) / np.asarray(design.L, dtype=float) ** 2
+    return v.scalar_or_array(q / (1.0 + g * q))
 
 
-def threshold_estimate(design, *, constant=None, exponent=None):
+def threshold_estimate(design, *, constant=None, exponent=None, kirigami=None, saturation=None):
     """The closed-form buckling threshold λ_c = 1/(1 − s_c) of ``design`` [-] (module text).
 
     A bilayer has no threshold: it bends as soon as the pre-stretch is released, and its λ_c
@@ -120,9 +172,8 @@ def threshold_estimate(design, *, constant=None, exponent=None):
     ----------
     design : kiricalc.Design
         Its pre-stretch is not used; every other field broadcasts.
-    constant, exponent : float, optional
-        c and b; by default the ones fitted to the FE (:func:`threshold_constant`,
-        :func:`coverage_exponent`).
+    constant, exponent, kirigami, saturation : float, optional
+        c, b, k and g of :func:`critical_mismatch`; by default the ones fitted to the FE.
 
     Returns
     -------
@@ -138,7 +189,12 @@ def threshold_estimate(design, *, constant=None, exponent=None):
     >>> threshold_estimate(d.replace(stack="bilayer"))
     1.0
     """
-    s_c = np.asarray(critical_mismatch(design, constant=constant, exponent=exponent), dtype=float)
+    s_c = np.asarray(
+        critical_mismatch(
+            design, constant=constant, exponent=exponent, kirigami=kirigami, saturation=saturation
+        ),
+        dtype=float,
+    )
     if design.stack != "trilayer":
         return v.scalar_or_array(np.ones(s_c.shape))
     # 1/(1 − s) as s/(1 − s) + 1 loses nothing as s → 0; no pre-stretch reaches s >= 1

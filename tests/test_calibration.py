@@ -21,15 +21,34 @@ SUB, KG, KW = k.preset("substrate-fe"), k.preset("kg-fe"), k.preset("kw")
 N = k.cross_area_fraction(1 / 16)
 #: a law with round constants, so that the tests do not depend on the shipped fit
 LAW = dict(
-    beta_trilayer=90.0,
+    beta_trilayer=20.0,
     q_trilayer=0.5,
+    r_trilayer=0.5,
     beta_bilayer=4.0,
     q_bilayer=0.75,
     r_bilayer=0.3,
+    r_strain_bilayer=1.5,
+    curl_limit_bilayer=10.0,
     m_bilayer=0.85,
-    threshold_constant=600.0,
+    threshold_constant=400.0,
     threshold_coverage_exponent=0.8,
+    threshold_kirigami_constant=0.1,
+    threshold_saturation=0.2,
 )
+#: the law as it was before r_t, r_s, K, k and g: a calibration file without them reads so
+BARE_LAW = {
+    key: LAW[key]
+    for key in (
+        "beta_trilayer",
+        "q_trilayer",
+        "beta_bilayer",
+        "q_bilayer",
+        "r_bilayer",
+        "m_bilayer",
+        "threshold_constant",
+        "threshold_coverage_exponent",
+    )
+}
 RANGE = dict(
     lam=[1.1, 2.0],
     L=[0.03, 0.08],
@@ -59,12 +78,15 @@ def _reference(d, lam, stack, L, c=LAW):
     """κL and H/L of the law at 50 digits, the threshold's laminate from tests/refs.py."""
     lam = F(lam)
     s = 1 - 1 / lam
+    slender = F(L) / F(d.kirigami.thickness)
     if stack == "bilayer":
-        x = (
+        free = (
             F(c["beta_bilayer"])
             * s ** F(c["q_bilayer"])
-            * (F(L) / F(d.kirigami.thickness)) ** F(c["r_bilayer"])
+            * slender ** (F(c["r_bilayer"]) + F(c.get("r_strain_bilayer", 0)) * s)
         )
+        limit = c.get("curl_limit_bilayer")
+        x = free if limit is None else free / (1 + free / F(limit))
         curl = (1 - mp.cos(x / 2)) / x if x <= 2 * mp.pi else 2 / x
         return x, F(c["m_bilayer"]) * curl
     # the threshold's stiffness ratio: the unstretched trilayer, D about its mid-plane, Y
@@ -73,15 +95,23 @@ def _reference(d, lam, stack, L, c=LAW):
     )
     D0 = D_tri(E_s, t0, E_k, t_k, n)
     Y0 = E_s * t0 + 2 * n * E_k * t_k
-    s_c = (
+    rho = 2 * n * E_k * t_k / (E_s * t0)
+    q = (
         F(c["threshold_constant"])
         * n ** F(c["threshold_coverage_exponent"])
+        * (1 + F(c.get("threshold_kirigami_constant", 0)) * rho)
         * D0
         / (Y0 * F(L) ** 2)
     )
+    s_c = q / (1 + F(c.get("threshold_saturation", 0)) * q)
     if s <= s_c:
         return F(0), F(0)
-    x = mp.sqrt(F(c["beta_trilayer"]) * s ** F(c["q_trilayer"]) * (s - s_c))
+    x = mp.sqrt(
+        F(c["beta_trilayer"])
+        * s ** F(c["q_trilayer"])
+        * slender ** F(c.get("r_trilayer", 0))
+        * (s - s_c)
+    )
     return x, pyramid(x)
 
 
@@ -90,13 +120,15 @@ def _reference(d, lam, stack, L, c=LAW):
 @pytest.mark.parametrize("kir", [KG, KW])
 def test_the_law_equals_a_50_digit_reference(stack, lam, kir):
     d = design(kirigami=kir)
-    kL, hl = cal.calibrated(d, lam - 1.0, stack, 0.04, LAW)
-    x, h = _reference(d, lam, stack, 0.04)
-    if x == 0:
-        assert kL == 0.0 and hl == 0.0
-    else:
-        assert_rel(float(kL), x, 1e-13, f"{stack} {lam} kL")
-        assert_rel(float(hl), h, 1e-13, f"{stack} {lam} H/L")
+    # the law, and the law of a calibration file written before its newer constants
+    for c in (LAW, BARE_LAW):
+        kL, hl = cal.calibrated(d, lam - 1.0, stack, 0.04, c)
+        x, h = _reference(d, lam, stack, 0.04, c)
+        if x == 0:
+            assert kL == 0.0 and hl == 0.0
+        else:
+            assert_rel(float(kL), x, 1e-13, f"{stack} {lam} kL")
+            assert_rel(float(hl), h, 1e-13, f"{stack} {lam} H/L")
 
 
 def test_below_the_threshold_the_trilayer_is_flat_and_above_it_grows_as_a_pitchfork():
@@ -127,13 +159,20 @@ def test_the_bilayer_s_height_peaks_where_its_arms_curl_most_and_falls_beyond():
     assert np.all(np.diff(hl[:peak]) > 0) and np.all(np.diff(hl[peak + 1 :]) < 0)
 
 
-def test_the_trilayer_s_curvature_depends_on_the_size_only_through_its_threshold():
+def test_the_curvature_s_dependence_on_the_size():
     d = design()
+    # a large trilayer: no threshold left, (κL)² = β_t s^q_t (L/t_k)^r_t s
     big = cal.calibrated(d, 0.6, "trilayer", 1e3, LAW)[0]
-    assert big**2 == pytest.approx(LAW["beta_trilayer"] * 0.375**1.5, rel=1e-9)
-    # the bilayer's κL grows as (L/t_k)^r
+    slender = 1e3 / KG.thickness
+    assert big**2 == pytest.approx(LAW["beta_trilayer"] * 0.375**1.5 * slender**0.5, rel=1e-9)
+    # the bilayer's free curl κ₀ = κL/(1 − κL/K) grows as (L/t_k)^(r_b + r_s s)
     a, b = (cal.calibrated(d, 0.6, "bilayer", L, LAW)[0] for L in (0.03, 0.06))
-    assert b / a == pytest.approx(2 ** LAW["r_bilayer"], rel=1e-14)
+    K = LAW["curl_limit_bilayer"]
+    assert (b / (1 - b / K)) / (a / (1 - a / K)) == pytest.approx(
+        2 ** (LAW["r_bilayer"] + LAW["r_strain_bilayer"] * 0.375), rel=1e-13
+    )
+    # and saturates: its κL stays below K however large the sheet
+    assert cal.calibrated(d, 0.6, "bilayer", 1e3, LAW)[0] < K
 
 
 def test_a_design_outside_the_range_is_named_with_its_bound(law):
@@ -214,6 +253,21 @@ def test_the_rescaling_under_the_calibrated_law_keeps_the_bilayer_s_height(law):
         assert tri.replace(lam=r.same_L.lam).predict().hl == pytest.approx(hl, rel=1e-11)
     g = k.rescale_to_trilayer(bi, lam=1.5)
     assert tri.replace(lam=1.5, L=g.general.L).predict().hl == pytest.approx(hl, rel=1e-11)
+
+
+def test_the_rescaling_s_smallest_size_is_where_an_endless_stretch_just_reaches_the_height(law):
+    # as λ → ∞ (s → 1) the trilayer's κL tends to a limit that grows with L: at L_min it is
+    # the pyramid's κL for the bilayer's H/L (the reference at s = 1 − 1e-30, 50 digits)
+    bi = design(model="calibrated", stack="bilayer", lam=1.3, L=0.05)
+    r = k.rescale_to_trilayer(bi)
+    hl = F(float(r.hl))
+    x_h = 8 * hl / mp.sqrt((1 - 2 * hl) * (1 + 2 * hl))
+    tri = bi.replace(stack="trilayer")
+    x, _ = _reference(tri, mp.mpf(10) ** 30, "trilayer", float(r.L_min))
+    assert abs(x / x_h - 1) < 1e-12
+    # just above L_min some pre-stretch reaches the height; just below none does
+    assert k.rescale_to_trilayer(bi, L=1.01 * float(r.L_min)).general.feasible
+    assert not k.rescale_to_trilayer(bi, L=0.99 * float(r.L_min)).general.feasible
 
 
 def _campaign_csv(path, rows):

@@ -128,7 +128,7 @@ def test_predict_beyond_the_fitted_stretches_is_answered_and_flagged_with_status
 @pytest.mark.parametrize(
     "args, lam_min",
     [
-        (["design", "--hl", "0.44", "--L", "40mm"], 10.0),
+        (["design", "--hl", "0.44", "--L", "40mm"], 5.0),
         (
             [
                 "design",

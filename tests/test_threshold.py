@@ -7,17 +7,20 @@ import numpy as np
 import pytest
 
 import kiricalc as k
+from kiricalc.calibration import calibration
 from kiricalc.threshold import (
     coverage_exponent,
     critical_mismatch,
+    kirigami_share,
     stiffness_ratio,
     threshold_constant,
     threshold_estimate,
 )
 
 SUB, KG, KW = k.preset("substrate-fe"), k.preset("kg-fe"), k.preset("kw")
-#: the worst |λ_c − FE| on HELD_OUT that docs/calibration.md states
-HELD_OUT_TOLERANCE = 0.095
+#: the worst |λ_c − FE| on HELD_OUT that docs/calibration.md states (kw 1.4 mm at 30 mm; the
+#: other eleven lie within 0.015)
+HELD_OUT_TOLERANCE = 0.12
 
 
 def design(**kw):
@@ -30,16 +33,27 @@ def design(**kw):
     )
 
 
-def _reference(E_s, t_s, E_k, t_k, n, nu, L, c, b=None):
-    """λ_c at 50 digits from the laminate written out afresh: D_tri about the mid-plane, Y."""
+def _fitted(name):
+    return calibration()["constants"][name]
+
+
+def _reference(E_s, t_s, E_k, t_k, n, nu, L, c, b=None, kir=None, g=None):
+    """λ_c at 50 digits from the laminate written out afresh: D_tri about the mid-plane, Y,
+    ρ = 2nE_k t_k/(E_s t_s), q = c n^b (1 + kρ) D/(Y L²), s_c = q/(1 + g q)."""
     mp.mp.dps = 50
     b = coverage_exponent() if b is None else b
-    E_s, t_s, E_k, t_k, n, nu, L, c, b = (mp.mpf(x) for x in (E_s, t_s, E_k, t_k, n, nu, L, c, b))
+    kir = _fitted("threshold_kirigami_constant") if kir is None else kir
+    g = _fitted("threshold_saturation") if g is None else g
+    E_s, t_s, E_k, t_k, n, nu, L, c, b, kir, g = (
+        mp.mpf(x) for x in (E_s, t_s, E_k, t_k, n, nu, L, c, b, kir, g)
+    )
     D = (E_s * t_s**3 / 12 + 2 * n * (E_k * t_k**3 / 12 + E_k * t_k * ((t_s + t_k) / 2) ** 2)) / (
         1 - nu**2
     )
     Y = E_s * t_s + 2 * n * E_k * t_k
-    s_c = c * n**b * D / (Y * L**2)
+    rho = 2 * n * E_k * t_k / (E_s * t_s)
+    q = c * n**b * (1 + kir * rho) * D / (Y * L**2)
+    s_c = q / (1 + g * q)
     return 1 / (1 - s_c)
 
 
@@ -62,15 +76,34 @@ def test_near_one_the_threshold_keeps_its_precision():
 
 
 def test_the_critical_mismatch_scales_with_the_inverse_square_of_the_size():
+    # unsaturated (g = 0), s_c ∝ 1/L²; saturated, q = s_c/(1 − g s_c) is
     L = np.array([0.02, 0.04, 0.08])
+    bare = critical_mismatch(design(L=L), saturation=0.0)
+    np.testing.assert_allclose(bare * L**2, bare[0] * L[0] ** 2, rtol=1e-14)
+    g = _fitted("threshold_saturation")
     s = critical_mismatch(design(L=L))
-    np.testing.assert_allclose(s * L**2, s[0] * L[0] ** 2, rtol=1e-14)
-    # and with D/Y: scaling every thickness by 2 quadruples it
+    np.testing.assert_allclose(s / (1 - g * s), bare, rtol=1e-14)
+    # and with D/Y: scaling every thickness by 2 quadruples q (ρ is unchanged)
     thick = design(
         substrate=k.Material(SUB.C1, SUB.C2, 2 * SUB.thickness),
         kirigami=k.Material(KG.C1, KG.C2, 2 * KG.thickness),
     )
-    assert critical_mismatch(thick) == pytest.approx(4 * critical_mismatch(design()), rel=1e-14)
+    assert kirigami_share(thick) == pytest.approx(kirigami_share(design()), rel=1e-15)
+    assert critical_mismatch(thick, saturation=0.0) == pytest.approx(
+        4 * critical_mismatch(design(), saturation=0.0), rel=1e-14
+    )
+
+
+def test_the_threshold_rises_with_the_kirigami_s_share_of_the_stiffness():
+    # q ∝ 1 + kρ, ρ = 2nE_k t_k/(E_s t_s): against k = 0, at the same D/Y
+    d = design(kirigami=KW)
+    rho = 2 * d.n * KW.E * KW.thickness / (SUB.E * SUB.thickness)
+    assert kirigami_share(d) == pytest.approx(rho, rel=1e-15)
+    kir = _fitted("threshold_kirigami_constant")
+    ratio = critical_mismatch(d, saturation=0.0) / critical_mismatch(
+        d, kirigami=0.0, saturation=0.0
+    )
+    assert ratio == pytest.approx(1 + kir * rho, rel=1e-14)
 
 
 def test_the_threshold_is_vectorised_like_the_design():
@@ -91,16 +124,22 @@ def test_a_bilayer_has_threshold_one_and_a_thick_plate_none():
 
 
 def test_the_constants_are_checked():
-    with pytest.raises(ValueError, match="argument 'constant' must be > 0"):
+    with pytest.raises(ValueError, match="argument 'constant' must be >= 0"):
         threshold_estimate(design(), constant=-1.0)
     with pytest.raises(ValueError, match="argument 'exponent' must be >= 0"):
         threshold_estimate(design(), exponent=-1.0)
+    with pytest.raises(ValueError, match="argument 'kirigami' must be >= 0"):
+        threshold_estimate(design(), kirigami=-0.1)
+    with pytest.raises(ValueError, match="argument 'saturation' must be >= 0"):
+        threshold_estimate(design(), saturation=-0.1)
 
 
 def test_the_threshold_rises_with_the_coverage_as_its_power_b():
     # at fixed D/Y (n enters it too), s_c ∝ n^b: compare with b = 0
     d = design(n=0.2)
-    ratio = critical_mismatch(d) / critical_mismatch(d, exponent=0.0)
+    ratio = critical_mismatch(d, saturation=0.0) / critical_mismatch(
+        d, exponent=0.0, saturation=0.0
+    )
     assert ratio == pytest.approx(0.2 ** coverage_exponent(), rel=1e-14)
 
 
@@ -121,17 +160,24 @@ def test_the_shipped_fit_holds_its_stated_accuracy_and_exponent():
     assert doc["fit"]["threshold_exponent"] == pytest.approx(2.0, rel=0.1)
     # the FE thresholds of the shipped campaign: the worst error the file states
     data = os.path.join(os.path.dirname(cal.__file__), "data", doc["provenance"]["source"])
-    worst, sizes, thicknesses = 0.0, set(), set()
+    worst, sizes, thicknesses, seen = 0.0, set(), set(), {}
     for r in cal.read_rows(data):
         if r["stack"] != "trilayer" or r["lam_c"] is None:
             continue
         base = k.preset(r["kirigami"])
         kir = k.Material(base.C1, base.C2, r["t_k"])
         d = design(L=r["L"], kirigami=kir, n=k.cross_area_fraction(r["w_over_L"]))
-        worst = max(worst, abs(threshold_estimate(d) - r["lam_c"]))
+        error = threshold_estimate(d) - r["lam_c"]
+        worst = max(worst, abs(error))
+        seen[(r["kirigami"], r["t_k"], r["w_over_L"], r["L"])] = (error, r["lam_c"])
         sizes.add(r["L"])
         thicknesses.add(r["t_k"])
     assert worst == pytest.approx(doc["fit"]["threshold_max_abs_error"], rel=1e-9)
+    # inside the campaign's λ (the FE's or the law's λ_c at most 2.0): its own figure
+    inside = [abs(e) for e, lam_c in seen.values() if min(lam_c, lam_c + e) <= 2.0]
+    stated = doc["fit"]["threshold_in_range"]
+    assert len(inside) == stated["geometries"]
+    assert max(inside) == pytest.approx(stated["max_abs_error"], rel=1e-9)
     # the FE thresholds span the sizes and thicknesses the fit claims
     assert min(sizes) == 0.03 and max(sizes) == 0.08 and len(thicknesses) >= 2
 
@@ -165,10 +211,16 @@ def test_the_symbolic_derivation_gives_the_same_law():
     from kiricalc.symbolic import derive
 
     d = design(thinning=False)
-    c = threshold_constant() * d.n ** coverage_exponent()
-    # s_c = 192 (1 + ν) D / (β Y L²): the fitted c n^b stands for 192 (1 + ν)/β
+    rho = 2 * d.n * KG.E * KG.thickness / (SUB.E * SUB.thickness)
+    c = (
+        threshold_constant()
+        * d.n ** coverage_exponent()
+        * (1 + _fitted("threshold_kirigami_constant") * rho)
+    )
+    # s_c = 192 (1 + ν) D / (β Y L²): the fitted c n^b (1 + kρ) stands for 192 (1 + ν)/β
+    # (unsaturated)
     beta = 192 * 1.5 / c
     D = k.bending_stiffness_trilayer(SUB.E, SUB.thickness, KG.E, KG.thickness, n=d.n)
     Y = SUB.E * SUB.thickness + 2 * d.n * KG.E * KG.thickness
     got = derive("threshold").evaluate(D=D, Y=Y, L=0.04, beta=beta, nu=0.5)
-    assert got == pytest.approx(critical_mismatch(d), rel=1e-13)
+    assert got == pytest.approx(critical_mismatch(d, saturation=0.0), rel=1e-13)

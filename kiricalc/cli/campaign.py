@@ -182,6 +182,18 @@ def calibrate(
         ["held out: rms H/L error", cv["rms_rel_error"]],
         ["held out: worst |lambda_c error|", cv["threshold_max_abs_error"]],
     ]
+    inside = cv.get("threshold_in_range")
+    if inside and inside["geometries"]:
+        # a threshold past the campaign's λ decides none of its designs
+        where = f"lambda_c <= {fmt(inside['lam_max'])}"
+        rows += [
+            [f"held out, {where}: worst |lambda_c error|", inside["max_abs_error"]],
+            [f"held out, {where}: rms lambda_c error", inside["rms_error"]],
+            [
+                f"held out, {where}: within 0.03",
+                f"{inside['within_003']} of {inside['geometries']}",
+            ],
+        ]
     rows += [[f"range: {k}", f"{fmt(lo)} - {fmt(hi)}"] for k, (lo, hi) in doc["range"].items()]
     prov = doc["provenance"]
     text = table(

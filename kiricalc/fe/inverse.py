@@ -58,14 +58,10 @@ class VerifiedDesign:
 def _shape(design, lam, lam_c):
     """The model's shape at λ: the calibrated law's H/L, with the FE's threshold λ_c once it is
     known (a bilayer has none)."""
-    from ..calibration import _law, calibration, threshold_of
+    from ..calibration import calibrated
 
-    c = calibration()["constants"]
-    s = 1.0 - 1.0 / lam
-    if design.stack != "trilayer":
-        return float(_law("bilayer", s, 0.0, c)[1])
-    lc = lam_c if lam_c is not None else float(threshold_of(design, design.L))
-    return float(_law("trilayer", s, 1.0 - 1.0 / lc, c)[1])
+    lc = lam_c if design.stack == "trilayer" else None
+    return float(calibrated(design, lam - 1.0, design.stack, design.L, lam_c=lc)[1])
 
 
 def _model_root(design, target, c, lam_c, lam_lo, lam_hi):
