@@ -148,6 +148,33 @@ def test_a_pairing_is_stale_once_the_surfaces_have_moved_a_quarter_of_its_reach(
     assert c.stale(u)
 
 
+def test_slaves_found_deep_behind_the_surface_unpaired_are_held_for_a_fresh_start(term):
+    # frozen flat, nothing is paired; frozen again with the fold (slaves 0.1 mm and more behind
+    # the kirigami's side) they are new and deep: they crossed unpaired. Held, they are paired
+    # at the flat state too (in front of their faces: no energy) until released
+    c, disc = term
+    flat, u = np.zeros(disc.ndof), _fold(disc, 3e-4, 2e-4)
+    try:
+        c.freeze(flat)
+        assert len(c._frozen[0]) == 0 and not c.hold_crossed()
+        c.freeze(u)
+        deep = c.pairs(u)
+        assert deep.gap.min() < -c.reach * c.surface.spacing
+        assert c.hold_crossed()
+        c.freeze(flat)
+        held = set(c._frozen[0])
+        assert held and held <= set(deep.slave) and c.energy(flat) == 0.0
+        # paired from the start, a slave is pushed as soon as it is behind its face
+        assert c.energy(0.5 * u) > 0.0
+        c.release()
+        c.thaw()
+        c.freeze(flat)
+        assert len(c._frozen[0]) == 0
+    finally:
+        c.release()
+        c.thaw()
+
+
 @pytest.mark.parametrize("seed", [0, 1])
 def test_the_pruned_search_finds_what_the_exhaustive_one_finds(term, seed, monkeypatch):
     # the search prunes its (slave, triangle) and (slave, edge) candidates by matrix products

@@ -81,6 +81,47 @@ def test_a_pairing_that_never_settles_fails():
         newton(Wall(toggle=True), np.zeros(2), rtol=1e-12, max_rounds=4)
 
 
+class CrossedWall(Wall):
+    """The wall of :class:`Wall`, whose ``freeze`` also tells a point it finds deep behind the
+    wall's face (more than 0.1) that no earlier pairing held: it passed through unpaired
+    (``hold_crossed`` says so, and keeps the pairing for a solve started afresh, until
+    ``release``)."""
+
+    def __init__(self, k=100.0):
+        super().__init__(k)
+        self.crossed = self.held = False
+        self.starts = []
+
+    def freeze(self, u):
+        self.freezes += 1
+        self.crossed = u[0] > 1.1 and not self.paired
+        self.paired = bool(u[0] > 1.0) or self.held
+        self.factored_state = None
+        self.starts.append(float(u[0]))
+
+    def hold_crossed(self):
+        if not self.crossed:
+            return False
+        self.held, self.crossed = True, False
+        return True
+
+    def release(self):
+        self.held = self.crossed = False
+
+
+def test_a_point_that_passed_through_a_surface_unpaired_is_solved_again_paired():
+    # frozen at the start (in front of the wall) nothing pushes: Newton's first step takes the
+    # point to (3, 0), deep behind the wall. Pushing it back out from there is not trusted (on
+    # a folded surface the nearest face need not be the one it passed): the solve starts again
+    # from (0, 0) with the point paired from the first step, and ends at the wall,
+    # x = (3 + k)/(1 + k)
+    wall = CrossedWall(k=100.0)
+    u, rep = newton(wall, np.zeros(2), rtol=1e-12)
+    assert u[0] == pytest.approx(103.0 / 101.0, rel=1e-12) and rep.residual <= 1e-12
+    assert wall.starts[:3] == [0.0, 3.0, 0.0]  # the restart froze its pairing at the start
+    assert not wall.held  # what the solve held is released with it
+
+
 class DoubleWell:
     """E = (x² − 1)² + ½ y²: minima at (±1, 0), a saddle at the origin, where the tangent is
     indefinite (d²E/dx² = 12x² − 4 < 0 for |x| < 1/√3)."""

@@ -155,6 +155,22 @@ class Problem:
         self.factored_state = np.array(u, copy=True)
         return negative
 
+    def hold_crossed(self) -> bool:
+        """Let every paired term keep the pairs its last freeze found passed through unpaired
+        (``hold_crossed``, where a term has it); returns whether any had such pairs."""
+        held = False
+        for t in self.terms:
+            hold = getattr(t, "hold_crossed", None) if isinstance(t, PairedTerm) else None
+            held = bool(hold is not None and hold()) or held
+        return held
+
+    def release(self):
+        """Let the paired terms drop what :meth:`hold_crossed` kept."""
+        for t in self.terms:
+            release = getattr(t, "release", None) if isinstance(t, PairedTerm) else None
+            if release is not None:
+                release()
+
     def stale(self, u) -> bool:
         """Whether some term's frozen pairing may not be the one of ``u``."""
         return any(t.stale(u) for t in self.terms if isinstance(t, PairedTerm))
@@ -315,12 +331,27 @@ def newton(
             chord=chord,
             polish=polish,
         )
+    release = getattr(problem, "release", lambda: None)
+    release()
+    try:
+        return _newton_paired(
+            problem, u, max_iter, rtol, line_search, patience, max_rounds, damped, chord, polish
+        )
+    finally:
+        release()  # what a restart held is the solve's own
+
+
+def _newton_paired(problem, u, max_iter, rtol, line_search, patience, max_rounds, damped,
+                   chord, polish):  # fmt: skip
+    """:func:`newton`'s rounds of frozen pairings (its text)."""
     tol = rtol * problem.force_scale
     # a problem that cannot tell (a stand-in without ``stale``) is searched every time
     stale = getattr(problem, "stale", lambda u: True)
+    hold = getattr(problem, "hold_crossed", None)
     if stale(u):
         problem.freeze(u)
-    used, rounds, chords = 0, 0, 0
+    start = u.copy()
+    used, rounds, chords, restarts = 0, 0, 0, 0
     while True:
         u, rep = newton_fixed(
             problem,
@@ -343,12 +374,26 @@ def newton(
         log.debug("re-paired contact: residual %.3e N", rnorm)
         if rnorm <= tol:
             return u, NewtonReport(used, rnorm, problem.energy(u), chords)
+        if hold is not None and restarts < MAX_RESTARTS and hold():
+            # points passed through a surface they were not paired with: Newton's path went
+            # through the contact, and from this side it cannot find its way back out. Solve
+            # again from the start, with those points paired from the first step
+            restarts += 1
+            log.debug("contact missed during the solve: restart %d from its start", restarts)
+            u = start.copy()
+            problem.freeze(u)
+            continue
         rounds += 1
         if rounds > max_rounds:
             raise NewtonFailure(
                 f"the contact pairing did not settle in {max_rounds} re-pairings "
                 f"(residual {rnorm:.3e} N)"
             )
+
+
+#: how often :func:`newton` solves again from its start when points passed through a contact
+#: surface unpaired (each time with them paired)
+MAX_RESTARTS = 2
 
 
 def _damped_direction(problem: Problem, K, r, sigma: float):

@@ -71,6 +71,10 @@ class EdgeContact:
     active: int = field(default=0, init=False)
     _last: object = field(default=None, init=False, repr=False)
     _frozen: object = field(default=None, init=False, repr=False)
+    #: pairs the last freeze found deep behind the surface that no earlier pairing held
+    _crossed: object = field(default=None, init=False, repr=False)
+    #: pairs every freeze keeps until :meth:`release` (:meth:`hold_crossed`)
+    _held: object = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
         self.surface = None
@@ -110,14 +114,23 @@ class EdgeContact:
         found = self.find_pairs(u, reach=reach)
         sl, tri = found.slave, found.triangle
         changed = True
+        self._crossed = None
         if self._frozen is not None:
             old_sl, old_tri = self._frozen
             gap, W, _ = plane_gaps(self.surface, u, old_sl, old_tri)
             kept = (gap < reach) & (W.min(axis=1) >= -self.hysteresis)
             fresh = ~np.isin(sl, old_sl[kept])
             changed = not (kept.all() and not fresh.any())
+            # a fresh slave already deep behind the surface passed through it unpaired
+            missed = fresh & ~np.isin(sl, old_sl) & (found.gap < -reach)
+            if missed.any():
+                self._crossed = (sl[missed], tri[missed])
             sl = np.concatenate([old_sl[kept], sl[fresh]])
             tri = np.concatenate([old_tri[kept], tri[fresh]])
+        if self._held is not None:
+            extra = ~np.isin(self._held[0], sl)
+            sl = np.concatenate([sl, self._held[0][extra]])
+            tri = np.concatenate([tri, self._held[1][extra]])
         self._frozen = (sl, tri)
         self._frozen_at = self.surface.positions(u)
         return changed
@@ -137,6 +150,25 @@ class EdgeContact:
     def thaw(self):
         """Forget the frozen pairing: the pairing is found afresh at every state."""
         self._frozen, self._last = None, None
+
+    def hold_crossed(self) -> bool:
+        """Keep the pairs of the slaves the last freeze found deep behind the surface (which no
+        earlier pairing held: they passed through it between two pairings) in every freeze
+        until :meth:`release`; returns whether there were any. A solve started again from
+        before they crossed then has them paired as they reach the surface."""
+        if self._crossed is None:
+            return False
+        sl, tri = self._crossed
+        if self._held is not None:
+            new = ~np.isin(sl, self._held[0])
+            sl = np.concatenate([self._held[0], sl[new]])
+            tri = np.concatenate([self._held[1], tri[new]])
+        self._held, self._crossed = (sl, tri), None
+        return True
+
+    def release(self):
+        """Stop keeping the pairs :meth:`hold_crossed` kept."""
+        self._held, self._crossed = None, None
 
     def pairs(self, u) -> Pairs:
         """The active contacts at ``u``: of the frozen pairing, else found afresh."""
