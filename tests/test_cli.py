@@ -930,3 +930,19 @@ def test_a_cap_taller_than_half_its_size_is_not_printed_as_an_answer():
         app, ["sweep", "--lam-range", "1:3:1", "--shape", "cap", "--model", "paper"]
     )
     assert rows.exit_code == 0 and "rows have kappa L > 4" in rows.stderr
+
+
+def test_verify_states_the_held_out_error_of_the_calibration_in_use(tmp_path, monkeypatch):
+    from kiricalc.calibration import calibration
+    from kiricalc.cli.fe import _held_out_percent
+
+    shipped = calibration()["cross_validation"]["rms_rel_error"]
+    assert _held_out_percent() == f"{100 * shipped:.1f} %"
+    path = tmp_path / "my.json"
+    path.write_text(json.dumps(dict(constants={}, cross_validation=dict(rms_rel_error=0.123))))
+    monkeypatch.setenv("KIRICALC_CALIBRATION", str(path))
+    assert _held_out_percent() == "12.3 %"
+    other = tmp_path / "bare.json"  # a file without a held-out error
+    other.write_text(json.dumps(dict(constants={})))
+    monkeypatch.setenv("KIRICALC_CALIBRATION", str(other))
+    assert _held_out_percent() == "unknown"

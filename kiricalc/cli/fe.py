@@ -284,7 +284,7 @@ def _verify(
     text += (
         f"\nclosed forms with n = {fmt(d.n)}: the paper's (thinning {on(d.thinning)}) is "
         f"14-98 % above the FE where the sheet buckles, and has no threshold; the calibrated law "
-        f"(docs/calibration.md, held-out rms error 8 %) is "
+        f"(docs/calibration.md, held-out rms error {_held_out_percent()}) is "
         + (
             "inside its fitted range"
             if inside
@@ -469,3 +469,11 @@ def _threshold(
 
 verify = scene_command(_verify, "verify")
 threshold = scene_command(_threshold, "threshold")
+
+
+def _held_out_percent() -> str:
+    """The calibration's held-out rms error of H/L, as the file in use states it."""
+    from ..calibration import calibration
+
+    rms = calibration().get("cross_validation", {}).get("rms_rel_error")
+    return "unknown" if rms is None else f"{100 * rms:.1f} %"
