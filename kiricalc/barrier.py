@@ -126,6 +126,8 @@ def barrier_estimate(design, *, constant=None, kirigami_constant=None, lam_c=Non
     >>> barrier_estimate(d, lam_c=1.7)    # flat below its threshold: no barrier
     0.0
     """
+    from .threshold import kirigami_share
+
     _trilayer(design)
     c = BARRIER_CONSTANT if constant is None else float(v.positive("constant", constant))
     c_k = (
@@ -140,13 +142,7 @@ def barrier_estimate(design, *, constant=None, kirigami_constant=None, lam_c=Non
     E_s = np.asarray(design.substrate.E, dtype=float)
     t_s = np.asarray(design.substrate.thickness, dtype=float)
     L = np.asarray(design.L, dtype=float)
-    rho = (
-        2.0
-        * np.asarray(design.n, dtype=float)
-        * np.asarray(design.kirigami.E, dtype=float)
-        * np.asarray(design.kirigami.thickness, dtype=float)
-        / (E_s * t_s)
-    )
+    rho = np.asarray(kirigami_share(design), dtype=float)
     stiffening = 1.0 + c_k * rho * (1.0 - inverse)  # s_c = 1 − 1/λ_c
     return v.scalar_or_array(c * E_s * t_s * L * L * excess * excess * stiffening)
 

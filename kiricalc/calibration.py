@@ -396,10 +396,10 @@ def _threshold_constants(threshold) -> dict:
 
 
 def _critical(threshold, ratio, n, rho):
-    """s_c of the threshold law (:mod:`kiricalc.threshold`) from the features."""
-    c, b, k, g = threshold
-    q = c * n**b * (1.0 + k * rho) * ratio
-    return q / (1.0 + g * q)
+    """s_c of the threshold law (c, b, k, g) from the features."""
+    from .threshold import mismatch_law
+
+    return mismatch_law(ratio, n, rho, *threshold)
 
 
 def _predict(params, threshold, cols):

@@ -43,16 +43,29 @@ __all__ = [
     "critical_mismatch",
     "stiffness_ratio",
     "kirigami_share",
+    "mismatch_law",
     "threshold_constant",
     "coverage_exponent",
 ]
 
 
-def _fitted(name: str) -> float:
+def _fitted(name: str, optional: bool = False) -> float:
     from .calibration import calibration
 
+    constants = calibration()["constants"]
     # a calibration written before a factor existed has none: the factor is then 1
-    return float(calibration()["constants"].get(name, 0.0))
+    return float(constants.get(name, 0.0) if optional else constants[name])
+
+
+def mismatch_law(ratio, n, rho, c, b, k, g):
+    """s_c = q/(1 + g q), q = c n^b (1 + k ρ) · ``ratio`` with ``ratio`` = D/(Y L²): the
+    threshold law on its ingredients [-] (module text; arrays broadcast).
+
+    >>> float(mismatch_law(1e-3, 0.25, 2.0, 400.0, 1.0, 0.1, 0.0))   # 400 · 0.25 · 1.2 · 1e-3
+    0.12
+    """
+    q = c * n**b * (1.0 + k * rho) * ratio
+    return q / (1.0 + g * q)
 
 
 def threshold_constant() -> float:
@@ -146,19 +159,19 @@ def critical_mismatch(design, *, constant=None, exponent=None, kirigami=None, sa
     c = threshold_constant() if constant is None else float(v.nonnegative("constant", constant))
     b = coverage_exponent() if exponent is None else float(v.check("exponent", exponent, lo=0.0))
     k = (
-        _fitted("threshold_kirigami_constant")
+        _fitted("threshold_kirigami_constant", optional=True)
         if kirigami is None
         else float(v.nonnegative("kirigami", kirigami))
     )
     g = (
-        _fitted("threshold_saturation")
+        _fitted("threshold_saturation", optional=True)
         if saturation is None
         else float(v.nonnegative("saturation", saturation))
     )
     n = np.asarray(design.n, dtype=float)
     rho = np.asarray(kirigami_share(design), dtype=float)
-    q = c * n**b * (1.0 + k * rho) * _ratio(design) / np.asarray(design.L, dtype=float) ** 2
-    return v.scalar_or_array(q / (1.0 + g * q))
+    ratio = _ratio(design) / np.asarray(design.L, dtype=float) ** 2
+    return v.scalar_or_array(mismatch_law(ratio, n, rho, c, b, k, g))
 
 
 def threshold_estimate(design, *, constant=None, exponent=None, kirigami=None, saturation=None):
