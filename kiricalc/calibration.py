@@ -23,17 +23,20 @@ So the calibrated law is, with κL the dimensionless curvature,
     trilayer:  (κL)² = β_t s^q_t (L/t_k)^r_t (s − s_c)  (flat for s <= s_c),
                H/L = κL / (2 √((κL)² + 16)),
     bilayer:   κ₀ = β_b s^q_b (L/t_k)^(r_b + r_s s),   κL = κ₀ / (1 + κ₀/K),
-               H/L = m_b (1 − cos(κL/2)) / κL  (2 m_b/κL past κL = 2π),
+               H/L = m_b (1 − cos(κL/2)) / κL − δ (t_k/L) (1 − cos(κL/2))
+                     (2 m_b/κL − 2δ t_k/L past κL = 2π),
 
 the trilayer's height the pyramid of eq50 (saturating below ½), the bilayer's that of two arms
 curling as circular arcs of length L/2 (a maximum 0.362 m_b at κL = 4.66), their curl κ₀
-saturating at K, and s_c the threshold law of :mod:`kiricalc.threshold` (c, b, k, g). The
-thirteen constants (β, q, r of each stack, the bilayer's r_s, K and m_b, the threshold's four)
+saturating at K, and s_c the threshold law of :mod:`kiricalc.threshold` (c, b, k, g). H is
+measured on the substrate's mid-surface, which in a bilayer lies on the inside of the curl, δ t_k
+from the arc: at the tip of an arm turned by κL/2 it is lower by δ t_k (1 − cos(κL/2)). The
+fourteen constants (β, q, r of each stack, the bilayer's r_s, K, m_b and δ, the threshold's four)
 are fitted by :func:`fit` to an FE campaign over cross designs (``kiricalc calibrate``); the
 fit, its data, the range it covers and its cross-validated error ship in
 ``kiricalc/data/calibration.json`` and ``kiricalc/data/calibration.csv``. A calibration file
-written before r_t, r_s, K, k or g existed reads without them (0, 0, ∞, 0, 0: the law as it
-was).
+written before r_t, r_s, K, δ, k or g existed reads without them (0, 0, ∞, 0, 0, 0: the law
+as it was).
 
 Only numpy is imported (scipy inside :func:`fit`).
 """
@@ -165,7 +168,11 @@ def _law(stack, s, s_c, c, slender):
     # a curl that saturates: κL tends to the limit K once the free curl passes it
     limit = c.get("curl_limit_bilayer", np.inf)
     x = free / (1.0 + free / limit)
-    return x, c["m_bilayer"] * _arcs(x)
+    # the substrate's mid-surface (where H is measured) lies δ t_k inside the arms' curl: at
+    # the tip of an arm turned by κL/2 it sits δ t_k (1 − cos(κL/2)) below the arc
+    turned = 1.0 - np.cos(np.minimum(0.5 * x, np.pi))
+    inside = c.get("offset_bilayer", 0.0) * turned / slender
+    return x, np.maximum(c["m_bilayer"] * _arcs(x) - inside, 0.0)
 
 
 def calibrated(design, e, stack, L, constants=None, *, lam_c=None):
@@ -183,7 +190,7 @@ def calibrated(design, e, stack, L, constants=None, *, lam_c=None):
         Size [m].
     constants : dict, optional
         beta_trilayer, q_trilayer, r_trilayer, beta_bilayer, q_bilayer, r_bilayer,
-        r_strain_bilayer, curl_limit_bilayer, m_bilayer, threshold_constant,
+        r_strain_bilayer, curl_limit_bilayer, m_bilayer, offset_bilayer, threshold_constant,
         threshold_coverage_exponent, threshold_kirigami_constant, threshold_saturation (the
         optional ones: module text); by default the shipped fit (:func:`calibration`).
     lam_c : float or ndarray, optional
@@ -366,12 +373,12 @@ def _geometry(r) -> str:
 
 
 #: the height law's fitted parameters (log β and log K, so that they stay positive), a start
-_HEIGHT_START = (4.4, 0.35, 0.0, -0.8, 0.2, 0.5, 1.8, 2.3, 0.88)
+_HEIGHT_START = (4.4, 0.35, 0.0, -0.8, 0.2, 0.5, 1.8, 2.3, 0.88, 0.5)
 
 
 def _height_constants(params) -> dict:
     """The fit's parameters as the law's constants."""
-    log_bt, q_t, r_t, log_bb, q_b, r_b, r_s, log_k, m_b = params
+    log_bt, q_t, r_t, log_bb, q_b, r_b, r_s, log_k, m_b, delta = params
     return dict(
         beta_trilayer=float(np.exp(log_bt)),
         q_trilayer=float(q_t),
@@ -382,6 +389,7 @@ def _height_constants(params) -> dict:
         r_strain_bilayer=float(r_s),
         curl_limit_bilayer=float(np.exp(log_k)),
         m_bilayer=float(m_b),
+        offset_bilayer=float(delta),
     )
 
 
@@ -668,7 +676,8 @@ def calibrate(rows, *, source: str = "", folds: int = 8, margin: float = 0.1) ->
         law="trilayer: (kappa L)^2 = beta_t s^q_t (L/t_k)^r_t (s - s_c), "
         "H/L = kappa L/(2 sqrt((kappa L)^2 + 16)); "
         "bilayer: k0 = beta_b s^q_b (L/t_k)^(r_b + r_s s), kappa L = k0/(1 + k0/K), "
-        "H/L = m_b (1 - cos(kappa L/2))/(kappa L); "
+        "H/L = m_b (1 - cos(kappa L/2))/(kappa L) - delta (t_k/L) (1 - cos(min(kappa L/2, pi))) "
+        "(2 m_b/(kappa L) past kappa L = 2 pi); "
         "s = 1 - 1/lam, s_c = q/(1 + g q), q = c n^b (1 + k rho) D/(Y L^2), "
         "rho = 2 n E_k t_k/(E_s t_s)",
         constants=fitted["constants"],

@@ -30,12 +30,13 @@ LAW = dict(
     r_strain_bilayer=1.5,
     curl_limit_bilayer=10.0,
     m_bilayer=0.85,
+    offset_bilayer=0.5,
     threshold_constant=400.0,
     threshold_coverage_exponent=0.8,
     threshold_kirigami_constant=0.1,
     threshold_saturation=0.2,
 )
-#: the law as it was before r_t, r_s, K, k and g: a calibration file without them reads so
+#: the law as it was before r_t, r_s, K, δ, k and g: a calibration file without them reads so
 BARE_LAW = {
     key: LAW[key]
     for key in (
@@ -88,7 +89,9 @@ def _reference(d, lam, stack, L, c=LAW):
         limit = c.get("curl_limit_bilayer")
         x = free if limit is None else free / (1 + free / F(limit))
         curl = (1 - mp.cos(x / 2)) / x if x <= 2 * mp.pi else 2 / x
-        return x, F(c["m_bilayer"]) * curl
+        # the substrate's mid-surface, δ t_k inside the curl: 2δ t_k/L once past a half turn
+        inside = F(c.get("offset_bilayer", 0)) * (1 - mp.cos(min(x / 2, mp.pi))) / slender
+        return x, max(F(c["m_bilayer"]) * curl - inside, F(0))
     # the threshold's stiffness ratio: the unstretched trilayer, D about its mid-plane, Y
     E_s, t0, E_k, t_k, n = map(
         F, (d.substrate.E, d.substrate.thickness, d.kirigami.E, d.kirigami.thickness, d.n)
@@ -152,10 +155,22 @@ def test_the_bilayer_s_height_peaks_where_its_arms_curl_most_and_falls_beyond():
     lam = np.linspace(1.01, 5.0, 4000)
     kL, hl = cal.calibrated(d, lam - 1.0, "bilayer", 0.04, LAW)
     peak = np.argmax(hl)
-    # (1 − cos(x/2))/x is largest where x sin(x/2) = 2 (1 − cos(x/2))
-    x = mp.findroot(lambda x: x * mp.sin(x / 2) - 2 * (1 - mp.cos(x / 2)), 4.6)
+    # m (1 − cos(x/2))/x − δ (t_k/L)(1 − cos(x/2)) is largest where its derivative vanishes:
+    # m (x sin(x/2) − 2 (1 − cos(x/2)))/(2x²) = δ (t_k/L) sin(x/2)/2
+    m, a = F(0.85), F(0.5) * F(KG.thickness) / F(0.04)
+
+    def height(x):
+        return m * (1 - mp.cos(x / 2)) / x - a * (1 - mp.cos(x / 2))
+
+    x = mp.findroot(lambda x: mp.diff(height, x), 4.4)
     assert kL[peak] == pytest.approx(float(x), abs=0.01)
-    assert hl[peak] == pytest.approx(float(0.85 * (1 - mp.cos(x / 2)) / x), rel=1e-6)
+    assert hl[peak] == pytest.approx(float(height(x)), rel=1e-5)  # on a grid of 4000 λ
+    # without the offset, the arcs' own peak: x sin(x/2) = 2 (1 − cos(x/2)), at 0.362 m_b
+    bare = dict(LAW, offset_bilayer=0.0)
+    kL0, hl0 = cal.calibrated(d, lam - 1.0, "bilayer", 0.04, bare)
+    x0 = mp.findroot(lambda x: x * mp.sin(x / 2) - 2 * (1 - mp.cos(x / 2)), 4.6)
+    assert kL0[np.argmax(hl0)] == pytest.approx(float(x0), abs=0.01)
+    assert hl0.max() == pytest.approx(float(m * (1 - mp.cos(x0 / 2)) / x0), rel=1e-6)
     assert np.all(np.diff(hl[:peak]) > 0) and np.all(np.diff(hl[peak + 1 :]) < 0)
 
 
