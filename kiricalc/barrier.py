@@ -75,11 +75,11 @@ KIRIGAMI_CONSTANT = 0.3661
 #: c_F = 8/(3√3), the threshold's disc pushed through (``kiricalc derive snap``): not fitted
 FORCE_CONSTANT = 8.0 / (3.0 * np.sqrt(3.0))
 #: h₀: the H/L past which the FE's peak force falls below the disc's (benchmarks/barrier_fit.py)
-STEEP_KNEE = 0.3099
+STEEP_KNEE = 0.3058
 #: a: how fast F_max H/ΔE falls, relative to the disc's, per unit H/L past h₀ (fitted with h₀)
-STEEP_SLOPE = 6.092
+STEEP_SLOPE = 5.293
 #: the largest calibrated H/L among the fitted snaps: the factor is held at its value there
-STEEP_LIMIT = 0.383
+STEEP_LIMIT = 0.368
 
 
 def _trilayer(design):
@@ -167,7 +167,7 @@ def peak_force_factor(hl, *, constant=None, knee=None, slope=None):
     >>> f"{peak_force_factor(0.2):.4f}"     # a shallow sheet: the disc's 8/(3 sqrt 3)
     '1.5396'
     >>> f"{peak_force_factor(0.36):.4f}"
-    '1.0697'
+    '1.0979'
     """
     c = FORCE_CONSTANT if constant is None else float(v.positive("constant", constant))
     h0 = STEEP_KNEE if knee is None else float(v.check("knee", knee, lo=0.0, hi=STEEP_LIMIT))

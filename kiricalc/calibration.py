@@ -11,8 +11,8 @@ designs (the cross, the substrate thinned to t_s/λ²) does neither, far from it
 * above the threshold the shape is set mostly by the mismatch, not by the stiffnesses: the
   sheet takes up the Gaussian curvature its natural metric asks for, as a non-Euclidean plate
   does once bending is cheap. Across the campaign (L 30-80 mm, two kirigami thicknesses, kg and
-  kw, two arm widths) a free fit of (κL)²/(s − s_c) to powers of L, t_k, n and E_k gives the
-  exponents 0.40, −0.07, −0.15 and 0.11, where the paper's (κL)² ∝ L² C_s/D has 2 in L and
+  kw, three arm widths) a free fit of (κL)²/(s − s_c) to powers of L, t_k, n and E_k gives the
+  exponents 0.39, −0.08, −0.14 and 0.10, where the paper's (κL)² ∝ L² C_s/D has 2 in L and
   about −3 in t_k (docs/calibration.md);
 * a bilayer bends at once, its arms curl, and its H/L rises to a maximum (near λ = 1.4 at
   L = 30 mm, 1.2 at 60-80 mm) and falls beyond it as the arms curl over: it never approaches
@@ -20,7 +20,7 @@ designs (the cross, the substrate thinned to t_s/λ²) does neither, far from it
 
 So the calibrated law is, with κL the dimensionless curvature,
 
-    trilayer:  (κL)² = β_t s^q_t (L/t_k)^r_t (s − s_c)  (flat for s <= s_c),
+    trilayer:  (κL)² = β_t n^p_t s^q_t (L/t_k)^r_t (s − s_c)  (flat for s <= s_c),
                H/L = κL / (2 √((κL)² + 16)),
     bilayer:   κ₀ = β_b s^q_b (L/t_k)^(r_b + r_s s),   κL = κ₀ / (1 + κ₀/K),
                H/L = m_b (1 − cos(κL/2)) / κL − δ (t_k/L) (1 − cos(κL/2))
@@ -28,15 +28,17 @@ So the calibrated law is, with κL the dimensionless curvature,
 
 the trilayer's height the pyramid of eq50 (saturating below ½), the bilayer's that of two arms
 curling as circular arcs of length L/2 (a maximum 0.362 m_b at κL = 4.66), their curl κ₀
-saturating at K, and s_c the threshold law of :mod:`kiricalc.threshold` (c, b, k, g). H is
+saturating at K, and s_c the threshold law of :mod:`kiricalc.threshold` (c, b, k, h). n^p_t
+is the disc's share of the mismatch (docs/calibration.md), smaller for wider arms. H is
 measured on the substrate's mid-surface, which in a bilayer lies on the inside of the curl, δ t_k
 from the arc: at the tip of an arm turned by κL/2 it is lower by δ t_k (1 − cos(κL/2)). The
-fourteen constants (β, q, r of each stack, the bilayer's r_s, K, m_b and δ, the threshold's four)
+sixteen constants (β, q, r of each stack, the trilayer's p_t, the bilayer's r_s, K, m_b and δ,
+the threshold's c, b, k and h; its g, an earlier form's saturation, is 0)
 are fitted by :func:`fit` to an FE campaign over cross designs (``kiricalc calibrate``); the
 fit, its data, the range it covers and its cross-validated error ship in
 ``kiricalc/data/calibration.json`` and ``kiricalc/data/calibration.csv``. A calibration file
-written before r_t, r_s, K, δ, k or g existed reads without them (0, 0, ∞, 0, 0, 0: the law
-as it was).
+written before p_t, r_t, r_s, K, δ, k, g or h existed reads without them (K = ∞, the others 0:
+the law as it was).
 
 Only numpy is imported (scipy inside :func:`fit`).
 """
@@ -128,6 +130,7 @@ def _threshold_s(design, L, constants):
             exponent=constants["threshold_coverage_exponent"],
             kirigami=constants.get("threshold_kirigami_constant", 0.0),
             saturation=constants.get("threshold_saturation", 0.0),
+            thickness=constants.get("threshold_thickness_constant", 0.0),
         ),
         dtype=float,
     )
@@ -155,12 +158,14 @@ def _arcs(x):
     return np.where(x > 0, curl, 0.0)
 
 
-def _law(stack, s, s_c, c, slender):
-    """κL and H/L of the law for mismatch s, a trilayer's threshold s_c and L/t_k ``slender``."""
+def _law(stack, s, s_c, c, slender, n=1.0):
+    """κL and H/L of the law for mismatch s, a trilayer's threshold s_c, L/t_k ``slender`` and
+    coverage n."""
     slender = np.asarray(slender, dtype=float)
     if stack == "trilayer":
         excess = np.clip(s - s_c, 0.0, None)
-        x2 = c["beta_trilayer"] * s ** c["q_trilayer"] * excess
+        share = np.asarray(n, dtype=float) ** c.get("p_trilayer", 0.0)
+        x2 = c["beta_trilayer"] * share * s ** c["q_trilayer"] * excess
         x = np.sqrt(x2 * slender ** c.get("r_trilayer", 0.0))
         return x, _pyramid(x)
     r = c["r_bilayer"] + c.get("r_strain_bilayer", 0.0) * s
@@ -191,7 +196,8 @@ def calibrated(design, e, stack, L, constants=None, *, lam_c=None):
     constants : dict, optional
         beta_trilayer, q_trilayer, r_trilayer, beta_bilayer, q_bilayer, r_bilayer,
         r_strain_bilayer, curl_limit_bilayer, m_bilayer, offset_bilayer, threshold_constant,
-        threshold_coverage_exponent, threshold_kirigami_constant, threshold_saturation (the
+        threshold_coverage_exponent, threshold_kirigami_constant, threshold_saturation,
+        threshold_thickness_constant (the
         optional ones: module text); by default the shipped fit (:func:`calibration`).
     lam_c : float or ndarray, optional
         A trilayer's threshold λ_c [-] to use instead of the law's (e.g. the FE's, from
@@ -219,9 +225,10 @@ def calibrated(design, e, stack, L, constants=None, *, lam_c=None):
     L = np.asarray(L, dtype=float)
     slender = L / np.asarray(design.kirigami.thickness, dtype=float)
     if stack == "trilayer":
+        n = design.n
         if lam_c is None:
-            return _law(stack, s, _threshold_s(design, L, c), c, slender)
-        return _law(stack, s, 1.0 - 1.0 / np.asarray(lam_c, dtype=float), c, slender)
+            return _law(stack, s, _threshold_s(design, L, c), c, slender, n)
+        return _law(stack, s, 1.0 - 1.0 / np.asarray(lam_c, dtype=float), c, slender, n)
     return _law(stack, s, 0.0, c, slender)
 
 
@@ -344,8 +351,8 @@ def _design_of(row):
 
 def _features(rows):
     """Per row: (is trilayer, λ, D/(Y L²) of its trilayer, H/L, FE λ_c, geometry id, n, L/t_k,
-    the kirigami's share ρ of the trilayer's stretching stiffness)."""
-    from .threshold import kirigami_share, stiffness_ratio
+    the kirigami's share ρ of the trilayer's stretching stiffness, the thickness share T)."""
+    from .threshold import kirigami_share, stiffness_ratio, thickness_share
 
     out = []
     for r in rows:
@@ -361,6 +368,7 @@ def _features(rows):
                 float(d.n),
                 r["L"] / float(d.kirigami.thickness),
                 float(kirigami_share(d)),
+                float(thickness_share(d)),
             )
         )
     return out
@@ -373,14 +381,15 @@ def _geometry(r) -> str:
 
 
 #: the height law's fitted parameters (log β and log K, so that they stay positive), a start
-_HEIGHT_START = (4.4, 0.35, 0.0, -0.8, 0.2, 0.5, 1.8, 2.3, 0.88, 0.5)
+_HEIGHT_START = (4.4, 0.35, 0.0, -0.8, 0.2, 0.5, 1.8, 2.3, 0.88, 0.5, 0.0)
 
 
 def _height_constants(params) -> dict:
     """The fit's parameters as the law's constants."""
-    log_bt, q_t, r_t, log_bb, q_b, r_b, r_s, log_k, m_b, delta = params
+    log_bt, q_t, r_t, log_bb, q_b, r_b, r_s, log_k, m_b, delta, p_t = params
     return dict(
         beta_trilayer=float(np.exp(log_bt)),
+        p_trilayer=float(p_t),
         q_trilayer=float(q_t),
         r_trilayer=float(r_t),
         beta_bilayer=float(np.exp(log_bb)),
@@ -394,48 +403,49 @@ def _height_constants(params) -> dict:
 
 
 def _threshold_constants(threshold) -> dict:
-    c, b, k, g = threshold
+    c, b, k, g, h = threshold
     return dict(
         threshold_constant=c,
         threshold_coverage_exponent=b,
         threshold_kirigami_constant=k,
         threshold_saturation=g,
+        threshold_thickness_constant=h,
     )
 
 
-def _critical(threshold, ratio, n, rho):
-    """s_c of the threshold law (c, b, k, g) from the features."""
+def _critical(threshold, ratio, n, rho, thick):
+    """s_c of the threshold law (c, b, k, g, h) from the features."""
     from .threshold import mismatch_law
 
-    return mismatch_law(ratio, n, rho, *threshold)
+    return mismatch_law(ratio, n, rho, *threshold, thick)
 
 
 def _predict(params, threshold, cols):
-    tri, lam, ratio, n, slender, rho = cols
+    tri, lam, ratio, n, slender, rho, thick = cols
     c = _height_constants(params)
     s = 1.0 - 1.0 / lam
-    s_c = _critical(threshold, ratio, n, rho)
+    s_c = _critical(threshold, ratio, n, rho, thick)
     return np.where(
-        tri, _law("trilayer", s, s_c, c, slender)[1], _law("bilayer", s, 0.0, c, slender)[1]
+        tri, _law("trilayer", s, s_c, c, slender, n)[1], _law("bilayer", s, 0.0, c, slender)[1]
     )
 
 
 def _threshold_points(feats):
-    """One (D/(Y L²), s_c of the FE, n, ρ) per trilayer geometry with an FE threshold."""
+    """One (D/(Y L²), s_c of the FE, n, ρ, T) per trilayer geometry with an FE threshold."""
     by_geometry = {}
-    for tri, _, ratio, _, lam_c, g, n, _, rho in feats:
+    for tri, _, ratio, _, lam_c, g, n, _, rho, thick in feats:
         if tri and lam_c:
-            by_geometry[g] = (ratio, 1.0 - 1.0 / lam_c, n, rho)
+            by_geometry[g] = (ratio, 1.0 - 1.0 / lam_c, n, rho, thick)
     return [np.array(v) for v in zip(*by_geometry.values())]
 
 
 def _threshold_fit(feats):
-    """c, b, k and g of the threshold law from the FE thresholds of the trilayer geometries
-    (least squares in logarithms); also the exponent of √(D/Y)/L of the bare plate's law
-    c n^b D/(Y L²) fitted with the exponent left free (the plate model's 2)."""
+    """c, b, k and h of the threshold law from the FE thresholds of the trilayer geometries
+    (least squares in logarithms; g = 0); also the exponent of √(D/Y)/L of the bare plate's
+    law c n^b D/(Y L²) fitted with the exponent left free (the plate model's 2)."""
     from scipy.optimize import least_squares
 
-    x, s, n, rho = _threshold_points(feats)
+    x, s, n, rho, thick = _threshold_points(feats)
     several_n = len(set(np.round(n, 12))) > 1
     # the bare plate's c and b first (linear in logarithms): the start of the full fit
     if several_n:
@@ -447,18 +457,18 @@ def _threshold_fit(feats):
     free = np.linalg.lstsq(M, np.log(s), rcond=None)[0][2] if len(x) > 3 else 1.0
 
     def unpack(p):
-        # k and g as exponentials stay positive; one coverage alone fixes no exponent b
-        return (np.exp(p[0]), p[1] if several_n else 0.0, np.exp(p[2]), np.exp(p[3]))
+        # k and h as exponentials stay positive; one coverage alone fixes no exponent b
+        return (np.exp(p[0]), p[1] if several_n else 0.0, np.exp(p[2]), 0.0, np.exp(p[3]))
 
     def residual(p):
-        return np.log(_critical(unpack(p), x, n, rho) / s)
+        return np.log(_critical(unpack(p), x, n, rho, thick) / s)
 
-    start = [log_c + 0.5, b, -2.3, -1.5]
+    start = [log_c + 0.5, b, -2.3, 4.0]
     if len(x) >= 4:
         res = least_squares(residual, start, xtol=1e-15, ftol=1e-15, gtol=1e-15)
         threshold = tuple(float(t) for t in unpack(res.x))
     else:  # too few thresholds for four constants: the bare plate's law
-        threshold = (float(np.exp(log_c)), float(b), 0.0, 0.0)
+        threshold = (float(np.exp(log_c)), float(b), 0.0, 0.0, 0.0)
     return threshold, 2.0 * float(free), len(x)
 
 
@@ -475,7 +485,7 @@ def _used(feats, margin):
 
 
 def _columns(feats):
-    tri, lam, ratio, hl, _, _, n, slender, rho = zip(*feats)
+    tri, lam, ratio, hl, _, _, n, slender, rho, thick = zip(*feats)
     return (
         np.array(tri, dtype=bool),
         np.array(lam),
@@ -483,6 +493,7 @@ def _columns(feats):
         np.array(n),
         np.array(slender),
         np.array(rho),
+        np.array(thick),
     ), np.array(hl)
 
 
@@ -545,9 +556,9 @@ def _threshold_errors(feats, threshold):
     """The law's λ_c minus the FE's, one per trilayer geometry, and with it the smaller of the
     two (where both lie past the campaign's λ, no design of it is decided by the threshold)."""
     seen = {}
-    for tri, _, ratio, _, lam_c, g, n, _, rho in feats:
+    for tri, _, ratio, _, lam_c, g, n, _, rho, thick in feats:
         if tri and lam_c:
-            s_c = float(_critical(threshold, ratio, n, rho))
+            s_c = float(_critical(threshold, ratio, n, rho, thick))
             law = 1.0 / (1.0 - min(s_c, 1.0 - 1e-12))
             seen[g] = (law - lam_c, min(law, lam_c))
     return np.array(list(seen.values())).reshape(-1, 2)
@@ -673,13 +684,13 @@ def calibrate(rows, *, source: str = "", folds: int = 8, margin: float = 0.1) ->
     cv.pop("rows")
     levels = sorted({str(r.get("level")) for r in rows})
     return dict(
-        law="trilayer: (kappa L)^2 = beta_t s^q_t (L/t_k)^r_t (s - s_c), "
+        law="trilayer: (kappa L)^2 = beta_t n^p_t s^q_t (L/t_k)^r_t (s - s_c), "
         "H/L = kappa L/(2 sqrt((kappa L)^2 + 16)); "
         "bilayer: k0 = beta_b s^q_b (L/t_k)^(r_b + r_s s), kappa L = k0/(1 + k0/K), "
         "H/L = m_b (1 - cos(kappa L/2))/(kappa L) - delta (t_k/L) (1 - cos(min(kappa L/2, pi))) "
         "(2 m_b/(kappa L) past kappa L = 2 pi); "
-        "s = 1 - 1/lam, s_c = q/(1 + g q), q = c n^b (1 + k rho) D/(Y L^2), "
-        "rho = 2 n E_k t_k/(E_s t_s)",
+        "s = 1 - 1/lam, s_c = q/(1 + h T + g q), q = c n^b (1 + k rho) D/(Y L^2), "
+        "rho = 2 n E_k t_k/(E_s t_s), T = (n E_k/E_s) (t_s/L)^2",
         constants=fitted["constants"],
         fit=fitted["fit"],
         cross_validation=cv,

@@ -726,7 +726,7 @@ def _size_calibrated(design: Design, stack: str, e, hl=None, height=None) -> Sol
 def _rescale_calibrated(bi: Design, L=None, lam=None, eps=None) -> "Rescale":
     """rescale_to_trilayer under the calibrated law: every route keeps the bilayer's H/L (the
     two stacks' laws differ, so the same H/L is not the same κL)."""
-    from .calibration import _threshold_s, calibration
+    from .calibration import _law, _threshold_s, calibration
 
     tri = bi.replace(stack="trilayer")
     e = np.asarray(bi.eps, dtype=float)
@@ -737,15 +737,15 @@ def _rescale_calibrated(bi: Design, L=None, lam=None, eps=None) -> "Rescale":
     same_lam = _size_calibrated(tri, "trilayer", e, hl=hl)
     same_L = _prestretch_calibrated(tri, "trilayer", bi.L, hl)
     # the smallest size at which some pre-stretch reaches hl: as λ → ∞ (s → 1) the trilayer's
-    # (κL)² tends to β_t (L/t_k)^r_t (1 − s_c(L)), which grows with L; L_min is where it
-    # equals x², x the pyramid's κL for hl (inf where no size reaches it)
+    # (κL)² tends to its value at s = 1, β_t n^p_t (L/t_k)^r_t (1 − s_c(L)), which grows with
+    # L; L_min is where it equals x², x the pyramid's κL for hl (inf where no size reaches it)
     c = calibration()["constants"]
     x_h = 8.0 * hl / np.sqrt((1.0 - 2.0 * hl) * (1.0 + 2.0 * hl))
     t_k = np.asarray(tri.kirigami.thickness, dtype=float)
 
     def excess(L):
-        reach = c["beta_trilayer"] * (L / t_k) ** c.get("r_trilayer", 0.0)
-        return reach * (1.0 - _threshold_s(tri, L, c)) - x_h * x_h
+        x, _ = _law("trilayer", 1.0, _threshold_s(tri, L, c), c, L / t_k, tri.n)
+        return x * x - x_h * x_h
 
     shape = np.broadcast_shapes(np.shape(x_h), np.shape(excess(1.0)))
     lo, hi = np.full(shape, 1e-7), np.full(shape, 1e4)

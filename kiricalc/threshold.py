@@ -14,19 +14,26 @@ the unstretched stack with the design's coverage n. The plate model fixes the fo
 exponent 2 of √(D/Y)/L. How the mismatch is spread over the pattern it does not say, and the
 FE thresholds of the cross depart from the bare plate in three ways, each given a factor:
 
-    q = c · n^b · (1 + k ρ) · D / (Y L²),     s_c = q / (1 + g q),
+    q = c · n^b · (1 + k ρ) · D / (Y L²),     s_c = q / (1 + h T + g q),
+    T = (n E_k / E_s) · (t_s / L)²,
 
 * they rise with the arm width much faster than D/Y does, as a power b of the coverage n;
 * they rise with the kirigami's share of the in-plane stiffness, ρ = 2 n E_k t_k / (E_s t_s)
   (stiffer arms hold the bare substrate's shrinkage back and take more of the mismatch as
   stretch before the sheet bends);
-* where the threshold is large (a small, thick sheet: λ_c of 1.5 and more) they grow more
-  slowly than 1/L², as s_c/(1 + g s_c) does.
+* on a small sheet (L = 30 mm against t_s = 1.1 mm) they fall below 1/L² by a share that grows
+  with the arms' stiffness and width, n E_k/E_s, and does not depend on the kirigami's
+  thickness (kw at w/L = 1/10: 20 % at t_k = 1.0 mm and at 1.6 mm, where λ_c is 1.36 and 2.40),
+  so not with the threshold's own size: as 1/(1 + h T) with T the substrate's thickness over
+  the size, squared, times n E_k/E_s. That form is read off the FE, with one substrate
+  thickness; the plate model gives none of the three factors.
 
-c, b, k and g are fitted to FE thresholds of the cross (L = 30-80 mm, arm widths 1/16 and 1/10
-of L, two kirigami thicknesses, kg and kw: ``kiricalc calibrate``); they ship with the
+c, b, k and h are fitted to FE thresholds of the cross (L = 30-80 mm, arm widths 1/16, 1/12
+and 1/10 of L, two kirigami thicknesses, kg and kw: ``kiricalc calibrate``); they ship with the
 calibrated height law in ``kiricalc/data/calibration.json`` (:mod:`kiricalc.calibration`).
-With k = g = 0 the law is the bare plate's (with the coverage factor).
+With k = h = g = 0 the law is the bare plate's (with the coverage factor). g, a saturation in
+the threshold's own size, is what an earlier calibration used in place of h T (0 in the
+shipped one; a file that has it reads with it).
 
 Only numpy is imported.
 """
@@ -43,6 +50,7 @@ __all__ = [
     "critical_mismatch",
     "stiffness_ratio",
     "kirigami_share",
+    "thickness_share",
     "mismatch_law",
     "threshold_constant",
     "coverage_exponent",
@@ -57,15 +65,17 @@ def _fitted(name: str, optional: bool = False) -> float:
     return float(constants.get(name, 0.0) if optional else constants[name])
 
 
-def mismatch_law(ratio, n, rho, c, b, k, g):
-    """s_c = q/(1 + g q), q = c n^b (1 + k ρ) · ``ratio`` with ``ratio`` = D/(Y L²): the
-    threshold law on its ingredients [-] (module text; arrays broadcast).
+def mismatch_law(ratio, n, rho, c, b, k, g, h=0.0, thick=0.0):
+    """s_c = q/(1 + h T + g q), q = c n^b (1 + k ρ) · ``ratio`` with ``ratio`` = D/(Y L²) and
+    T = ``thick``: the threshold law on its ingredients [-] (module text; arrays broadcast).
 
     >>> float(mismatch_law(1e-3, 0.25, 2.0, 400.0, 1.0, 0.1, 0.0))   # 400 · 0.25 · 1.2 · 1e-3
     0.12
+    >>> float(mismatch_law(1e-3, 0.25, 2.0, 400.0, 1.0, 0.1, 0.0, 100.0, 2e-3))  # 0.12/1.2
+    0.1
     """
     q = c * n**b * (1.0 + k * rho) * ratio
-    return q / (1.0 + g * q)
+    return q / (1.0 + h * thick + g * q)
 
 
 def threshold_constant() -> float:
@@ -138,21 +148,43 @@ def kirigami_share(design):
     return v.scalar_or_array(2.0 * n * design.kirigami.E * design.kirigami.thickness / (E_s * t_s))
 
 
-def critical_mismatch(design, *, constant=None, exponent=None, kirigami=None, saturation=None):
-    """s_c = q/(1 + g q), q = c n^b (1 + k ρ) D/(Y L²): the mismatch strain 1 − 1/λ at which
-    the trilayer buckles [-] (module text).
+def thickness_share(design):
+    """T = (n E_k/E_s)(t_s/L)²: the substrate's thickness over the size, squared, weighted by
+    the arms' stiffness and width [-] (both layers unstretched), the threshold law's measure of
+    how small the sheet is for its substrate.
+
+    Examples
+    --------
+    >>> import kiricalc as k
+    >>> s, kg = k.preset("substrate-fe"), k.preset("kg-fe")
+    >>> d = k.Design(s, kg, L=0.03, lam=1.3, n=0.25)
+    >>> abs(thickness_share(d) - 0.25 * kg.E / s.E * (s.thickness / 0.03) ** 2) < 1e-17
+    True
+    """
+    n = np.asarray(design.n, dtype=float)
+    t_s = np.asarray(design.substrate.thickness, dtype=float)
+    L = np.asarray(design.L, dtype=float)
+    return v.scalar_or_array(n * design.kirigami.E / design.substrate.E * (t_s / L) ** 2)
+
+
+def critical_mismatch(
+    design, *, constant=None, exponent=None, kirigami=None, saturation=None, thickness=None
+):
+    """s_c = q/(1 + h T + g q), q = c n^b (1 + k ρ) D/(Y L²), T = (n E_k/E_s)(t_s/L)²: the
+    mismatch strain 1 − 1/λ at which the trilayer buckles [-] (module text).
 
     Parameters
     ----------
     design : kiricalc.Design
-    constant, exponent, kirigami, saturation : float, optional
-        c, b, k and g; by default the ones fitted to the FE.
+    constant, exponent, kirigami, saturation, thickness : float, optional
+        c, b, k, g and h; by default the ones fitted to the FE.
 
     Examples
     --------
     >>> import kiricalc as k
     >>> d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=0.04, lam=1.3, n=0.263)
-    >>> s = critical_mismatch(d, constant=30.0, exponent=1.0, kirigami=0.0, saturation=0.0)
+    >>> s = critical_mismatch(d, constant=30.0, exponent=1.0, kirigami=0.0, saturation=0.0,
+    ...                       thickness=0.0)
     >>> abs(s - 30.0 * 0.263 * stiffness_ratio(d) / 0.04 ** 2) < 1e-15
     True
     """
@@ -168,13 +200,21 @@ def critical_mismatch(design, *, constant=None, exponent=None, kirigami=None, sa
         if saturation is None
         else float(v.nonnegative("saturation", saturation))
     )
+    h = (
+        _fitted("threshold_thickness_constant", optional=True)
+        if thickness is None
+        else float(v.nonnegative("thickness", thickness))
+    )
     n = np.asarray(design.n, dtype=float)
     rho = np.asarray(kirigami_share(design), dtype=float)
+    thick = np.asarray(thickness_share(design), dtype=float)
     ratio = _ratio(design) / np.asarray(design.L, dtype=float) ** 2
-    return v.scalar_or_array(mismatch_law(ratio, n, rho, c, b, k, g))
+    return v.scalar_or_array(mismatch_law(ratio, n, rho, c, b, k, g, h, thick))
 
 
-def threshold_estimate(design, *, constant=None, exponent=None, kirigami=None, saturation=None):
+def threshold_estimate(
+    design, *, constant=None, exponent=None, kirigami=None, saturation=None, thickness=None
+):
     """The closed-form buckling threshold λ_c = 1/(1 − s_c) of ``design`` [-] (module text).
 
     A bilayer has no threshold: it bends as soon as the pre-stretch is released, and its λ_c
@@ -185,8 +225,8 @@ def threshold_estimate(design, *, constant=None, exponent=None, kirigami=None, s
     ----------
     design : kiricalc.Design
         Its pre-stretch is not used; every other field broadcasts.
-    constant, exponent, kirigami, saturation : float, optional
-        c, b, k and g of :func:`critical_mismatch`; by default the ones fitted to the FE.
+    constant, exponent, kirigami, saturation, thickness : float, optional
+        c, b, k, g and h of :func:`critical_mismatch`; by default the ones fitted to the FE.
 
     Returns
     -------
@@ -204,7 +244,12 @@ def threshold_estimate(design, *, constant=None, exponent=None, kirigami=None, s
     """
     s_c = np.asarray(
         critical_mismatch(
-            design, constant=constant, exponent=exponent, kirigami=kirigami, saturation=saturation
+            design,
+            constant=constant,
+            exponent=exponent,
+            kirigami=kirigami,
+            saturation=saturation,
+            thickness=thickness,
         ),
         dtype=float,
     )

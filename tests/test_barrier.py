@@ -114,12 +114,14 @@ def test_the_peak_force_is_the_barrier_over_the_height():
     assert peak_force_estimate(d) == pytest.approx(_factor(hl) * barrier_estimate(d) / H,
                                                    rel=1e-13)  # fmt: skip
     # at a given threshold the height is the calibrated law's at that threshold: with
-    # (κL)² = β s^q (L/t_k)^r (s − s_c), s = 1 − 1/λ, and the pyramid H/L = κL/(2√((κL)² + 16))
+    # (κL)² = β n^p s^q (L/t_k)^r (s − s_c), s = 1 − 1/λ, and the pyramid
+    # H/L = κL/(2√((κL)² + 16))
     c = calibration()["constants"]
     deep = reference(lam=1.8)
     s, s_c = 1 - 1 / 1.8, 1 - 1 / 1.3
     slender = 0.04 / deep.kirigami.thickness
-    x = np.sqrt(c["beta_trilayer"] * s ** c["q_trilayer"] * slender ** c["r_trilayer"] * (s - s_c))
+    amplitude = c["beta_trilayer"] * deep.n ** c["p_trilayer"]
+    x = np.sqrt(amplitude * s ** c["q_trilayer"] * slender ** c["r_trilayer"] * (s - s_c))
     hl = x / (2 * np.sqrt(x * x + 16))
     assert hl > STEEP_KNEE  # the knee's line is in play here
     assert peak_force_estimate(deep, lam_c=1.3) == pytest.approx(

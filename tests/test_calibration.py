@@ -22,6 +22,7 @@ N = k.cross_area_fraction(1 / 16)
 #: a law with round constants, so that the tests do not depend on the shipped fit
 LAW = dict(
     beta_trilayer=20.0,
+    p_trilayer=-0.4,
     q_trilayer=0.5,
     r_trilayer=0.5,
     beta_bilayer=4.0,
@@ -35,8 +36,10 @@ LAW = dict(
     threshold_coverage_exponent=0.8,
     threshold_kirigami_constant=0.1,
     threshold_saturation=0.2,
+    threshold_thickness_constant=50.0,
 )
-#: the law as it was before r_t, r_s, K, δ, k and g: a calibration file without them reads so
+#: the law as it was before p_t, r_t, r_s, K, δ, k, g and h: a calibration file without them
+#: reads so
 BARE_LAW = {
     key: LAW[key]
     for key in (
@@ -99,6 +102,7 @@ def _reference(d, lam, stack, L, c=LAW):
     D0 = D_tri(E_s, t0, E_k, t_k, n)
     Y0 = E_s * t0 + 2 * n * E_k * t_k
     rho = 2 * n * E_k * t_k / (E_s * t0)
+    T = n * E_k / E_s * (t0 / F(L)) ** 2
     q = (
         F(c["threshold_constant"])
         * n ** F(c["threshold_coverage_exponent"])
@@ -106,11 +110,13 @@ def _reference(d, lam, stack, L, c=LAW):
         * D0
         / (Y0 * F(L) ** 2)
     )
-    s_c = q / (1 + F(c.get("threshold_saturation", 0)) * q)
+    h, g = F(c.get("threshold_thickness_constant", 0)), F(c.get("threshold_saturation", 0))
+    s_c = q / (1 + h * T + g * q)
     if s <= s_c:
         return F(0), F(0)
     x = mp.sqrt(
         F(c["beta_trilayer"])
+        * n ** F(c.get("p_trilayer", 0))
         * s ** F(c["q_trilayer"])
         * slender ** F(c.get("r_trilayer", 0))
         * (s - s_c)
@@ -176,10 +182,13 @@ def test_the_bilayer_s_height_peaks_where_its_arms_curl_most_and_falls_beyond():
 
 def test_the_curvature_s_dependence_on_the_size():
     d = design()
-    # a large trilayer: no threshold left, (κL)² = β_t s^q_t (L/t_k)^r_t s
+    # a large trilayer: no threshold left, (κL)² = β_t n^p_t s^q_t (L/t_k)^r_t s
     big = cal.calibrated(d, 0.6, "trilayer", 1e3, LAW)[0]
     slender = 1e3 / KG.thickness
-    assert big**2 == pytest.approx(LAW["beta_trilayer"] * 0.375**1.5 * slender**0.5, rel=1e-9)
+    share = d.n ** LAW["p_trilayer"]
+    assert big**2 == pytest.approx(
+        LAW["beta_trilayer"] * share * 0.375**1.5 * slender**0.5, rel=1e-9
+    )
     # the bilayer's free curl κ₀ = κL/(1 − κL/K) grows as (L/t_k)^(r_b + r_s s)
     a, b = (cal.calibrated(d, 0.6, "bilayer", L, LAW)[0] for L in (0.03, 0.06))
     K = LAW["curl_limit_bilayer"]
@@ -295,8 +304,12 @@ def _campaign_csv(path, rows):
             w.writerow({c: ("" if r.get(c) is None else r[c]) for c in COLUMNS})
 
 
+#: the law the fit's form can recover: its threshold fits h, with g = 0
+FIT_LAW = dict(LAW, threshold_saturation=0.0)
+
+
 def _synthetic_rows():
-    """Rows whose H/L is LAW's exactly (a campaign the law fits with no error)."""
+    """Rows whose H/L is FIT_LAW's exactly (a campaign the law fits with no error)."""
     warnings.simplefilter("ignore", cal.CalibrationWarning)
     rows = []
     for kir, name in ((KG, "kg-fe"), (KW, "kw")):
@@ -305,9 +318,9 @@ def _synthetic_rows():
                 for stack in ("trilayer", "bilayer"):
                     n = k.cross_area_fraction(w)
                     d = design(kirigami=kir, n=n, L=L)
-                    lam_c = float(cal.threshold_of(d, L, LAW)) if stack == "trilayer" else None
+                    lam_c = float(cal.threshold_of(d, L, FIT_LAW)) if stack == "trilayer" else None
                     for lam in (1.1, 1.3, 1.5, 1.7, 2.0):
-                        _, h = cal.calibrated(d, lam - 1, stack, L, LAW)
+                        _, h = cal.calibrated(d, lam - 1, stack, L, FIT_LAW)
                         rows.append(
                             dict(
                                 lam=lam,
@@ -338,7 +351,7 @@ def test_the_fit_recovers_the_constants_of_a_campaign_made_by_the_law(tmp_path):
     read = cal.read_rows(str(path))
     assert len(read) == len(rows) - 1
     fitted = cal.fit(read)
-    for key, value in LAW.items():
+    for key, value in FIT_LAW.items():
         assert fitted["constants"][key] == pytest.approx(value, rel=1e-6), key
     assert fitted["fit"]["max_rel_error"] < 1e-8
     cv = cal.cross_validate(read, folds=4)

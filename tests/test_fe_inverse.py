@@ -43,12 +43,11 @@ def test_the_model_is_the_calibrated_law_with_the_fe_threshold_and_has_no_root_a
     c = calibration()["constants"]
     lam_c = 1.3
     assert _shape(d, 1.3, lam_c) == 0.0 and _shape(d, 1.29, lam_c) == 0.0
-    # (κL)² = β s^q (L/t_k)^r (s − s_c) with the given λ_c, and the pyramid's height
+    # (κL)² = β n^p s^q (L/t_k)^r (s − s_c) with the given λ_c, and the pyramid's height
     s, s_c = 1 - 1 / 1.6, 1 - 1 / 1.3
     slender = d.L / d.kirigami.thickness
-    x = math.sqrt(
-        c["beta_trilayer"] * s ** c["q_trilayer"] * slender ** c["r_trilayer"] * (s - s_c)
-    )
+    amplitude = c["beta_trilayer"] * d.n ** c["p_trilayer"]
+    x = math.sqrt(amplitude * s ** c["q_trilayer"] * slender ** c["r_trilayer"] * (s - s_c))
     assert _shape(d, 1.6, lam_c) == pytest.approx(x / (2 * math.hypot(x, 4)), rel=1e-12)
     # without an FE threshold yet, the law's own
     assert _shape(d, 1.6, None) == pytest.approx(

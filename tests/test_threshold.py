@@ -13,14 +13,15 @@ from kiricalc.threshold import (
     critical_mismatch,
     kirigami_share,
     stiffness_ratio,
+    thickness_share,
     threshold_constant,
     threshold_estimate,
 )
 
 SUB, KG, KW = k.preset("substrate-fe"), k.preset("kg-fe"), k.preset("kw")
-#: the worst |λ_c − FE| on HELD_OUT that docs/calibration.md states (kw 1.4 mm at 30 mm; the
-#: other eleven lie within 0.015)
-HELD_OUT_TOLERANCE = 0.12
+#: the worst |λ_c − FE| on HELD_OUT that docs/calibration.md states (kw 1.4 mm at 30 mm, 0.072;
+#: the other eleven lie within 0.015)
+HELD_OUT_TOLERANCE = 0.075
 
 
 def design(**kw):
@@ -37,23 +38,26 @@ def _fitted(name):
     return calibration()["constants"][name]
 
 
-def _reference(E_s, t_s, E_k, t_k, n, nu, L, c, b=None, kir=None, g=None):
+def _reference(E_s, t_s, E_k, t_k, n, nu, L, c, b=None, kir=None, g=None, h=None):
     """λ_c at 50 digits from the laminate written out afresh: D_tri about the mid-plane, Y,
-    ρ = 2nE_k t_k/(E_s t_s), q = c n^b (1 + kρ) D/(Y L²), s_c = q/(1 + g q)."""
+    ρ = 2nE_k t_k/(E_s t_s), T = (nE_k/E_s)(t_s/L)², q = c n^b (1 + kρ) D/(Y L²),
+    s_c = q/(1 + h T + g q)."""
     mp.mp.dps = 50
     b = coverage_exponent() if b is None else b
     kir = _fitted("threshold_kirigami_constant") if kir is None else kir
     g = _fitted("threshold_saturation") if g is None else g
-    E_s, t_s, E_k, t_k, n, nu, L, c, b, kir, g = (
-        mp.mpf(x) for x in (E_s, t_s, E_k, t_k, n, nu, L, c, b, kir, g)
+    h = _fitted("threshold_thickness_constant") if h is None else h
+    E_s, t_s, E_k, t_k, n, nu, L, c, b, kir, g, h = (
+        mp.mpf(x) for x in (E_s, t_s, E_k, t_k, n, nu, L, c, b, kir, g, h)
     )
     D = (E_s * t_s**3 / 12 + 2 * n * (E_k * t_k**3 / 12 + E_k * t_k * ((t_s + t_k) / 2) ** 2)) / (
         1 - nu**2
     )
     Y = E_s * t_s + 2 * n * E_k * t_k
     rho = 2 * n * E_k * t_k / (E_s * t_s)
+    T = n * E_k / E_s * (t_s / L) ** 2
     q = c * n**b * (1 + kir * rho) * D / (Y * L**2)
-    s_c = q / (1 + g * q)
+    s_c = q / (1 + h * T + g * q)
     return 1 / (1 - s_c)
 
 
@@ -76,21 +80,30 @@ def test_near_one_the_threshold_keeps_its_precision():
 
 
 def test_the_critical_mismatch_scales_with_the_inverse_square_of_the_size():
-    # unsaturated (g = 0), s_c ∝ 1/L²; saturated, q = s_c/(1 − g s_c) is
+    # without the small sheet's factor (h = g = 0), s_c ∝ 1/L²; with it, s_c (1 + h T) is,
+    # T = (n E_k/E_s)(t_s/L)²; and saturated by g, q = s_c/(1 − g s_c) is
     L = np.array([0.02, 0.04, 0.08])
-    bare = critical_mismatch(design(L=L), saturation=0.0)
+    bare = critical_mismatch(design(L=L), saturation=0.0, thickness=0.0)
     np.testing.assert_allclose(bare * L**2, bare[0] * L[0] ** 2, rtol=1e-14)
-    g = _fitted("threshold_saturation")
-    s = critical_mismatch(design(L=L))
-    np.testing.assert_allclose(s / (1 - g * s), bare, rtol=1e-14)
+    h = _fitted("threshold_thickness_constant")
+    d = design(L=L)
+    T = d.n * KG.E / SUB.E * (SUB.thickness / L) ** 2
+    np.testing.assert_allclose(thickness_share(d), T, rtol=1e-15)
+    s = critical_mismatch(d, saturation=0.0)
+    np.testing.assert_allclose(s * (1 + h * T), bare, rtol=1e-14)
+    s = critical_mismatch(d, saturation=0.2, thickness=0.0)
+    np.testing.assert_allclose(s / (1 - 0.2 * s), bare, rtol=1e-14)
+    # the small sheet's share does not depend on the kirigami's thickness
+    thin = design(L=L, kirigami=k.Material(KG.C1, KG.C2, 0.5 * KG.thickness))
+    np.testing.assert_allclose(thickness_share(thin), T, rtol=1e-15)
     # and with D/Y: scaling every thickness by 2 quadruples q (ρ is unchanged)
     thick = design(
         substrate=k.Material(SUB.C1, SUB.C2, 2 * SUB.thickness),
         kirigami=k.Material(KG.C1, KG.C2, 2 * KG.thickness),
     )
     assert kirigami_share(thick) == pytest.approx(kirigami_share(design()), rel=1e-15)
-    assert critical_mismatch(thick, saturation=0.0) == pytest.approx(
-        4 * critical_mismatch(design(), saturation=0.0), rel=1e-14
+    assert critical_mismatch(thick, saturation=0.0, thickness=0.0) == pytest.approx(
+        4 * critical_mismatch(design(), saturation=0.0, thickness=0.0), rel=1e-14
     )
 
 
@@ -132,6 +145,8 @@ def test_the_constants_are_checked():
         threshold_estimate(design(), kirigami=-0.1)
     with pytest.raises(ValueError, match="argument 'saturation' must be >= 0"):
         threshold_estimate(design(), saturation=-0.1)
+    with pytest.raises(ValueError, match="argument 'thickness' must be >= 0"):
+        threshold_estimate(design(), thickness=-0.1)
 
 
 def test_the_threshold_rises_with_the_coverage_as_its_power_b():
@@ -182,8 +197,9 @@ def test_the_shipped_fit_holds_its_stated_accuracy_and_exponent():
     assert min(sizes) == 0.03 and max(sizes) == 0.08 and len(thicknesses) >= 2
 
 
-#: FE thresholds of the cross at w/L = 1/12 (the campaign the law is fitted on has 1/16 and
-#: 1/10), quick level (kiricalc.fe.threshold): kirigami, t_k [m], L [m], λ_c
+#: FE thresholds of the cross at w/L = 1/12, quick level (kiricalc.fe.threshold): kirigami,
+#: t_k [m], L [m], λ_c. The campaign the law is fitted on has kg-fe at 1.6 mm and 30 and 80 mm
+#: among them; the other ten (t_k = 0.8 and 1.4 mm, L = 40, 50 and 65 mm) it does not have.
 HELD_OUT = [
     ("kg-fe", 0.0016, 0.03, 1.69427),
     ("kg-fe", 0.0016, 0.04, 1.31676),
@@ -223,4 +239,4 @@ def test_the_symbolic_derivation_gives_the_same_law():
     D = k.bending_stiffness_trilayer(SUB.E, SUB.thickness, KG.E, KG.thickness, n=d.n)
     Y = SUB.E * SUB.thickness + 2 * d.n * KG.E * KG.thickness
     got = derive("threshold").evaluate(D=D, Y=Y, L=0.04, beta=beta, nu=0.5)
-    assert got == pytest.approx(critical_mismatch(d, saturation=0.0), rel=1e-13)
+    assert got == pytest.approx(critical_mismatch(d, saturation=0.0, thickness=0.0), rel=1e-13)
