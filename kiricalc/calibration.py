@@ -50,6 +50,7 @@ import json
 import os
 import warnings
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
@@ -349,26 +350,40 @@ def _design_of(row):
     return _design(point)
 
 
-def _features(rows):
-    """Per row: (is trilayer, λ, D/(Y L²) of its trilayer, H/L, FE λ_c, geometry id, n, L/t_k,
-    the kirigami's share ρ of the trilayer's stretching stiffness, the thickness share T)."""
+class _Feature(NamedTuple):
+    """What the fit reads of one campaign row."""
+
+    tri: bool  # a trilayer
+    lam: float
+    ratio: float  # D/(Y L²) of the row's trilayer
+    hl: float  # the FE's H/L
+    lam_c: float | None  # the FE's threshold (trilayers)
+    geometry: str  # the design without its λ
+    n: float
+    slender: float  # L/t_k
+    rho: float  # the kirigami's share of the trilayer's stretching stiffness
+    thick: float  # the threshold's thickness share T
+
+
+def _features(rows) -> list[_Feature]:
+    """The fit's view of each row (:class:`_Feature`)."""
     from .threshold import kirigami_share, stiffness_ratio, thickness_share
 
     out = []
     for r in rows:
         d = _design_of(r).replace(stack="trilayer")
         out.append(
-            (
-                r["stack"] == "trilayer",
-                r["lam"],
-                float(stiffness_ratio(d)) / r["L"] ** 2,
-                r["hl_mid"],
-                r["lam_c"],
-                _geometry(r),
-                float(d.n),
-                r["L"] / float(d.kirigami.thickness),
-                float(kirigami_share(d)),
-                float(thickness_share(d)),
+            _Feature(
+                tri=r["stack"] == "trilayer",
+                lam=r["lam"],
+                ratio=float(stiffness_ratio(d)) / r["L"] ** 2,
+                hl=r["hl_mid"],
+                lam_c=r["lam_c"],
+                geometry=_geometry(r),
+                n=float(d.n),
+                slender=r["L"] / float(d.kirigami.thickness),
+                rho=float(kirigami_share(d)),
+                thick=float(thickness_share(d)),
             )
         )
     return out
@@ -433,9 +448,9 @@ def _predict(params, threshold, cols):
 def _threshold_points(feats):
     """One (D/(Y L²), s_c of the FE, n, ρ, T) per trilayer geometry with an FE threshold."""
     by_geometry = {}
-    for tri, _, ratio, _, lam_c, g, n, _, rho, thick in feats:
-        if tri and lam_c:
-            by_geometry[g] = (ratio, 1.0 - 1.0 / lam_c, n, rho, thick)
+    for f in feats:
+        if f.tri and f.lam_c:
+            by_geometry[f.geometry] = (f.ratio, 1.0 - 1.0 / f.lam_c, f.n, f.rho, f.thick)
     return [np.array(v) for v in zip(*by_geometry.values())]
 
 
@@ -477,24 +492,16 @@ def _used(feats, margin):
     (their FE λ_c); near the threshold H/L is a square root of a small difference and its
     relative error means little."""
     return np.array(
-        [
-            (not tri) or (lam_c is not None and lam >= lam_c + margin)
-            for tri, lam, _, _, lam_c, *_ in feats
-        ]
+        [(not f.tri) or (f.lam_c is not None and f.lam >= f.lam_c + margin) for f in feats]
     )
 
 
 def _columns(feats):
-    tri, lam, ratio, hl, _, _, n, slender, rho, thick = zip(*feats)
-    return (
-        np.array(tri, dtype=bool),
-        np.array(lam),
-        np.array(ratio),
-        np.array(n),
-        np.array(slender),
-        np.array(rho),
-        np.array(thick),
-    ), np.array(hl)
+    def column(name):
+        return np.array([getattr(f, name) for f in feats])
+
+    names = ("lam", "ratio", "n", "slender", "rho", "thick")
+    return (column("tri").astype(bool), *(column(k) for k in names)), column("hl")
 
 
 def _fit_heights(feats, threshold, use):
@@ -556,11 +563,11 @@ def _threshold_errors(feats, threshold):
     """The law's λ_c minus the FE's, one per trilayer geometry, and with it the smaller of the
     two (where both lie past the campaign's λ, no design of it is decided by the threshold)."""
     seen = {}
-    for tri, _, ratio, _, lam_c, g, n, _, rho, thick in feats:
-        if tri and lam_c:
-            s_c = float(_critical(threshold, ratio, n, rho, thick))
+    for f in feats:
+        if f.tri and f.lam_c:
+            s_c = float(_critical(threshold, f.ratio, f.n, f.rho, f.thick))
             law = 1.0 / (1.0 - min(s_c, 1.0 - 1e-12))
-            seen[g] = (law - lam_c, min(law, lam_c))
+            seen[f.geometry] = (law - f.lam_c, min(law, f.lam_c))
     return np.array(list(seen.values())).reshape(-1, 2)
 
 
@@ -602,7 +609,7 @@ def cross_validate(rows, *, folds=8, margin=0.1, seed=0) -> dict:
         kirigami, t_k, w_over_L, hl_fe, hl_calibrated, hl_paper).
     """
     feats = _features(rows)
-    geometries = sorted({f[5] for f in feats})
+    geometries = sorted({f.geometry for f in feats})
     rng = np.random.default_rng(seed)
     order = rng.permutation(len(geometries))
     fold_of = {geometries[i]: k % folds for k, i in enumerate(order)}
@@ -610,7 +617,7 @@ def cross_validate(rows, *, folds=8, margin=0.1, seed=0) -> dict:
     predicted = np.full(len(feats), np.nan)
     lam_c_err = []
     for k in range(folds):
-        held = np.array([fold_of[f[5]] == k for f in feats])
+        held = np.array([fold_of[f.geometry] == k for f in feats])
         train = [f for f, h in zip(feats, held) if not h]
         threshold, _, _ = _threshold_fit(train)
         params = _fit_heights(train, threshold, _used(train, margin))
@@ -619,8 +626,8 @@ def cross_validate(rows, *, folds=8, margin=0.1, seed=0) -> dict:
             continue
         predicted[held] = _predict(params, threshold, _columns(test)[0])
         lam_c_err.extend(_threshold_errors(test, threshold).tolist())
-    hl = np.array([f[3] for f in feats])
-    tri = np.array([f[0] for f in feats])
+    hl = np.array([f.hl for f in feats])
+    tri = np.array([f.tri for f in feats])
     err = np.where(use, predicted / np.where(use, hl, 1.0) - 1.0, 0.0)
     out = dict(
         folds=folds,

@@ -65,6 +65,14 @@ def _fitted(name: str, optional: bool = False) -> float:
     return float(constants.get(name, 0.0) if optional else constants[name])
 
 
+def _factor(argument: str, value, name: str) -> float:
+    """One of the law's optional factors: ``value`` (checked >= 0) if given, else the fitted
+    constant ``name`` (0 where the calibration has none)."""
+    if value is None:
+        return _fitted(name, optional=True)
+    return float(v.nonnegative(argument, value))
+
+
 def mismatch_law(ratio, n, rho, c, b, k, g, h=0.0, thick=0.0):
     """s_c = q/(1 + h T + g q), q = c n^b (1 + k ρ) · ``ratio`` with ``ratio`` = D/(Y L²) and
     T = ``thick``: the threshold law on its ingredients [-] (module text; arrays broadcast).
@@ -190,21 +198,9 @@ def critical_mismatch(
     """
     c = threshold_constant() if constant is None else float(v.nonnegative("constant", constant))
     b = coverage_exponent() if exponent is None else float(v.check("exponent", exponent, lo=0.0))
-    k = (
-        _fitted("threshold_kirigami_constant", optional=True)
-        if kirigami is None
-        else float(v.nonnegative("kirigami", kirigami))
-    )
-    g = (
-        _fitted("threshold_saturation", optional=True)
-        if saturation is None
-        else float(v.nonnegative("saturation", saturation))
-    )
-    h = (
-        _fitted("threshold_thickness_constant", optional=True)
-        if thickness is None
-        else float(v.nonnegative("thickness", thickness))
-    )
+    k = _factor("kirigami", kirigami, "threshold_kirigami_constant")
+    g = _factor("saturation", saturation, "threshold_saturation")
+    h = _factor("thickness", thickness, "threshold_thickness_constant")
     n = np.asarray(design.n, dtype=float)
     rho = np.asarray(kirigami_share(design), dtype=float)
     thick = np.asarray(thickness_share(design), dtype=float)
