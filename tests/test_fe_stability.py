@@ -165,3 +165,17 @@ def test_the_branch_predictor_is_exact_on_a_quartic_pitchfork():
     w = lambda s: a * s + b * s**2 + c * s**3 + d * s**4  # noqa: E731
     got = _extrapolate([(0.3, w(0.3)), (0.45, w(0.45))], 0.6, (source, sign))
     np.testing.assert_allclose(got, w(0.6), rtol=1e-12, atol=1e-12)
+
+
+def test_the_hermite_predictor_is_exact_on_a_cubic_path():
+    # any cubic w(s) = a + b s + c s² + d s³ is fixed by its values and slopes at two points
+    from kiricalc.fe.stability import _hermite
+
+    rng = np.random.default_rng(2)
+    a, b, c, d = rng.standard_normal((4, 9))
+    w = lambda s: a + b * s + c * s**2 + d * s**3  # noqa: E731
+    dw = lambda s: b + 2 * c * s + 3 * d * s**2  # noqa: E731
+    s0, s1 = 0.31, 0.42
+    for s in (0.42, 0.53, 0.7):
+        got = _hermite((s0, w(s0), dw(s0)), (s1, w(s1), dw(s1)), s)
+        np.testing.assert_allclose(got, w(s), rtol=1e-12, atol=1e-12)

@@ -597,6 +597,24 @@ def _extrapolate(points, s, mirror=None):
     return polynomial_through(points, s)
 
 
+def _hermite(a, b, s):
+    """The cubic in s through two states with their slopes, ``a`` = (s_a, w_a, dw/ds at s_a) and
+    ``b`` likewise, evaluated at s: beyond s_b, the predictor of a path whose slopes are known.
+
+    >>> float(_hermite((0.0, 0.0, 0.0), (1.0, 1.0, 3.0), 2.0))  # s³
+    8.0
+    """
+    (s0, w0, d0), (s1, w1, d1) = a, b
+    h = s1 - s0
+    t = (s - s0) / h
+    return (
+        (2 * t**3 - 3 * t**2 + 1) * w0
+        + (t**3 - 2 * t**2 + t) * h * d0
+        + (3 * t**2 - 2 * t**3) * w1
+        + (t**3 - t**2) * h * d1
+    )
+
+
 def _follow_snap(problem: Problem, u, rtol: float, budget: int):
     """Newton from ``u`` with ``budget`` iterations and as much patience: (u, report), or None
     when it does not converge. Where plain Newton does not land, a damped one (a descent to a
@@ -622,11 +640,10 @@ def follow_branch(
     on_target=None,
     progress=None,
     rtol: float = 1e-8,
-    path_rtol: float = 1e-4,
-    tight_rtol: float = 1e-5,
+    path_rtol: float = 1e-5,
     max_iter: int = 25,
     first_step: float = 0.05,
-    max_ds: float = 0.1,
+    max_ds: float = 0.11,
     min_ds: float = 2e-3,
     snap_iter: int = 80,
 ):
@@ -636,17 +653,26 @@ def follow_branch(
     (the height grows like s): the first state comes from :func:`branch_guess` at
     λ_c + ``first_step`` (or the first target, if nearer; where Newton fails from it, at a
     quarter and a sixteenth of that step). Each next one is predicted from the
-    flat branch continued past λ_c plus w(s), the states' departure from it, extrapolated by
-    the polynomial in s through the last three (w = 0 at s = 0 the first of them; with the
-    stack's ``mirror`` each also stands at −s, see :func:`_extrapolate`): the flat part's
-    drift with λ (the substrate thinning, ∝ s²) would spoil a plain secant in s.
+    flat branch continued past λ_c plus w(s), the states' departure from it: the flat part's
+    drift with λ (the substrate thinning, ∝ s²) would spoil a plain secant in s. w is
+    extrapolated by the cubic through the last two states and their slopes dw/ds
+    (:func:`_hermite`; a slope is du/dλ from the converged state's own factor,
+    :func:`~kiricalc.fe.solve.path_tangent`, a back-solve), and where a slope is missing (the
+    first step, after a snap) by the polynomial in s through the last three states (w = 0 at
+    s = 0 the first of them; with the stack's ``mirror`` each also stands at −s, see
+    :func:`_extrapolate`). Every state is solved to ``rtol``, its last iterations chord steps
+    ending on one Newton step (:func:`~kiricalc.fe.solve.newton_fixed`): a slope from a
+    looser state misleads the cubic more than the iterations it saves. After a step that
+    failed or took more than 8 factorisations the branch counts as hard: from there on the
+    states between targets, which only carry the predictor, are solved to ``path_rtol`` by
+    plain Newton and predicted by the polynomial. A target that converged on a saddle (its
+    tangent's inertia) is left by a damped descent along its most unstable mode
+    (:func:`_off_saddle`, a "descent from a saddle" step).
 
-    ``rtol`` is Newton's relative tolerance at the targets, ``path_rtol`` at the states
-    between them, which only carry the predictor: after the first failed step, ``tight_rtol``
-    (the last state is polished to it). ``max_ds`` and ``min_ds`` bound the step in s. Where
-    the smallest step fails, the branch may fold: Newton then follows the snap from the last
-    state for up to ``snap_iter`` iterations (once per state), and the path goes on from where
-    it lands (a "snap" step) or, failing that, raises.
+    ``max_ds`` and ``min_ds`` bound the step in s. Where the smallest step fails, the branch
+    may fold: Newton then follows the snap from the last state (to ``path_rtol``) for up to
+    ``snap_iter`` iterations (once per state), and the path goes on from where it lands (a
+    "snap" step) or, failing that, raises.
 
     Returns
     -------
@@ -668,7 +694,7 @@ def follow_branch(
             u, rep = newton(
                 problem,
                 guess,
-                rtol=rtol if lam1 == targets[0] else path_rtol,
+                rtol=rtol,
                 max_iter=2 * max_iter,
                 patience=2 * max_iter,
             )
@@ -710,6 +736,14 @@ def follow_branch(
     # w(s) = u − flat(λ): smooth in s, 0 at s = 0 (the pitchfork: aφ s + O(s²))
     history = [(0.0, np.zeros_like(u)), (np.sqrt(lam - lam_c), u - flat(lam))]
     ds = min(max_ds, 0.5 * history[-1][0])  # the first step: half again the first state's s
+
+    def slope(lam_, u_):
+        # dw/ds = 2s (du/dλ − the flat branch's du/dλ), with the factor the solve left
+        du = path_tangent(problem, set_lam, u_, lam_)
+        return None if du is None else 2 * np.sqrt(lam_ - lam_c) * (du - th.du_dlam)
+
+    slopes = [None, slope(lam, u)]  # of the states in history (none at s = 0)
+    hard = False  # a step failed or was slow: the branch is hard from here on (see above)
     snapped_at = None
     for target in targets:
         s_target = np.sqrt(target - lam_c)
@@ -719,25 +753,31 @@ def follow_branch(
             if s_target - s_trial < 0.25 * ds:
                 s_trial = s_target
             trial = target if s_trial == s_target else lam_c + s_trial**2
-            guess = flat(trial) + _extrapolate(history[-3:], s_trial, mirror)
+            if not hard and len(slopes) >= 2 and slopes[-1] is not None and slopes[-2] is not None:
+                (s0, w0), (s1, w1) = history[-2:]
+                w = _hermite((s0, w0, slopes[-2]), (s1, w1, slopes[-1]), s_trial)
+            else:
+                w = _extrapolate(history[-3:], s_trial, mirror)
+            guess = flat(trial) + w
             set_lam(trial)
             if not np.isfinite(problem.energy(guess)):
                 guess = u
+            # a target's (and while the branch is easy every state's) last iterations are
+            # chord steps ending on one Newton step, whose factor serves the slope and the
+            # stability check; on a hard stretch the states between targets only carry the
+            # predictor: plain Newton to path_rtol
+            exact = trial == target or not hard
             try:
-                # a target's last iterations are chord steps (newton_fixed) and end on one
-                # Newton step, whose factor its stability check reads. The states between
-                # targets carry the predictor: plain Newton there, whose states lie far below
-                # the tolerance (chord-converged ones move the path through a fold)
-                at_target = trial == target
                 u_new, rep = newton(
                     problem,
                     guess,
-                    rtol=rtol if at_target else path_rtol,
+                    rtol=rtol if exact else path_rtol,
                     max_iter=max_iter,
-                    chord=CHORD_CONTRACTION if at_target else 0.0,
-                    polish=at_target,
+                    chord=CHORD_CONTRACTION if exact else 0.0,
+                    polish=exact,
                 )
             except NewtonFailure as err:
+                hard = True
                 ds = 0.5 * (s_trial - s)  # the step actually tried, halved
                 if ds < min_ds and not snapped_at == lam:
                     # even the smallest step fails: the branch may fold here (a flap of bare
@@ -748,6 +788,7 @@ def follow_branch(
                     if snapped is not None:
                         (u, rep), lam = snapped, trial
                         history = [(s_trial, u - flat(lam))]  # no extrapolation across a snap
+                        slopes = [None]
                         steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "snap"))
                         ds = 4 * min_ds
                         continue
@@ -760,16 +801,6 @@ def follow_branch(
                         u,
                         steps,
                     ) from None
-                if path_rtol > tight_rtol:
-                    # a hard stretch of the branch: the states that carry the predictor are
-                    # polished, and those to come solved, to the tighter tolerance
-                    path_rtol = tight_rtol
-                    set_lam(lam)
-                    try:
-                        u, _ = newton(problem, u, rtol=tight_rtol, max_iter=max_iter)
-                    except NewtonFailure:
-                        continue  # it carries the predictor as solved before
-                    history[-1] = (history[-1][0], u - flat(lam))
                 continue
             lam, u = trial, u_new
             history = history[-2:] + [(s_trial, u - flat(lam))]
@@ -780,6 +811,38 @@ def follow_branch(
                 ds = min(1.5 * ds, max_ds)
             elif rep.newton_steps > 8:
                 ds *= 0.7
+                hard = True  # a slow solve: the cubic's slopes may lead astray from here
+            slopes = slopes[-2:] + [None if hard else slope(lam, u)]
+        descended = _off_saddle(problem, u, rtol, snap_iter)
+        if descended is not None:
+            # Newton found an equilibrium that is no minimum (a crease of bare substrate
+            # turned the wrong way, say): the sheet is where the descent from it lands
+            u, rep = descended
+            history, slopes = [(np.sqrt(lam - lam_c), u - flat(lam))], [None]
+            steps.append(
+                Step(lam, rep.iterations, rep.residual, rep.energy, "descent from a saddle")
+            )
+            hard = True
         if on_target is not None:
             on_target(lam, u, steps)
     return u, steps
+
+
+def _off_saddle(problem: Problem, u, rtol: float, budget: int):
+    """Where the converged ``u`` is a saddle (its tangent's inertia), the minimum a damped Newton
+    descends to from u pushed along the most unstable mode, either way (a push of 1e-3
+    length_scale at the mode's largest displacement): (u, report), or None when ``u`` is a
+    minimum or neither descent lands on one."""
+    if not problem.inertia(u):
+        return None
+    _, modes = unstable_modes(problem, u, 1)
+    v = modes[0] / np.abs(modes[0]).max()
+    for sign in (1.0, -1.0):
+        try:
+            found = newton(problem, u + sign * 1e-3 * problem.length_scale * v, rtol=rtol,
+                           max_iter=budget, patience=budget, damped=True)  # fmt: skip
+        except NewtonFailure:
+            continue
+        if problem.inertia(found[0]) == 0:
+            return found
+    return None
