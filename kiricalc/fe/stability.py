@@ -662,10 +662,10 @@ def follow_branch(
     s = 0 the first of them; with the stack's ``mirror`` each also stands at −s, see
     :func:`_extrapolate`). Every state is solved to ``rtol``, its last iterations chord steps
     ending on one Newton step (:func:`~kiricalc.fe.solve.newton_fixed`): a slope from a
-    looser state misleads the cubic more than the iterations it saves. After a step that
-    failed or took more than 8 factorisations the branch counts as hard: from there on the
-    states between targets, which only carry the predictor, are solved to ``path_rtol`` by
-    plain Newton and predicted by the polynomial. A target that converged on a saddle (its
+    looser state misleads the cubic more than the iterations it saves. After a failed step
+    the branch counts as hard: from there on the states between targets, which only carry
+    the predictor, are solved to ``path_rtol`` by plain Newton and predicted by the
+    polynomial. A target that converged on a saddle (its
     tangent's inertia) is left by a damped descent along its most unstable mode
     (:func:`_off_saddle`, a "descent from a saddle" step).
 
@@ -743,7 +743,7 @@ def follow_branch(
         return None if du is None else 2 * np.sqrt(lam_ - lam_c) * (du - th.du_dlam)
 
     slopes = [None, slope(lam, u)]  # of the states in history (none at s = 0)
-    hard = False  # a step failed or was slow: the branch is hard from here on (see above)
+    hard = False  # a step failed: the branch is hard from here on (see above)
     snapped_at = None
     for target in targets:
         s_target = np.sqrt(target - lam_c)
@@ -811,7 +811,6 @@ def follow_branch(
                 ds = min(1.5 * ds, max_ds)
             elif rep.newton_steps > 8:
                 ds *= 0.7
-                hard = True  # a slow solve: the cubic's slopes may lead astray from here
             slopes = slopes[-2:] + [None if hard else slope(lam, u)]
         descended = _off_saddle(problem, u, rtol, snap_iter)
         if descended is not None:
