@@ -665,9 +665,9 @@ def follow_branch(
     looser state misleads the cubic more than the iterations it saves. After a failed step
     the branch counts as hard: from there on the states between targets, which only carry
     the predictor, are solved to ``path_rtol`` by plain Newton and predicted by the
-    polynomial. A target that converged on a saddle (its
-    tangent's inertia) is left by a damped descent along its most unstable mode
-    (:func:`_off_saddle`, a "descent from a saddle" step).
+    polynomial. A target that converged on a saddle (its tangent's inertia) is left by a
+    damped descent along its most unstable mode (:func:`_off_saddle`, a "descent from a
+    saddle" step).
 
     ``max_ds`` and ``min_ds`` bound the step in s. Where the smallest step fails, the branch
     may fold: Newton then follows the snap from the last state (to ``path_rtol``) for up to
@@ -733,16 +733,16 @@ def follow_branch(
         # the flat branch continued past λ_c to first order: the buckled states' even drift
         return th.state + (lam_ - lam_c) * th.du_dlam
 
-    # w(s) = u − flat(λ): smooth in s, 0 at s = 0 (the pitchfork: aφ s + O(s²))
-    history = [(0.0, np.zeros_like(u)), (np.sqrt(lam - lam_c), u - flat(lam))]
+    def point(lam_, u_, with_slope):
+        # (s, w, dw/ds): w(s) = u − flat(λ), smooth in s, 0 at s = 0 (the pitchfork:
+        # aφ s + O(s²)); dw/ds = 2s (du/dλ − the flat branch's du/dλ), with the factor the solve
+        # left (None: not asked for, or no factor)
+        s_ = np.sqrt(lam_ - lam_c)
+        du = path_tangent(problem, set_lam, u_, lam_) if with_slope else None
+        return s_, u_ - flat(lam_), None if du is None else 2 * s_ * (du - th.du_dlam)
+
+    history = [(0.0, np.zeros_like(u), None), point(lam, u, True)]
     ds = min(max_ds, 0.5 * history[-1][0])  # the first step: half again the first state's s
-
-    def slope(lam_, u_):
-        # dw/ds = 2s (du/dλ − the flat branch's du/dλ), with the factor the solve left
-        du = path_tangent(problem, set_lam, u_, lam_)
-        return None if du is None else 2 * np.sqrt(lam_ - lam_c) * (du - th.du_dlam)
-
-    slopes = [None, slope(lam, u)]  # of the states in history (none at s = 0)
     hard = False  # a step failed: the branch is hard from here on (see above)
     snapped_at = None
     for target in targets:
@@ -753,11 +753,10 @@ def follow_branch(
             if s_target - s_trial < 0.25 * ds:
                 s_trial = s_target
             trial = target if s_trial == s_target else lam_c + s_trial**2
-            if not hard and len(slopes) >= 2 and slopes[-1] is not None and slopes[-2] is not None:
-                (s0, w0), (s1, w1) = history[-2:]
-                w = _hermite((s0, w0, slopes[-2]), (s1, w1, slopes[-1]), s_trial)
+            if not hard and len(history) >= 2 and all(p[2] is not None for p in history[-2:]):
+                w = _hermite(history[-2], history[-1], s_trial)
             else:
-                w = _extrapolate(history[-3:], s_trial, mirror)
+                w = _extrapolate([p[:2] for p in history[-3:]], s_trial, mirror)
             guess = flat(trial) + w
             set_lam(trial)
             if not np.isfinite(problem.energy(guess)):
@@ -787,8 +786,7 @@ def follow_branch(
                     snapped = _follow_snap(problem, u, path_rtol, snap_iter)
                     if snapped is not None:
                         (u, rep), lam = snapped, trial
-                        history = [(s_trial, u - flat(lam))]  # no extrapolation across a snap
-                        slopes = [None]
+                        history = [point(lam, u, False)]  # no extrapolation across a snap
                         steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "snap"))
                         ds = 4 * min_ds
                         continue
@@ -803,7 +801,6 @@ def follow_branch(
                     ) from None
                 continue
             lam, u = trial, u_new
-            history = history[-2:] + [(s_trial, u - flat(lam))]
             steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "buckled branch"))
             if progress is not None:
                 progress(lam)
@@ -811,13 +808,13 @@ def follow_branch(
                 ds = min(1.5 * ds, max_ds)
             elif rep.newton_steps > 8:
                 ds *= 0.7
-            slopes = slopes[-2:] + [None if hard else slope(lam, u)]
+            history = history[-2:] + [point(lam, u, not hard)]
         descended = _off_saddle(problem, u, rtol, snap_iter)
         if descended is not None:
             # Newton found an equilibrium that is no minimum (a crease of bare substrate
             # turned the wrong way, say): the sheet is where the descent from it lands
             u, rep = descended
-            history, slopes = [(np.sqrt(lam - lam_c), u - flat(lam))], [None]
+            history = [point(lam, u, False)]
             steps.append(
                 Step(lam, rep.iterations, rep.residual, rep.energy, "descent from a saddle")
             )
@@ -835,6 +832,8 @@ def _off_saddle(problem: Problem, u, rtol: float, budget: int):
     if not problem.inertia(u):
         return None
     _, modes = unstable_modes(problem, u, 1)
+    if not modes:  # the inertia read off a factor next to u; at u itself it is a minimum
+        return None
     v = modes[0] / np.abs(modes[0]).max()
     for sign in (1.0, -1.0):
         try:
