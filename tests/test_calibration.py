@@ -380,10 +380,12 @@ def test_the_shipped_calibration_states_its_provenance_range_and_held_out_error(
     rows = cal.read_rows(data)
     assert len(rows) == doc["provenance"]["rows"]
     refit = cal.fit(rows)["constants"]
-    # the least-squares minimum is flat enough that another machine's BLAS kernels move the
-    # constants' eighth digit (seen: 6e-9 relative)
+    # the least-squares minimum is flat along a few combinations of the bilayer's constants, so
+    # that another machine's BLAS kernels or another SciPy move their seventh digit (seen: 6e-9
+    # relative on one machine, 4e-7 for beta_bilayer with SciPy 1.17); a stale fit or another
+    # dataset moves them by far more
     for key, value in doc["constants"].items():
-        assert refit[key] == pytest.approx(value, rel=1e-7), key
+        assert refit[key] == pytest.approx(value, rel=1e-5), key
 
 
 def test_the_shipped_law_is_near_the_fe_on_the_reference_cross():

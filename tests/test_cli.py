@@ -645,7 +645,7 @@ def test_calibrate_shows_the_law_in_use_and_refits_a_campaign(tmp_path, monkeypa
     assert out.exists() and json.loads(out.read_text())["constants"] == refit["constants"]
     # to the least-squares minimum's flatness across machines (tests/test_calibration.py)
     for key, value in shown["constants"].items():
-        assert refit["constants"][key] == pytest.approx(value, rel=1e-7)
+        assert refit["constants"][key] == pytest.approx(value, rel=1e-5)
     assert refit["cross_validation"]["folds"] == 4
     # KIRICALC_CALIBRATION makes every command use it
     changed = dict(json.loads(out.read_text()))
