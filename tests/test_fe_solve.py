@@ -182,6 +182,20 @@ def test_a_chord_that_stalls_hands_back_to_newton():
     assert rep.chords > 0 and well.linear.factorizations > 1
 
 
+def test_a_loose_lead_tries_the_chord_after_a_slow_newton_step():
+    # from far out Newton's steps on the double well shrink the residual less than fourfold: a
+    # lead of 0.75 lets such a step hand its factor on (one back-substitution on trial), and the
+    # chord, held to fourfold, lands on the same minimum with a factorisation fewer
+    start = np.array([6.0, 1.0])
+    strict, loose = DoubleWell(), DoubleWell()
+    u_strict, _ = newton(strict, start, rtol=1e-12, max_iter=80, patience=80, chord=0.25)
+    u, rep = newton(loose, start, rtol=1e-12, max_iter=80, patience=80, chord=0.25,
+                    chord_lead=0.75)  # fmt: skip
+    assert u == pytest.approx(u_strict, abs=1e-12) and u == pytest.approx([1.0, 0.0], abs=1e-12)
+    assert loose.linear.factorizations < strict.linear.factorizations
+    assert rep.chords > 0
+
+
 class WalledWell(DoubleWell):
     """The double well with states past x = 1.02 impossible (infinite energy, like inverted
     elements)."""

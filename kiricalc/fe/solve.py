@@ -296,6 +296,7 @@ def newton(
     max_rounds=10,
     damped=False,
     chord=0.0,
+    chord_lead=None,
     polish=False,
 ):
     """Minimise the problem's energy from ``u0``; returns (u, NewtonReport).
@@ -309,8 +310,9 @@ def newton(
     on from there with it, for at most ``max_rounds`` new pairings and ``max_iter`` iterations
     in all. A pairing is searched afresh only where the surfaces have moved since the last
     search by more than its terms' ``stale`` test allows (each search costs about one
-    iteration). ``chord`` is the contraction that lets a step reuse the last factor, and
-    ``polish`` ends a chord on one Newton step (:func:`newton_fixed`; by default neither).
+    iteration). ``chord`` and ``chord_lead`` are the contractions that let a step reuse the last
+    factor, and ``polish`` ends a chord on one Newton step (:func:`newton_fixed`; by default
+    no chord).
 
     Raises
     ------
@@ -329,20 +331,22 @@ def newton(
             patience=patience,
             damped=damped,
             chord=chord,
+            chord_lead=chord_lead,
             polish=polish,
         )
     release = getattr(problem, "release", lambda: None)
     release()
     try:
         return _newton_paired(
-            problem, u, max_iter, rtol, line_search, patience, max_rounds, damped, chord, polish
-        )
+            problem, u, max_iter, rtol, line_search, patience, max_rounds, damped, chord,
+            chord_lead, polish,
+        )  # fmt: skip
     finally:
         release()  # what a restart held is the solve's own
 
 
 def _newton_paired(problem, u, max_iter, rtol, line_search, patience, max_rounds, damped,
-                   chord, polish):  # fmt: skip
+                   chord, chord_lead, polish):  # fmt: skip
     """:func:`newton`'s rounds of frozen pairings (its text)."""
     tol = rtol * problem.force_scale
     # a problem that cannot tell (a stand-in without ``stale``) is searched every time
@@ -362,6 +366,7 @@ def _newton_paired(problem, u, max_iter, rtol, line_search, patience, max_rounds
             patience=patience,
             damped=damped,
             chord=chord,
+            chord_lead=chord_lead,
             polish=polish,
         )
         used += rep.iterations
@@ -418,11 +423,18 @@ def _damped_direction(problem: Problem, K, r, sigma: float):
             raise NewtonFailure("the damped tangent stays indefinite")
 
 
-#: where a solve takes chord steps (newton_fixed's ``chord``; a target's solve on the buckled
-#: branch): a Newton step that shrank the residual at least this much lets the next step reuse
-#: its factor (no tangent, no factorisation), and the chord goes on while each of its steps
-#: shrinks the residual as much
+#: where a solve takes chord steps (a state's solve on the buckled branch; newton_fixed's
+#: ``chord`` and ``chord_lead``): a chord step (the last factor again: no tangent, no
+#: factorisation) follows a full Newton step that shrank the residual to at most
+#: CHORD_LEAD of its value, and the chord goes on while each of its steps shrinks it to at
+#: most CHORD_CONTRACTION. The lead is loose because a first chord step is a cheap trial (one
+#: back-substitution, and the next step is Newton's if it fails), and on a buckled sheet
+#: Newton's later steps often shrink the residual only two- or threefold: correcting the soft
+#: bending mode stretches the mid-surface, and leaves a residual in the stiff membrane modes,
+#: which are nearly linear, so that the same factor removes most of it. The chord itself stays
+#: strict: a stale factor that converges slowly costs more steps than a fresh one
 CHORD_CONTRACTION = 0.25
+CHORD_LEAD = 0.75
 
 
 def _polished(problem: Problem, u, rnorm: float, energy: float):
@@ -443,7 +455,7 @@ def _polished(problem: Problem, u, rnorm: float, energy: float):
 
 
 def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=True, patience=6,
-                 damped=False, chord=0.0, polish=False):  # fmt: skip
+                 damped=False, chord=0.0, chord_lead=None, polish=False):  # fmt: skip
     """Newton on the problem as it stands (a frozen contact pairing stays frozen); returns
     (u, NewtonReport). :func:`newton` is the solve to call: it re-pairs around this.
 
@@ -461,11 +473,12 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
     solved again from the same state (a Levenberg-Marquardt rejection, one iteration).
 
     Near the solution the tangent barely changes between iterates, and its factorisation costs
-    more than the rest of an iteration. So after a step that shrank the residual by at least
-    ``chord`` (and took the full step), the next one reuses the last factor (a chord step of
-    modified Newton, converging linearly at a rate set by the tangent's change); the chord
-    goes on while its steps shrink the residual as much, and the first that does not, or that
-    needs a shorter step, hands back to full Newton. ``chord=0`` (the default) turns it off:
+    more than the rest of an iteration. So after a Newton step that shrank the residual to at
+    most ``chord_lead`` of its value (and took the full step; None: ``chord``), the next one
+    reuses the last factor (a chord step of modified Newton, converging linearly at a rate set
+    by the tangent's change); the chord goes on while its steps shrink the residual to at most
+    ``chord`` of its value, and the first that does not, or that needs a shorter step, hands
+    back to full Newton. ``chord=0`` (the default) turns it off:
     a chord ends just below the tolerance, where Newton's last step lands far below it, and
     it leaves an older factor for whatever reads the last one next. ``polish`` answers both:
     a solve that converged on a chord step takes one more Newton step from there (the
@@ -481,6 +494,7 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
     sigma = 0.0
     previous = None  # the residual before the last step, when that step may lead a chord
     chords, on_chord = 0, False  # on_chord: the last step was a chord step
+    lead = chord if chord_lead is None else chord_lead
     kept = None  # (r, K) at the state whose damped step the energy rejected
     for it in range(max_iter + 1):
         # after a rejected damped step the state, and so its residual, are those kept
@@ -497,6 +511,8 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
         if it >= patience and rnorm > first:
             # damped steps without progress: cutting the continuation step is cheaper
             raise NewtonFailure(f"residual not decreasing after {it} iterations ({rnorm:.3e} N)")
+        # a chord goes on at the chord's rate; a Newton step leads one at the lead's
+        needed = chord if on_chord else lead
         du_free, on_chord = None, False
         if kept is not None:
             # the last damped step was rejected at this very state: its tangent again, damped more
@@ -505,7 +521,7 @@ def newton_fixed(problem: Problem, u0, *, max_iter=30, rtol=1e-9, line_search=Tr
         elif (
             not damped
             and previous is not None
-            and rnorm <= chord * previous
+            and rnorm <= needed * previous
             and problem.factored_state is not None
         ):
             du_free = problem.linear.solve_with_last_factor(-r)

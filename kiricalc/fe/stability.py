@@ -33,6 +33,7 @@ import numpy as np
 
 from .solve import (
     CHORD_CONTRACTION,
+    CHORD_LEAD,
     FESolveError,
     NewtonFailure,
     Problem,
@@ -773,6 +774,7 @@ def follow_branch(
                     rtol=rtol if exact else path_rtol,
                     max_iter=max_iter,
                     chord=CHORD_CONTRACTION if exact else 0.0,
+                    chord_lead=CHORD_LEAD if exact else None,
                     polish=exact,
                 )
             except NewtonFailure as err:
