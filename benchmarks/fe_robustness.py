@@ -65,6 +65,8 @@ def check(point):
             factorizations=res.factorizations,
             # the quick level solves again with two substrate layers where one fails
             substrate_layers=res.mesh.substrate_sublayers,
+            # a trilayer whose buckled branch failed: solved again along the imperfection path
+            fallback=res.fallback,
         )
     except FESolveError as err:
         row.update(ok=False, error=str(err), lam_converged=err.lam_converged)
@@ -113,7 +115,9 @@ def main(workers):
         f"\n{len(ok)} of {len(rows)} converged, {len(trusted)} trusted; "
         f"time per design: median {times[len(times) // 2]:.1f} s, max {times[-1]:.1f} s; "
         f"{wall:.0f} s wall on {workers} processes; "
-        f"{sum(r.get('substrate_layers') == 2 for r in ok)} solved again with two substrate layers"
+        f"{sum(r.get('fallback') == 'imperfection path' for r in ok)} solved again along the "
+        "imperfection path, "
+        f"{sum(r.get('substrate_layers') == 2 for r in ok)} with two substrate layers"
     )
     for r in rows:
         if not r["ok"]:

@@ -462,6 +462,17 @@ def test_verify_reproduces_a_buckled_cross(tmp_path):
     assert "contact" in out["effects"]
 
 
+def test_verify_says_when_a_trilayer_s_state_came_by_the_imperfection_path():
+    # Scene.run's fallback after a failed buckled branch (tests/test_fe_scene.py runs it): the
+    # threshold is still the flat branch's, and the line must not call the trilayer asymmetric
+    from kiricalc.cli.fe import _threshold_line
+
+    line = _threshold_line("imperfection", 1.31673, None, "imperfection path")
+    assert "lambda_c = 1.31673" in line and "buckled branch failed" in line
+    assert "not symmetric" not in line
+    assert "not symmetric" in _threshold_line("imperfection", None, None)
+
+
 def test_threshold_command():
     # a bilayer needs no solve; tests/test_fe_stability.py solves the cross
     out = run_json(

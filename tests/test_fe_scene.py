@@ -1,6 +1,7 @@
 """Real FE solves of scenes: effects, symmetry, mesh levels, hard cases, honest failure."""
 
 import math
+import types
 from pathlib import Path
 
 import meshio
@@ -242,30 +243,78 @@ def test_starved_solve_raises_with_last_converged_state():
     assert all(step.lam <= err.lam_converged + 1e-3 for step in err.path)
 
 
-@pytest.mark.parametrize("one, two", [(1.88, 1.63), (1.63, 1.88), (1.7, 1.7)])
-def test_when_the_retry_fails_too_the_attempt_that_got_farther_is_reported(monkeypatch, one, two):
-    # the quick level's two attempts stand in: each fails where its layer count says
-    import kiricalc.fe.driver
+def _failing_where(stopped):
+    """A stand-in for the driver's run_scene that fails each scene where ``stopped`` says, by
+    its (path, substrate layers); a scene not listed converges (a stand-in result)."""
 
-    stopped = {1: one, 2: two}
-
-    def failing(scene, progress=None):
-        layers = scene.mesh_plan().substrate_sublayers
-        err = FESolveError("step too small", stopped[layers] + 0.01, stopped[layers],
-                           np.full(3, float(layers)), [])  # fmt: skip
-        err.results, err.scene = [f"targets of {layers}"], scene
+    def run(scene, progress=None):
+        key = (scene.branch, scene.mesh_plan().substrate_sublayers)
+        if key not in stopped:
+            return types.SimpleNamespace(solves=[], scene=scene, lam_c=None, threshold=None,
+                                         fallback=None, factorizations=5)  # fmt: skip
+        lam = stopped[key]
+        err = FESolveError("step too small", lam + 0.01, lam, np.full(3, float(key[1])), [])
+        err.results, err.scene = [f"targets of {key}"], scene
+        err.lam_c, err.threshold = 1.3, f"threshold of {key}"
+        linear = types.SimpleNamespace(factorizations=40)
+        err.built = types.SimpleNamespace(problem=types.SimpleNamespace(linear=linear))
         raise err
 
-    monkeypatch.setattr(kiricalc.fe.driver, "run_scene", failing)
+    return run
+
+
+@pytest.mark.parametrize("one, imperfect, two", [(1.88, 1.5, 1.63), (1.63, 1.5, 1.88),
+                                                 (1.7, 1.5, 1.7), (1.6, 1.9, 1.7)])  # fmt: skip
+def test_when_every_retry_fails_the_attempt_that_got_farther_is_reported(
+    monkeypatch, one, imperfect, two
+):
+    # the quick level's three attempts stand in: the buckled branch and the imperfection path
+    # on one substrate layer, the buckled branch on two; each fails where the table says
+    import kiricalc.fe.driver
+
+    table = {("bifurcation", 1): one, ("imperfection", 1): imperfect, ("bifurcation", 2): two}
+    monkeypatch.setattr(kiricalc.fe.driver, "run_scene", _failing_where(table))
     with pytest.raises(FESolveError) as info:
         Scene.from_design(design(), lams=(2.0,)).run()
     err = info.value
-    layers = 1 if one > two else 2
-    assert err.lam_converged == max(one, two) and np.all(err.state == layers)
-    assert err.results == [f"targets of {layers}"]
-    assert err.scene.mesh_plan().substrate_sublayers == layers
-    other = "two" if layers == 1 else "one"
-    assert f"with {other} the path stopped at lam = {min(one, two):g}" in str(err)
+    # the farthest; of equals the later attempt
+    key = max(table, key=lambda k_: (table[k_], list(table).index(k_)))
+    assert err.lam_converged == max(table.values()) and np.all(err.state == key[1])
+    assert err.results == [f"targets of {key}"]
+    assert err.scene.branch == key[0] and err.scene.mesh_plan().substrate_sublayers == key[1]
+    names = {
+        ("bifurcation", 1): "buckled branch, one substrate layer",
+        ("imperfection", 1): "imperfection path, one substrate layer",
+        ("bifurcation", 2): "two substrate layers",
+    }
+    assert f"({names[key]};" in str(err)
+    for other in set(table) - {key}:
+        assert f"{names[other]}: stopped at lam = {table[other]:g}" in str(err)
+
+
+def test_a_failed_buckled_branch_is_solved_again_along_the_imperfection_path(monkeypatch):
+    import kiricalc.fe.driver
+
+    monkeypatch.setattr(kiricalc.fe.driver, "run_scene", _failing_where({("bifurcation", 1): 1.91}))
+    result = Scene.from_design(design(), lams=(2.0,)).run()
+    # the same mesh, the other path; the flat branch's threshold is kept, and it says so
+    assert result.scene.branch == "imperfection"
+    assert result.scene.mesh_plan().substrate_sublayers == 1
+    assert result.fallback == "imperfection path"
+    assert result.factorizations == 5 + 40  # the failed attempt's work counts
+    assert result.lam_c == 1.3 and result.threshold == "threshold of ('bifurcation', 1)"
+    assert "buckled branch failed" in result.solves[0] and "lam = 1.91" in result.solves[0]
+    # a path asked for is not replaced
+    with pytest.raises(FESolveError):
+        Scene.from_design(design(), lams=(2.0,), path="bifurcation", substrate_sublayers=1).run()
+    # nor does a bilayer (its own path is the imperfection path) take the buckled branch
+    monkeypatch.setattr(
+        kiricalc.fe.driver,
+        "run_scene",
+        _failing_where({("imperfection", 1): 1.5, ("imperfection", 2): 1.4}),  # fmt: skip
+    )
+    with pytest.raises(FESolveError, match="two substrate layers: stopped at lam = 1.4"):
+        Scene.from_design(design(stack="bilayer"), lams=(2.0,)).run()
 
 
 def test_vtu_export(quick_cross, tmp_path):

@@ -304,7 +304,7 @@ def _verify(
             f"only; where the {pattern.value}'s bare substrate folds at a kirigami edge, it may "
             "pass through the kirigami unseen"
         )
-    text += "\n" + _threshold_line(result.branch, result.lam_c, result.threshold)
+    text += "\n" + _threshold_line(result.branch, result.lam_c, result.threshold, result.fallback)
     text += weight_line(result)
     if vtu:
         text += f"\nwrote {vtu}"
@@ -357,7 +357,15 @@ def _both_states(result, payload) -> str:
     return text
 
 
-def _threshold_line(branch, lam_c, th) -> str:
+def _threshold_line(branch, lam_c, th, fallback=None) -> str:
+    if fallback == "imperfection path":
+        # a trilayer whose buckled branch failed, solved again along the imperfection path
+        found = (
+            f"buckling threshold lambda_c = {lam_c:.5f}: flat below it"
+            if lam_c is not None
+            else "buckling threshold not found"
+        )
+        return f"{found} (the buckled branch failed past it: the state is the imperfection path's)"
     if branch == "imperfection":
         return (
             "no buckling threshold: the stack is not symmetric, "

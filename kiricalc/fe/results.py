@@ -95,6 +95,10 @@ class FEResult:
     angle: float | None = None  # the opening of the simulated sector [rad] ("sector" model)
     _substrate_mid: float = field(default=0.0, repr=False)
     built: object = field(default=None, repr=False)  # the build.Model it was solved on
+    #: what solved the scene after its own path failed (Scene.run): "imperfection path" (a
+    #: trilayer whose buckled branch failed; lam_c and threshold are the flat branch's), "two
+    #: substrate layers" (the quick level's retry), or None
+    fallback: str | None = None
 
     def midsurface(self, lam: float | None = None, whole: bool = True) -> np.ndarray:
         """The substrate mid-surface's deformed nodes at ``lam`` (the last reported by default),
@@ -157,6 +161,7 @@ class FEResult:
             trusted=self.trusted,
             overlap_checked=self.overlap_checked,
             branch=self.branch,
+            fallback=self.fallback,
             lam_c=self.lam_c,
             threshold_lam_max=None if self.threshold is None else self.threshold.lam_max,
             solver=self.solver,

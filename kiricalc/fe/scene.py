@@ -136,24 +136,29 @@ DEFAULT_POISSON = 0.475
 BUILT_IN_FE_PATTERNS = ("cross", "full")
 
 
-def _farther(one_layer, two_layers):
-    """Of the quick level's two failed attempts (one and two substrate layers), the error of
-    the one whose last converged λ is the larger (two layers on a tie), its reason naming where
-    the other stopped; the attributes the driver put on it (targets reached, model, states)
-    are kept, so its state is read on its own mesh."""
+def _factorizations(err) -> int:
+    """The tangent factorisations a failed attempt spent (0 where it built no model): a
+    fallback's result counts them with its own."""
+    built = getattr(err, "built", None)
+    return 0 if built is None else int(built.problem.linear.factorizations)
+
+
+def _farthest(attempts):
+    """Of failed attempts, ``(name, FESolveError)`` in the order they ran, the error of the one
+    whose last converged λ is the largest (the later on a tie), its reason naming where each
+    other stopped; the attributes the driver put on it (targets reached, model, states) are
+    kept, so its state is read on its own mesh."""
     from .solve import FESolveError
 
-    if one_layer.lam_converged > two_layers.lam_converged:
-        far, near, name, other = one_layer, two_layers, "one", "two"
-    else:
-        far, near, name, other = two_layers, one_layer, "two", "one"
+    best = max(range(len(attempts)), key=lambda i: (attempts[i][1].lam_converged, i))
+    name, far = attempts[best]
+    others = "; ".join(
+        f"{other}: stopped at lam = {err.lam_converged:.6g}"
+        for i, (other, err) in enumerate(attempts)
+        if i != best
+    )
     err = FESolveError(
-        f"{far.reason} (with {name} substrate layers; with {other} the path stopped at "
-        f"lam = {near.lam_converged:.6g})",
-        far.lam_failed,
-        far.lam_converged,
-        far.state,
-        far.path,
+        f"{far.reason} ({name}; {others})", far.lam_failed, far.lam_converged, far.state, far.path
     )
     for key, value in vars(far).items():
         vars(err).setdefault(key, value)
@@ -619,33 +624,64 @@ class Scene:
     def run(self, progress=None):
         """Mesh, assemble the requested terms, solve, report: an :class:`FEResult`.
 
+        Two fallbacks follow a failed solve, each said first in ``solves`` and named by
+        ``fallback``. Where the buckled branch fails (``path`` "auto" on a trilayer: past λ_c
+        the branch may fold, e.g. where a flap of bare substrate curls, and its follower may
+        not find the far side), the scene is solved again on the same mesh along the
+        imperfection path, which reaches the target by another route; the result keeps the
+        flat branch's λ_c (``lam_c``, ``threshold``) and its ``branch`` reads "imperfection".
         The quick level's single element layer through the substrate cannot crease gradually
-        at the arm's edge; at large pre-stretch (λ ≈ 1.97 on the reference cross) it snaps
-        there, and the path may not find the far side. When the quick level (with no
-        through-thickness override) fails, the scene is solved again with two substrate
-        layers, and the result says so (``solves``, ``mesh``); if that fails too, the error of
-        the attempt that got farther along the path is raised (its last converged state is
-        the better start), its reason naming where the other stopped.
+        at the arm's edge; at large pre-stretch it snaps there. When the quick level (with no
+        through-thickness override) still fails, the scene is solved again with two substrate
+        layers (``mesh``). A fallback's ``factorizations`` include the failed attempts'. If
+        every attempt fails, the error is that of the attempt that got
+        farther along the path (its last converged state is the better start), its reason
+        naming where the others stopped.
         """
         from .driver import run_scene
         from .solve import FESolveError
 
+        layer = ", one substrate layer" if self._quick_retry() else ""
+        path = "buckled branch" if self.branch == "bifurcation" else "imperfection path"
+        attempts = []
         try:
             return run_scene(self, progress=progress)
         except FESolveError as err:
-            if not (
-                self.level == 1 and self.substrate_sublayers is None and self.sublayers is None
-            ):
-                raise
-            first = err
-        retry = self.replace(substrate_sublayers=2)
+            attempts.append((path + layer, err))
+        if self.path == "auto" and self.branch == "bifurcation":
+            try:
+                result = run_scene(self.replace(path="imperfection"), progress=progress)
+            except FESolveError as err:
+                attempts.append(("imperfection path" + layer, err))
+            else:
+                first = attempts[0][1]
+                result.lam_c, result.threshold = first.lam_c, first.threshold
+                result.fallback = "imperfection path"
+                result.factorizations += sum(_factorizations(e) for _, e in attempts)
+                result.solves.insert(
+                    0,
+                    f"the buckled branch failed ({first}); solved again along the "
+                    "imperfection path on the same mesh",
+                )
+                return result
+        if not self._quick_retry():
+            raise _farthest(attempts) if len(attempts) > 1 else attempts[0][1]
         try:
-            result = run_scene(retry, progress=progress)
-        except FESolveError as second:
-            raise _farther(first, second) from None
+            result = run_scene(self.replace(substrate_sublayers=2), progress=progress)
+        except FESolveError as err:
+            attempts.append(("two substrate layers", err))
+            raise _farthest(attempts) from None
         result.solves.insert(
             0,
-            f"quick level with one substrate layer failed ({first}); solved again "
-            "with two substrate layers",
+            "quick level with one substrate layer failed ("
+            + "; ".join(f"{name}: {err}" for name, err in attempts)
+            + "); solved again with two substrate layers",
         )
+        result.fallback = "two substrate layers"
+        result.factorizations += sum(_factorizations(e) for _, e in attempts)
         return result
+
+    def _quick_retry(self) -> bool:
+        """Whether a failed solve is tried again with two substrate layers (the quick level
+        with no through-thickness override)."""
+        return self.level == 1 and self.substrate_sublayers is None and self.sublayers is None
