@@ -117,7 +117,7 @@ def main(workers):
         f"{wall:.0f} s wall on {workers} processes; "
         f"{sum(r.get('fallback') == 'imperfection path' for r in ok)} solved again along the "
         "imperfection path, "
-        f"{sum(r.get('substrate_layers') == 2 for r in ok)} with two substrate layers"
+        f"{sum(r.get('fallback') == 'two substrate layers' for r in ok)} with two substrate layers"
     )
     for r in rows:
         if not r["ok"]:

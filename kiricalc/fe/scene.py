@@ -634,9 +634,9 @@ class Scene:
         at the arm's edge; at large pre-stretch it snaps there. When the quick level (with no
         through-thickness override) still fails, the scene is solved again with two substrate
         layers (``mesh``). A fallback's ``factorizations`` include the failed attempts'. If
-        every attempt fails, the error is that of the attempt that got
-        farther along the path (its last converged state is the better start), its reason
-        naming where the others stopped.
+        every attempt fails, the error is that of the attempt that got farther along the path
+        (its last converged state is the better start), its reason naming where the others
+        stopped.
         """
         from .driver import run_scene
         from .solve import FESolveError
@@ -644,6 +644,14 @@ class Scene:
         layer = ", one substrate layer" if self._quick_retry() else ""
         path = "buckled branch" if self.branch == "bifurcation" else "imperfection path"
         attempts = []
+
+        def fell_back(result, fallback, note):
+            # the result says first how it came about, and counts the failed attempts' work
+            result.solves.insert(0, note)
+            result.fallback = fallback
+            result.factorizations += sum(_factorizations(err) for _, err in attempts)
+            return result
+
         try:
             return run_scene(self, progress=progress)
         except FESolveError as err:
@@ -656,14 +664,12 @@ class Scene:
             else:
                 first = attempts[0][1]
                 result.lam_c, result.threshold = first.lam_c, first.threshold
-                result.fallback = "imperfection path"
-                result.factorizations += sum(_factorizations(e) for _, e in attempts)
-                result.solves.insert(
-                    0,
-                    f"the buckled branch failed ({first}); solved again along the "
-                    "imperfection path on the same mesh",
+                return fell_back(
+                    result,
+                    "imperfection path",
+                    f"the buckled branch failed ({first}); solved again along the imperfection "
+                    "path on the same mesh",
                 )
-                return result
         if not self._quick_retry():
             raise _farthest(attempts) if len(attempts) > 1 else attempts[0][1]
         try:
@@ -671,15 +677,13 @@ class Scene:
         except FESolveError as err:
             attempts.append(("two substrate layers", err))
             raise _farthest(attempts) from None
-        result.solves.insert(
-            0,
-            "quick level with one substrate layer failed ("
-            + "; ".join(f"{name}: {err}" for name, err in attempts)
-            + "); solved again with two substrate layers",
+        tried = "; ".join(f"{name}: {err}" for name, err in attempts)
+        return fell_back(
+            result,
+            "two substrate layers",
+            f"quick level with one substrate layer failed ({tried}); solved again with two "
+            "substrate layers",
         )
-        result.fallback = "two substrate layers"
-        result.factorizations += sum(_factorizations(e) for _, e in attempts)
-        return result
 
     def _quick_retry(self) -> bool:
         """Whether a failed solve is tried again with two substrate layers (the quick level
