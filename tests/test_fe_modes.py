@@ -128,3 +128,25 @@ def test_mode_two_appears_between_its_bracket(large):
     lo, hi = large.onsets[2]
     # followed down from λ = 1.3 on the 0.05 grid, then bisected thrice
     assert 1.2 < lo < hi < 1.3 and hi - lo <= GRID / 8 + 1e-12
+
+
+def test_the_cli_takes_lam_as_verify_does(monkeypatch):
+    import importlib
+
+    from kiricalc._validate import ArgumentError
+
+    module = importlib.import_module("kiricalc.fe.modes")  # the package's name is the function
+
+    seen = {}
+
+    def stand_in(design, lams, **options):
+        seen["lams"], seen["lam"] = lams, float(design.lam)
+        raise ArgumentError("lams", "a stand-in stops here")
+
+    monkeypatch.setattr(module, "modes", stand_in)
+    r = runner.invoke(app, ["modes", "--lam", "1.5", "--lam", "1.3"])
+    assert seen == {"lams": [1.3, 1.5], "lam": 1.5} and "stand-in" in r.output
+    runner.invoke(app, ["modes"])
+    assert seen["lams"] == pytest.approx([1.2, 1.4, 1.6, 1.8, 2.0], rel=1e-12)
+    r = runner.invoke(app, ["modes", "--lam", "1.5", "--lam-range", "1.2:2:0.2"])
+    assert r.exit_code != 0 and "not both" in r.output and "Traceback" not in r.output

@@ -64,7 +64,7 @@ def test_the_vtu_series_holds_every_state_in_order(curve, tmp_path):
     # the curve recorded there, read back from the file
     middle = len(sets) // 2
     mesh = meshio.read(tmp_path / sets[middle].get("file"))
-    u = curve.states[middle].reshape(-1, 3)[: len(mesh.points)]
+    u = curve.path_states[middle].reshape(-1, 3)[: len(mesh.points)]
     assert np.allclose(mesh.point_data["displacement"], u, rtol=0, atol=1e-15)
     z = mesh.points[:, 2] + mesh.point_data["displacement"][:, 2]
     assert np.ptp(z) < 1.2 * curve.result.built.thickness  # flat: no taller than the stack
@@ -123,6 +123,21 @@ def test_the_snap_command_writes_the_curve(tmp_path):
     assert at_fe["barrier"] > 0 and at_fe["peak_force"] > 0 and closed["peak_force"] > 0
     assert len(out.read_text().splitlines()) == 1 + len(payload["curve"]["force"])
     assert "contact" in payload["effects"]
+    # the two end states, free: the positive one and its mirror image (the stack is
+    # symmetric), both stable, at the same height and energy: the height to the solver's
+    # tolerance (the positive state is the check's, solved to 1e-8 of the force scale), the
+    # energy, stationary there, to its square
+    pos, neg = payload["states"]
+    assert (pos["state"], neg["state"]) == ("positive", "negative")
+    assert pos["stable"] is True and neg["stable"] is True
+    assert neg["hl_mid"] == pytest.approx(pos["hl_mid"], rel=1e-7)
+    assert neg["energy"] == pytest.approx(pos["energy"], rel=1e-9)
+    # every state of the curve at 1.4 is stable under the actuator: no limit point, no jump
+    assert payload["controlled_stable"] is True and payload["events"] == []
+    assert set(payload["curve"]["negative_pivots"]) == {0}
+    # the grid of displacements is on the curve, from the positive state to its mirror
+    d = payload["curve"]["displacement"]
+    assert d[-1] == pytest.approx(-d[0], rel=1e-12) and len(d) == 13
 
 
 def test_the_snap_command_runs_without_contact_when_told():
@@ -133,30 +148,3 @@ def test_the_snap_command_runs_without_contact_when_told():
     assert res.exit_code == 0, res.output
     payload = json.loads(res.stdout)
     assert "contact" not in payload["effects"] and "prestretch" in payload["effects"]
-
-
-def test_the_last_try_of_a_step_is_a_descent_from_the_last_state(monkeypatch):
-    # the second step's first try fails here (a stand-in that raises); its last try must then
-    # start from the last converged state, not from the extrapolation through the two before:
-    # a jump's landing lies off the curve the predictor follows
-    import importlib
-
-    from kiricalc.fe.solve import NewtonFailure
-
-    module = importlib.import_module("kiricalc.fe.snap")
-    real, tries = module.newton, []
-
-    def first_try_fails(problem, u0, **kw):
-        tries.append((bool(kw.get("damped")), np.array(u0, copy=True)))
-        if len(tries) == 2:  # the first step took one try
-            raise NewtonFailure("stand-in: the first try of the step fails")
-        return real(problem, u0, **kw)
-
-    monkeypatch.setattr(module, "newton", first_try_fails)
-    curve = snap(REFERENCE, lam=1.4, steps=4, max_halvings=1)
-    (plain, predicted), (damped, start) = tries[1:3]
-    assert not plain and damped
-    # the descent began at the first step's state, which the secant had left by a step's motion
-    assert np.array_equal(start, curve.states[1]) and not np.array_equal(predicted, start)
-    d = curve.displacement
-    assert d[2] - d[1] == pytest.approx(0.5 * (d[1] - d[0]), rel=1e-9)  # the halved step

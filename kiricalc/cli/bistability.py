@@ -26,6 +26,8 @@ from .options import (
     Energy,
     JsonOpt,
     KirigamiOpt,
+    LamsOpt,
+    LamsRangeOpt,
     LOpt,
     MaterialsOpt,
     PatternFileOpt,
@@ -43,6 +45,7 @@ from .options import (
     emit,
     fe_pattern,
     lam_values,
+    pre_stretches,
 )
 from .scene import scene_command
 from .weight import weight_options
@@ -260,12 +263,28 @@ def _snap(
     text += (f"\nwork along the curve against the energy change: within "
              f"{100 * r.work_error:.3f} % of the barrier"
              + (", the jumps' released energy counted" if r.jumps else ""))  # fmt: skip
+    for event in r.events:
+        where = f"displacement {fmt(event['displacement'])} m"
+        if event["kind"] == "limit point":
+            text += (f"\nlimit point of the push at {where} (force {fmt(event['force'])} N): the "
+                     "displacement turns back there, and the sheet snaps under it")  # fmt: skip
+        elif event["kind"] == "bifurcation":
+            text += (
+                f"\nbifurcation at {where}: the negative eigenvalues under the actuator go "
+                f"from {event['negative_pivots'][0]} to {event['negative_pivots'][1]}"
+            )
     if r.controlled_stable is False:
-        bad = [fmt(dd) for dd, p in zip(r.displacement, r.negative_pivots) if p]
-        text += (f"\nnot stable under the actuator at displacement {', '.join(bad)} m: the path "
-                 "passes a bifurcation there, and the sheet would leave it")  # fmt: skip
+        bad = sum(1 for p in r.negative_pivots if p)
+        text += (f"\n{bad} of {len(r.negative_pivots)} states are not stable under the actuator "
+                 "(between the events above): a real pusher leaves them")  # fmt: skip
     elif r.controlled_stable:
         text += "\nevery state of the curve is stable with the actuator holding it"
+    for end in r.states:
+        stable = {True: "stable", False: "NOT stable", None: "stability unknown"}[end["stable"]]
+        text += (
+            f"\n{end['state']} state (actuator released): H/L {fmt(end['hl_mid'])} at the "
+            f"mid-surface, strain energy {fmt(end['energy'])} J, {stable}"
+        )
     if r.symmetric_path:
         text += ("\nthe path keeps the simulated part's mirror planes: a snap through an "
                  "asymmetric mode is not admitted")  # fmt: skip
@@ -315,7 +334,8 @@ def _modes(
     pattern: PatternOpt = PatternName.cross,
     pattern_file: PatternFileOpt = None,
     pattern_param: PatternParamOpt = None,
-    lam_range: LamRangeOpt = "1.2:2:0.2",
+    lam: LamsOpt = None,
+    lam_range: LamsRangeOpt = None,
     seeds: Annotated[
         int,
         typer.Option("--seeds", help="How many of the flat state's unstable modes seed a search."),
@@ -357,7 +377,7 @@ def _modes(
     from ..fe import FESolveError
     from ..fe.modes import modes
 
-    lams = lam_values(lam_range)
+    lams = pre_stretches(lam, lam_range, "1.2:2:0.2")
     d = build_design(
         **design_options(
             dict(locals(), lam=str(lams[-1]), stack=Stack.trilayer, eps=None, n=None, nu="0.5",

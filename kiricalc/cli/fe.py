@@ -16,6 +16,8 @@ from .options import (
     Energy,
     JsonOpt,
     KirigamiOpt,
+    LamsOpt,
+    LamsRangeOpt,
     LOpt,
     MaterialsOpt,
     NuOpt,
@@ -34,8 +36,8 @@ from .options import (
     design_options,
     emit,
     fe_pattern,
-    lam_values,
     on,
+    pre_stretches,
 )
 from .progress import solve_with_progress
 from .scene import scene_command
@@ -126,12 +128,8 @@ def _verify(
     c1_k: C1kOpt = None,
     c2_k: C2kOpt = None,
     t_k: TkOpt = None,
-    lam: Annotated[
-        Optional[list[str]], typer.Option("--lam", help="Pre-stretch(es) to report, repeated.")
-    ] = None,
-    lam_range: Annotated[
-        Optional[str], typer.Option("--lam-range", help="START:STOP:STEP instead of --lam.")
-    ] = None,
+    lam: LamsOpt = None,
+    lam_range: LamsRangeOpt = None,
     L: LOpt = None,
     n: Annotated[
         Optional[str],
@@ -214,14 +212,7 @@ def _verify(
     """
     import numpy as np
 
-    if lam and lam_range:
-        raise Fail("give --lam values or --lam-range, not both")
-    lams = (
-        lam_values(lam_range)
-        if lam_range
-        else np.array([parse_quantity(x, "dimensionless", "--lam") for x in (lam or ["1.6"])])
-    )
-    lams = sorted(set(float(x) for x in lams))
+    lams = pre_stretches(lam, lam_range, "1.6")
     from ..fe import verify as fe_verify
 
     d = build_design(

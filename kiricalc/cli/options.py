@@ -73,6 +73,12 @@ C1kOpt = Annotated[Optional[str], typer.Option("--c1-k", help="Kirigami C1 [Pa].
 C2kOpt = Annotated[Optional[str], typer.Option("--c2-k", help="Kirigami C2 [Pa].")]
 TkOpt = Annotated[Optional[str], typer.Option("--t-k", help="Kirigami thickness [m].")]
 LamOpt = Annotated[Optional[str], typer.Option("--lam", help="Pre-stretch lambda >= 1.")]
+LamsOpt = Annotated[
+    Optional[list[str]], typer.Option("--lam", help="Pre-stretch(es) to report, repeated.")
+]
+LamsRangeOpt = Annotated[
+    Optional[str], typer.Option("--lam-range", help="START:STOP:STEP instead of --lam.")
+]
 EpsOpt = Annotated[
     Optional[str], typer.Option("--eps", help="Pre-strain lambda - 1 >= 0 (precise near 1).")
 ]
@@ -342,6 +348,22 @@ def lam_values(text: str, option: str = "--lam-range"):
         return stretch_range(text, f"option {option}")
     except ValueError as err:
         raise Fail(str(err)) from None
+
+
+def pre_stretches(lam, lam_range, default: str) -> list:
+    """The sorted pre-stretches of ``--lam`` (repeated) or ``--lam-range`` (not both), else of
+    ``default`` (a START:STOP:STEP range, or one value)."""
+    if lam and lam_range:
+        raise Fail("give --lam values or --lam-range, not both")
+    if lam_range:
+        values = lam_values(lam_range)
+    elif lam:
+        values = [parse_quantity(x, "dimensionless", "--lam") for x in lam]
+    elif ":" in default:
+        values = lam_values(default)
+    else:
+        values = [parse_quantity(default, "dimensionless", "--lam")]
+    return sorted(set(float(x) for x in values))
 
 
 def design_json(d, pattern=None) -> dict:

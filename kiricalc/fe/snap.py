@@ -8,13 +8,19 @@ each patch the nodes within L/24 of that point through the stack. Each pin is a 
 (:class:`kiricalc.fe.springs.HeightSpring`), k about a thousand times the sheet's own
 stiffness for it, so its force −k (c − δ) and the prescribed δ differ from exact displacement
 control by that force over k; the force F is the pins' sum, and it spreads over each patch (a
-push on one node would fold the soft substrate under it before the sheet snaps). δ
-goes from the positive state's own value to its mirror image's in equal steps; each state is
-solved by Newton from the parabola in δ through the last three states (the secant after the
-first step), with the step halved where Newton fails; the last try is a damped Newton descent
-from the last state, which finds the state a local snap (a jump) lands in. Displacement control
-passes the force's limit points (the curve has a stretch of negative stiffness between the peak
-force and the unstable equilibrium at F = 0), which force control could not.
+push on one node would fold the soft substrate under it before the sheet snaps).
+
+The path is followed by the engine (:mod:`kiricalc.fe.solve.engine`) in δ, from the positive
+state's own value to its mirror image's: pseudo-arclength steps, each solved at the next δ of
+an equal grid (``steps`` intervals) wherever the path moves along δ, so that the curve has a
+state at each of those δ. Displacement control passes the force's limit points (the curve has
+a stretch of negative stiffness between the peak force and the unstable equilibrium at
+F = 0), which force control could not; where δ itself turns back (a local snap-back, a flap of
+bare substrate), the arclength steps follow it round, and the engine reports the limit points.
+Where even that fails (a turn too sharp to follow), the sheet jumps: a damped Newton descent
+at a quarter-step further δ finds the state it lands in (``jumps``, with the energy released).
+At the end the actuator is released and the sheet settles into its negative state; both end
+states are reported free (``states``: H/L, energy, stability by the free tangent's inertia).
 
 The model keeps the simulated part's mirror planes (an eighth of the cross by default): the path
 is the symmetric one, and ``SnapResult.symmetric_path`` says so. Each state's inertia with the
@@ -35,7 +41,10 @@ import numpy as np
 
 from .effects import refuse_effect
 from .measure import axis_nodes
-from .solve import FESolveError, NewtonFailure, newton, polynomial_through, snap_budget
+from .solve import FESolveError, NewtonFailure, newton, snap_budget
+from .solve.adapter import ProblemSystem
+from .solve.engine import PathFailure, PathOptions, follow
+from .solve.strategies import Damped, ProblemNewton
 from .springs import HeightSpring, patch_nodes, volume_shares
 from .threads import one_blas_thread
 
@@ -83,7 +92,10 @@ class SnapResult:
     result: object = field(default=None, repr=False)
     jumps: list = field(default_factory=list)
     negative_pivots: list = field(default_factory=list)
-    states: list = field(default_factory=list, repr=False)  # each state's dofs
+    path_states: list = field(default_factory=list, repr=False)  # each state's dofs
+    states: list = field(default_factory=list)  # the two stable end states (records)
+    events: list = field(default_factory=list)  # the path's limit points and bifurcations
+    factorizations: int = 0
 
     def write_vtu(self, path: str) -> list:
         """Write every state of the curve for ParaView: state i to ``path``
@@ -98,7 +110,7 @@ class SnapResult:
         stem = base.with_suffix("") if base.suffix == ".vtu" else base
         disc = self.result.built.disc
         written, rows = [], []
-        for i, (d, u) in enumerate(zip(self.displacement, self.states)):
+        for i, (d, u) in enumerate(zip(self.displacement, self.path_states)):
             out = stem.parent / f"{stem.name}_{i:03d}.vtu"
             write_vtu_fields(disc, str(out), displacement=u)
             written.append(str(out))
@@ -129,7 +141,8 @@ class SnapResult:
                     peak_force=self.peak_force, snap_displacement=self.snap_displacement,
                     barrier=self.barrier, unstable=self.unstable, work=self.work,
                     energy_change=self.energy_change, work_error=self.work_error,
-                    jumps=self.jumps,
+                    jumps=self.jumps, states=self.states, events=self.events,
+                    factorizations=self.factorizations,
                     symmetric_path=self.symmetric_path,
                     effects=sorted(self.result.scene.effects),
                     seconds=self.seconds)  # fmt: skip
@@ -157,12 +170,14 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
     """The snap-through curve of ``design`` at its pre-stretch (or ``lam``): the positive
     state pushed into the negative one under displacement control (see the module's text).
 
+    ``max_halvings`` bounds how far a step is cut (to 2^-max_halvings of the first) before
+    the sheet is taken to jump; ``newton_iter`` is each corrector's iterations.
+
     Raises
     ------
     FESolveError
-        when the positive state is not buckled, or a step fails even after ``max_halvings``
-        halvings (Newton with ``newton_iter`` iterations a try); its ``curve`` holds the
-        converged part (displacement, force, energy, hl_mid).
+        when the positive state is not buckled, or the path fails and the jump finds no stable
+        state; its ``curve`` holds the converged part (displacement, force, energy, hl_mid).
     """
     import time
 
@@ -214,75 +229,80 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
 
     copies = built.pattern.copies
     mid = nodes[0]
+
+    def set_target(delta):
+        for a in actuators:
+            a.target = delta
+
+    system = ProblemSystem(problem, set_target)
+    design_t_k = float(design.kirigami.thickness)
+    f0 = problem.linear.factorizations
+    grid = np.linspace(start, -start, int(steps) + 1)
+    spacing = abs(grid[1] - grid[0])
+    # the step is in the path's arclength (rms displacement and δ together, in m): a step
+    # of 1.5 spacings reaches the next δ of the grid wherever the path moves along δ, and is
+    # solved there at fixed δ; near a limit point of δ (a local snap) it steps in s instead
+    options = PathOptions(method="arclength", step=1.5 * spacing, max_step=4 * spacing,
+                          min_step=1.5 * spacing / 2.0**max_halvings, max_iter=newton_iter,
+                          event_tol=1e-6 * spacing, easy=4, hard=10,
+                          jump_step=0.25 * spacing, reuse=1e-6)  # fmt: skip
+    strategy = ProblemNewton(max_iter=newton_iter)
+    curve = dict(displacement=[], force=[], energy=[], hl_mid=[], negative_pivots=[],
+                 total=[])  # fmt: skip
+    path_states = []  # each state's displacement (dofs), for the VTU series
+
+    def record(state):
+        system.set_parameter(state.p)  # the engine may have solved elsewhere since (an event)
+        u_ = system.u(state.x)
+        xs = built.disc.nodes + u_.reshape(-1, 3).T
+        curve["displacement"].append(float(state.p))
+        curve["force"].append(copies * push_force(u_))
+        curve["energy"].append(copies * float(sum(built.hyper.energy_by_layer(u_).values())))
+        curve["hl_mid"].append(float(np.ptp(xs[2][mid])) / L)
+        # stable under the actuator's control: no negative eigenvalue of the tangent with its
+        # springs (the engine factors it at every state)
+        curve["negative_pivots"].append(state.negative)
+        # the total potential (strain, contact, actuator): its change is the work
+        curve["total"].append(copies * float(state.energy))
+        path_states.append(u_)
+
     try:
-        deltas = list(np.linspace(start, -start, int(steps) + 1))
-        curve = dict(displacement=[], force=[], energy=[], hl_mid=[], negative_pivots=[],
-                     total=[])  # fmt: skip
-        states = []  # each state's displacement (dofs), for the VTU series
-        moved = []
-
-        def record(d, state):
-            xs = built.disc.nodes + state.reshape(-1, 3).T
-            strain = sum(built.hyper.energy_by_layer(state).values())
-            curve["displacement"].append(float(d))
-            curve["force"].append(copies * push_force(state))
-            curve["energy"].append(copies * float(strain))
-            curve["hl_mid"].append(float(np.ptp(xs[2][mid])) / L)
-            # stable under the actuator's control: no negative eigenvalue of the tangent with
-            # its spring (from Newton's last factor, which lies at the state)
-            curve["negative_pivots"].append(problem.inertia(state))
-            # the total potential (strain, contact, actuator): its change is the work
-            curve["total"].append(copies * float(problem.energy(state)))
-            states.append(np.array(state, copy=True))
-
-        record(start, u)
-        history = [(start, u)]  # the last (up to three) states: the predictor's points
-        i, d_now = 1, start
-        while i < len(deltas):
-            target = deltas[i]
-            h = target - d_now
-            for attempt in range(max_halvings + 1):
-                trial = d_now + h
-                for a in actuators:
-                    a.target = trial
-                # the last try lets Newton follow a local snap (a flap of bare substrate, the
-                # crease) with the continuation's budget, as a descent from the last state: the
-                # state a jump lands in lies off the curve that the predictor extrapolates
-                last = attempt == max_halvings
-                guess = u
-                if not last:
-                    # the parabola in the push through the last three states (a secant at first),
-                    # unless it inverts elements
-                    guess = polynomial_through(history, trial)
-                    if not np.isfinite(problem.energy(guess)):
-                        guess = u
-                budget = snap_budget(newton_iter) if last else newton_iter
-                try:
-                    u_new, _ = newton(problem, guess, max_iter=budget, patience=6 if not last
-                                      else budget, damped=last)  # fmt: skip
-                    break
-                except NewtonFailure:
-                    h *= 0.5
-            else:
-                err = FESolveError(
-                    f"snap: the step from delta = {d_now:.6g} m failed after {max_halvings} "
-                    "halvings", lam, lam, u, result.path,
-                )  # fmt: skip
-                err.curve = {k_: v for k_, v in curve.items() if k_ != "total"}
-                raise err
-            # where the sheet moved most in the step (where a jump happens)
-            moved.append(int(np.argmax(np.linalg.norm((u_new - u).reshape(-1, 3), axis=1))))
-            history = (history + [(trial, u_new)])[-3:]
-            u, d_now = u_new, trial
-            record(trial, u)
-            if abs(trial - target) <= 1e-12 * L:
-                i += 1
+        try:
+            path = follow(system, system.q(u), start, p_end=-start, targets=grid[1:-1].tolist(),
+                          options=options, strategy=strategy, direction=-1.0,
+                          on_state=record, jump=Damped(max_iter=12 * newton_iter,
+                                                       max_move=0.25 * design_t_k))  # fmt: skip
+        except PathFailure as failure:
+            err = FESolveError(
+                f"snap: the path from delta = {failure.last.p:.6g} m failed ({failure.reason})",
+                lam, lam, system.u(failure.last.x), result.path,
+            )  # fmt: skip
+            err.curve = {k_: v for k_, v in curve.items() if k_ != "total"}
+            raise err from None
+        events = []
+        for e in path.events:
+            set_target(e.p)
+            events.append(dict(kind=e.kind, displacement=float(e.p), negative_pivots=list(
+                e.negative), force=copies * push_force(system.u(e.state.x))))  # fmt: skip
+        # where the sheet moved most in each step (where a jump would happen)
+        moved = [int(np.argmax(np.linalg.norm((b_ - a_).reshape(-1, 3), axis=1)))
+                 for a_, b_ in zip(path_states[:-1], path_states[1:])]  # fmt: skip
+        factorizations = problem.linear.factorizations - f0
     finally:
         for a in actuators:
             problem.terms.remove(a)
         problem.factored_state = None  # its last factor held the pins
         if built.load is not None:
             built.load.scale = 1.0
+    # the two stable states at the ends, the actuator released: the positive one the check
+    # found, and the state the pushed-through sheet settles into
+    ends = [_end_state(built, u, mid, L, copies, "positive")]
+    try:
+        u_end, _ = newton(problem, path_states[-1], max_iter=snap_budget(newton_iter))
+    except NewtonFailure as failure:
+        raise FESolveError(f"snap: the released end state does not converge ({failure})", lam,
+                           lam, path_states[-1], result.path) from None  # fmt: skip
+    ends.append(_end_state(built, u_end, mid, L, copies, "negative"))
     d, F, E = (np.array(curve[k_]) for k_ in ("displacement", "force", "energy"))
     # ∫ F dδ by the trapezoid rule, against the total energy's change
     steps_work = np.r_[0.0, np.cumsum(0.5 * (F[1:] + F[:-1]) * np.diff(d))]
@@ -310,5 +330,15 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
         actuation, lam, d.tolist(), F.tolist(), E.tolist(), curve["hl_mid"],
         float(-F[push]), float(d[push]), float(E.max() - E[0]), unstable, work, change,
         work_error, built.pattern.model != "full", time.perf_counter() - t0, result, jumps,
-        curve["negative_pivots"], states,
+        curve["negative_pivots"], path_states, ends, events, factorizations,
     )  # fmt: skip
+
+
+def _end_state(built, u, mid, L: float, copies: int, sign: str) -> dict:
+    """A free state's record: H/L at the mid-surface, strain energy of the whole sheet [J],
+    stable (no negative pivot of the free tangent), its sign."""
+    xs = built.disc.nodes + u.reshape(-1, 3).T
+    negative = built.problem.inertia(u)
+    return dict(state=sign, hl_mid=float(np.ptp(xs[2][mid])) / L,
+                energy=copies * float(sum(built.hyper.energy_by_layer(u).values())),
+                stable=None if negative is None else negative == 0)  # fmt: skip

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .terms import ElementTangent, PairedTerm, SparseTangent
+from ..terms import ElementTangent, PairedTerm, SparseTangent
 
 #: Newton's iterations at DEBUG level (``logging.getLogger("kiricalc.fe.solve")``)
 log = logging.getLogger(__name__)
@@ -92,7 +92,7 @@ class Problem:
     weights: np.ndarray | None = None  # dof -> its factor on its unknown (None: all 1)
 
     def __post_init__(self):
-        from .linear import TangentSolver
+        from ..linear import TangentSolver
 
         self.index = dof_index(self.free)
         self._kept = np.flatnonzero(self.index >= 0)
