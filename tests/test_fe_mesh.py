@@ -87,7 +87,7 @@ def test_mesh_is_conforming(sublayers, element):
 def test_full_cover_and_bad_geometry():
     assert full_cover(0.02, model="full").area_fraction == 1.0
     with pytest.raises(ValueError, match="'model'"):
-        cross(0.04, model="half")
+        cross(0.04, model="third")
     with pytest.raises(ValueError, match="'w_over_L'"):
         cross(0.04, w_over_L=0.9)
     with pytest.raises(ValueError, match="tip corners inside the substrate"):

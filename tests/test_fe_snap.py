@@ -82,18 +82,26 @@ def test_the_quarter_model_follows_the_same_path_and_finds_it_stable(curve):
 
 
 @pytest.mark.slow
-def test_a_local_snap_on_the_way_is_a_jump_with_its_released_energy():
-    # the 60 mm cross at 1.6: past the flat state the crease at the arm's long edge snaps at a
-    # fixed push; the curve goes on from the state it jumps to, and the work identity holds
-    # once the energy the jump released is counted
+def test_a_snap_back_is_followed_round_its_two_limit_points():
+    # the 60 mm cross at 1.6: past the flat sheet the push turns back (the crease at the arm's
+    # long edge snaps): the arclength path follows it round a limit point, back across the
+    # flat state with one unstable mode under the pins, and round its mirror image
     big = REFERENCE.replace(L=0.06)
     curve = snap(big, steps=40)
-    assert len(curve.jumps) == 1
-    jump = curve.jumps[0]
-    assert jump["released"] > 0.01 * curve.barrier and jump["displacement"] < 0
-    assert abs(jump["at"][1]) == pytest.approx(0.06 / 24, rel=1e-9)  # the arm's long edge
+    assert [e["kind"] for e in curve.events] == ["limit point", "limit point"]
+    first, second = (e["displacement"] for e in curve.events)
+    assert first == pytest.approx(-4.03e-3, abs=2e-5) and second == pytest.approx(-first, rel=1e-6)
+    assert [e["negative_pivots"] for e in curve.events] == [[0, 1], [1, 0]]
+    assert curve.jumps == [] and curve.controlled_stable is False
+    # the pins' largest push is on the stable part, before the turn
+    assert curve.peak_force == pytest.approx(0.1579, rel=2e-3)
+    # the barrier is the flat state's, which the unstable stretch passes
+    middle = int(np.argmin(curve.hl_mid))
+    assert curve.hl_mid[middle] < 5e-3 and curve.negative_pivots[middle] == 1
+    assert curve.barrier == pytest.approx(curve.energy[middle] - curve.energy[0], rel=1e-3)
+    pos, neg = curve.states
+    assert pos["stable"] and neg["stable"] and neg["energy"] == pytest.approx(pos["energy"], 1e-9)
     assert curve.work_error < 5e-3
-    assert curve.work - curve.energy_change == pytest.approx(jump["released"], rel=0.02)
 
 
 @pytest.mark.slow
@@ -148,3 +156,19 @@ def test_the_snap_command_runs_without_contact_when_told():
     assert res.exit_code == 0, res.output
     payload = json.loads(res.stdout)
     assert "contact" not in payload["effects"] and "prestretch" in payload["effects"]
+
+
+def test_the_quarter_snaps_the_eighths_path_and_says_no_path_breaks_a_plane():
+    # the reference cross at 1.4: the quarter frees the diagonal mirror plane; no bifurcation
+    # appears on the symmetric path in it, so it takes that path: the eighth's barrier and push
+    # (3.9026e-5 J and 9.504e-3 N, measured on the eighth), to the solver's tolerance
+    res = CliRunner().invoke(
+        app, ["snap", "--substrate", "substrate-fe", "--kirigami", "kg-fe", "--lam", "1.4",
+              "--steps", "12", "--symmetry", "quarter", "--json"],
+    )  # fmt: skip
+    assert res.exit_code == 0, res.output
+    payload = json.loads(res.stdout)
+    assert payload["symmetry"] == "quarter" and payload["symmetry_breaking"] is None
+    assert payload["barrier"] == pytest.approx(3.902626e-05, rel=1e-6)
+    assert payload["peak_force"] == pytest.approx(9.50409e-03, rel=1e-5)
+    assert [e["kind"] for e in payload["events"]] == []

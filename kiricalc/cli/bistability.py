@@ -38,6 +38,7 @@ from .options import (
     Stack,
     StackOpt,
     SubstrateOpt,
+    SymmetryOpt,
     TkOpt,
     TsOpt,
     build_design,
@@ -181,6 +182,7 @@ def _snap(
         int, typer.Option("--steps", help="Equal steps of the displacement from state to state.")
     ] = 40,
     contact: ContactOpt = True,
+    symmetry: SymmetryOpt = None,
     poisson: PoissonOpt = None,
     d1: D1Opt = None,
     solver: SolverOpt = None,
@@ -220,7 +222,8 @@ def _snap(
         )
     )
     options = _fe_options(poisson=poisson, d1=d1, substrate_layers=None, solver=solver)
-    options |= weight_options(d, pattern, contact=contact, gravity=False, g=None, mount_radius=None)
+    options |= weight_options(d, pattern, contact=contact, gravity=False, g=None, mount_radius=None,
+                              symmetry=symmetry)  # fmt: skip
     try:
         r = snap(d, actuation=actuation.value, steps=steps, level=level.value,
                  **fe_pattern(pattern, pattern_file, pattern_param), **options)  # fmt: skip
@@ -285,9 +288,7 @@ def _snap(
             f"\n{end['state']} state (actuator released): H/L {fmt(end['hl_mid'])} at the "
             f"mid-surface, strain energy {fmt(end['energy'])} J, {stable}"
         )
-    if r.symmetric_path:
-        text += ("\nthe path keeps the simulated part's mirror planes: a snap through an "
-                 "asymmetric mode is not admitted")  # fmt: skip
+    text += _symmetry_line(r)
     if csv:
         with open(csv, "w") as f:
             f.write("displacement_m,force_N,energy_J,hl_mid\n")
@@ -307,6 +308,29 @@ def _snap(
         pyplot().close(fig)
         text += f"\nwrote {plot}"
     emit(json, payload, text)
+
+
+def _symmetry_line(r) -> str:
+    """What the snap's simulated part admits, and what a path breaking a mirror plane found."""
+    b = r.symmetry_breaking
+    if b is not None:
+        verdict = "lower than" if b["lower"] else "not lower than"
+        return (f"\na path that breaks a mirror plane leaves the symmetric one at a bifurcation at "
+                f"displacement {fmt(b['bifurcation_at'])} m: barrier {fmt(b['barrier'])} J, "
+                f"{verdict} the symmetric path's {fmt(r.barrier)} J (a freer path can only be "
+                f"lower or equal), peak force {fmt(b['peak_force'])} N")  # fmt: skip
+    if r.symmetry == "eighth":
+        return (
+            "\nthe eighth keeps the cross's mirror planes: a snap through a mode that breaks "
+            "them is not admitted (--symmetry quarter, half or full admit them)"
+        )
+    if r.symmetry == "sector":
+        return (
+            "\nthe sector keeps the pattern's mirror lines: a snap through a mode that "
+            "breaks them is not admitted (--symmetry full admits them)"
+        )
+    return (f"\nno path that breaks a mirror plane branches off the symmetric one in the "
+            f"{r.symmetry} model: that is the path it takes")  # fmt: skip
 
 
 snap_command = scene_command(_snap, "snap")

@@ -30,6 +30,7 @@ from .options import (
     Stack,
     StackOpt,
     SubstrateOpt,
+    SymmetryOpt,
     TkOpt,
     TsOpt,
     build_design,
@@ -168,6 +169,7 @@ def _verify(
         ),
     ] = None,
     contact: ContactOpt = True,
+    symmetry: SymmetryOpt = None,
     solver: SolverOpt = None,
     gravity: Annotated[
         bool,
@@ -220,7 +222,7 @@ def _verify(
     )
     options = _fe_options(poisson=poisson, d1=d1, substrate_layers=substrate_layers, solver=solver)
     options |= weight_options(d, pattern, contact=contact, gravity=gravity, g=g,
-                               mount_radius=mount_radius)  # fmt: skip
+                               mount_radius=mount_radius, symmetry=symmetry)  # fmt: skip
     result = solve_with_progress(
         fe_verify,
         d,
@@ -401,6 +403,7 @@ def _threshold(
     lam_max: Annotated[
         str, typer.Option("--lam-max", help="Follow the flat branch up to this lambda.")
     ] = "3",
+    symmetry: SymmetryOpt = None,
     solver: SolverOpt = None,
     vtu: Annotated[
         Optional[str],
@@ -428,6 +431,8 @@ def _threshold(
         )
     )  # fmt: skip
     options = _fe_options(poisson=poisson, d1=d1, substrate_layers=substrate_layers, solver=solver)
+    options |= weight_options(d, pattern, contact=True, gravity=False, g=None, mount_radius=None,
+                              symmetry=symmetry)  # fmt: skip
     if not top > 1:
         raise Fail(f"option --lam-max must be > 1; got {lam_max}")
     try:

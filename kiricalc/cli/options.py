@@ -37,6 +37,13 @@ class Energy(str, Enum):
     exact = "exact"
 
 
+class Symmetry(str, Enum):
+    eighth = "eighth"
+    quarter = "quarter"
+    half = "half"
+    full = "full"
+
+
 class Model(str, Enum):
     paper = "paper"
     calibrated = "calibrated"
@@ -73,6 +80,15 @@ C1kOpt = Annotated[Optional[str], typer.Option("--c1-k", help="Kirigami C1 [Pa].
 C2kOpt = Annotated[Optional[str], typer.Option("--c2-k", help="Kirigami C2 [Pa].")]
 TkOpt = Annotated[Optional[str], typer.Option("--t-k", help="Kirigami thickness [m].")]
 LamOpt = Annotated[Optional[str], typer.Option("--lam", help="Pre-stretch lambda >= 1.")]
+SymmetryOpt = Annotated[
+    Optional[Symmetry],
+    typer.Option(
+        "--symmetry",
+        help="The part simulated: eighth (the cross's mirror planes y = 0 and x = y), quarter "
+        "(x = 0 and y = 0), half (y = 0) or full (no mirror plane). Default: the highest the "
+        "pattern has (the lotus and polygons: their sector between two mirror lines).",
+    ),
+]
 LamsOpt = Annotated[
     Optional[list[str]], typer.Option("--lam", help="Pre-stretch(es) to report, repeated.")
 ]

@@ -6,25 +6,39 @@ from ..units import parse_quantity
 from ._app import Fail
 
 
-def weight_options(d, pattern, *, contact, gravity, g, mount_radius) -> dict:
-    """The scene's effects and weight options from --contact, --gravity, --g, --mount-radius."""
+def weight_options(d, pattern, *, contact, gravity, g, mount_radius, symmetry=None) -> dict:
+    """The scene's effects and weight options from --contact, --gravity, --g, --mount-radius,
+    and its simulated part from --symmetry (None: the highest the pattern has)."""
     if not gravity and (g is not None or mount_radius is not None):
         raise Fail("--g and --mount-radius need --gravity")
     options = {}
+    from ..fe.scene import is_outline_pattern
+
+    outline = is_outline_pattern(pattern.value)
+    symmetry = None if symmetry is None else getattr(symmetry, "value", symmetry)
+    if symmetry not in (None, "full"):
+        if outline:
+            raise Fail(
+                f"--symmetry {symmetry} is a part of the cross or the full cover; the "
+                f"{pattern.value} is simulated on the sector between two of its mirror lines, "
+                "or whole with --symmetry full"
+            )
+        options["symmetry_model"] = symmetry
     if gravity:
         if g is not None:
             options["g"] = parse_quantity(g, "acceleration", "--g")
         if mount_radius is not None:
             options["mount_radius"] = parse_quantity(mount_radius, "length", "--mount-radius")
-    if not contact or gravity:
+    if not contact or gravity or symmetry == "full":
         from ..fe import Scene
-        from ..fe.scene import is_outline_pattern
 
         effects = set(Scene.from_design(d).effects)
-        if not contact or is_outline_pattern(pattern.value):
+        if not contact or outline:
             effects.discard("contact")
         if gravity:
             effects.add("gravity")
+        if symmetry == "full":
+            effects.discard("symmetry")
         options["effects"] = frozenset(effects)
     return options
 

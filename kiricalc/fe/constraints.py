@@ -15,9 +15,10 @@ def mirror_constraints(disc, lmesh, model: str, angle: float | None = None,
     Eighth: u_y = 0 on y = 0 and u_x = u_y (a tie) on x = y. Sector: u_y = 0 on y = 0 and, on
     the plane at ``angle`` to the x axis, no displacement across it: u_x = cos α·s and
     u_y = sin α·s with one unknown s (a weighted tie). Quarter: u_x = 0 on x = 0 and u_y = 0
-    on y = 0. Full: the centre line held in plane and one axis node held in y. In all four the
-    centre of the substrate's mid-plane is held in z, unless ``hold_centre`` is False (a term
-    then holds the sheet vertically: the gravity effect's mount).
+    on y = 0. Half (y >= 0): u_y = 0 on y = 0 and u_x = 0 on the centre line. Full: the
+    centre line held in plane and one axis node held in y. In all five the centre of the
+    substrate's mid-plane is held in z, unless ``hold_centre`` is False (a term then holds
+    the sheet vertically: the gravity effect's mount).
     """
     from .solve import dof_index
 
@@ -42,6 +43,11 @@ def mirror_constraints(disc, lmesh, model: str, angle: float | None = None,
     elif model == "quarter":
         fixed[on_x0, 0] = True
         fixed[on_y0, 1] = True
+    elif model == "half":
+        # the plane y = 0 holds y and the spins about x and z; the centre line x = y = 0
+        # (through the stack) holds x and the spin about y
+        fixed[on_y0, 1] = True
+        fixed[on_x0 & on_y0, 0] = True
     else:
         line = on_x0 & on_y0
         fixed[line, 0] = True

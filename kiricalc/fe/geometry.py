@@ -20,7 +20,7 @@ __all__ = ["Pattern", "cross", "full_cover", "from_outlines", "PATTERNS", "MODEL
 
 #: the simulated part of a pattern: its symmetry reductions, smallest first ("sector": between
 #: two mirror lines of an outline pattern, at angles 0 and ``Pattern.angle``)
-MODELS = ("eighth", "sector", "quarter", "full")
+MODELS = ("eighth", "sector", "quarter", "half", "full")
 
 
 @dataclass(frozen=True)
@@ -70,7 +70,7 @@ class Pattern:
         """How many copies of the simulated part make the whole structure."""
         if self.model == "sector":
             return int(round(2.0 * np.pi / self.angle))
-        return {"eighth": 8, "quarter": 4, "full": 1}[self.model]
+        return {"eighth": 8, "quarter": 4, "half": 2, "full": 1}[self.model]
 
 
 def cross(L=0.04, w_over_L=1.0 / 12.0, substrate_scale=1.1, model="eighth") -> Pattern:

@@ -190,6 +190,8 @@ def _triangulate_outlines(pattern: Pattern, vertices, segments, area):
 #: quarter into the whole (x = 0, y = 0), as 2x2 maps of (x, y)
 _DIAGONAL = (np.eye(2), np.array([[0.0, 1.0], [1.0, 0.0]]))
 _AXES = (np.eye(2), np.diag([-1.0, 1.0]), np.diag([-1.0, -1.0]), np.diag([1.0, -1.0]))
+#: the quarter into the half y >= 0 (its mirror image in x = 0)
+_HALF = (np.eye(2), np.diag([-1.0, 1.0]))
 
 
 def snap_to_mirrors(vertices, tol, angle=None):
@@ -420,10 +422,12 @@ def build_mesh(
         )
     vertices = snap_to_mirrors(vertices, 1e-9 * pattern.L, pattern.angle)
     origin = np.arange(len(vertices))
-    if pattern.model in ("quarter", "full"):
+    if pattern.model in ("quarter", "half", "full"):
         vertices, triangles, covered, origin = mirror(
             vertices, triangles, covered, origin, _DIAGONAL
         )
+    if pattern.model == "half":
+        vertices, triangles, covered, origin = mirror(vertices, triangles, covered, origin, _HALF)
     if pattern.model == "full":
         vertices, triangles, covered, origin = mirror(vertices, triangles, covered, origin, _AXES)
     if element == "hex":

@@ -115,8 +115,12 @@ class FEResult:
         P = (X + self.states[lam].reshape(-1, 3).T)[:, on]
         if not whole or self.model == "full":
             return P
-        if self.model == "quarter":
-            signs = [(1, 1), (-1, 1), (-1, -1), (1, -1)]
+        if self.model in ("quarter", "half"):
+            signs = (
+                [(1, 1), (-1, 1), (-1, -1), (1, -1)]
+                if self.model == "quarter"
+                else [(1, 1), (1, -1)]
+            )
             return np.hstack([P * np.array([[sx], [sy], [1.0]]) for sx, sy in signs])
         alpha = np.pi / 4 if self.model == "eighth" else self.angle
         r, theta = np.hypot(P[0], P[1]), np.arctan2(P[1], P[0])

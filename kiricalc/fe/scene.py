@@ -20,7 +20,7 @@ assembled and which solves ran. Known effects:
   Without it the crease that forms there passes through the kirigami once the substrate has
   two or more element layers (the results say so: ``surface_overlap``; docs/fe.md).
 - ``symmetry``: simulate one part of the pattern bounded by its mirror planes: an eighth
-  (x = 0, y = 0 and x = y; the default) or a quarter (x = 0 and y = 0), by
+  (y = 0 and x = y; the default), a quarter (x = 0 and y = 0) or a half (y = 0), by
   ``symmetry_model``. The state must then share those symmetries.
 
 The effects are registered in :mod:`kiricalc.fe.effects`, each with its default and the builder
@@ -170,6 +170,9 @@ def is_outline_pattern(name) -> bool:
     return name not in BUILT_IN_FE_PATTERNS
 
 
+#: the parts of the cross (or the full cover) a scene with the symmetry effect may simulate
+SYMMETRY_MODELS = ("eighth", "quarter", "half")
+
 #: how the path leaves the flat state: "auto" (bifurcation for a trilayer, imperfection else)
 PATHS = ("auto", "bifurcation", "imperfection")
 
@@ -212,9 +215,10 @@ class MeshOptions:
         quadrilaterals, halving every length of the level) or quadratic tetrahedra (10
         nodes, on the planar mesh as it is). The levels of docs/accuracy.md are measured on
         hexahedra.
-    symmetry_model : {"eighth", "quarter"}
-        The part of the cross or full cover simulated with the ``symmetry`` effect (other
-        patterns: the sector between two of their mirror lines).
+    symmetry_model : {"eighth", "quarter", "half"}
+        The part of the cross or full cover simulated with the ``symmetry`` effect: between
+        its mirror planes y = 0 and x = y, x = 0 and y = 0, or y = 0 alone (other patterns: the
+        sector between two of their mirror lines). Without the effect the whole is simulated.
     """
 
     level: object = "quick"
@@ -267,9 +271,10 @@ class MeshOptions:
             object.__setattr__(self, "rows", rows)
         if self.mesh_kind not in MESH_KINDS:
             raise ArgumentError("mesh_kind", f"must be one of {MESH_KINDS}; got {self.mesh_kind!r}")
-        if self.symmetry_model not in ("eighth", "quarter"):
+        if self.symmetry_model not in SYMMETRY_MODELS:
             raise ArgumentError(
-                "symmetry_model", f"must be 'eighth' or 'quarter'; got {self.symmetry_model!r}"
+                "symmetry_model",
+                f"must be one of {SYMMETRY_MODELS}; got {self.symmetry_model!r}",
             )
 
 

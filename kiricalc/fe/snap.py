@@ -43,7 +43,7 @@ from .effects import refuse_effect
 from .measure import axis_nodes
 from .solve import FESolveError, NewtonFailure, newton, snap_budget
 from .solve.adapter import ProblemSystem
-from .solve.engine import PathFailure, PathOptions, follow
+from .solve.engine import PathFailure, PathOptions, follow, switch_branch
 from .solve.strategies import Damped, ProblemNewton
 from .springs import HeightSpring, patch_nodes, volume_shares
 from .threads import one_blas_thread
@@ -96,6 +96,8 @@ class SnapResult:
     states: list = field(default_factory=list)  # the two stable end states (records)
     events: list = field(default_factory=list)  # the path's limit points and bifurcations
     factorizations: int = 0
+    symmetry: str = "eighth"  # the part simulated
+    symmetry_breaking: dict | None = None  # the path that leaves at a bifurcation, if any
 
     def write_vtu(self, path: str) -> list:
         """Write every state of the curve for ParaView: state i to ``path``
@@ -143,7 +145,8 @@ class SnapResult:
                     energy_change=self.energy_change, work_error=self.work_error,
                     jumps=self.jumps, states=self.states, events=self.events,
                     factorizations=self.factorizations,
-                    symmetric_path=self.symmetric_path,
+                    symmetric_path=self.symmetric_path, symmetry=self.symmetry,
+                    symmetry_breaking=self.symmetry_breaking,
                     effects=sorted(self.result.scene.effects),
                     seconds=self.seconds)  # fmt: skip
 
@@ -279,6 +282,11 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
             )  # fmt: skip
             err.curve = {k_: v for k_, v in curve.items() if k_ != "total"}
             raise err from None
+        breaking = None
+        forks = [e for e in path.events if e.kind == "bifurcation"]
+        if forks:
+            breaking = _broken_path(system, forks[0], path, options, -start, spacing, copies,
+                                    push_force, built)  # fmt: skip
         events = []
         for e in path.events:
             set_target(e.p)
@@ -326,12 +334,36 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
         t = F[j] / (F[j] - F[j + 1])
         unstable = dict(displacement=float(d[j] + t * (d[j + 1] - d[j])),
                         energy=float(E[j] + t * (E[j + 1] - E[j])))  # fmt: skip
+    if breaking is not None:
+        breaking["lower"] = bool(breaking["barrier"] < float(E.max() - E[0]) * (1 - 1e-9))
     return SnapResult(
         actuation, lam, d.tolist(), F.tolist(), E.tolist(), curve["hl_mid"],
         float(-F[push]), float(d[push]), float(E.max() - E[0]), unstable, work, change,
         work_error, built.pattern.model != "full", time.perf_counter() - t0, result, jumps,
         curve["negative_pivots"], path_states, ends, events, factorizations,
+        built.pattern.model, breaking,
     )  # fmt: skip
+
+
+def _broken_path(system, fork, path, options, end, spacing, copies, push_force, built):
+    """The path that leaves the symmetric one at its bifurcation ``fork`` along the critical
+    mode (which breaks a mirror plane the simulated part does not hold), followed to the push
+    ``end``: its barrier and peak push over the symmetric path's states before the fork and its
+    own; None where the switch does not converge."""
+    try:
+        branch = switch_branch(system, fork, spacing, options=options, p_end=end)
+    except PathFailure:
+        return None
+    before = [s for s in path.states if (s.p - fork.p) * (path.states[0].p - fork.p) > 0]
+    energies, pushes = [], []
+    for s in before + branch.states:
+        system.set_parameter(s.p)
+        u_ = system.u(s.x)
+        energies.append(copies * float(sum(built.hyper.energy_by_layer(u_).values())))
+        pushes.append(-copies * push_force(u_))
+    return dict(bifurcation_at=float(fork.p), barrier=max(energies) - energies[0],
+                peak_force=max(pushes), reached=float(branch.last.p),
+                states=len(branch.states))  # fmt: skip
 
 
 def _end_state(built, u, mid, L: float, copies: int, sign: str) -> dict:

@@ -49,6 +49,9 @@ def arm_sides(model):
     if model == "quarter":
         # the +x arm's side y > 0 and the +y arm's side x > 0 (the +x arm's y < 0 turned by 90°)
         return [(0, 1.0), (1, -1.0)]
+    if model == "half":
+        # y >= 0: the +x arm's side y > 0, both sides of the +y arm, the −x arm's side y > 0
+        return [(0, 1.0), (1, 1.0), (1, -1.0), (2, -1.0)]
     return [(turns, side) for turns in range(4) for side in (1.0, -1.0)]
 
 
