@@ -192,3 +192,55 @@ def test_a_jump_that_finds_no_equilibrium_fails_with_the_last_state():
     with pytest.raises(PathFailure) as err:
         follow(Fold(), np.array([1.0]), -1.0, p_end=1.0, options=opts, jump=Damped(max_iter=30))
     assert -1e-2 < err.value.last.p < 0
+
+
+class PitchforkWithItsTest(Pitchfork):
+    """The pitchfork with its test function: the tangent's eigenvalue 3x² − p and its slope
+    along the path (6x dx/dp − 1)."""
+
+    def __init__(self):
+        super().__init__(0.0)
+        self.tests = 0
+
+    def test(self, x, p, tangent):
+        self.tests += 1
+        tx, tp = tangent
+        return 3 * x[0] ** 2 - p, 6 * x[0] * tx[0] / tp - 1.0, np.ones(1)
+
+
+def test_a_test_function_guides_the_steps_onto_the_bifurcation_and_locates_it():
+    sys = PitchforkWithItsTest()
+    opts = PathOptions(method="natural", step=0.3, max_step=0.4, event_tol=1e-6, tol=1e-13)
+    path = follow(sys, np.array([0.0]), -1.0, p_end=2.0, options=opts, until="bifurcation")
+    [event] = path.events
+    # the test function is linear along the trivial branch: one Newton step on it is exact
+    assert event.kind == "bifurcation" and abs(event.p) <= 1e-12
+    assert event.mode is not None and path.last.p < 0.4
+    # the path stopped there: it did not go on to p_end
+    assert all(s.p <= 1e-6 for s in path.states)
+
+
+def test_without_a_test_function_the_same_bifurcation_is_bisected():
+    opts = PathOptions(method="natural", step=0.3, max_step=0.4, event_tol=1e-6, tol=1e-13)
+    path = follow(Pitchfork(), np.array([0.0]), -1.0, p_end=2.0, options=opts,
+                  until="bifurcation")  # fmt: skip
+    [event] = path.events
+    assert abs(event.p) <= 1e-6 and event.located is None
+
+
+class TwoModes(Coupled):
+    """Coupled's pitchfork at p = 1 in x, with a test function that watches another mode:
+    y's eigenvalue stand-in 2 − p (the eigenvalue nearest zero can be a stable mode's while
+    the critical one has already turned negative)."""
+
+    def test(self, z, p, tangent):
+        return 2.0 - p, -1.0, np.array([0.0, 1.0])
+
+
+def test_a_crossing_the_test_function_misses_is_bracketed_by_the_inertia():
+    opts = PathOptions(method="natural", step=0.3, max_step=0.3, event_tol=1e-7, tol=1e-13)
+    path = follow(TwoModes(), np.array([0.0, 0.0]), 0.0, p_end=1.95, options=opts,
+                  until="bifurcation")  # fmt: skip
+    [event] = path.events
+    assert event.kind == "bifurcation" and abs(event.p - 1.0) <= 1e-7
+    assert path.last.p < 1.95  # it stopped there

@@ -84,7 +84,9 @@ class State:
     x : the unknowns; p : the parameter; energy : the system's energy there; negative : the
     tangent's negative eigenvalues (None: unknown); iterations : the corrector's; kind :
     "start", "step", "target" (landed on an asked p), "event" (a located event) or "switch"
-    (the first state on a branch switched to); tangent : the unit path tangent (tx, tp) there.
+    (the first state on a branch switched to); tangent : the unit path tangent (tx, tp) there;
+    test : the system's test function and its slope along p there (None: the system has
+    none); mode : the eigenvector that goes with the test function (None: none given).
     """
 
     x: np.ndarray = field(repr=False)
@@ -94,6 +96,9 @@ class State:
     iterations: int = 0
     kind: str = "step"
     tangent: tuple[np.ndarray, float] | None = field(default=None, repr=False)
+    test: tuple[float, float] | None = None
+    mode: np.ndarray | None = field(default=None, repr=False)
+    curvature: np.ndarray | None = field(default=None, repr=False)  # d²x/dp², once asked
 
     @property
     def stable(self) -> bool | None:
@@ -111,10 +116,13 @@ class Event:
     state: State
     negative: tuple[int | None, int | None]
     mode: np.ndarray | None = field(default=None, repr=False)
+    located: float | None = None  # p found from a test function's root (None: the state's)
 
     @property
     def p(self) -> float:
-        return self.state.p
+        """The event's parameter: the test function's root where one located it, else the
+        located state's."""
+        return self.state.p if self.located is None else self.located
 
 
 @dataclass
@@ -174,6 +182,9 @@ class PathOptions:
     ``step``)
     reuse : a state's inertia and tangent come from the corrector's last factor where its
     iterate lies within this of the state (relative); 0 (the default) factors every state
+    root_window : a test function's root is taken from a state below it, without a state past
+    it, where its Newton step is within this many ``event_tol`` and its error (from the test
+    function's curvature) a tenth of ``event_tol``
     """
 
     method: str = "arclength"
@@ -195,6 +206,7 @@ class PathOptions:
     land_tp: float = 0.2
     jump_step: float | None = None
     reuse: float = 0.0
+    root_window: float = 25.0
 
     def __post_init__(self):
         if self.method not in ("arclength", "natural"):
@@ -303,6 +315,11 @@ class _Engine:
             F = self.factor(K)
             self.remember(x, p, F)
         b = F.solve(-self.dp(x, p))  # K b = −R_p: dx/dp on the path
+        project = getattr(self.sys, "project", None)
+        if project is not None:
+            # near a bifurcation K⁻¹ amplifies round-off along the critical mode, which the
+            # symmetry the states keep removes from the tangent too
+            b = project(b)
         tp = 1.0 / np.sqrt(1.0 + self.inner(b, b) / self.opts.theta**2)
         tx = tp * b / self.opts.theta**2
         if previous is not None:
@@ -312,9 +329,17 @@ class _Engine:
         return F.negative, (tx, float(tp))
 
     def state(self, x, p, iterations, kind, previous=None) -> State:
+        project = getattr(self.sys, "project", None)
+        if project is not None:
+            x = project(x)
         negative, tangent = self.analyse(x, p, previous)
-        return State(np.array(x, copy=True), float(p), float(self.sys.energy(x, p)), negative,
-                     int(iterations), kind, tangent)  # fmt: skip
+        s = State(np.array(x, copy=True), float(p), float(self.sys.energy(x, p)), negative,
+                  int(iterations), kind, tangent)  # fmt: skip
+        test = getattr(self.sys, "test", None)
+        if test is not None:
+            value, slope, mode = test(s.x, s.p, tangent)
+            s.test, s.mode = (float(value), float(slope)), mode
+        return s
 
     # correctors
     def correct_natural(self, x, p, strategy):
@@ -367,12 +392,25 @@ class _Engine:
                 raise _NoConvergence("a Newton step is not finite")
             x, p, it = x + dx, p + dpar, it + 1
 
-    def step_to(self, s: State, goal: float, strategy):
-        """From ``s`` to the parameter ``goal``: the tangent's prediction there, corrected at
-        fixed p."""
+    def predict(self, s: State, goal: float) -> np.ndarray:
+        """The state at p = ``goal`` from ``s``: its tangent dx/dp, and to second order where
+        the system gives the path's curvature d²x/dp² (``curvature(x, p, dxdp)``, kept on the
+        state once asked)."""
         tx, tp = s.tangent
-        x_pred = s.x + (tx / tp) * (goal - s.p) if abs(tp) > 1e-12 else s.x
-        x, _, it = self.correct_natural(x_pred, goal, strategy)
+        if abs(tp) <= 1e-12:
+            return s.x
+        dxdp = tx / tp
+        dp_ = goal - s.p
+        curvature = getattr(self.sys, "curvature", None)
+        if curvature is None:
+            return s.x + dxdp * dp_
+        if s.curvature is None:
+            s.curvature = curvature(s.x, s.p, dxdp)
+        return s.x + dxdp * dp_ + 0.5 * dp_ * dp_ * s.curvature
+
+    def step_to(self, s: State, goal: float, strategy):
+        """From ``s`` to the parameter ``goal``: the prediction there, corrected at fixed p."""
+        x, _, it = self.correct_natural(self.predict(s, goal), goal, strategy)
         return x, goal, it
 
     def _arc(self, c, x, p) -> float:
@@ -391,8 +429,7 @@ class _Engine:
         if self.opts.method == "natural":
             # natural steps always go the asked way; the predictor is the tangent's dx/dp
             p_new = s.p + sign * h
-            x_pred = s.x + (tx / tp) * (p_new - s.p) if abs(tp) > 1e-12 else s.x
-            x, _, it = self.correct_natural(x_pred, p_new, strategy)
+            x, _, it = self.correct_natural(self.predict(s, p_new), p_new, strategy)
             return x, p_new, it
         x_pred, p_pred = s.x + h * tx, s.p + h * tp
         return self.newton(x_pred, p_pred, (tx, tp, s.x, s.p, h))
@@ -416,6 +453,7 @@ def follow(
     on_state: Callable[[State], None] | None = None,
     start: State | None = None,
     jump=None,
+    until: str | None = None,
 ) -> Path:
     """Follow the equilibrium path of ``system`` from (``x0``, ``p0``).
 
@@ -437,6 +475,15 @@ def follow(
         step falls below ``min_step``: from the last state, at p ``jump_step`` further along, it
         finds the state the system falls into (a snap under the parameter's control: an event
         "jump", kept with the path's states). None: such a path fails
+    until : "bifurcation" ends the path at its first bifurcation, once located
+
+    A system with a test function (``test(x, p, tangent) -> (value, slope, mode)``, zero at a
+    bifurcation: the tangent's eigenvalue nearest zero, say; ``slope`` its derivative along p,
+    or the secant that makes p − value/slope the system's best estimate of its root) guides
+    the steps: where its Newton
+    root lies within a step, the step goes just past it, so that the next state brackets it;
+    the bifurcation is then located by Newton steps on the test function (each solved at fixed
+    p), and without a state past it where the last state's own Newton step is that short.
 
     Returns
     -------
@@ -500,12 +547,19 @@ def follow(
         direct = min(ahead, key=lambda t: abs(t - s.p)) if ahead else None
         if direct is not None and opts.method == "arclength" and abs(tp) < opts.land_tp:
             direct = None
+        # a test function's root within reach: just past it (not a goal)
+        root = _root_ahead(s, moving) if opts.events else None
+        if root is not None and abs(root - s.p) <= reach:
+            past = root + moving * 0.1 * opts.event_tol
+            if direct is None or abs(past - s.p) < abs(direct - s.p):
+                direct = past
         try:
             if direct is not None:
                 x, p, it = eng.step_to(s, direct, strategy)
             else:
                 x, p, it = eng.step(s, h, strategy, before, sign)
         except _NoConvergence as err:
+            log.debug("step from p %.9g (h %.3g, direct %s) failed: %s", s.p, h, direct, err)
             h *= 0.5
             if h < opts.min_step and jump is not None:
                 # the path ends here in p's direction (a limit point too sharp to pass, or a
@@ -522,11 +576,13 @@ def follow(
                                   s.p + 2 * h * moving) from None  # fmt: skip
             continue
         new = eng.state(x, p, it, "step", s.tangent)
+        log.debug("step to p %.9g: %d iterations, test %s, negative %s", p, it, new.test,
+                  new.negative)
         if opts.method == "arclength" and h > opts.min_step and _turn(eng, s, new) > opts.max_turn:
             h *= 0.5
             continue
-        goal = direct
-        if goal is None:
+        goal = direct if direct in goals else None
+        if direct is None:
             # an arclength step that crossed a goal: land on it from the two states
             crossed = [t for t in goals if (s.p - t) * (new.p - t) < 0 or new.p == t]
             if crossed:
@@ -536,7 +592,8 @@ def follow(
                     goal = None
                 else:
                     new = landed
-        if opts.events and not _events(eng, path, s, new):
+        found = len(path.events)
+        if opts.events and not _events(eng, path, s, new, strategy):
             if h > opts.min_step:
                 h *= 0.5
                 continue
@@ -549,6 +606,14 @@ def follow(
         path.states.append(new)
         if on_state is not None:
             on_state(new)
+        if until == "bifurcation":
+            if any(e.kind == "bifurcation" for e in path.events[found:]):
+                break
+            root = _close_to_root(path, new, moving, opts.event_tol, opts.root_window)
+            if root is not None:
+                path.events.append(Event("bifurcation", new, (new.negative, None), new.mode,
+                                         root))  # fmt: skip
+                break
         if at_end:
             break
         before, s = path.states[-2], new
@@ -598,12 +663,24 @@ def _land(eng: _Engine, a: State, b: State, goal: float, strategy) -> State | No
     return eng.state(x, goal, it, "step", b.tangent)
 
 
-def _events(eng: _Engine, path: Path, a: State, b: State) -> bool:
+def _events(eng: _Engine, path: Path, a: State, b: State, strategy=None) -> bool:
     """Record the events between the consecutive states ``a`` and ``b``: a limit point where
-    the tangent's p component changes sign, else a bifurcation where the inertia changed.
-    False where a change cannot be located on one continuous piece of path between them: the
-    step jumped onto another branch, and is to be cut."""
+    the tangent's p component changes sign, else a bifurcation where the test function changes
+    sign (located on it) or the inertia changes (bisected). False where a change cannot be
+    located on one continuous piece of path between them: the step jumped onto another branch,
+    and is to be cut."""
     turned = a.tangent[1] * b.tangent[1] < 0
+    more = a.negative is not None and b.negative is not None and b.negative > a.negative
+    tested = a.test is not None and b.test is not None
+    if not turned and tested and a.test[0] > 0 and (b.test[0] <= 0 or more):
+        # past the root by the test function, or by the inertia: where two modes are close,
+        # the eigenvalue nearest zero may be a stable mode's while the critical one has
+        # already turned negative
+        located = _locate_by_test(eng, a, b, strategy)
+        if located is not None:
+            s, root = located
+            path.events.append(Event("bifurcation", s, (a.negative, b.negative), s.mode, root))
+            return True
     changed = a.negative is not None and b.negative is not None and a.negative != b.negative
     if not (turned or changed):
         return True
@@ -727,3 +804,77 @@ def switch_branch(
                   direction=1.0 if first.tangent[1] >= 0 else -1.0)  # fmt: skip
     path.factorizations += eng.factorizations
     return path
+
+
+def _root_ahead(s: State, sign: float) -> float | None:
+    """The test function's Newton root from ``s``, where it lies ahead in p (None: none)."""
+    if s.test is None:
+        return None
+    value, slope = s.test
+    if slope == 0 or not np.isfinite(slope):
+        return None
+    root = s.p - value / slope
+    return root if (root - s.p) * sign > 0 else None
+
+
+def _locate_by_test(eng: _Engine, a: State, b: State, strategy) -> tuple[State, float] | None:
+    """The root of the test function between ``a`` (before it: the test positive) and ``b``
+    (past it: the test not positive, or more negative pivots than ``a``), by Newton steps on
+    the test function from the bracket's side before the root (or from the side past it, where
+    its own test is negative and nearer zero), kept inside the bracket (else the midpoint),
+    each solved at fixed p: (the state nearest the root, the root), once a Newton step is
+    within ``event_tol`` or the bracket is; None where a solve fails with the bracket still
+    wider than ten tolerances."""
+    tol = eng.opts.event_tol
+    base = a.negative
+
+    def past(s):
+        return s.test[0] <= 0 or (s.negative is not None and base is not None
+                                  and s.negative > base)  # fmt: skip
+
+    before, after = a, b
+    for _ in range(40):
+        near = before
+        if after.test[0] <= 0 and abs(after.test[0]) < abs(before.test[0]):
+            near = after
+        value, slope = near.test
+        if slope != 0 and abs(value / slope) <= tol:
+            return near, near.p - value / slope
+        lo, hi = sorted((before.p, after.p))
+        if hi - lo <= tol:
+            return near, 0.5 * (lo + hi)
+        trial = near.p - value / slope if slope != 0 else np.nan
+        if not lo + 0.01 * (hi - lo) < trial < hi - 0.01 * (hi - lo):
+            trial = 0.5 * (lo + hi)
+        try:
+            x, _, it = eng.step_to(near, trial, strategy)
+        except _NoConvergence:
+            if hi - lo <= 10 * tol:
+                return near, 0.5 * (lo + hi)
+            return None
+        s = eng.state(x, trial, it, "event", near.tangent)
+        if past(s):
+            after = s
+        else:
+            before = s
+    return None
+
+
+def _close_to_root(path: Path, s: State, sign: float, tol: float, window: float = 25.0):
+    """The test function's root from ``s`` without a state past it, where its Newton step is
+    short and its error, from the curvature of the test function by the last two slopes, a
+    tenth of ``tol`` (None: not so close)."""
+    root = _root_ahead(s, sign)
+    if root is None or s.negative not in (0, None):
+        return None
+    delta = abs(root - s.p)
+    if delta <= tol:
+        return root
+    earlier = [q for q in path.states[:-1] if q.test is not None and q.p != s.p]
+    if not earlier or delta > window * tol:
+        return None
+    q = earlier[-1]
+    curvature = (s.test[1] - q.test[1]) / (s.p - q.p)
+    if abs(curvature) * delta**2 / (2 * abs(s.test[1])) <= 0.1 * tol:
+        return root
+    return None

@@ -194,6 +194,7 @@ class ProblemNewton:
     damped: bool = False
     chord: float = 0.0
     chord_lead: float | None = None
+    rtol: float | None = None  # the residual counted as zero (None: the system's)
 
     def solve(self, eng, x, p):
         from .newton import NewtonFailure, newton
@@ -202,7 +203,8 @@ class ProblemNewton:
         system.set_parameter(p)
         u = system.problem.expand(x)
         try:
-            u, rep = newton(system.problem, u, max_iter=self.max_iter, rtol=system.rtol,
+            rtol = system.rtol if self.rtol is None else self.rtol
+            u, rep = newton(system.problem, u, max_iter=self.max_iter, rtol=rtol,
                             patience=self.patience, damped=self.damped, chord=self.chord,
                             chord_lead=self.chord_lead)  # fmt: skip
         except NewtonFailure as err:
