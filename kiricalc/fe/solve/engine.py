@@ -576,8 +576,9 @@ def follow(
                                   s.p + 2 * h * moving) from None  # fmt: skip
             continue
         new = eng.state(x, p, it, "step", s.tangent)
-        log.debug("step to p %.9g: %d iterations, test %s, negative %s", p, it, new.test,
-                  new.negative)
+        log.debug(
+            "step to p %.9g: %d iterations, test %s, negative %s", p, it, new.test, new.negative
+        )
         if opts.method == "arclength" and h > opts.min_step and _turn(eng, s, new) > opts.max_turn:
             h *= 0.5
             continue
