@@ -244,3 +244,28 @@ def test_a_crossing_the_test_function_misses_is_bracketed_by_the_inertia():
     [event] = path.events
     assert event.kind == "bifurcation" and abs(event.p - 1.0) <= 1e-7
     assert path.last.p < 1.95  # it stopped there
+
+
+class Circle:
+    """R = x² + p² − 1: the path is the unit circle, a closed loop with limit points at
+    p = ±1."""
+
+    def residual(self, x, p):
+        return x**2 + p**2 - 1.0
+
+    def tangent(self, x, p):
+        return self.residual(x, p), np.diag(2 * x)
+
+    def energy(self, x, p):
+        return float(x[0] ** 3 / 3 + (p**2 - 1.0) * x[0])
+
+
+def test_a_path_round_a_closed_loop_fails_at_the_limit_point_it_passed():
+    opts = PathOptions(step=0.1, max_step=0.2, tol=1e-13)
+    with pytest.raises(PathFailure, match="closed loop") as err:
+        follow(Circle(), np.array([-1.0]), 0.0, p_end=5.0, options=opts)
+    turns = [e for e in err.value.path.events if e.kind == "limit point"]
+    # round the circle: p = 1, p = −1, and p = 1 again
+    assert [round(e.p, 6) for e in turns] == [1.0, -1.0, 1.0]
+    for s in err.value.path.states:
+        assert abs(s.x[0] ** 2 + s.p**2 - 1.0) < 1e-12

@@ -16,7 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .solve import FESolveError, NewtonFailure, newton
+from .solve import FESolveError
+from .solve.adapter import ProblemSystem
+from .solve.engine import PathFailure, PathOptions, State, follow
+from .solve.strategies import ProblemNewton
 from .threads import one_blas_thread
 
 __all__ = ["LandscapePoint", "LandscapeResult", "landscape"]
@@ -68,40 +71,75 @@ class LandscapeResult:
         )
 
 
+class _Polished:
+    """The flat branch's corrector past λ_c, where the flat state is a saddle: Newton, the
+    state made mirror-symmetric (round-off grows along the unstable odd mode), Newton again."""
+
+    def __init__(self, mirror, max_iter: int):
+        self.mirror, self.newton = mirror, ProblemNewton(max_iter=max_iter)
+
+    def solve(self, eng, x, p):
+        from .stability import even_part
+
+        problem = eng.sys.problem
+        for _ in range(2):
+            x, p, it = self.newton.solve(
+                eng, problem.restrict(even_part(self.mirror, problem.expand(x))), p
+            )
+        return x, p, it
+
+
 class FlatBranch:
-    """The flat branch continued past λ_c: states at increasing λ, each by Newton from the
-    secant through the last two (in steps of at most ``step`` in λ), made mirror-symmetric and
-    polished; energies of the whole structure and inertia. ``built`` is the model, ``th`` its
-    :class:`~kiricalc.fe.stability.Threshold`, ``L`` the pattern's size [m]."""
+    """The flat branch continued past λ_c: states at increasing λ, followed by the engine
+    (:mod:`kiricalc.fe.solve.engine`) in natural steps of at most ``step`` in λ, each made
+    mirror-symmetric and polished; energies of the whole structure and inertia. ``built`` is
+    the model, ``th`` its :class:`~kiricalc.fe.stability.Threshold`, ``L`` the pattern's size
+    [m]."""
 
     def __init__(self, built, th, L: float, step: float = 0.05, max_iter: int = 25):
-        from .stability import mirror_map
+        from .stability import even_part, mirror_map
 
         self.built = built
         self.mirror = mirror_map(self.built.disc.nodes, self.built.lmesh.substrate_mid, L)
-        self.lam, self.u, self.du = th.lam_c, th.state, th.du_dlam
-        self.lam_c, self.step, self.max_iter = th.lam_c, step, max_iter
 
-    def _solve(self, lam, guess):
-        from .stability import even_part
+        def set_lam(lam):
+            built.hyper.lam = lam
 
-        self.built.hyper.lam = lam
-        try:
-            u, _ = newton(self.built.problem, even_part(self.mirror, guess), max_iter=self.max_iter)
-            u, _ = newton(self.built.problem, even_part(self.mirror, u), max_iter=self.max_iter)
-        except NewtonFailure as err:
-            raise FESolveError(f"flat state past the threshold ({err})", lam, self.lam, self.u,
-                               []) from None  # fmt: skip
-        return u
+        self.system = ProblemSystem(built.problem, set_lam,
+                                    symmetrize=lambda u: even_part(self.mirror, u))  # fmt: skip
+        self.options = PathOptions(method="natural", step=step, max_step=step,
+                                   min_step=1e-3 * step, events=False, reuse=1e-6)  # fmt: skip
+        self.strategy = _Polished(self.mirror, max_iter)
+        self.lam, self.u, self.lam_c = th.lam_c, th.state, th.lam_c
+        self.du = th.du_dlam
+        self._state = None
 
     def at(self, lam: float):
         """(energy [J], negative eigenvalues) of the flat state at ``lam`` >= the last one."""
-        pieces = max(1, int(np.ceil((lam - self.lam) / self.step - 1e-9)))
-        for target in np.linspace(self.lam, lam, pieces + 1)[1:]:
-            u = self._solve(target, self.u + (target - self.lam) * self.du)
-            self.du = (u - self.u) / (target - self.lam)
-            self.lam, self.u = float(target), u
+        problem = self.built.problem
+        if lam > self.lam:
+            if self._state is None:
+                # the first state: the threshold's, with its tangent du/dλ
+                q, dq = problem.restrict(self.u), problem.restrict(self.du)
+                norm = np.sqrt(self.system.inner(dq, dq) + 1.0)
+                self._state = State(q, self.lam, float("nan"), None, kind="start",
+                                    tangent=(dq / norm, 1.0 / norm))  # fmt: skip
+            # equal steps of at most ``step`` from the last state, as the engine lands on them
+            pieces = max(1, int(np.ceil((lam - self.lam) / self.options.step - 1e-9)))
+            grid = np.linspace(self.lam, lam, pieces + 1)[1:]
+            try:
+                path = follow(self.system, self._state.x, self.lam, p_end=float(lam),
+                              targets=[float(x) for x in grid[:-1]], options=self.options,
+                              strategy=self.strategy, start=self._state)  # fmt: skip
+            except PathFailure as err:
+                raise FESolveError(
+                    f"flat state past the threshold ({err.reason})", err.p_failed, err.last.p,
+                    problem.expand(err.last.x), [],
+                ) from None  # fmt: skip
+            self._state = path.last
+            self.lam, self.u = float(lam), problem.expand(path.last.x)
         built = self.built
+        built.hyper.lam = self.lam
         energy = sum(built.hyper.energy_by_layer(self.u).values()) * built.pattern.copies
         return float(energy), built.problem.inertia(self.u)
 

@@ -35,6 +35,7 @@ actuator spring's) between its ends: the test of the curve.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -248,7 +249,7 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
     options = PathOptions(method="arclength", step=1.5 * spacing, max_step=4 * spacing,
                           min_step=1.5 * spacing / 2.0**max_halvings, max_iter=newton_iter,
                           event_tol=1e-6 * spacing, easy=4, hard=10,
-                          jump_step=0.25 * spacing, reuse=1e-6)  # fmt: skip
+                          jump_step=0.25 * spacing, reuse=1e-6, max_turns=4)  # fmt: skip
     strategy = ProblemNewton(max_iter=newton_iter)
     curve = dict(displacement=[], force=[], energy=[], hl_mid=[], negative_pivots=[],
                  total=[])  # fmt: skip
@@ -270,11 +271,26 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
         path_states.append(u_)
 
     try:
+        jump = Damped(max_iter=12 * newton_iter, max_move=0.25 * design_t_k)
         try:
-            path = follow(system, system.q(u), start, p_end=-start, targets=grid[1:-1].tolist(),
-                          options=options, strategy=strategy, direction=-1.0,
-                          on_state=record, jump=Damped(max_iter=12 * newton_iter,
-                                                       max_move=0.25 * design_t_k))  # fmt: skip
+            try:
+                path = follow(system, system.q(u), start, p_end=-start,
+                              targets=grid[1:-1].tolist(), options=options, strategy=strategy,
+                              direction=-1.0, on_state=record, jump=jump)  # fmt: skip
+            except PathFailure as failure:
+                if "the path turned back" not in str(failure.reason):
+                    raise
+                # round its limit points the path circles a closed loop (at 80 mm the two
+                # modes of the snap-back connect): under displacement control the sheet snaps
+                # at the first, so the path is followed again by steps in the push that jump
+                for key in curve:
+                    curve[key].clear()
+                path_states.clear()
+                natural = dataclasses.replace(options, method="natural", step=spacing,
+                                              max_step=spacing, max_turns=None)  # fmt: skip
+                path = follow(system, system.q(u), start, p_end=-start,
+                              targets=grid[1:-1].tolist(), options=natural, strategy=strategy,
+                              direction=-1.0, on_state=record, jump=jump)  # fmt: skip
         except PathFailure as failure:
             err = FESolveError(
                 f"snap: the path from delta = {failure.last.p:.6g} m failed ({failure.reason})",

@@ -77,6 +77,8 @@ class ProblemSystem:
     set_parameter : callable(p) that puts the parameter into the problem's terms
     rtol : the residual counted as zero, relative to the problem's force scale
     dp : optional callable(u, p) -> ∂R/∂p on the unknowns (else a central difference)
+    symmetrize : optional callable(u) -> u, a linear projection of dof vectors onto the states
+        the path keeps (the mid-plane mirror's even part, say): the engine's ``project``
 
     The inner product is the mean over the unknowns, q·q'/n: a path's arclength is then the
     root-mean-square displacement [m], of the size of a pushed displacement or of λ − 1 times
@@ -84,8 +86,10 @@ class ProblemSystem:
     """
 
     def __init__(self, problem: Problem, set_parameter: Callable[[float], None], *,
-                 rtol: float = 1e-9, dp=None):  # fmt: skip
+                 rtol: float = 1e-9, dp=None, symmetrize=None):  # fmt: skip
         self.problem = problem
+        if symmetrize is not None:
+            self.project = lambda q: problem.restrict(symmetrize(problem.expand(q)))
         self._set = set_parameter
         self._p: float | None = None
         self.rtol = rtol

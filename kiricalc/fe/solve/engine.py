@@ -185,6 +185,8 @@ class PathOptions:
     root_window : a test function's root is taken from a state below it, without a state past
     it, where its Newton step is within this many ``event_tol`` and its error (from the test
     function's curvature) a tenth of ``event_tol``
+    max_turns : the path fails once it has turned back at more limit points than this (a path
+    that circles a closed loop never ends); None: no bound
     """
 
     method: str = "arclength"
@@ -207,6 +209,7 @@ class PathOptions:
     jump_step: float | None = None
     reuse: float = 0.0
     root_window: float = 25.0
+    max_turns: int | None = None
 
     def __post_init__(self):
         if self.method not in ("arclength", "natural"):
@@ -598,6 +601,15 @@ def follow(
             if h > opts.min_step:
                 h *= 0.5
                 continue
+        turns = [e for e in path.events if e.kind == "limit point"]
+        if len(turns) > found and _closed(eng, turns):
+            path.factorizations = eng.factorizations
+            raise PathFailure("the path turned back at a limit point it had passed: it circles "
+                              "a closed loop", s, path, new.p)  # fmt: skip
+        if opts.max_turns is not None and len(turns) > opts.max_turns:
+            path.factorizations = eng.factorizations
+            raise PathFailure(f"the path turned back at {len(turns)} limit points", s, path,
+                              new.p)  # fmt: skip
         at_end = False
         if goal is not None:
             if goal in pending:
@@ -642,6 +654,17 @@ def _jump(eng: _Engine, path: Path, s: State, dp: float, strategy) -> State | No
     path.events.append(Event("jump", landed, (s.negative, landed.negative)))
     path.states.append(landed)
     return landed
+
+
+def _closed(eng: _Engine, turns: list) -> bool:
+    """Whether the newest limit point is one the path passed before (within a hundredth of the
+    longest step): the path has come round a closed loop."""
+    last = turns[-1].state
+    for e in turns[:-1]:
+        d = np.sqrt(eng.norm2(last.x - e.state.x, last.p - e.state.p))
+        if d <= 1e-2 * eng.opts.max_step:
+            return True
+    return False
 
 
 def _turn(eng: _Engine, a: State, b: State) -> float:
@@ -847,13 +870,19 @@ def _locate_by_test(eng: _Engine, a: State, b: State, strategy) -> tuple[State, 
         trial = near.p - value / slope if slope != 0 else np.nan
         if not lo + 0.01 * (hi - lo) < trial < hi - 0.01 * (hi - lo):
             trial = 0.5 * (lo + hi)
-        try:
-            x, _, it = eng.step_to(near, trial, strategy)
-        except _NoConvergence:
-            if hi - lo <= 10 * tol:
-                return near, 0.5 * (lo + hi)
+        # solved from the bracket's side nearer the trial; where that fails, nearer that side
+        for _cut in range(4):
+            start = before if abs(trial - before.p) <= abs(trial - after.p) else after
+            try:
+                x, _, it = eng.step_to(start, trial, strategy)
+                break
+            except _NoConvergence:
+                if hi - lo <= 10 * tol:
+                    return near, 0.5 * (lo + hi)
+                trial = 0.5 * (trial + start.p)
+        else:
             return None
-        s = eng.state(x, trial, it, "event", near.tangent)
+        s = eng.state(x, trial, it, "event", start.tangent)
         if past(s):
             after = s
         else:
