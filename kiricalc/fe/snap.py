@@ -249,7 +249,7 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
     options = PathOptions(method="arclength", step=1.5 * spacing, max_step=4 * spacing,
                           min_step=1.5 * spacing / 2.0**max_halvings, max_iter=newton_iter,
                           event_tol=1e-6 * spacing, easy=4, hard=10,
-                          jump_step=0.25 * spacing, reuse=1e-6, max_turns=4)  # fmt: skip
+                          jump_step=0.25 * spacing, reuse=1e-6, max_turns=2)  # fmt: skip
     strategy = ProblemNewton(max_iter=newton_iter)
     curve = dict(displacement=[], force=[], energy=[], hl_mid=[], negative_pivots=[],
                  total=[])  # fmt: skip

@@ -99,6 +99,7 @@ class State:
     test: tuple[float, float] | None = None
     mode: np.ndarray | None = field(default=None, repr=False)
     curvature: np.ndarray | None = field(default=None, repr=False)  # d²x/dp², once asked
+    residual: float | None = None  # the residual's norm the corrector ended on (None: unknown)
 
     @property
     def stable(self) -> bool | None:
@@ -162,7 +163,9 @@ class PathOptions:
     """The engine's settings.
 
     method : "arclength" (pseudo-arclength) or "natural" (steps in p)
-    predictor : "tangent" or "secant" (the secant needs two states: the tangent is used first)
+    predictor : "tangent", "tangent2" (natural steps to second order, the curvature from the
+    tangent's change since the state before) or "secant" (the secant needs two states: the
+    tangent is used first)
     step, min_step, max_step : the first, smallest and largest step, in s (arclength) or p
     grow, easy, hard : after a corrector of at most ``easy`` iterations the step grows by
     ``grow``, past ``hard`` it shrinks by it
@@ -214,8 +217,10 @@ class PathOptions:
     def __post_init__(self):
         if self.method not in ("arclength", "natural"):
             raise ValueError(f"method must be 'arclength' or 'natural'; got {self.method!r}")
-        if self.predictor not in ("tangent", "secant"):
-            raise ValueError(f"predictor must be 'tangent' or 'secant'; got {self.predictor!r}")
+        if self.predictor not in ("tangent", "tangent2", "secant"):
+            raise ValueError(
+                f"predictor must be 'tangent', 'tangent2' or 'secant'; got {self.predictor!r}"
+            )
         if not 0 < self.min_step <= self.step <= self.max_step:
             raise ValueError(
                 "steps must satisfy 0 < min_step <= step <= max_step; got "
@@ -258,6 +263,7 @@ class _Engine:
         self.factorizations = 0
         self.tol = float(getattr(system, "tolerance", options.tol))
         self._last = None  # (x, p, factor) of the last factored tangent
+        self.residual = None  # the last corrector's final residual norm, where it said
 
     # the system's optional parts
     def factor(self, K) -> Factor:
@@ -337,7 +343,8 @@ class _Engine:
             x = project(x)
         negative, tangent = self.analyse(x, p, previous)
         s = State(np.array(x, copy=True), float(p), float(self.sys.energy(x, p)), negative,
-                  int(iterations), kind, tangent)  # fmt: skip
+                  int(iterations), kind, tangent, residual=self.residual)  # fmt: skip
+        self.residual = None
         test = getattr(self.sys, "test", None)
         if test is not None:
             value, slope, mode = test(s.x, s.p, tangent)
@@ -395,10 +402,11 @@ class _Engine:
                 raise _NoConvergence("a Newton step is not finite")
             x, p, it = x + dx, p + dpar, it + 1
 
-    def predict(self, s: State, goal: float) -> np.ndarray:
+    def predict(self, s: State, goal: float, before: State | None = None) -> np.ndarray:
         """The state at p = ``goal`` from ``s``: its tangent dx/dp, and to second order where
         the system gives the path's curvature d²x/dp² (``curvature(x, p, dxdp)``, kept on the
-        state once asked)."""
+        state once asked) or, with the "tangent2" predictor, from the change of dx/dp since
+        the state ``before``."""
         tx, tp = s.tangent
         if abs(tp) <= 1e-12:
             return s.x
@@ -406,14 +414,19 @@ class _Engine:
         dp_ = goal - s.p
         curvature = getattr(self.sys, "curvature", None)
         if curvature is None:
+            if self.opts.predictor == "tangent2" and before is not None and before.p != s.p:
+                btx, btp = before.tangent
+                if abs(btp) > 1e-12:
+                    c = (dxdp - btx / btp) / (s.p - before.p)
+                    return s.x + dxdp * dp_ + 0.5 * dp_ * dp_ * c
             return s.x + dxdp * dp_
         if s.curvature is None:
             s.curvature = curvature(s.x, s.p, dxdp)
         return s.x + dxdp * dp_ + 0.5 * dp_ * dp_ * s.curvature
 
-    def step_to(self, s: State, goal: float, strategy):
+    def step_to(self, s: State, goal: float, strategy, before: State | None = None):
         """From ``s`` to the parameter ``goal``: the prediction there, corrected at fixed p."""
-        x, _, it = self.correct_natural(self.predict(s, goal), goal, strategy)
+        x, _, it = self.correct_natural(self.predict(s, goal, before), goal, strategy)
         return x, goal, it
 
     def _arc(self, c, x, p) -> float:
@@ -432,7 +445,7 @@ class _Engine:
         if self.opts.method == "natural":
             # natural steps always go the asked way; the predictor is the tangent's dx/dp
             p_new = s.p + sign * h
-            x, _, it = self.correct_natural(self.predict(s, p_new), p_new, strategy)
+            x, _, it = self.correct_natural(self.predict(s, p_new, before), p_new, strategy)
             return x, p_new, it
         x_pred, p_pred = s.x + h * tx, s.p + h * tp
         return self.newton(x_pred, p_pred, (tx, tp, s.x, s.p, h))
@@ -457,6 +470,7 @@ def follow(
     start: State | None = None,
     jump=None,
     until: str | None = None,
+    target_strategy=None,
 ) -> Path:
     """Follow the equilibrium path of ``system`` from (``x0``, ``p0``).
 
@@ -479,6 +493,8 @@ def follow(
         finds the state the system falls into (a snap under the parameter's control: an event
         "jump", kept with the path's states). None: such a path fails
     until : "bifurcation" ends the path at its first bifurcation, once located
+    target_strategy : the corrector of the states at the asked parameters and the end (None:
+        ``strategy``), e.g. one with a tighter tolerance than the states between
 
     A system with a test function (``test(x, p, tangent) -> (value, slope, mode)``, zero at a
     bifurcation: the tangent's eigenvalue nearest zero, say; ``slope`` its derivative along p,
@@ -558,7 +574,9 @@ def follow(
                 direct = past
         try:
             if direct is not None:
-                x, p, it = eng.step_to(s, direct, strategy)
+                on_goal = target_strategy is not None and direct in goals
+                x, p, it = eng.step_to(s, direct, target_strategy if on_goal else strategy,
+                                       before)  # fmt: skip
             else:
                 x, p, it = eng.step(s, h, strategy, before, sign)
         except _NoConvergence as err:
@@ -566,12 +584,23 @@ def follow(
             h *= 0.5
             if h < opts.min_step and jump is not None:
                 # the path ends here in p's direction (a limit point too sharp to pass, or a
-                # bifurcation): the system jumps, at the next p, to the state it falls into
-                landed = _jump(eng, path, s, moving * (opts.jump_step or opts.step), jump)
+                # bifurcation): the system jumps, at the next p, to the state it falls into;
+                # never past the next asked p, which it lands on instead
+                dp_jump = moving * (opts.jump_step or opts.step)
+                next_goals = [t for t in goals if 0 < (t - s.p) * moving <= abs(dp_jump)]
+                goal = min(next_goals, key=lambda t: abs(t - s.p)) if next_goals else None
+                landed = _jump(eng, path, s, dp_jump if goal is None else goal - s.p, jump)
                 if landed is not None:
+                    if goal is not None:
+                        landed.p = goal  # exactly: the descent was solved at it
+                        if goal in pending:
+                            pending.remove(goal)
+                            landed.kind = "target"
                     before, s, h = None, landed, opts.step
                     if on_state is not None:
                         on_state(landed)
+                    if goal is not None and p_end is not None and goal == p_end:
+                        break
                     continue
             if h < opts.min_step:
                 path.factorizations = eng.factorizations

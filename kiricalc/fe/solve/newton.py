@@ -624,7 +624,6 @@ class ContinuationOptions:
     rtol: float = 1e-8
     path_rtol: float = 1e-5
     snap_iter: int = 80
-    tangent_predictor: bool = True
 
 
 def polynomial_through(points, x):
@@ -676,6 +675,15 @@ def continuation(
 ):
     """Follow the equilibrium path from λ = 1 through the sorted ``targets``.
 
+    The path-following engine (:mod:`kiricalc.fe.solve.engine`) in natural steps in λ: a
+    tangent predictor to second order (the curvature from the tangent's change since the state
+    before; a bilayer's arms curl faster than λ grows, and the first-order guess overshoots),
+    steps that grow after an easy solve and halve after a failed one, the states between
+    targets solved to ``path_rtol`` and the targets to ``rtol``. Where even the smallest step
+    fails the path may have passed a fold: Newton with ``snap_iter`` iterations follows the
+    snap from the last state to the next stable branch (a "snap" step), and the path goes on
+    from there.
+
     Parameters
     ----------
     problem : Problem
@@ -684,8 +692,8 @@ def continuation(
     u0 : the state at λ = 1 (zeros by default)
     options : ContinuationOptions
     progress : optional callable(lam) after each converged step
-    shift : optional callable(lam_from, lam_to) -> displacement increment of the flat
-        reference between two pre-stretches (the predictor until two states are known)
+    shift : accepted for the callers' sake and not used: the path's tangent at λ = 1 (a solve
+        with the factor there) predicts the flat reference's motion as well as it does
 
     Returns
     -------
@@ -696,11 +704,14 @@ def continuation(
     FESolveError
         with the last converged λ and state when the step size falls below ``min_step``.
     """
+    from .adapter import ProblemSystem
+    from .engine import PathFailure, PathOptions, follow
+    from .strategies import ProblemNewton
+
     opts = options or ContinuationOptions()
     u = np.zeros(problem.disc.ndof) if u0 is None else np.array(u0, dtype=float)
     path: list[Step] = []
-    lam = 1.0
-    set_lam(lam)
+    set_lam(1.0)
     try:
         # the state at λ = 1 (only the imperfection acts) has no smaller step to fall back to:
         # the full budget, and no early exit
@@ -709,71 +720,47 @@ def continuation(
     except NewtonFailure as err:
         raise FESolveError(str(err), 1.0, 1.0, u, path) from None
     path.append(Step(1.0, rep.iterations, rep.residual, rep.energy))
-    history = [(1.0, u.copy())]
-    tangent = path_tangent(problem, set_lam, u, lam) if opts.tangent_predictor else None
-    step = opts.first_step
-    earlier = None  # (λ, du/dλ) of the state before the last
-    for target in targets:
-        while lam < target - 1e-12:
-            trial = min(lam + step, target)
-            if target - trial < 0.25 * step:
-                trial = target  # no sliver steps just before a target
-            if tangent is not None:
-                h = trial - lam
-                guess = u + h * tangent
-                if earlier is not None:
-                    # second order: the tangent's change since the state before, per unit λ
-                    # (a bilayer's arms curl faster than λ grows; the first-order guess
-                    # overshoots there and Newton needs line searches)
-                    lam_0, tangent_0 = earlier
-                    guess = guess + 0.5 * h * h * (tangent - tangent_0) / (lam - lam_0)
-            elif len(history) >= 2:
-                guess = polynomial_through(history, trial)  # the secant through the last two
-            else:
-                guess = u if shift is None else u + shift(lam, trial)
-            # at small steps the path may have passed a fold: let Newton follow the snap to the
-            # next stable branch (the energy keeps falling all the way) instead of cutting again
-            snapping = step <= min(8 * opts.min_step, 0.01)
-            set_lam(trial)
-            if not np.isfinite(problem.energy(guess)):
-                guess = u  # the extrapolation inverts elements: start from the last state
-            try:
-                # steps between targets only carry the path: a looser tolerance saves the last,
-                # polishing iterations there; targets are solved to the full tolerance
-                u_new, rep = newton(
-                    problem,
-                    guess,
-                    rtol=opts.rtol if trial == target else opts.path_rtol,
-                    max_iter=opts.snap_iter if snapping else opts.max_iter,
-                    patience=opts.snap_iter if snapping else 6,
-                )
-            except NewtonFailure as err:
-                step *= 0.5
-                if step < opts.min_step:
-                    set_lam(lam)
-                    raise FESolveError(
-                        f"continuation step fell below {opts.min_step:g} ({err})",
-                        trial,
-                        lam,
-                        u,
-                        path,
-                    ) from None
-                continue
-            if rep.iterations > opts.max_iter:
-                history = []  # a snap to another branch: do not extrapolate across it
-            lam, u = trial, u_new
-            history = (history + [(lam, u.copy())])[-2:]
-            path.append(Step(lam, rep.iterations, rep.residual, rep.energy))
-            if opts.tangent_predictor:
-                # the tangent at the state before, unless a snap came in between
-                earlier = None if tangent is None or len(history) < 2 else (history[-2][0], tangent)
-                tangent = path_tangent(problem, set_lam, u, lam)
-            if progress is not None:
-                progress(lam)
-            if rep.newton_steps <= 2:
-                step = min(step * 2.0, opts.max_step)
-            elif rep.newton_steps <= opts.easy_iterations:
-                step = min(step * 1.5, opts.max_step)
-        if on_target is not None:
-            on_target(lam, u, path)
-    return u, path
+    system = ProblemSystem(problem, set_lam, rtol=opts.rtol)
+    targets = [float(t) for t in targets]
+    if not targets:
+        return u, path
+    engine_options = PathOptions(
+        method="natural", predictor="tangent2",
+        # a smallest step above the first (a starved solve) starts there
+        step=max(opts.first_step, opts.min_step),
+        max_step=max(opts.max_step, opts.first_step, opts.min_step), min_step=opts.min_step,
+        grow=1.5,
+        easy=opts.easy_iterations, hard=10**6, events=False, reuse=1e-6,
+        jump_step=opts.min_step,
+    )  # fmt: skip
+
+    def on_state(state):
+        lam = float(state.p)
+        if state.kind == "start":
+            return
+        kind = "snap" if state.kind == "jump" else "continuation"
+        residual = float("nan") if state.residual is None else float(state.residual)
+        path.append(Step(lam, state.iterations, residual, state.energy, kind))
+        if progress is not None:
+            progress(lam)
+        if on_target is not None and (state.kind == "target" or lam == targets[-1]):
+            on_target(lam, system.u(state.x), path)
+            set_lam(lam)  # on_target solved at this λ with its own loads; λ stays
+
+    newton_between = ProblemNewton(max_iter=opts.max_iter, rtol=opts.path_rtol)
+    at_targets = ProblemNewton(max_iter=opts.max_iter, rtol=opts.rtol)
+    # a starved solve stays starved: the snap's budget in proportion to the steps'
+    budget = min(opts.snap_iter, snap_budget(opts.max_iter))
+    snap = ProblemNewton(max_iter=budget, patience=budget, rtol=opts.path_rtol)
+    try:
+        followed = follow(system, system.q(u), 1.0, p_end=targets[-1], targets=targets[:-1],
+                          options=engine_options, strategy=newton_between,
+                          target_strategy=at_targets, on_state=on_state, jump=snap)  # fmt: skip
+    except PathFailure as err:
+        set_lam(float(err.last.p))
+        raise FESolveError(
+            f"continuation step fell below {opts.min_step:g} ({err.reason})",
+            float(err.p_failed), float(err.last.p), system.u(err.last.x), path,
+        ) from None  # fmt: skip
+    set_lam(float(followed.last.p))
+    return system.u(followed.last.x), path

@@ -209,4 +209,5 @@ class ProblemNewton:
                             chord_lead=self.chord_lead)  # fmt: skip
         except NewtonFailure as err:
             raise _NoConvergence(str(err)) from None
+        eng.residual = rep.residual
         return system.problem.restrict(u), p, rep.iterations
