@@ -38,6 +38,19 @@ def _finish(eng, x, p, r) -> bool:
     return not eng.settle(x, p)
 
 
+def _direction(eng, x, p):
+    """The residual at (x, p) and the Newton step −K⁻¹R, its factor kept for the state's
+    analysis; raises the engine's no-convergence error on a singular tangent."""
+    r, K = eng.sys.tangent(x, p)
+    try:
+        F = eng.factor(K)
+        dx = F.solve(-r)
+    except RuntimeError as err:
+        raise _NoConvergence(str(err)) from None
+    eng.remember(x, p, F)
+    return r, dx
+
+
 @dataclass
 class Newton:
     """Plain Newton: full steps, at most ``max_iter``."""
@@ -55,13 +68,7 @@ class Newton:
                 return x, p, it
             if it == self.max_iter:
                 break
-            r, K = eng.sys.tangent(x, p)
-            try:
-                F = eng.factor(K)
-                dx = F.solve(-r)
-            except RuntimeError as err:
-                raise _NoConvergence(str(err)) from None
-            eng.remember(x, p, F)
+            _, dx = _direction(eng, x, p)
             x = x + dx
         raise _NoConvergence(f"no convergence in {self.max_iter} iterations")
 
@@ -84,13 +91,7 @@ class LineSearch:
                 return x, p, it
             if it == self.max_iter:
                 break
-            r, K = eng.sys.tangent(x, p)
-            try:
-                F = eng.factor(K)
-                dx = F.solve(-r)
-            except RuntimeError as err:
-                raise _NoConvergence(str(err)) from None
-            eng.remember(x, p, F)
+            r, dx = _direction(eng, x, p)
             slope = float(r @ dx)
             if slope > 0:
                 dx, slope = -dx, -slope
