@@ -264,6 +264,7 @@ def test_a_path_round_a_closed_loop_fails_at_the_limit_point_it_passed():
     opts = PathOptions(step=0.1, max_step=0.2, tol=1e-13)
     with pytest.raises(PathFailure, match="closed loop") as err:
         follow(Circle(), np.array([-1.0]), 0.0, p_end=5.0, options=opts)
+    assert err.value.kind == "loop"
     turns = [e for e in err.value.path.events if e.kind == "limit point"]
     # round the circle: p = 1, p = −1, and p = 1 again
     assert [round(e.p, 6) for e in turns] == [1.0, -1.0, 1.0]

@@ -73,19 +73,15 @@ class LandscapeResult:
 
 class _Polished:
     """The flat branch's corrector past λ_c, where the flat state is a saddle: Newton, the
-    state made mirror-symmetric (round-off grows along the unstable odd mode), Newton again."""
+    state made mirror-symmetric (the system's projection: round-off grows along the unstable
+    odd mode), Newton again."""
 
-    def __init__(self, mirror, max_iter: int):
-        self.mirror, self.newton = mirror, ProblemNewton(max_iter=max_iter)
+    def __init__(self, max_iter: int):
+        self.newton = ProblemNewton(max_iter=max_iter)
 
     def solve(self, eng, x, p):
-        from .stability import even_part
-
-        problem = eng.sys.problem
         for _ in range(2):
-            x, p, it = self.newton.solve(
-                eng, problem.restrict(even_part(self.mirror, problem.expand(x))), p
-            )
+            x, p, it = self.newton.solve(eng, eng.sys.project(x), p)
         return x, p, it
 
 
@@ -109,21 +105,18 @@ class FlatBranch:
                                     symmetrize=lambda u: even_part(self.mirror, u))  # fmt: skip
         self.options = PathOptions(method="natural", step=step, max_step=step,
                                    min_step=1e-3 * step, events=False, reuse=1e-6)  # fmt: skip
-        self.strategy = _Polished(self.mirror, max_iter)
+        self.strategy = _Polished(max_iter)
         self.lam, self.u, self.lam_c = th.lam_c, th.state, th.lam_c
-        self.du = th.du_dlam
-        self._state = None
+        # the first state: the threshold's, with its tangent du/dλ
+        q, dq = built.problem.restrict(th.state), built.problem.restrict(th.du_dlam)
+        norm = np.sqrt(self.system.inner(dq, dq) + 1.0)
+        self._state = State(q, self.lam, float("nan"), None, kind="start",
+                            tangent=(dq / norm, 1.0 / norm))  # fmt: skip
 
     def at(self, lam: float):
         """(energy [J], negative eigenvalues) of the flat state at ``lam`` >= the last one."""
         problem = self.built.problem
         if lam > self.lam:
-            if self._state is None:
-                # the first state: the threshold's, with its tangent du/dλ
-                q, dq = problem.restrict(self.u), problem.restrict(self.du)
-                norm = np.sqrt(self.system.inner(dq, dq) + 1.0)
-                self._state = State(q, self.lam, float("nan"), None, kind="start",
-                                    tangent=(dq / norm, 1.0 / norm))  # fmt: skip
             # equal steps of at most ``step`` from the last state, as the engine lands on them
             pieces = max(1, int(np.ceil((lam - self.lam) / self.options.step - 1e-9)))
             grid = np.linspace(self.lam, lam, pieces + 1)[1:]

@@ -258,11 +258,11 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
     def record(state):
         system.set_parameter(state.p)  # the engine may have solved elsewhere since (an event)
         u_ = system.u(state.x)
-        xs = built.disc.nodes + u_.reshape(-1, 3).T
+        hl, strain = _height_and_strain(built, u_, mid, L)
         curve["displacement"].append(float(state.p))
         curve["force"].append(copies * push_force(u_))
-        curve["energy"].append(copies * float(sum(built.hyper.energy_by_layer(u_).values())))
-        curve["hl_mid"].append(float(np.ptp(xs[2][mid])) / L)
+        curve["energy"].append(strain)
+        curve["hl_mid"].append(hl)
         # stable under the actuator's control: no negative eigenvalue of the tangent with its
         # springs (the engine factors it at every state)
         curve["negative_pivots"].append(state.negative)
@@ -272,25 +272,29 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
 
     try:
         jump = Damped(max_iter=12 * newton_iter, max_move=0.25 * design_t_k)
+
+        def push_through(opts):
+            return follow(system, system.q(u), start, p_end=-start, targets=grid[1:-1].tolist(),
+                          options=opts, strategy=strategy, direction=-1.0, on_state=record,
+                          jump=jump)  # fmt: skip
+
         try:
             try:
-                path = follow(system, system.q(u), start, p_end=-start,
-                              targets=grid[1:-1].tolist(), options=options, strategy=strategy,
-                              direction=-1.0, on_state=record, jump=jump)  # fmt: skip
+                path = push_through(options)
             except PathFailure as failure:
-                if "the path turned back" not in str(failure.reason):
+                if failure.kind != "loop":
                     raise
-                # round its limit points the path circles a closed loop (at 80 mm the two
-                # modes of the snap-back connect): under displacement control the sheet snaps
-                # at the first, so the path is followed again by steps in the push that jump
+                # round its limit points the path circles a closed loop (the 80 mm cross at
+                # 1.6 does): under displacement control the sheet snaps at the first, so the
+                # path is followed again by steps in the push that jump
                 for key in curve:
                     curve[key].clear()
                 path_states.clear()
-                natural = dataclasses.replace(options, method="natural", step=spacing,
-                                              max_step=spacing, max_turns=None)  # fmt: skip
-                path = follow(system, system.q(u), start, p_end=-start,
-                              targets=grid[1:-1].tolist(), options=natural, strategy=strategy,
-                              direction=-1.0, on_state=record, jump=jump)  # fmt: skip
+                path = push_through(
+                    dataclasses.replace(
+                        options, method="natural", step=spacing, max_step=spacing, max_turns=None
+                    )
+                )
         except PathFailure as failure:
             err = FESolveError(
                 f"snap: the path from delta = {failure.last.p:.6g} m failed ({failure.reason})",
@@ -302,7 +306,7 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
         forks = [e for e in path.events if e.kind == "bifurcation"]
         if forks:
             breaking = _broken_path(system, forks[0], path, options, -start, spacing, copies,
-                                    push_force, built)  # fmt: skip
+                                    push_force, built, mid, L)  # fmt: skip
         events = []
         for e in path.events:
             set_target(e.p)
@@ -320,13 +324,13 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
             built.load.scale = 1.0
     # the two stable states at the ends, the actuator released: the positive one the check
     # found, and the state the pushed-through sheet settles into
-    ends = [_end_state(built, u, mid, L, copies, "positive")]
+    ends = [_end_state(built, u, mid, L, "positive")]
     try:
         u_end, _ = newton(problem, path_states[-1], max_iter=snap_budget(newton_iter))
     except NewtonFailure as failure:
         raise FESolveError(f"snap: the released end state does not converge ({failure})", lam,
                            lam, path_states[-1], result.path) from None  # fmt: skip
-    ends.append(_end_state(built, u_end, mid, L, copies, "negative"))
+    ends.append(_end_state(built, u_end, mid, L, "negative"))
     d, F, E = (np.array(curve[k_]) for k_ in ("displacement", "force", "energy"))
     # ∫ F dδ by the trapezoid rule, against the total energy's change
     steps_work = np.r_[0.0, np.cumsum(0.5 * (F[1:] + F[:-1]) * np.diff(d))]
@@ -361,7 +365,7 @@ def snap(design, actuation: str = "apex", steps: int = 40, level="quick", lam=No
     )  # fmt: skip
 
 
-def _broken_path(system, fork, path, options, end, spacing, copies, push_force, built):
+def _broken_path(system, fork, path, options, end, spacing, copies, push_force, built, mid, L):
     """The path that leaves the symmetric one at its bifurcation ``fork`` along the critical
     mode (which breaks a mirror plane the simulated part does not hold), followed to the push
     ``end``: its barrier and peak push over the symmetric path's states before the fork and its
@@ -375,18 +379,25 @@ def _broken_path(system, fork, path, options, end, spacing, copies, push_force, 
     for s in before + branch.states:
         system.set_parameter(s.p)
         u_ = system.u(s.x)
-        energies.append(copies * float(sum(built.hyper.energy_by_layer(u_).values())))
+        energies.append(_height_and_strain(built, u_, mid, L)[1])
         pushes.append(-copies * push_force(u_))
     return dict(bifurcation_at=float(fork.p), barrier=max(energies) - energies[0],
                 peak_force=max(pushes), reached=float(branch.last.p),
                 states=len(branch.states))  # fmt: skip
 
 
-def _end_state(built, u, mid, L: float, copies: int, sign: str) -> dict:
+def _height_and_strain(built, u, mid, L: float) -> tuple[float, float]:
+    """H/L of the state ``u`` at the substrate's mid-surface (nodes ``mid``) and the strain
+    energy of the whole sheet [J]."""
+    z = built.disc.nodes[2, mid] + u.reshape(-1, 3)[mid, 2]
+    strain = float(sum(built.hyper.energy_by_layer(u).values())) * built.pattern.copies
+    return float(np.ptp(z)) / L, strain
+
+
+def _end_state(built, u, mid, L: float, sign: str) -> dict:
     """A free state's record: H/L at the mid-surface, strain energy of the whole sheet [J],
     stable (no negative pivot of the free tangent), its sign."""
-    xs = built.disc.nodes + u.reshape(-1, 3).T
+    hl, strain = _height_and_strain(built, u, mid, L)
     negative = built.problem.inertia(u)
-    return dict(state=sign, hl_mid=float(np.ptp(xs[2][mid])) / L,
-                energy=copies * float(sum(built.hyper.energy_by_layer(u).values())),
+    return dict(state=sign, hl_mid=hl, energy=strain,
                 stable=None if negative is None else negative == 0)  # fmt: skip

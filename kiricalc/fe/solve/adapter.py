@@ -76,7 +76,6 @@ class ProblemSystem:
     problem : Problem
     set_parameter : callable(p) that puts the parameter into the problem's terms
     rtol : the residual counted as zero, relative to the problem's force scale
-    dp : optional callable(u, p) -> ∂R/∂p on the unknowns (else a central difference)
     symmetrize : optional callable(u) -> u, a linear projection of dof vectors onto the states
         the path keeps (the mid-plane mirror's even part, say): the engine's ``project``
 
@@ -86,7 +85,7 @@ class ProblemSystem:
     """
 
     def __init__(self, problem: Problem, set_parameter: Callable[[float], None], *,
-                 rtol: float = 1e-9, dp=None, symmetrize=None):  # fmt: skip
+                 rtol: float = 1e-9, symmetrize=None):  # fmt: skip
         self.problem = problem
         if symmetrize is not None:
             self.project = lambda q: problem.restrict(symmetrize(problem.expand(q)))
@@ -94,7 +93,6 @@ class ProblemSystem:
         self._p: float | None = None
         self.rtol = rtol
         self.tolerance = rtol * problem.force_scale
-        self._dp = dp
 
     def set_parameter(self, p: float):
         if p != self._p:
@@ -139,8 +137,9 @@ class ProblemSystem:
         return float(np.dot(a, b)) / max(len(a), 1)
 
     def dp(self, q, p):
-        if self._dp is not None:
-            return self._dp(self.problem.expand(q), p)
+        """∂R/∂p by a central difference, the parameter put back at p after it (the engine's own
+        difference would leave it at p − h, and the factor Newton left would no longer count
+        as this state's: :meth:`reuse_factor`)."""
         h = 1e-7 * max(1.0, abs(p))
         u = self.problem.expand(q)
         self.set_parameter(p + h)

@@ -63,11 +63,14 @@ class System(Protocol):
     """What the engine asks of a problem (the optional methods are looked up by name).
 
     Required: ``residual(x, p)``, ``tangent(x, p) -> (R, K)`` and ``energy(x, p)``. Optional:
-    ``factor(K) -> Factor`` (default: :func:`dense_factor` for arrays, SuperLU-free scipy LDLᵀ
-    is not used: give a factor for sparse K), ``dp(x, p)`` (∂R/∂p; default a central
-    difference), ``inner(a, b)`` (default the dot product), ``freeze(x, p)`` before a corrector
-    and ``settle(x, p) -> bool`` after one (a pairing found afresh; True: it changed, and the
-    corrector goes on), ``tolerance`` (the residual norm counted as zero).
+    ``factor(K) -> Factor`` (default :func:`dense_factor`, for small dense K only: a sparse K
+    needs the system's own factor), ``dp(x, p)`` (∂R/∂p; default a central difference),
+    ``inner(a, b)`` (default the dot product), ``freeze(x, p)`` before a corrector and
+    ``settle(x, p) -> bool`` after one (a pairing found afresh; True: it changed, and the
+    corrector goes on), ``tolerance`` (the residual norm counted as zero), ``project(x)`` (a
+    symmetry the states and tangents keep), ``curvature(x, p, dxdp)`` (d²x/dp², for the
+    natural predictor), ``test(x, p, tangent)`` (see :func:`follow`) and
+    ``reuse_factor(x, p, tol)`` (a factor the system's own solver left at that state).
     """
 
     def residual(self, x: np.ndarray, p: float) -> np.ndarray: ...
@@ -146,10 +149,13 @@ class Path:
 
 class PathFailure(RuntimeError):
     """The path could not go on: ``reason``, the ``last`` converged state, the ``path`` so
-    far and the parameter ``p_failed`` of the step that failed."""
+    far, the parameter ``p_failed`` of the step that failed, and ``kind``: "step" (a step
+    fell below ``min_step``), "start" (the first state) or "loop" (the path circles a closed
+    loop of limit points, or turned back at more than ``max_turns``)."""
 
-    def __init__(self, reason: str, last: State, path: Path, p_failed: float):
+    def __init__(self, reason: str, last: State, path: Path, p_failed: float, kind="step"):
         self.reason = reason
+        self.kind = kind
         self.last = last
         self.path = path
         self.p_failed = p_failed
@@ -406,12 +412,14 @@ class _Engine:
         """The state at p = ``goal`` from ``s``: its tangent dx/dp, and to second order where
         the system gives the path's curvature d²x/dp² (``curvature(x, p, dxdp)``, kept on the
         state once asked) or, with the "tangent2" predictor, from the change of dx/dp since
-        the state ``before``."""
+        the state ``before``; with the "secant" predictor, the secant through ``before``."""
+        dp_ = goal - s.p
+        if self.opts.predictor == "secant" and before is not None and before.p != s.p:
+            return s.x + (s.x - before.x) * (dp_ / (s.p - before.p))
         tx, tp = s.tangent
         if abs(tp) <= 1e-12:
             return s.x
         dxdp = tx / tp
-        dp_ = goal - s.p
         curvature = getattr(self.sys, "curvature", None)
         if curvature is None:
             if self.opts.predictor == "tangent2" and before is not None and before.p != s.p:
@@ -436,23 +444,23 @@ class _Engine:
     # one step along the path
     def step(self, s: State, h: float, strategy, before: State | None, sign: float):
         """From ``s`` a step of ``h`` (s or p); returns the new (x, p, iterations)."""
+        if self.opts.method == "natural":
+            # natural steps always go the asked way
+            p_new = s.p + sign * h
+            x, _, it = self.correct_natural(self.predict(s, p_new, before), p_new, strategy)
+            return x, p_new, it
         tx, tp = s.tangent
         if self.opts.predictor == "secant" and before is not None:
             dx, dpp = s.x - before.x, s.p - before.p
             n = np.sqrt(self.norm2(dx, dpp))
             if n > 0:
                 tx, tp = dx / n, dpp / n
-        if self.opts.method == "natural":
-            # natural steps always go the asked way; the predictor is the tangent's dx/dp
-            p_new = s.p + sign * h
-            x, _, it = self.correct_natural(self.predict(s, p_new, before), p_new, strategy)
-            return x, p_new, it
         x_pred, p_pred = s.x + h * tx, s.p + h * tp
         return self.newton(x_pred, p_pred, (tx, tp, s.x, s.p, h))
 
 
 class _NoConvergence(Exception):
-    pass
+    """A corrector did not converge: the engine cuts its step (never seen by users)."""
 
 
 def follow(
@@ -537,7 +545,8 @@ def follow(
             x, p, it = eng.correct_natural(np.asarray(x0, dtype=float), float(p0), strategy)
         except _NoConvergence as err:
             dummy = State(np.asarray(x0, dtype=float), float(p0), float("nan"), None)
-            raise PathFailure(f"the starting state: {err}", dummy, path, float(p0)) from None
+            raise PathFailure(f"the starting state: {err}", dummy, path, float(p0),
+                              "start") from None  # fmt: skip
         s = eng.state(x, p, it, "start")
     else:
         s = start
@@ -631,14 +640,14 @@ def follow(
                 h *= 0.5
                 continue
         turns = [e for e in path.events if e.kind == "limit point"]
+        loop = None
         if len(turns) > found and _closed(eng, turns):
+            loop = "the path turned back at a limit point it had passed: it circles a closed loop"
+        elif opts.max_turns is not None and len(turns) > opts.max_turns:
+            loop = f"the path turned back at {len(turns)} limit points"
+        if loop is not None:
             path.factorizations = eng.factorizations
-            raise PathFailure("the path turned back at a limit point it had passed: it circles "
-                              "a closed loop", s, path, new.p)  # fmt: skip
-        if opts.max_turns is not None and len(turns) > opts.max_turns:
-            path.factorizations = eng.factorizations
-            raise PathFailure(f"the path turned back at {len(turns)} limit points", s, path,
-                              new.p)  # fmt: skip
+            raise PathFailure(loop, s, path, new.p, "loop")
         at_end = False
         if goal is not None:
             if goal in pending:
