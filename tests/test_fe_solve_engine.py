@@ -270,3 +270,47 @@ def test_a_path_round_a_closed_loop_fails_at_the_limit_point_it_passed():
     assert [round(e.p, 6) for e in turns] == [1.0, -1.0, 1.0]
     for s in err.value.path.states:
         assert abs(s.x[0] ** 2 + s.p**2 - 1.0) < 1e-12
+
+
+class Parabola:
+    """R = x − (a + b p + c p²): the path is a parabola in p, its curvature 2c everywhere."""
+
+    a, b, c = np.array([0.3, -1.0]), np.array([2.0, 0.5]), np.array([-1.5, 4.0])
+
+    def residual(self, x, p):
+        return x - (self.a + self.b * p + self.c * p * p)
+
+    def tangent(self, x, p):
+        return self.residual(x, p), np.eye(2)
+
+    def energy(self, x, p):
+        r = self.residual(x, p)
+        return float(r @ r / 2)
+
+
+def test_the_curvature_predictor_is_exact_on_a_parabolic_path():
+    # a second-order predictor from the path's own curvature lands on a parabola exactly: no
+    # corrector iteration after the start; the first-order tangent needs one on every step.
+    # (The tolerance sits above the tangent's own round-off: ∂R/∂p is a difference.)
+    for predictor, iterations in (("curvature", 0), ("tangent", 1)):
+        opts = PathOptions(method="natural", predictor=predictor, step=0.25, max_step=0.25,
+                           tol=1e-8, events=False)  # fmt: skip
+        path = follow(Parabola(), np.zeros(2), 0.0, p_end=1.0, options=opts)
+        assert [round(s.p, 12) for s in path.states] == [0.0, 0.25, 0.5, 0.75, 1.0]
+        assert [s.iterations for s in path.states[1:]] == [iterations] * 4
+    np.testing.assert_allclose(path.states[2].x, Parabola.a + Parabola.b / 2 + Parabola.c / 4,
+                               atol=1e-12)  # fmt: skip
+
+
+def test_a_path_resumed_from_its_last_state_goes_on_with_its_next_step():
+    opts = PathOptions(method="natural", step=0.01, max_step=0.2, tol=1e-13, events=False)
+    first = follow(Pitchfork(0.01), np.array([0.01]), -1.0, p_end=-0.5, options=opts)
+    # the steps grew from 0.01 on easy corrections; the resumed path starts at that length
+    assert 0.01 < first.next_step <= 0.2
+    resumed = follow(Pitchfork(0.01), None, None, p_end=0.5, start=first.last,
+                     options=PathOptions(method="natural", step=first.next_step, max_step=0.2,
+                                         tol=1e-13, events=False))  # fmt: skip
+    assert resumed.states[0] is first.last
+    assert resumed.states[1].p - first.last.p == pytest.approx(first.next_step, rel=1e-12)
+    x = resumed.last.x[0]
+    assert resumed.last.p == 0.5 and abs(x**3 - 0.5 * x - 0.01) < 1e-12

@@ -9,7 +9,7 @@ a pairing to re-freeze (a contact). Everything else is here:
   (x, p), the corrector solving R = 0 with ⟨t, (x, p) − predicted⟩ = 0 by a bordered solve with
   K's factor, so that it passes limit points where K is singular but the bordered matrix is
   not);
-- a **tangent or secant predictor**, and **adaptive steps** driven by the corrector's
+- a **tangent, second-order or secant predictor**, and **adaptive steps** driven by the corrector's
   iterations (longer after an easy step, halved after a failed one);
 - **events**: a *limit point* where the parameter turns back along the path (the tangent's p
   component changes sign), a *bifurcation* where the number of negative pivots of K's LDLᵀ
@@ -131,12 +131,14 @@ class Event:
 
 @dataclass
 class Path:
-    """A followed path: its states in order, the events found between them, and the
-    factorisations it cost."""
+    """A followed path: its states in order, the events found between them, the
+    factorisations it cost and the step it would have taken next (``next_step``: a path
+    resumed from its last state, ``follow(..., start=path.last)``, goes on with it)."""
 
     states: list[State] = field(default_factory=list)
     events: list[Event] = field(default_factory=list)
     factorizations: int = 0
+    next_step: float | None = None
 
     @property
     def last(self) -> State:
@@ -164,14 +166,20 @@ class PathFailure(RuntimeError):
         )
 
 
+#: the predictors :class:`PathOptions` knows
+PREDICTORS = ("tangent", "tangent2", "curvature", "secant")
+
+
 @dataclass
 class PathOptions:
     """The engine's settings.
 
     method : "arclength" (pseudo-arclength) or "natural" (steps in p)
     predictor : "tangent", "tangent2" (natural steps to second order, the curvature from the
-    tangent's change since the state before) or "secant" (the secant needs two states: the
-    tangent is used first)
+    tangent's change since the state before), "curvature" (natural steps to second order, the
+    path's curvature at each state from residuals and the state's own factor, see
+    :meth:`_Engine.path_curvature`: no state before needed, so that a path's first step is
+    second order too) or "secant" (the secant needs two states: the tangent is used first)
     step, min_step, max_step : the first, smallest and largest step, in s (arclength) or p
     grow, easy, hard : after a corrector of at most ``easy`` iterations the step grows by
     ``grow``, past ``hard`` it shrinks by it
@@ -223,10 +231,8 @@ class PathOptions:
     def __post_init__(self):
         if self.method not in ("arclength", "natural"):
             raise ValueError(f"method must be 'arclength' or 'natural'; got {self.method!r}")
-        if self.predictor not in ("tangent", "tangent2", "secant"):
-            raise ValueError(
-                f"predictor must be 'tangent', 'tangent2' or 'secant'; got {self.predictor!r}"
-            )
+        if self.predictor not in PREDICTORS:
+            raise ValueError(f"predictor must be one of {PREDICTORS}; got {self.predictor!r}")
         if not 0 < self.min_step <= self.step <= self.max_step:
             raise ValueError(
                 "steps must satisfy 0 < min_step <= step <= max_step; got "
@@ -323,7 +329,7 @@ class _Engine:
 
     def analyse(self, x, p, previous=None):
         """K's factor at (x, p) (a corrector's, where it is near enough; else factored): its
-        inertia and the unit tangent, oriented along ``previous``."""
+        inertia, the unit tangent, oriented along ``previous``, and the factor."""
         F = self.reused(x, p)
         if F is None:
             _, K = self.sys.tangent(x, p)
@@ -341,15 +347,36 @@ class _Engine:
             ptx, ptp = previous
             if self.inner(tx, ptx) + self.opts.theta**2 * tp * ptp < 0:
                 tx, tp = -tx, -tp
-        return F.negative, (tx, float(tp))
+        return F.negative, (tx, float(tp)), F
+
+    def path_curvature(self, x, p, dxdp, F) -> np.ndarray | None:
+        """d²x/dp² along the path at the converged (x, p) with tangent ``dxdp``, K's factor F.
+
+        Along x(p) the residual stays zero, so K x'' = −g''(0) with g(ε) = R(x + ε x', p + ε):
+        g'' by a central second difference (g(0) = 0 to the tolerance), residuals only. The
+        difference's step is a thousandth of the larger of |p| and the path's first step: its
+        truncation error is then far below the predictor's own, and its round-off too.
+        """
+        e = 1e-3 * max(abs(p), self.opts.step)
+        g = self.sys.residual(x + e * dxdp, p + e) + self.sys.residual(x - e * dxdp, p - e)
+        g = g - 2.0 * self.sys.residual(x, p)
+        c = F.solve(-g / e**2)
+        if not np.all(np.isfinite(c)):
+            return None
+        project = getattr(self.sys, "project", None)
+        return project(c) if project is not None else c
 
     def state(self, x, p, iterations, kind, previous=None) -> State:
         project = getattr(self.sys, "project", None)
         if project is not None:
             x = project(x)
-        negative, tangent = self.analyse(x, p, previous)
+        negative, tangent, F = self.analyse(x, p, previous)
         s = State(np.array(x, copy=True), float(p), float(self.sys.energy(x, p)), negative,
                   int(iterations), kind, tangent, residual=self.residual)  # fmt: skip
+        tx, tp = tangent
+        if self.opts.predictor == "curvature" and abs(tp) > 1e-12:
+            # now, while F is this state's factor
+            s.curvature = self.path_curvature(s.x, s.p, tx / tp, F)
         self.residual = None
         test = getattr(self.sys, "test", None)
         if test is not None:
@@ -411,8 +438,9 @@ class _Engine:
     def predict(self, s: State, goal: float, before: State | None = None) -> np.ndarray:
         """The state at p = ``goal`` from ``s``: its tangent dx/dp, and to second order where
         the system gives the path's curvature d²x/dp² (``curvature(x, p, dxdp)``, kept on the
-        state once asked) or, with the "tangent2" predictor, from the change of dx/dp since
-        the state ``before``; with the "secant" predictor, the secant through ``before``."""
+        state once asked) or the "curvature" predictor found it (:meth:`path_curvature`) or,
+        with the "tangent2" predictor, from the change of dx/dp since the state ``before``;
+        with the "secant" predictor, the secant through ``before``."""
         dp_ = goal - s.p
         if self.opts.predictor == "secant" and before is not None and before.p != s.p:
             return s.x + (s.x - before.x) * (dp_ / (s.p - before.p))
@@ -420,6 +448,8 @@ class _Engine:
         if abs(tp) <= 1e-12:
             return s.x
         dxdp = tx / tp
+        if self.opts.predictor == "curvature" and s.curvature is not None:
+            return s.x + dxdp * dp_ + 0.5 * dp_ * dp_ * s.curvature
         curvature = getattr(self.sys, "curvature", None)
         if curvature is None:
             if self.opts.predictor == "tangent2" and before is not None and before.p != s.p:
@@ -673,6 +703,7 @@ def follow(
         elif it > opts.hard:
             h = max(h / opts.grow, opts.min_step)
     path.factorizations = eng.factorizations
+    path.next_step = h
     return path
 
 
