@@ -103,9 +103,13 @@ def test_without_contact_the_crease_folds_through_the_kirigami(two_layers):
 
 
 def test_scene_without_imperfection_neither_assembles_nor_solves_it(quick_cross):
-    res = (
-        Scene.from_design(design(), lams=(1.6,), path="imperfection").without("imperfection").run()
-    )
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        scene = Scene.from_design(design(), lams=(1.6,), path="imperfection")
+        res = scene.without("imperfection").run()
+    saddle = [w for w in caught if "is a saddle" in str(w.message)]
     assert "imperfection load" not in res.assembled
     assert not any("re-solve" in s for s in res.solves)
     # the flat state is an equilibrium of the mirror-symmetric mesh: without the imperfection
@@ -117,8 +121,9 @@ def test_scene_without_imperfection_neither_assembles_nor_solves_it(quick_cross)
         assert r.hl_mid < 0.01 and not r.buckled
         assert r.energy > quick_cross.results[0].energy
         assert r.negative_pivots >= 1 and r.stable is False
+        assert len(saddle) == 1  # and a warning says it is no stable shape
     else:
-        assert r.state == "positive" and r.stable is True
+        assert r.state == "positive" and r.stable is True and not saddle
         assert r.hl_mid == pytest.approx(quick_cross.results[0].hl_mid, rel=1e-3)
 
 

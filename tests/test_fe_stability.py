@@ -144,38 +144,26 @@ def test_the_mirror_map_takes_the_critical_mode_to_minus_itself(reference):
     assert mirror_map(bilayer.disc.nodes, bilayer.lmesh.substrate_mid, 0.04) is None
 
 
-def test_the_branch_predictor_is_exact_on_a_quartic_pitchfork():
-    # w(s) = a s + b s² + c s³ + d s⁴ with a, c odd and b, d even under a mirror M: two points
-    # with their mirror images and w(0) = 0 fix it
-    from kiricalc.fe.stability import _extrapolate
-
-    rng = np.random.default_rng(1)
-    n = 12
-    perm = rng.permutation(n)  # an involution: nodes swapped in pairs
-    pairs = perm.reshape(-1, 2)
-    image = np.arange(n)
-    image[pairs[:, 0]], image[pairs[:, 1]] = pairs[:, 1], pairs[:, 0]
-    source = (3 * image[:, None] + np.arange(3)).ravel()
-    sign = np.tile([1.0, 1.0, -1.0], n)
-    mirror = lambda v: sign * v[source]  # noqa: E731
-    odd = lambda v: 0.5 * (v - mirror(v))  # noqa: E731
-    even = lambda v: 0.5 * (v + mirror(v))  # noqa: E731
-    a, c = (odd(rng.standard_normal(3 * n)) for _ in range(2))
-    b, d = (even(rng.standard_normal(3 * n)) for _ in range(2))
-    w = lambda s: a * s + b * s**2 + c * s**3 + d * s**4  # noqa: E731
-    got = _extrapolate([(0.3, w(0.3)), (0.45, w(0.45))], 0.6, (source, sign))
-    np.testing.assert_allclose(got, w(0.6), rtol=1e-12, atol=1e-12)
+EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[1] / "examples" / "patterns"
 
 
-def test_the_hermite_predictor_is_exact_on_a_cubic_path():
-    # any cubic w(s) = a + b s + c s² + d s³ is fixed by its values and slopes at two points
-    from kiricalc.fe.stability import _hermite
+@pytest.mark.parametrize("name", ["cross", "square", "star"])
+def test_lam_c_is_a_property_of_the_design_whatever_targets_are_asked(name):
+    # the flat branch's search stops at the targets below λ_c and goes past them; its λ_c must
+    # not depend on them (nor on whether a buckled branch follows): within the 1e-4 asked
+    from kiricalc import patterns
+    from kiricalc.fe import verify
 
-    rng = np.random.default_rng(2)
-    a, b, c, d = rng.standard_normal((4, 9))
-    w = lambda s: a + b * s + c * s**2 + d * s**3  # noqa: E731
-    dw = lambda s: b + 2 * c * s + 3 * d * s**2  # noqa: E731
-    s0, s1 = 0.31, 0.42
-    for s in (0.42, 0.53, 0.7):
-        got = _hermite((s0, w(s0), dw(s0)), (s1, w(s1), dw(s1)), s)
-        np.testing.assert_allclose(got, w(s), rtol=1e-12, atol=1e-12)
+    if name == "cross":
+        options = {}
+        d = design()
+    else:
+        geometry = patterns.read_polygon(EXAMPLES / f"{name}.json")
+        options = dict(pattern="polygon", geometry=geometry)
+        d = k.Design(k.preset("substrate"), k.preset("kg"), L=geometry.L, lam=1.6, n=geometry.n,
+                     thinning=True)  # fmt: skip
+    alone = threshold(d, **options).lam_c
+    assert alone is not None and 1.0 < alone < 1.5
+    for lams in ([1.2], [1.02, 1.1, 1.3], [round(alone, 3)]):
+        got = verify(d, lams=lams, **options).lam_c
+        assert got == pytest.approx(alone, abs=1e-4), (lams, got, alone)

@@ -460,10 +460,16 @@ def _threshold(
             f"mid-plane, so it bends at once as the pre-stretch is released"
         )
     else:
-        rows = [[q.lam, q.eigenvalue, q.negative] for q in result.points]
+        rows = [[q.lam, q.eigenvalue, "-" if q.negative is None else str(q.negative)]
+                for q in result.points]  # fmt: skip
         text = table(
             ["lambda", "smallest eigenvalue [N/m]", "negative eigenvalues"], rows, title=title
         )
+        if any(q.negative is None for q in result.points):
+            text += (
+                "\nnegative eigenvalues -: not read at that state (no factorisation of its own, "
+                "or an eigenvalue too near 0 for the inertia to tell its sign)"
+            )
         text += "\n" + _threshold_line("bifurcation", result.lam_c, result.threshold)
     if vtu:
         text += f"\nwrote {vtu}"

@@ -8,6 +8,7 @@ branch past it, or continuation under the imperfection load) and reports an
 from __future__ import annotations
 
 import time
+import warnings
 
 import numpy as np
 
@@ -64,7 +65,7 @@ def run_threshold(scene, lam_max: float = 3.0, progress=None) -> ThresholdResult
         True,
         th.lam_c,
         lam_max,
-        th.points,
+        sorted(th.points, key=lambda q: q.lam),  # solved in the search's order
         th.slope,
         problem.unknowns,
         dict(setup=t_setup, solve=total - t_setup, total=total),
@@ -186,7 +187,6 @@ def run_scene(scene, progress=None) -> FEResult:
                         threshold,
                         above,
                         orient=orient,
-                        mirror=mirror,
                         on_target=lambda lam, u, steps: measure(lam, u, 0, steps),
                         progress=progress,
                         max_iter=2 * scene.max_iter,
@@ -232,6 +232,16 @@ def run_scene(scene, progress=None) -> FEResult:
             weight.scale = 1.0  # the model as built: weighed (states and snaps solve on it)
     path = path + weight_steps
     results.sort(key=lambda r: r.lam)
+    for r in results:
+        if r.stable is False:
+            # the buckled branch leaves a saddle by a descent; a state reported as one is
+            # an equilibrium the path could not leave, and must not pass for a shape
+            warnings.warn(
+                f"the state at lambda = {r.lam:g} is a saddle ({r.negative_pivots} negative "
+                "eigenvalue(s) of the tangent): an equilibrium, not a stable shape",
+                UserWarning,
+                stacklevel=2,
+            )
     seconds = dict(
         setup=t_setup,
         solve=time.perf_counter() - t_start - t_setup,

@@ -236,8 +236,10 @@ class ThresholdResult:
     lam_c : critical pre-stretch; None when the flat branch stays stable up to ``lam_max``, or
         when the stack has no flat equilibrium to lose (``symmetric`` False: a bilayer bends
         at once, with no threshold)
-    points : the flat branch's states: λ, the smallest eigenvalue μ of the reduced tangent
-        [N/m] and its inertia (negative eigenvalues)
+    points : the flat branch's states in increasing λ: λ, the smallest eigenvalue μ of the
+        reduced tangent [N/m] and its inertia (negative eigenvalues; None where it was not
+        read at that state: the factor at hand was another state's, or μ lay too near zero
+        for a factorisation's inertia to tell its sign)
     """
 
     scene: object

@@ -19,6 +19,8 @@ smallest eigenvalue μ(λ) of K crosses zero, at the critical pre-stretch λ_c, 
   asymptotics: near λ_c the energy along u_c + aφ + a²ψ (ψ the second-order in-plane
   correction, K ψ = −½ ∂²R[φ, φ]) is ½ μ(λ) a² + d₄ a⁴/24, so a² = −6 μ(λ)/d₄ grows linearly
   in λ − λ_c, and the height with √(λ − λ_c).
+- :func:`follow_branch` goes on from there along the buckled branch with the path-following
+  engine, in s = √(λ − λ_c).
 
 A bilayer, or any scene without that symmetry, bends at once: it has no bifurcation and no
 threshold (:mod:`kiricalc.fe.driver` takes the imperfection path for it).
@@ -32,15 +34,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .solve import (
-    CHORD_CONTRACTION,
-    CHORD_LEAD,
     FESolveError,
     NewtonFailure,
     Problem,
     Step,
     newton,
     path_tangent,
-    polynomial_through,
 )
 from .terms import PairedTerm
 
@@ -411,6 +410,10 @@ def _follow_flat_branch(
         clear = rep.iterations > 0 and abs(mu_new) > 1e-3 * points[0].eigenvalue
         negative = problem.linear.negative or 0
         crossed = mu_new <= 0 or (clear and negative > 0)
+        if not clear:
+            # the factor is not this state's own, or μ lies too near 0 for it to tell: the
+            # point reports no inertia rather than another state's
+            points[-1].negative = None
         if not crossed:
             below = (lam, mu_new, u, phi_new, tangent, slope_new)
             if pending and abs(pending[0] - lam) < 1e-12:
@@ -580,56 +583,6 @@ def mirror_map(nodes, z_mid, length):
     return source, sign
 
 
-def _extrapolate(points, s, mirror=None):
-    """The polynomial in s through ``points`` [(s_k, w_k)], evaluated at s.
-
-    With the stack's ``mirror`` (:func:`mirror_map`) the branch's other half is known too: the
-    negative state at −s is the mirror image of the positive one, w(−s) = M w(s), so each point
-    also stands at −s_k (the mode's odd part is odd in s, the in-plane even part even), and the
-    curve passes through w(0) = 0: from three points a polynomial of degree 6.
-    """
-    if mirror is not None:
-        source, sign = mirror
-        nodes = [(0.0, 0.0)]
-        for sk, wk in points:
-            if sk != 0.0:
-                nodes += [(sk, wk), (-sk, sign * wk[source])]
-        points = nodes
-    return polynomial_through(points, s)
-
-
-def _hermite(a, b, s):
-    """The cubic in s through two states with their slopes, ``a`` = (s_a, w_a, dw/ds at s_a) and
-    ``b`` likewise, evaluated at s: beyond s_b, the predictor of a path whose slopes are known.
-
-    >>> float(_hermite((0.0, 0.0, 0.0), (1.0, 1.0, 3.0), 2.0))  # s³
-    8.0
-    """
-    (s0, w0, d0), (s1, w1, d1) = a, b
-    h = s1 - s0
-    t = (s - s0) / h
-    return (
-        (2 * t**3 - 3 * t**2 + 1) * w0
-        + (t**3 - 2 * t**2 + t) * h * d0
-        + (3 * t**2 - 2 * t**3) * w1
-        + (t**3 - t**2) * h * d1
-    )
-
-
-def _follow_snap(problem: Problem, u, rtol: float, budget: int):
-    """Newton from ``u`` with ``budget`` iterations and as much patience: (u, report), or None
-    when it does not converge. Where plain Newton does not land, a damped one (a descent to a
-    minimum, :func:`~kiricalc.fe.solve.newton` with ``damped``) gets the same budget: past a
-    fold of the branch the state it left is no equilibrium's neighbour, and Newton's steps
-    toward the nearest equilibrium (a saddle, say) need not lead down to the next minimum."""
-    for damped in (False, True):
-        try:
-            return newton(problem, u, rtol=rtol, max_iter=budget, patience=budget, damped=damped)
-        except NewtonFailure:
-            continue
-    return None
-
-
 def follow_branch(
     problem: Problem,
     set_lam,
@@ -637,43 +590,32 @@ def follow_branch(
     targets,
     *,
     orient,
-    mirror=None,
     on_target=None,
     progress=None,
     rtol: float = 1e-8,
     path_rtol: float = 1e-5,
     max_iter: int = 25,
     first_step: float = 0.05,
-    max_ds: float = 0.11,
+    max_ds: float = 0.25,
     min_ds: float = 2e-3,
     snap_iter: int = 80,
 ):
     """From λ_c along the buckled branch through the sorted ``targets`` (all > λ_c).
 
-    The branch is parametrised by s = √(λ − λ_c), in which a pitchfork's branch is smooth
-    (the height grows like s): the first state comes from :func:`branch_guess` at
-    λ_c + ``first_step`` (or the first target, if nearer; where Newton fails from it, at a
-    quarter and a sixteenth of that step). Each next one is predicted from the
-    flat branch continued past λ_c plus w(s), the states' departure from it: the flat part's
-    drift with λ (the substrate thinning, ∝ s²) would spoil a plain secant in s. w is
-    extrapolated by the cubic through the last two states and their slopes dw/ds
-    (:func:`_hermite`; a slope is du/dλ from the converged state's own factor,
-    :func:`~kiricalc.fe.solve.path_tangent`, a back-solve), and where a slope is missing (the
-    first step, after a snap) by the polynomial in s through the last three states (w = 0 at
-    s = 0 the first of them; with the stack's ``mirror`` each also stands at −s, see
-    :func:`_extrapolate`). Every state is solved to ``rtol``, its last iterations chord steps
-    ending on one Newton step (:func:`~kiricalc.fe.solve.newton_fixed`): a slope from a
-    looser state misleads the cubic more than the iterations it saves. After a failed step
-    the branch counts as hard: from there on the states between targets, which only carry
-    the predictor, are solved to ``path_rtol`` by plain Newton and predicted by the
-    polynomial. A target that converged on a saddle (its tangent's inertia) is left by a
-    damped descent along its most unstable mode (:func:`_off_saddle`, a "descent from a
-    saddle" step).
-
-    ``max_ds`` and ``min_ds`` bound the step in s. Where the smallest step fails, the branch
-    may fold: Newton then follows the snap from the last state (to ``path_rtol``) for up to
-    ``snap_iter`` iterations (once per state), and the path goes on from where it lands (a
-    "snap" step) or, failing that, raises.
+    The first state comes from :func:`branch_guess` at λ_c + ``first_step`` (or the first
+    target, if nearer; where Newton fails from it, at a quarter and a sixteenth of that step).
+    From there the path-following engine (:func:`kiricalc.fe.solve.engine.follow`) takes
+    natural steps in s = √(λ − λ_c), in which a pitchfork's branch is smooth (the height grows
+    like s, and like √(λ − λ_c) in λ), each predicted to second order from the branch's own
+    curvature at the last state (the "curvature" predictor). The states between targets only
+    carry the predictor and are solved to ``path_rtol``; the targets to ``rtol``. A step
+    grows after an easy solve and halves after a failed one, between ``min_ds`` and
+    ``max_ds``; where even the smallest fails the branch may fold (a flap of bare substrate
+    snapping, say), and Newton with ``snap_iter`` iterations follows the snap from the last
+    state (a "snap" step: the engine's jump) and the path goes on from where it lands. A
+    target that converged on a saddle (its tangent's inertia) is left by a damped descent
+    along its most unstable mode (:func:`_off_saddle`, a "descent from a saddle" step), and
+    the path goes on from the minimum it lands in.
 
     Returns
     -------
@@ -682,8 +624,15 @@ def follow_branch(
     Raises
     ------
     FESolveError
-        when the step in s falls below ``min_ds``, or the first state is not buckled upward.
+        when a step in s fails below ``min_ds`` and no snap lands, or the first state is not
+        buckled upward.
     """
+    from dataclasses import replace
+
+    from .solve.adapter import ProblemSystem
+    from .solve.engine import PathFailure, PathOptions, follow
+    from .solve.strategies import ProblemNewton
+
     lam_c = th.lam_c
     steps: list[Step] = []
     # the pitchfork's guess is best near λ_c: where it fails, a quarter of the step (twice)
@@ -725,104 +674,72 @@ def follow_branch(
             u,
             steps,
         )
-    lam = lam1
-    steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "branch switch"))
+    steps.append(Step(lam1, rep.iterations, rep.residual, rep.energy, "branch switch"))
     if progress is not None:
-        progress(lam)
+        progress(lam1)
 
-    def flat(lam_):
-        # the flat branch continued past λ_c to first order: the buckled states' even drift
-        return th.state + (lam_ - lam_c) * th.du_dlam
+    def lam_of(s_):
+        return lam_c + s_ * s_
 
-    def point(lam_, u_, with_slope):
-        # (s, w, dw/ds): w(s) = u − flat(λ), smooth in s, 0 at s = 0 (the pitchfork:
-        # aφ s + O(s²)); dw/ds = 2s (du/dλ − the flat branch's du/dλ), with the factor the solve
-        # left (None: not asked for, or no factor)
-        s_ = np.sqrt(lam_ - lam_c)
-        du = path_tangent(problem, set_lam, u_, lam_) if with_slope else None
-        return s_, u_ - flat(lam_), None if du is None else 2 * s_ * (du - th.du_dlam)
+    def s_of(lam_):
+        return float(np.sqrt(max(lam_ - lam_c, 0.0)))
 
-    history = [(0.0, np.zeros_like(u), None), point(lam, u, True)]
-    ds = min(max_ds, 0.5 * history[-1][0])  # the first step: half again the first state's s
-    hard = False  # a step failed: the branch is hard from here on (see above)
-    snapped_at = None
+    system = ProblemSystem(problem, lambda s_: set_lam(lam_of(s_)), rtol=rtol)
+    # the corrector's factor serves the next state's tangent and curvature (its iterate lies
+    # within 1e-3 of the state; the targets' stability is read afresh by the inertia below)
+    options = PathOptions(
+        method="natural", predictor="curvature", step=min(0.2, max_ds), max_step=max_ds,
+        min_step=min(min_ds, 0.2, max_ds), grow=1.5, easy=5, hard=12, max_iter=max_iter,
+        events=False, reuse=1e-3, jump_step=min_ds,
+    )  # fmt: skip
+    between = ProblemNewton(max_iter=max_iter, rtol=path_rtol)
+    at_targets = ProblemNewton(max_iter=max_iter, rtol=rtol)
+    snap = ProblemNewton(max_iter=snap_iter, patience=snap_iter, rtol=path_rtol)
+
+    def on_state(state):
+        if state.kind == "start" or state is start:
+            return  # a stretch's first state: reported already
+        lam_ = lam_of(float(state.p))
+        kind = "snap" if state.kind == "jump" else "buckled branch"
+        residual = float("nan") if state.residual is None else float(state.residual)
+        steps.append(Step(lam_, state.iterations, residual, state.energy, kind))
+        if progress is not None:
+            progress(lam_)
+
+    x, s_now, start = system.q(u), s_of(lam1), None
     for target in targets:
-        s_target = np.sqrt(target - lam_c)
-        while lam < target - 1e-12:
-            s = np.sqrt(lam - lam_c)
-            s_trial = min(s + ds, s_target)
-            if s_target - s_trial < 0.25 * ds:
-                s_trial = s_target
-            trial = target if s_trial == s_target else lam_c + s_trial**2
-            if not hard and len(history) >= 2 and all(p[2] is not None for p in history[-2:]):
-                w = _hermite(history[-2], history[-1], s_trial)
-            else:
-                w = _extrapolate([p[:2] for p in history[-3:]], s_trial, mirror)
-            guess = flat(trial) + w
-            set_lam(trial)
-            if not np.isfinite(problem.energy(guess)):
-                guess = u
-            # a target's (and while the branch is easy every state's) last iterations are
-            # chord steps ending on one Newton step, whose factor serves the slope and the
-            # stability check; on a hard stretch the states between targets only carry the
-            # predictor: plain Newton to path_rtol
-            exact = trial == target or not hard
+        s_target = s_of(target)
+        if s_target > s_now:
             try:
-                u_new, rep = newton(
-                    problem,
-                    guess,
-                    rtol=rtol if exact else path_rtol,
-                    max_iter=max_iter,
-                    chord=CHORD_CONTRACTION if exact else 0.0,
-                    chord_lead=CHORD_LEAD if exact else None,
-                    polish=exact,
-                )
-            except NewtonFailure as err:
-                hard = True
-                ds = 0.5 * (s_trial - s)  # the step actually tried, halved
-                if ds < min_ds and not snapped_at == lam:
-                    # even the smallest step fails: the branch may fold here (a flap of bare
-                    # substrate snapping, say). Let Newton follow the snap from the last state
-                    # with a generous budget, as the continuation does, once per state
-                    snapped_at = lam
-                    snapped = _follow_snap(problem, u, path_rtol, snap_iter)
-                    if snapped is not None:
-                        (u, rep), lam = snapped, trial
-                        history = [point(lam, u, False)]  # no extrapolation across a snap
-                        steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "snap"))
-                        ds = 4 * min_ds
-                        continue
-                if ds < min_ds:
-                    set_lam(lam)
-                    raise FESolveError(
-                        f"buckled branch: step in sqrt(lam - lam_c) fell below {min_ds:g} ({err})",
-                        trial,
-                        lam,
-                        u,
-                        steps,
-                    ) from None
-                continue
-            lam, u = trial, u_new
-            steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "buckled branch"))
-            if progress is not None:
-                progress(lam)
-            if rep.newton_steps <= 4:
-                ds = min(1.5 * ds, max_ds)
-            elif rep.newton_steps > 8:
-                ds *= 0.7
-            history = history[-2:] + [point(lam, u, not hard)]
+                path = follow(system, x, s_now, p_end=s_target, options=options,
+                              strategy=between, target_strategy=at_targets, jump=snap,
+                              on_state=on_state, start=start)  # fmt: skip
+            except PathFailure as err:
+                set_lam(lam_of(float(err.last.p)))
+                raise FESolveError(
+                    f"buckled branch: step in sqrt(lam - lam_c) fell below {min_ds:g} "
+                    f"({err.reason})",
+                    lam_of(float(err.p_failed)), lam_of(float(err.last.p)),
+                    system.u(err.last.x), steps,
+                ) from None  # fmt: skip
+            start = path.last
+            if path.next_step is not None:
+                options = replace(options, step=path.next_step)  # go on as the engine would
+            x, s_now = start.x, float(start.p)
+        set_lam(target)
+        u = system.u(x)
         descended = _off_saddle(problem, u, rtol, snap_iter)
         if descended is not None:
             # Newton found an equilibrium that is no minimum (a crease of bare substrate
             # turned the wrong way, say): the sheet is where the descent from it lands
             u, rep = descended
-            history = [point(lam, u, False)]
             steps.append(
-                Step(lam, rep.iterations, rep.residual, rep.energy, "descent from a saddle")
+                Step(target, rep.iterations, rep.residual, rep.energy, "descent from a saddle")
             )
-            hard = True
+            x, start = system.q(u), None
         if on_target is not None:
-            on_target(lam, u, steps)
+            on_target(target, u, steps)
+            set_lam(target)  # on_target may solve with its own loads; λ stays
     return u, steps
 
 
