@@ -10,6 +10,11 @@ from __future__ import annotations
 import numpy as np
 
 
+class InternalError(RuntimeError):
+    """A failure of kiricalc itself, whatever the input: a bug to report, never the caller's
+    mistake (the command line exits with status 1, not the bad-input status 2)."""
+
+
 class ArgumentError(ValueError):
     """A bad argument: which one (``argument``) and what is wrong with it (``detail``).
 

@@ -406,10 +406,11 @@ def polygon(substrate, kirigami, holes=(), L=None, name="polygon", where="polygo
     """A pattern of any outlines, in metres: one substrate outline, kirigami polygons inside it,
     optional holes (each inside one kirigami polygon or in bare substrate).
 
-    Checked: each outline closed (first point repeated or not), non-self-intersecting and of
-    non-zero area; every kirigami polygon and hole inside the substrate; the kirigami polygons
-    disjoint. n is the kirigami's area over the substrate's, holes removed from both. L is the
-    largest distance between two kirigami vertices unless given.
+    Checked: the origin (the point held fixed) inside the substrate; each outline closed (first
+    point repeated or not), non-self-intersecting and of non-zero area; every kirigami polygon
+    and hole inside the substrate; the kirigami polygons disjoint. n is the kirigami's area
+    over the substrate's, holes removed from both. L is the largest distance between two
+    kirigami vertices unless given.
 
     Examples
     --------
@@ -421,6 +422,12 @@ def polygon(substrate, kirigami, holes=(), L=None, name="polygon", where="polygo
     (0.25, 0.028284271247, 'D4')
     """
     outline = _outline(substrate, f"{where}: substrate")
+    if not _inside(np.zeros((1, 2)), outline)[0]:
+        lo, hi = outline.min(axis=0), outline.max(axis=0)
+        raise ValueError(
+            f"{where}: the substrate must contain the origin (the point held fixed); got an "
+            f"outline spanning x {lo[0]:.6g} to {hi[0]:.6g} m, y {lo[1]:.6g} to {hi[1]:.6g} m"
+        )
     if isinstance(kirigami, np.ndarray) and kirigami.ndim == 2:
         kirigami = [kirigami]
     if not len(kirigami):

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -957,3 +958,44 @@ def test_verify_states_the_held_out_error_of_the_calibration_in_use(tmp_path, mo
     other.write_text(json.dumps(dict(constants={})))
     monkeypatch.setenv("KIRICALC_CALIBRATION", str(other))
     assert _held_out_percent() == "unknown"
+
+
+def test_verify_solves_a_thick_substrate():
+    # a 3 mm substrate is a valid design: its fold check's sections once left the eighth, and
+    # the failure came out as a usage error (status 2)
+    out = run_json("verify", "--t-s", "3mm", "--lam", "1.6")
+    (r,) = out["results"]
+    assert out["lam_c"] == pytest.approx(1.4625, abs=2e-3) and r["buckled"] and r["stable"]
+    assert r["surface_overlap"] is False
+
+
+def test_an_internal_error_exits_1_with_one_line_not_as_bad_input(monkeypatch):
+    import kiricalc.fe as fe
+    from kiricalc._validate import InternalError
+
+    def broken(design, **kwargs):
+        raise InternalError("a test's fault")
+
+    monkeypatch.setattr(fe, "verify", broken)
+    res = run("verify", "--lam", "1.6", code=1)
+    lines = res.stderr.strip().splitlines()  # after the estimate's line, one error line
+    assert lines[-1] == ("kiricalc: error: internal error: a test's fault (a fault of "
+                         "kiricalc's, not of the input: please report it)")  # fmt: skip
+    assert not any("Traceback" in line for line in lines)
+
+
+def test_threshold_rows_read_in_lambda_order_and_say_only_what_was_computed():
+    # the square on a square: the search brackets λ_c from above, so it solves its states out
+    # of order, and the last one lies so near λ_c that no factorisation can tell μ's sign
+    square = str(Path(__file__).parent.parent / "examples" / "patterns" / "square.json")
+    out = run_json("threshold", "--pattern", "polygon", "--pattern-file", square)
+    rows = out["flat_branch"]
+    lams = [r["lam"] for r in rows]
+    assert lams == sorted(lams) and len(lams) >= 4
+    for r in rows:
+        if r["negative"] is not None:
+            assert (r["negative"] == 0) == (r["eigenvalue"] > 0), r
+    assert any(r["negative"] is None for r in rows)
+    assert out["lam_c"] == pytest.approx(1.0584, abs=1e-3)
+    text = run("threshold", "--pattern", "polygon", "--pattern-file", square).stdout
+    assert "negative eigenvalues -: not read at that state" in text

@@ -78,7 +78,18 @@ def test_scaling_to_a_size_scales_the_sector():
 
 
 def test_a_substrate_that_misses_the_origin_is_refused():
+    # by the pattern itself, before any command meshes it; a pattern built around the check
+    # is refused by the mesher too
+    import dataclasses
+
     off = [[0.01, 0.01], [0.03, 0.01], [0.03, 0.03], [0.01, 0.03]]
-    p = patterns.polygon(off, [[[0.015, 0.015], [0.025, 0.015], [0.025, 0.025]]])
+    kir = [[[0.015, 0.015], [0.025, 0.015], [0.025, 0.025]]]
+    with pytest.raises(ValueError, match="must contain the origin"):
+        patterns.polygon(off, kir)
+    p = patterns.polygon([[x - 0.02, y - 0.02] for x, y in off],
+                         [[[x - 0.02, y - 0.02] for x, y in kir[0]]])  # fmt: skip
+    shifted = dataclasses.replace(
+        p, substrate=p.substrate + 0.02, kirigami=tuple(k + 0.02 for k in p.kirigami)
+    )
     with pytest.raises(ValueError, match="origin"):
-        from_outlines(p)
+        from_outlines(shifted)

@@ -130,3 +130,41 @@ def test_the_check_does_not_see_a_rigid_motion(eighth):
     moved = check_edges(disc, (x - X).ravel(), pattern, TRI, sections=5)
     assert moved.overlapping == base.overlapping
     assert moved.fold_depth == pytest.approx(base.fold_depth, rel=1e-9)
+
+
+@pytest.mark.parametrize("model", ["eighth", "quarter"])
+def test_a_thick_substrate_keeps_every_section_inside_the_model(model):
+    # a 3 mm substrate's sections reach two thicknesses out beside the arm, past the eighth's
+    # mirror plane y = x near the centre: they stop short of it, and the check runs
+    thick = [TRI[0], LayerSpec("substrate", 3e-3, False, 2), TRI[2]]
+    pattern = cross(L, model=model)
+    disc = Discretisation(build_mesh(pattern, thick, L / 5, L / 12, (1, (0.29 * T_S,)),
+                                     element="hex"))  # fmt: skip
+    from kiricalc.fe.overlap import _section_points
+
+    half_w, tip = HALF_W, float(pattern.vertices[1, 0])
+    x = half_w + 0.25 * (tip - half_w)  # the section nearest the centre
+    P, _, _ = _section_points(pattern, thick, x, 0, 1.0, 120)
+    if model == "eighth":
+        assert P[1].max() < x
+    else:
+        assert P[1].max() == pytest.approx(half_w + 2 * 3e-3, rel=1e-6)
+    c = check_edges(disc, np.zeros(disc.ndof), pattern, thick, sections=5)
+    assert c.sections == 10 and not c.overlap
+
+
+def test_a_section_outside_the_mesh_is_an_internal_error_not_a_bad_input(eighth, monkeypatch):
+    from kiricalc._validate import InternalError
+    from kiricalc.fe import overlap
+
+    pattern, disc = eighth
+    real = overlap._section_points
+
+    def shifted(*args):
+        P, n_out, n_side = real(*args)
+        return P + np.array([[0.0], [L], [0.0]]), n_out, n_side  # a whole L off the sheet
+
+    monkeypatch.setattr(overlap, "_section_points", shifted)
+    with pytest.raises(InternalError, match="leave the mesh"):
+        check_edges(disc, np.zeros(disc.ndof), pattern, TRI, sections=2)
+    assert not issubclass(InternalError, ValueError)

@@ -82,6 +82,7 @@ def test_holes_are_cut_from_every_layer():
     (square(0.02), [[[0, 0], [0.01, 0]]], [], "at least 3 distinct points"),
     (square(0.02), [[[0, 0], [0.01, 0], [0.02, 0]]], [], "encloses no area"),
     (square(0.02), [], [], "one polygon or more"),
+    (square(0.02, 0.03), [square(0.01, 0.03)], [], r"must contain the origin .*x 0\.01 to 0\.05 m"),
 ])  # fmt: skip
 def test_a_bad_outline_is_refused_with_what_is_wrong(sub, kir, holes, message):
     with pytest.raises(ValueError, match=message):
@@ -178,3 +179,18 @@ def test_pattern_parameters_from_the_command_line():
     ]:
         bad = runner.invoke(app, ["predict", "--lam", "1.5", "--pattern", "lotus", *args])
         assert bad.exit_code == EXIT_BAD_INPUT and message in bad.stderr
+
+
+def test_a_substrate_off_the_origin_is_refused_by_the_cli_before_any_solve(tmp_path):
+    from typer.testing import CliRunner
+
+    from kiricalc.cli import app
+
+    f = tmp_path / "off.json"
+    f.write_text(json.dumps({"units": "mm", "substrate": [[10, 10], [50, 10], [50, 50], [10, 50]],
+                             "kirigami": [[[20, 20], [40, 20], [40, 40], [20, 40]]]}))  # fmt: skip
+    res = CliRunner().invoke(app, ["verify", "--pattern", "polygon", "--pattern-file", str(f)])
+    assert res.exit_code == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "must contain the origin" in lines[0]
+    assert "step" not in res.stderr

@@ -14,7 +14,10 @@ import typer
 import typer.core
 
 from .. import __version__
+from .._validate import InternalError
 
+#: a fault of kiricalc's own (an InternalError), whatever the input
+EXIT_INTERNAL = 1
 EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_BAD_ROWS, EXIT_FE_FAILED, EXIT_OUTSIDE_VALIDITY = (
     2,
     3,
@@ -142,6 +145,9 @@ def command(func=None, *, options: dict | None = None):
                                 typer.echo(f"kiricalc: warning: {w.message}", err=True)
             except Fail as err:
                 _fail_line(str(err), err.code)
+            except InternalError as err:
+                _fail_line(f"internal error: {err} (a fault of kiricalc's, not of the input: "
+                           "please report it)", EXIT_INTERNAL)  # fmt: skip
             except ValueError as err:
                 _fail_line(said_as_option(err, options), EXIT_BAD_INPUT)
             except ImportError as err:

@@ -159,6 +159,9 @@ def _section_points(pattern, layers, x, corner, side, samples):
     half_w, _, a, t_s = arm_geometry(pattern, layers)
     eps = 1e-7 * pattern.L
     out = min(2.0 * t_s, 0.8 * (a - x - half_w))
+    if pattern.model == "eighth":
+        # the eighth ends at the mirror plane y = x: beyond it lies the fold's own image
+        out = min(out, 0.8 * (x - half_w))
     near, far = stack_corners(layers)[corner]
     inward = np.sign(far - near)  # from the corner into the kirigami
     zk = np.linspace(far - inward * eps, near, samples // 3)
@@ -213,7 +216,14 @@ def _probes(disc, P):
     cache = disc.__dict__.setdefault("_section_probes", {})
     key = (P.shape, P.tobytes())
     if key not in cache:
-        cache[key] = disc.probes(P)
+        from .._validate import InternalError
+
+        try:
+            cache[key] = disc.probes(P)
+        except ValueError as err:
+            # the sections are laid out from the pattern's own geometry: a point outside the
+            # mesh is this module's fault, not the design's
+            raise InternalError(f"the fold check's sections leave the mesh ({err})") from None
     return cache[key]
 
 
