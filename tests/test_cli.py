@@ -985,16 +985,21 @@ def test_an_internal_error_exits_1_with_one_line_not_as_bad_input(monkeypatch):
 
 
 def test_threshold_rows_read_in_lambda_order_and_say_only_what_was_computed():
-    # the square on a square: the search brackets λ_c from above, so it solves its states out
-    # of order, and the last one lies so near λ_c that no factorisation can tell μ's sign
+    # the square on a square: the search steps past λ_c and comes back, so it solves its
+    # states out of order, and the one it ends on lies so near λ_c that no factorisation can
+    # tell μ's sign
     square = str(Path(__file__).parent.parent / "examples" / "patterns" / "square.json")
     out = run_json("threshold", "--pattern", "polygon", "--pattern-file", square)
     rows = out["flat_branch"]
     lams = [r["lam"] for r in rows]
-    assert lams == sorted(lams) and len(lams) >= 4
+    assert lams == sorted(lams) and len(lams) >= 3
     for r in rows:
-        if r["negative"] is not None:
-            assert (r["negative"] == 0) == (r["eigenvalue"] > 0), r
+        # the eigenvalue is the one nearest zero, the inertia counts all: a minimum has no
+        # negative one, and a negative eigenvalue is counted
+        if r["negative"] == 0:
+            assert r["eigenvalue"] > 0, r
+        if r["eigenvalue"] < 0:
+            assert r["negative"] is None or r["negative"] >= 1, r
     assert any(r["negative"] is None for r in rows)
     assert out["lam_c"] == pytest.approx(1.0584, abs=1e-3)
     text = run("threshold", "--pattern", "polygon", "--pattern-file", square).stdout

@@ -463,7 +463,7 @@ def _threshold(
         rows = [[q.lam, q.eigenvalue, "-" if q.negative is None else str(q.negative)]
                 for q in result.points]  # fmt: skip
         text = table(
-            ["lambda", "smallest eigenvalue [N/m]", "negative eigenvalues"], rows, title=title
+            ["lambda", "eigenvalue nearest 0 [N/m]", "negative eigenvalues"], rows, title=title
         )
         if any(q.negative is None for q in result.points):
             text += (

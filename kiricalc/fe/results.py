@@ -268,6 +268,7 @@ class ThresholdResult:
             lam_max=self.lam_max,
             eigenvalue_slope=self.slope,
             flat_branch=[dataclasses.asdict(p) for p in self.points],
+            flat_branch_snaps=[] if self.threshold is None else list(self.threshold.snaps),
             solver=self.solver,
             factorizations=self.factorizations,
             seconds=self.seconds,

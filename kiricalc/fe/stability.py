@@ -6,15 +6,17 @@ reduced tangent K(λ) on that flat branch is positive definite; the sheet buckle
 smallest eigenvalue μ(λ) of K crosses zero, at the critical pre-stretch λ_c, by a
 (supercritical) pitchfork bifurcation:
 
-- :func:`find_threshold` follows the flat branch (Newton from a second-order predictor in
-  τ = 1 − 1/λ) and locates the root of μ(λ) by Newton steps in λ: μ from shift-invert
-  Lanczos on the factor of K (``scipy.sparse.linalg.eigsh``) refined by its Rayleigh
-  quotient, dμ/dλ = φᵀ(dK/dλ)φ/φᵀφ from first-order perturbation theory (residuals only).
-  μ is nearly linear in λ, so from λ = 1 a step or two lands within 1e-3 of λ_c and the next
-  within the tolerance. The eigenvector there is the critical mode φ: odd about the
+- :func:`find_threshold` follows the flat branch with the path-following engine
+  (:mod:`kiricalc.fe.solve.engine`): natural steps in τ = 1 − 1/λ, in which the flat states
+  are nearly linear, each predicted to second order from the branch's curvature and made
+  mirror-symmetric. Its test function is μ: shift-invert Lanczos on the factor of K
+  (``scipy.sparse.linalg.eigsh``) refined by its Rayleigh quotient, with dμ/dλ =
+  φᵀ(dK/dλ)φ/φᵀφ from first-order perturbation theory (residuals only). μ is nearly linear
+  in λ, so its Newton root guides the steps: from λ = 1 a step or two lands within 1e-3 of
+  λ_c, and the engine locates the root by Newton steps on μ, or by the inertia where μ
+  watches another mode. The eigenvector there is the critical mode φ: odd about the
   mid-plane, normalised to a largest vertical displacement of 1 and signed so that the arm's
-  end rises (the "positive" state). Where the factor's inertia shows another mode negative
-  first, the search bisects the bracket instead.
+  end rises (the "positive" state).
 - :func:`branch_guess` is the first state on the buckled branch from the pitchfork's
   asymptotics: near λ_c the energy along u_c + aφ + a²ψ (ψ the second-order in-plane
   correction, K ψ = −½ ∂²R[φ, φ]) is ½ μ(λ) a² + d₄ a⁴/24, so a² = −6 μ(λ)/d₄ grows linearly
@@ -29,6 +31,7 @@ threshold (:mod:`kiricalc.fe.driver` takes the imperfection path for it).
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -39,7 +42,6 @@ from .solve import (
     Problem,
     Step,
     newton,
-    path_tangent,
 )
 from .terms import PairedTerm
 
@@ -53,6 +55,14 @@ __all__ = [
     "mirror_map",
     "follow_branch",
 ]
+
+
+#: Newton's iterations for a flat state between targets: a step that needs more is halved.
+#: A long correction can land past a fold of the flat branch itself (on the lotus's quick
+#: mesh a mirror-symmetric crease snaps at the petals' tips near λ 1.62), on whichever side
+#: the step happened to reach: short steps follow the branch to its fold, where the engine's
+#: jump takes it on, the same way whatever targets were asked
+FLAT_ITER = 12
 
 
 @dataclass
@@ -82,6 +92,9 @@ class Threshold:
     psi, quartic, mode_norm2 : the pitchfork's second-order state ψ, its quartic coefficient d₄
         [J/m⁴] and |φ|² in the unknowns (:func:`branch_guess`)
     seconds, factorizations : what the search cost
+    snaps : the pre-stretches where the flat branch itself snapped (the engine's jump past a
+        fold of the mirror-symmetric flat state: a crease closing where bare substrate leaves
+        the kirigami, say); λ_c is then that of the branch past the last one
     """
 
     lam_c: float | None
@@ -97,6 +110,7 @@ class Threshold:
     mode_norm2: float | None = None
     seconds: float = 0.0
     factorizations: int = 0
+    snaps: list = field(default_factory=list)
 
 
 def smallest_eigenpair(problem: Problem, u, v0=None):
@@ -147,14 +161,6 @@ def unstable_modes(problem: Problem, u, count: int):
     vals, vecs = eigsh(K.tocsc(), k=k, sigma=-c, which="LM", tol=1e-10, v0=start)
     order = np.argsort(vals)
     return vals[order], [problem.expand(vecs[:, i]) for i in order]
-
-
-def _flat_tangent(problem: Problem, set_lam, u, lam):
-    """du/dλ on the flat branch at the converged (u, λ), from the last factor."""
-    t = path_tangent(problem, set_lam, u, lam)
-    if t is None:
-        raise FESolveError(f"flat branch: no tangent at lam = {lam:.6g}", lam, lam, u, [])
-    return t
 
 
 def find_threshold(
@@ -244,25 +250,6 @@ def find_threshold(
     return th
 
 
-def _flat_curvature(problem: Problem, set_lam, u, lam, t_tau):
-    """d²u/dτ² on the flat branch at the converged (u, λ), τ = 1 − 1/λ, with t_tau = du/dτ.
-
-    Along u(τ) the residual stays 0, so K u'' = −g''(0) with g(ε) = R(u + ε u', τ + ε), g''
-    from a central second difference (g(0) = 0), solved with the last factor.
-    """
-    tau = 1.0 - 1.0 / lam
-    e = 1e-3 * max(tau, 0.05)
-    g = 0.0
-    for sign in (1.0, -1.0):
-        set_lam(1.0 / (1.0 - (tau + sign * e)))
-        g = g + problem.residual(u + sign * e * t_tau)
-    set_lam(1.0 / (1.0 - tau))
-    v = problem.linear.solve_with_last_factor(-(g - 2.0 * problem.residual(u)) / e**2)
-    if v is None or not np.all(np.isfinite(v)):
-        return np.zeros_like(u)
-    return problem.expand(v)
-
-
 def _rayleigh(problem: Problem, u, phi) -> float:
     """φᵀK(u)φ/φᵀφ in the unknowns, Kφ from a central difference of the residual.
 
@@ -318,184 +305,149 @@ def _follow_flat_branch(
     on_stop,
     progress,
 ) -> Threshold:
-    """find_threshold's work on the problem without its pairing terms."""
+    """find_threshold's work on the problem without its pairing terms: the path-following
+    engine's natural steps in λ along the flat branch, predicted to second order from the
+    branch's own curvature, each state made mirror-symmetric (the system's projection), its
+    test function the smallest eigenvalue μ of the tangent with dμ/dλ; the path ends at the
+    first bifurcation, located on μ (or by the inertia, where μ watches another mode)."""
+    from .solve.adapter import ProblemSystem
+    from .solve.engine import PathFailure, PathOptions, follow
+    from .solve.strategies import ProblemNewton
+
     t0 = time.perf_counter()
     f0 = problem.linear.factorizations
-    u = np.zeros(problem.disc.ndof)
-    set_lam(1.0)
+    symmetrize = None if mirror is None else (lambda v: even_part(mirror, v))
+
+    # the path's parameter is τ = 1 − 1/λ, in which the flat states (the laminate contracting
+    # toward the substrate's natural size 1/λ) are nearly linear
+    def lam_of(tau):
+        return 1.0 / (1.0 - tau)
+
+    def tau_of(lam_):
+        return 1.0 - 1.0 / lam_
+
+    system = ProblemSystem(problem, lambda tau: set_lam(lam_of(tau)), rtol=rtol,
+                           symmetrize=symmetrize)  # fmt: skip
+    last_mode: list = [None]
+
+    def test(q, tau, tangent):
+        # μ from the factor the state's analysis left (its own, or its last iterate's), its
+        # eigenvector started from the last state's; dμ/dτ = λ² dμ/dλ from residuals along
+        # the tangent
+        u, lam_ = problem.expand(q), lam_of(tau)
+        mu, phi = smallest_eigenpair(problem, u, v0=last_mode[0])
+        tx, tp = tangent
+        du_dlam = problem.expand(tx / tp) / lam_**2
+        slope = eigenvalue_slope(problem, set_lam, u, lam_, phi, du_dlam)
+        slopes[float(tau)] = slope
+        system.set_parameter(tau)
+        last_mode[0] = phi
+        # μ is nearly linear in λ, not in τ: the slope returned is the secant in τ to the root
+        # of μ's tangent in λ, where that lies past λ = 1 (the engine's Newton root in τ is
+        # then the Newton root in λ)
+        root = lam_ - mu / slope if slope != 0 else np.inf
+        if np.isfinite(root) and root > 1.0 and root != lam_:
+            return mu, -mu / (tau_of(root) - tau), problem.restrict(phi)
+        return mu, slope * lam_**2, problem.restrict(phi)
+
+    system.test = test
+    slopes: dict = {}  # τ -> dμ/dλ there (the test's own slope is a secant in τ)
+    # the steps and λ_c's tolerance in τ (dτ = dλ/λ²: the tolerance holds up to lam_max)
+    options = PathOptions(
+        method="natural", predictor="curvature", step=tau_of(1.0 + first_step),
+        max_step=tau_of(1.0 + max_step), min_step=1e-3 * tau_of(1.0 + first_step),
+        events=True, event_tol=tol / lam_max**2, root_window=25.0 * lam_max**2, reuse=1e-2,
+        max_iter=25, jump_step=2e-3,
+    )  # fmt: skip
     steps: list[Step] = []
+    pending = sorted(tau_of(float(x)) for x in stops if x > 1.0)
+
+    def on_state(state):
+        lam_ = lam_of(float(state.p))
+        residual = float("nan") if state.residual is None else float(state.residual)
+        kind = "flat branch snap" if state.kind == "jump" else "flat branch"
+        steps.append(Step(lam_, state.iterations, residual, state.energy, kind))
+        if state.kind == "target":
+            if state.negative == 0 and on_stop is not None:
+                # a minimum lies below λ_c: measured now, while the factor is its own
+                on_stop(next(x for x in stops if abs(x - lam_) < 1e-12),
+                        problem.expand(state.x), steps)  # fmt: skip
+                system.set_parameter(float(state.p))
+            else:
+                reached.append((lam_, state, len(steps)))
+        if progress is not None and state.kind != "start":
+            progress(lam_)
+
+    reached: list = []  # the targets the path stepped onto, reported once λ_c is known
+
     try:
-        u, rep = newton(problem, u, rtol=rtol, max_iter=25)
-        problem.inertia(u)  # the factor at λ = 1, for the eigen-solve
-    except NewtonFailure as err:
-        raise FESolveError(f"flat state at lam = 1 ({err})", 1.0, 1.0, u, steps) from None
-    steps.append(Step(1.0, rep.iterations, rep.residual, rep.energy, "flat branch"))
-    mu, phi = smallest_eigenpair(problem, u)
-    lam, tangent = 1.0, even_part(mirror, _flat_tangent(problem, set_lam, u, 1.0))
-    slope = eigenvalue_slope(problem, set_lam, u, lam, phi, tangent)
-    points = [FlatPoint(1.0, mu, problem.linear.negative, rep.iterations, slope)]
-    pending = sorted(s for s in stops if s > 1.0)
-    below = (
-        lam,
-        mu,
-        u,
-        phi,
-        tangent,
-        slope,
-    )  # the last flat state with μ > 0: (λ, μ, u, φ, du/dλ, dμ/dλ)
-    above = None  # the last one with μ ≤ 0
-    curvature = None  # d²u/dτ² at the last state, once needed
-    step = first_step
-    done = None  # (λ_c, the state it is extrapolated from)
-    while True:
-        # the next λ: Newton's step on μ(λ) from the last state (μ is nearly linear in λ)
-        p = points[-1]
-        root = p.lam - p.eigenvalue / p.slope if p.slope < 0 else np.inf
-        if above is not None:
-            lo, hi = below[0], above[0]
-            if not lo < root < hi:
-                root = 0.5 * (lo + hi)
-            # after a failed solve, at most |step| from the last state (toward the root)
-            trial = lam + float(np.clip(root - lam, -abs(step), abs(step)))
-        else:
-            # just past the root, so that the state solved there brackets λ_c
-            trial = (
-                lam + step
-                if not np.isfinite(root) or root <= lam
-                else min(root + 0.1 * tol, lam + step)
-            )
-        if pending and pending[0] < trial and (above is None):
-            trial = pending[0]
-        if above is None and trial > lam_max:
-            if lam >= lam_max:
-                break
-            trial = lam_max
-        # predicted in τ = 1 − 1/λ, in which the flat states (the laminate contracting toward the
-        # substrate's natural size 1/λ) are nearly linear, to second order
-        h = 1.0 / lam - 1.0 / trial
-        t_tau = lam**2 * tangent
-        if curvature is None:
-            curvature = even_part(mirror, _flat_curvature(problem, set_lam, u, lam, t_tau))
-        guess = u + h * t_tau + 0.5 * h * h * curvature
-        set_lam(trial)
-        try:
-            # a state on the way guides the search only: its eigenvalue's error from the looser
-            # tolerance is far below the step it takes (a target is solved to the full one)
-            at_stop = bool(pending) and abs(pending[0] - trial) < 1e-12
-            u_new, rep = newton(problem, guess, rtol=rtol if at_stop else path_rtol, max_iter=25)
-        except NewtonFailure as err:
-            if above is not None and abs(above[0] - below[0]) <= 10 * tol:
-                # just past λ_c the flat state is a saddle whose unstable mode round-off
-                # excites: the bracket at hand locates λ_c to within its width
-                set_lam(lam)
-                break
-            step = 0.5 * (trial - lam)
-            if abs(step) < (1e-3 if above is None else tol):
-                set_lam(lam)
-                raise FESolveError(f"flat branch: {err}", trial, lam, u, steps) from None
-            continue
-        u_new = even_part(mirror, u_new)
-        mu_new, phi_new = smallest_eigenpair(problem, u_new, v0=phi)
-        lam, u, phi, curvature = trial, u_new, phi_new, None
-        steps.append(Step(lam, rep.iterations, rep.residual, rep.energy, "flat branch"))
-        tangent = even_part(mirror, _flat_tangent(problem, set_lam, u, lam))
-        slope_new = eigenvalue_slope(problem, set_lam, u, lam, phi, tangent)
-        points.append(FlatPoint(lam, mu_new, problem.linear.negative, rep.iterations, slope_new))
-        if progress is not None:
-            progress(lam)
-        # past λ_c by the inertia too: where two modes are close, the eigenvalue nearest zero
-        # may be a stable mode's while the critical one has already turned negative. The factor
-        # is the last Newton iterate's, so its inertia is read only where Newton factored at
-        # this λ and μ is clearly away from 0 (right at λ_c a neighbouring state's may flip)
-        clear = rep.iterations > 0 and abs(mu_new) > 1e-3 * points[0].eigenvalue
-        negative = problem.linear.negative or 0
-        crossed = mu_new <= 0 or (clear and negative > 0)
-        if not clear:
-            # the factor is not this state's own, or μ lies too near 0 for it to tell: the
-            # point reports no inertia rather than another state's
-            points[-1].negative = None
-        if not crossed:
-            below = (lam, mu_new, u, phi_new, tangent, slope_new)
-            if pending and abs(pending[0] - lam) < 1e-12:
-                if on_stop is not None:
-                    on_stop(lam, u, steps)
-                pending.pop(0)
-            if rep.iterations <= 3:
-                step = min(1.5 * step, max_step)
-        else:
-            above = (lam, mu_new, u, phi_new, tangent, slope_new)
-        if above is not None:
-            step = max_step  # a state solved: the bracket's next trial is free again
-        # converged: Newton's next step on μ is within tol, at a state whose inertia (where it
-        # can be read) says that this mode is the only one crossing
-        lone = not clear or negative == (0 if mu_new > 0 else 1)
-        if (
-            slope_new < 0
-            and abs(mu_new / slope_new) <= tol
-            and lone
-            and not (mu_new > 0 and crossed)
-        ):
-            done = (lam - mu_new / slope_new, below if not crossed else above)
-            break
-        # or a short Newton step from a state clearly below λ_c (all its eigenvalues positive)
-        # whose error, from μ'' by the last two slopes, is a tenth of tol: λ_c without a state
-        # past it
-        if not crossed and clear and slope_new < 0 and len(points) >= 2:
-            delta = -mu_new / slope_new
-            p0 = points[-2]
-            curvature_mu = (slope_new - p0.slope) / (lam - p0.lam)
-            if (
-                delta <= 25 * tol
-                and abs(curvature_mu) * delta**2 / (2 * abs(slope_new)) <= 0.1 * tol
-            ):
-                done = (lam + delta, below)
-                break
-        if above is not None and abs(above[0] - below[0]) <= tol:
-            break
-        if above is None and lam >= lam_max:
-            break
-    if above is None and done is None:
-        return Threshold(
-            None,
-            lam_max,
-            points,
-            steps,
-            seconds=time.perf_counter() - t0,
-            factorizations=problem.linear.factorizations - f0,
+        path = follow(system, np.zeros(problem.unknowns), 0.0, p_end=tau_of(lam_max),
+                      targets=pending, options=options,
+                      strategy=ProblemNewton(max_iter=FLAT_ITER, rtol=path_rtol),
+                      target_strategy=ProblemNewton(max_iter=25, rtol=rtol),
+                      until="bifurcation", on_state=on_state,
+                      jump=ProblemNewton(max_iter=80, patience=80, rtol=rtol,
+                                         damped=True))  # fmt: skip
+    except PathFailure as err:
+        set_lam(lam_of(float(err.last.p)))
+        raise FESolveError(f"flat branch: {err.reason}", lam_of(float(err.p_failed)),
+                           lam_of(float(err.last.p)), problem.expand(err.last.x),
+                           steps) from None  # fmt: skip
+    solved = path.states + [e.state for e in path.events
+                            if not any(e.state is q for q in path.states)]  # fmt: skip
+    points = sorted(
+        (FlatPoint(lam_of(float(q.p)), float(q.test[0]), q.negative, q.iterations,
+                   slopes.get(float(q.p), float("nan")))
+         for q in solved if q.test is not None),
+        key=lambda q: q.lam,
+    )  # fmt: skip
+    snaps = [lam_of(float(e.state.p)) for e in path.events if e.kind == "jump"]
+
+    def report(lam_c_):
+        # a target the path reached before it found λ_c may lie past it: a saddle of the flat
+        # branch, which the buckled branch reports instead. Reported last: a measure factors
+        # its state's tangent, and the pitchfork's ψ needs the factor next to λ_c
+        for lam_, state, n in reached:
+            if lam_ < lam_c_ and on_stop is not None:
+                stop = next(x for x in stops if abs(x - lam_) < 1e-12)
+                on_stop(stop, problem.expand(state.x), steps[:n])
+        set_lam(lam_of(float(path.last.p)))
+
+    for lam_ in snaps:
+        warnings.warn(
+            f"the flat branch snapped at lambda = {lam_:.4f}: a mirror-symmetric fold of the "
+            "flat state (a crease closing where bare substrate leaves the kirigami, say) that "
+            "a coarse mesh may not resolve; lambda_c is the branch's past it",
+            UserWarning,
+            stacklevel=3,
         )
-    if done is not None:
-        lam_c, near = done
-        slope_c = near[5]
-    else:
-        # the last two points bracket the root: interpolate μ linearly between them
-        (la, ma), (lb, mb) = below[:2], above[:2]
-        if mb < 0:
-            lam_c = la - ma * (lb - la) / (mb - ma)
-            near = below if abs(lam_c - la) <= abs(lam_c - lb) else above
-            slope_c = (mb - ma) / (lb - la)
-        else:
-            # the state above was found past λ_c by its inertia: μ there is another mode's
-            lam_c, near = 0.5 * (la + lb), below
-            slope_c = below[5]
-    phi = near[3] / np.abs(near[3]).max()
+    bifurcations = [e for e in path.events if e.kind == "bifurcation"]
+    if not bifurcations:
+        report(np.inf)
+        return Threshold(None, lam_max, points, steps, seconds=time.perf_counter() - t0,
+                         factorizations=problem.linear.factorizations - f0,
+                         snaps=snaps)  # fmt: skip
+    event = bifurcations[0]
+    tau_c, near = float(event.p), event.state
+    lam_c = lam_of(tau_c)
+    slope_c = slopes.get(float(near.p))
+    phi = problem.expand(event.mode if event.mode is not None else near.mode)
+    phi = phi / np.abs(phi).max()
     if orient(phi) < 0:
         phi = -phi
-    # to second order in τ, as the flat branch's predictor: μ is sensitive to the state (an
-    # error of 1e-6 of the thickness in it shifts μ by as much as 1e-4 of λ does)
-    h = 1.0 / near[0] - 1.0 / lam_c
-    t_tau = near[0] ** 2 * near[4]
-    set_lam(near[0])
-    u_c = (
-        near[2]
-        + h * t_tau
-        + 0.5
-        * h
-        * h
-        * even_part(mirror, _flat_curvature(problem, set_lam, near[2], near[0], t_tau))
-    )
+    # to second order in τ from the state nearest λ_c: μ is sensitive to the state (an error
+    # of 1e-6 of the thickness in it shifts μ by as much as 1e-4 of λ does)
+    tx, tp = near.tangent
+    h = tau_c - float(near.p)
+    q_c = near.x + h * tx / tp
+    if near.curvature is not None:
+        q_c = q_c + 0.5 * h * h * near.curvature
+    u_c = problem.expand(q_c)
+    if mirror is not None:
+        u_c = even_part(mirror, u_c)
     set_lam(lam_c)
     psi, quartic = _second_order(problem, u_c, phi, amplitude, mirror)
-    set_lam(lam)
+    report(lam_c)
     q_phi = problem.restrict(phi)
     return Threshold(
         lam_c,
@@ -505,12 +457,13 @@ def _follow_flat_branch(
         slope=slope_c,
         state=u_c,
         mode=phi,
-        du_dlam=near[4],
+        du_dlam=problem.expand(tx / tp) * (1.0 - tau_c) ** 2,
         psi=psi,
         quartic=quartic,
         mode_norm2=float(q_phi @ q_phi),
         seconds=time.perf_counter() - t0,
         factorizations=problem.linear.factorizations - f0,
+        snaps=snaps,
     )
 
 

@@ -36,8 +36,6 @@ from .newton import (
     dof_index,
     newton,
     newton_fixed,
-    path_tangent,
-    polynomial_through,
     snap_budget,
 )
 
@@ -63,8 +61,6 @@ __all__ = [
     "follow",
     "newton",
     "newton_fixed",
-    "path_tangent",
-    "polynomial_through",
     "snap_budget",
     "switch_branch",
 ]

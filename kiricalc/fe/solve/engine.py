@@ -276,6 +276,8 @@ class _Engine:
         self.tol = float(getattr(system, "tolerance", options.tol))
         self._last = None  # (x, p, factor) of the last factored tangent
         self.residual = None  # the last corrector's final residual norm, where it said
+        self.own_factor = True  # whether the last state's factor was its own (not reused)
+        self.test_scale = None  # |test function| at the path's first state
 
     # the system's optional parts
     def factor(self, K) -> Factor:
@@ -331,6 +333,7 @@ class _Engine:
         """K's factor at (x, p) (a corrector's, where it is near enough; else factored): its
         inertia, the unit tangent, oriented along ``previous``, and the factor."""
         F = self.reused(x, p)
+        self.own_factor = F is None
         if F is None:
             _, K = self.sys.tangent(x, p)
             F = self.factor(K)
@@ -382,6 +385,12 @@ class _Engine:
         if test is not None:
             value, slope, mode = test(s.x, s.p, tangent)
             s.test, s.mode = (float(value), float(slope)), mode
+            if self.test_scale is None:
+                self.test_scale = abs(float(value))
+            if not self.own_factor and abs(value) <= 1e-3 * self.test_scale:
+                # a reused factor is a nearby iterate's: where the test function is that near
+                # zero, its inertia may be the other side's
+                s.negative = None
         return s
 
     # correctors
@@ -531,8 +540,9 @@ def follow(
         finds the state the system falls into (a snap under the parameter's control: an event
         "jump", kept with the path's states). None: such a path fails
     until : "bifurcation" ends the path at its first bifurcation, once located
-    target_strategy : the corrector of the states at the asked parameters and the end (None:
-        ``strategy``), e.g. one with a tighter tolerance than the states between
+    target_strategy : the corrector of the states at the asked parameters and the end, and of
+        those that locate an event (None: ``strategy``), e.g. one with a tighter tolerance
+        than the states between
 
     A system with a test function (``test(x, p, tangent) -> (value, slope, mode)``, zero at a
     bifurcation: the tangent's eigenvalue nearest zero, say; ``slope`` its derivative along p,
@@ -665,7 +675,10 @@ def follow(
                 else:
                     new = landed
         found = len(path.events)
-        if opts.events and not _events(eng, path, s, new, strategy):
+        # an event's states are solved as the asked ones are: a test function read off a
+        # loosely converged state is as loose
+        located_by = target_strategy if target_strategy is not None else strategy
+        if opts.events and not _events(eng, path, s, new, located_by):
             if h > opts.min_step:
                 h *= 0.5
                 continue
@@ -935,9 +948,13 @@ def _locate_by_test(eng: _Engine, a: State, b: State, strategy) -> tuple[State, 
             return near, near.p - value / slope
         lo, hi = sorted((before.p, after.p))
         if hi - lo <= tol:
-            return near, 0.5 * (lo + hi)
+            # the bracket is narrow: its side's Newton root, where it lies in it, is nearer
+            root = near.p - value / slope if slope != 0 else np.nan
+            return near, root if lo - tol <= root <= hi + tol else 0.5 * (lo + hi)
         trial = near.p - value / slope if slope != 0 else np.nan
-        if not lo + 0.01 * (hi - lo) < trial < hi - 0.01 * (hi - lo):
+        # Newton's step, kept a tenth of the tolerance inside the bracket (a step that near
+        # the bracket's side is the one converging on the root there); outside it, the midpoint
+        if not lo + 0.1 * tol < trial < hi - 0.1 * tol:
             trial = 0.5 * (lo + hi)
         # solved from the bracket's side nearer the trial; where that fails, nearer that side
         for _cut in range(4):
@@ -952,6 +969,8 @@ def _locate_by_test(eng: _Engine, a: State, b: State, strategy) -> tuple[State, 
         else:
             return None
         s = eng.state(x, trial, it, "event", start.tangent)
+        log.debug("root of the test function: p %.9g in [%.9g, %.9g], %d iterations, test %s, "
+                  "negative %s", trial, lo, hi, it, s.test, s.negative)  # fmt: skip
         if past(s):
             after = s
         else:

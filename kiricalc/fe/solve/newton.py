@@ -24,7 +24,6 @@ __all__ = [
     "newton_fixed",
     "snap_budget",
     "continuation",
-    "path_tangent",
     "Step",
 ]
 
@@ -624,42 +623,6 @@ class ContinuationOptions:
     rtol: float = 1e-8
     path_rtol: float = 1e-5
     snap_iter: int = 80
-
-
-def polynomial_through(points, x):
-    """The polynomial through ``points`` [(x_k, value_k)] (values: numbers or arrays),
-    evaluated at x (Lagrange's form): a path's predictor from its last states.
-
-    >>> float(polynomial_through([(0.0, 1.0), (1.0, 2.0), (2.0, 5.0)], 3.0))  # 1 + x²
-    10.0
-    """
-    out = 0.0
-    for i, (xi, vi) in enumerate(points):
-        weight = 1.0
-        for j, (xj, _) in enumerate(points):
-            if j != i:
-                weight *= (x - xj) / (xi - xj)
-        out = out + weight * vi
-    return out
-
-
-def path_tangent(problem: Problem, set_lam, u, lam):
-    """du/dλ along the equilibrium path at the converged (u, λ): K du/dλ = −∂R/∂λ.
-
-    ∂R/∂λ by a central difference of the residual (it is smooth in λ); K is the
-    factor of the last Newton iteration, which is as close to the converged tangent
-    as the predictor needs. None when there is no factor or the answer is not finite.
-    """
-    d = 1e-6 * lam
-    set_lam(lam + d)
-    r_plus = problem.residual(u)
-    set_lam(lam - d)
-    r_minus = problem.residual(u)
-    set_lam(lam)
-    v = problem.linear.solve_with_last_factor(-(r_plus - r_minus) / (2 * d))
-    if v is None or not np.all(np.isfinite(v)):
-        return None
-    return problem.expand(v)
 
 
 def continuation(
