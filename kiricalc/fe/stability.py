@@ -588,9 +588,12 @@ def follow_branch(
 
     lam_c = th.lam_c
     steps: list[Step] = []
-    # the pitchfork's guess is best near λ_c: where it fails, a quarter of the step (twice)
+    # the pitchfork's guess is best near λ_c: where it fails, a quarter of the step (twice).
+    # Its range shrinks with λ_c − 1 (a thin stack buckles at λ_c 1.002, and a guess 0.05 past
+    # it lands on whichever of its many minima round-off picks)
+    first = min(first_step, 5.0 * (lam_c - 1.0))
     for attempt in range(3):
-        lam1 = min(targets[0], lam_c + first_step / 4**attempt)
+        lam1 = min(targets[0], lam_c + first / 4**attempt)
         guess, a = branch_guess(th, lam1)
         set_lam(lam1)
         try:
