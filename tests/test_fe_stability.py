@@ -1,5 +1,7 @@
 """The buckling threshold: the flat branch, its smallest eigenvalue, λ_c and the critical mode."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -144,7 +146,7 @@ def test_the_mirror_map_takes_the_critical_mode_to_minus_itself(reference):
     assert mirror_map(bilayer.disc.nodes, bilayer.lmesh.substrate_mid, 0.04) is None
 
 
-EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[1] / "examples" / "patterns"
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "patterns"
 
 
 @pytest.mark.parametrize("name", ["cross", "square", "star"])

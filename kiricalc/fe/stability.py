@@ -360,7 +360,8 @@ def _follow_flat_branch(
         max_iter=25, jump_step=2e-3,
     )  # fmt: skip
     steps: list[Step] = []
-    pending = sorted(tau_of(float(x)) for x in stops if x > 1.0)
+    stop_at = {tau_of(float(x)): float(x) for x in stops if x > 1.0}  # τ -> the asked λ
+    reached: list = []  # the targets the path stepped onto, reported once λ_c is known
 
     def on_state(state):
         lam_ = lam_of(float(state.p))
@@ -368,21 +369,19 @@ def _follow_flat_branch(
         kind = "flat branch snap" if state.kind == "jump" else "flat branch"
         steps.append(Step(lam_, state.iterations, residual, state.energy, kind))
         if state.kind == "target":
+            stop = stop_at[float(state.p)]  # the engine lands on a target exactly
             if state.negative == 0 and on_stop is not None:
                 # a minimum lies below λ_c: measured now, while the factor is its own
-                on_stop(next(x for x in stops if abs(x - lam_) < 1e-12),
-                        problem.expand(state.x), steps)  # fmt: skip
+                on_stop(stop, problem.expand(state.x), steps)
                 system.set_parameter(float(state.p))
             else:
-                reached.append((lam_, state, len(steps)))
+                reached.append((stop, state, len(steps)))
         if progress is not None and state.kind != "start":
             progress(lam_)
 
-    reached: list = []  # the targets the path stepped onto, reported once λ_c is known
-
     try:
         path = follow(system, np.zeros(problem.unknowns), 0.0, p_end=tau_of(lam_max),
-                      targets=pending, options=options,
+                      targets=sorted(stop_at), options=options,
                       strategy=ProblemNewton(max_iter=FLAT_ITER, rtol=path_rtol),
                       target_strategy=ProblemNewton(max_iter=25, rtol=rtol),
                       until="bifurcation", on_state=on_state,
@@ -407,9 +406,8 @@ def _follow_flat_branch(
         # a target the path reached before it found λ_c may lie past it: a saddle of the flat
         # branch, which the buckled branch reports instead. Reported last: a measure factors
         # its state's tangent, and the pitchfork's ψ needs the factor next to λ_c
-        for lam_, state, n in reached:
-            if lam_ < lam_c_ and on_stop is not None:
-                stop = next(x for x in stops if abs(x - lam_) < 1e-12)
+        for stop, state, n in reached:
+            if stop < lam_c_ and on_stop is not None:
                 on_stop(stop, problem.expand(state.x), steps[:n])
         set_lam(lam_of(float(path.last.p)))
 

@@ -68,8 +68,7 @@ class System(Protocol):
     ``inner(a, b)`` (default the dot product), ``freeze(x, p)`` before a corrector and
     ``settle(x, p) -> bool`` after one (a pairing found afresh; True: it changed, and the
     corrector goes on), ``tolerance`` (the residual norm counted as zero), ``project(x)`` (a
-    symmetry the states and tangents keep), ``curvature(x, p, dxdp)`` (d²x/dp², for the
-    natural predictor), ``test(x, p, tangent)`` (see :func:`follow`) and
+    symmetry the states and tangents keep), ``test(x, p, tangent)`` (see :func:`follow`) and
     ``reuse_factor(x, p, tol)`` (a factor the system's own solver left at that state).
     """
 
@@ -101,7 +100,7 @@ class State:
     tangent: tuple[np.ndarray, float] | None = field(default=None, repr=False)
     test: tuple[float, float] | None = None
     mode: np.ndarray | None = field(default=None, repr=False)
-    curvature: np.ndarray | None = field(default=None, repr=False)  # d²x/dp², once asked
+    curvature: np.ndarray | None = field(default=None, repr=False)  # d²x/dp² ("curvature")
     residual: float | None = None  # the residual's norm the corrector ended on (None: unknown)
 
     @property
@@ -276,7 +275,6 @@ class _Engine:
         self.tol = float(getattr(system, "tolerance", options.tol))
         self._last = None  # (x, p, factor) of the last factored tangent
         self.residual = None  # the last corrector's final residual norm, where it said
-        self.own_factor = True  # whether the last state's factor was its own (not reused)
         self.test_scale = None  # |test function| at the path's first state
 
     # the system's optional parts
@@ -331,10 +329,11 @@ class _Engine:
 
     def analyse(self, x, p, previous=None):
         """K's factor at (x, p) (a corrector's, where it is near enough; else factored): its
-        inertia, the unit tangent, oriented along ``previous``, and the factor."""
+        inertia, the unit tangent, oriented along ``previous``, the factor and whether it is
+        the state's own (not a corrector's iterate's)."""
         F = self.reused(x, p)
-        self.own_factor = F is None
-        if F is None:
+        own = F is None
+        if own:
             _, K = self.sys.tangent(x, p)
             F = self.factor(K)
             self.remember(x, p, F)
@@ -350,7 +349,7 @@ class _Engine:
             ptx, ptp = previous
             if self.inner(tx, ptx) + self.opts.theta**2 * tp * ptp < 0:
                 tx, tp = -tx, -tp
-        return F.negative, (tx, float(tp)), F
+        return F.negative, (tx, float(tp)), F, own
 
     def path_curvature(self, x, p, dxdp, F) -> np.ndarray | None:
         """d²x/dp² along the path at the converged (x, p) with tangent ``dxdp``, K's factor F.
@@ -373,7 +372,7 @@ class _Engine:
         project = getattr(self.sys, "project", None)
         if project is not None:
             x = project(x)
-        negative, tangent, F = self.analyse(x, p, previous)
+        negative, tangent, F, own = self.analyse(x, p, previous)
         s = State(np.array(x, copy=True), float(p), float(self.sys.energy(x, p)), negative,
                   int(iterations), kind, tangent, residual=self.residual)  # fmt: skip
         tx, tp = tangent
@@ -387,7 +386,7 @@ class _Engine:
             s.test, s.mode = (float(value), float(slope)), mode
             if self.test_scale is None:
                 self.test_scale = abs(float(value))
-            if not self.own_factor and abs(value) <= 1e-3 * self.test_scale:
+            if not own and abs(value) <= 1e-3 * self.test_scale:
                 # a reused factor is a nearby iterate's: where the test function is that near
                 # zero, its inertia may be the other side's
                 s.negative = None
@@ -445,11 +444,11 @@ class _Engine:
             x, p, it = x + dx, p + dpar, it + 1
 
     def predict(self, s: State, goal: float, before: State | None = None) -> np.ndarray:
-        """The state at p = ``goal`` from ``s``: its tangent dx/dp, and to second order where
-        the system gives the path's curvature d²x/dp² (``curvature(x, p, dxdp)``, kept on the
-        state once asked) or the "curvature" predictor found it (:meth:`path_curvature`) or,
-        with the "tangent2" predictor, from the change of dx/dp since the state ``before``;
-        with the "secant" predictor, the secant through ``before``."""
+        """The state at p = ``goal`` from ``s``: its tangent dx/dp, and to second order with
+        the path's curvature d²x/dp² the "curvature" predictor found at ``s``
+        (:meth:`path_curvature`) or, with the "tangent2" predictor, from the change of dx/dp
+        since the state ``before``; with the "secant" predictor, the secant through
+        ``before``."""
         dp_ = goal - s.p
         if self.opts.predictor == "secant" and before is not None and before.p != s.p:
             return s.x + (s.x - before.x) * (dp_ / (s.p - before.p))
@@ -459,17 +458,12 @@ class _Engine:
         dxdp = tx / tp
         if self.opts.predictor == "curvature" and s.curvature is not None:
             return s.x + dxdp * dp_ + 0.5 * dp_ * dp_ * s.curvature
-        curvature = getattr(self.sys, "curvature", None)
-        if curvature is None:
-            if self.opts.predictor == "tangent2" and before is not None and before.p != s.p:
-                btx, btp = before.tangent
-                if abs(btp) > 1e-12:
-                    c = (dxdp - btx / btp) / (s.p - before.p)
-                    return s.x + dxdp * dp_ + 0.5 * dp_ * dp_ * c
-            return s.x + dxdp * dp_
-        if s.curvature is None:
-            s.curvature = curvature(s.x, s.p, dxdp)
-        return s.x + dxdp * dp_ + 0.5 * dp_ * dp_ * s.curvature
+        if self.opts.predictor == "tangent2" and before is not None and before.p != s.p:
+            btx, btp = before.tangent
+            if abs(btp) > 1e-12:
+                c = (dxdp - btx / btp) / (s.p - before.p)
+                return s.x + dxdp * dp_ + 0.5 * dp_ * dp_ * c
+        return s.x + dxdp * dp_
 
     def step_to(self, s: State, goal: float, strategy, before: State | None = None):
         """From ``s`` to the parameter ``goal``: the prediction there, corrected at fixed p."""
