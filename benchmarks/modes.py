@@ -31,9 +31,9 @@ def main(L_mm, lams):
         for mode, d_m in p.apart.items():
             at = ", ".join(f"{c * 1e3:.1f}" for c in p.differs_at[mode])
             print(f"        mode {mode} lies {d_m * 1e3:.2f} mm from mode 1, most at ({at}) mm")
-    for mode, bracket in sorted(m.onsets.items()):
-        print(f"mode {mode} appears between lambda = {bracket[0]:.5f} and {bracket[1]:.5f}"
-              if bracket else f"mode {mode} stands at the lowest lambda followed")  # fmt: skip
+    for mode, onset in sorted(m.onsets.items()):
+        print(f"mode {mode} appears at lambda = {onset.lam:.6f} (a {onset.kind})"
+              if onset else f"mode {mode} stands down to lambda_c")  # fmt: skip
     for s in m.seeds:
         print(f"seed {s.index} (eigenvalue {s.eigenvalue:.4g}, amplitude {s.amplitude:.3g} m): "
               f"mode {s.mode} {s.name}, energy {s.energy}; {s.note}")  # fmt: skip

@@ -124,10 +124,14 @@ def test_two_seeds_reach_the_same_second_mode(large):
 
 
 @pytest.mark.slow
-def test_mode_two_appears_between_its_bracket(large):
-    lo, hi = large.onsets[2]
-    # followed down from λ = 1.3 on the 0.05 grid, then bisected thrice
-    assert 1.2 < lo < hi < 1.3 and hi - lo <= GRID / 8 + 1e-12
+def test_mode_two_appears_at_a_limit_point(large):
+    onset = large.onsets[2]
+    # followed down by arclength, mode 2 turns back at a fold (a saddle-node), located to
+    # its tolerance in λ, between the grid's states where it stood and where it did not
+    assert onset.kind == "limit point" and onset.tol == 1e-5
+    assert 1.2 < onset.lam < 1.3
+    lo, hi = onset.bracket
+    assert hi - lo == pytest.approx(2e-5)
 
 
 def test_the_cli_takes_lam_as_verify_does(monkeypatch):

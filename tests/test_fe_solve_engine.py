@@ -71,6 +71,25 @@ def test_the_fold_is_a_limit_point_at_zero_and_the_path_turns_onto_the_other_bra
     assert path.states[0].stable is False and path.last.stable is True
 
 
+@pytest.mark.parametrize("theta", [0.01, 1.0, 4.0])
+def test_the_arclength_metric_weighs_the_parameter_and_keeps_the_tangent_on_the_path(theta):
+    # the tangent is the path's whatever the parameter's weight θ: dx/dp = −1/(2x) on the
+    # fold, and one predictor step of ds moves (x, p) by ds in the metric ⟨dx,dx⟩ + θ²dp²
+    opts = PathOptions(step=0.02, max_step=0.02, tol=1e-13, theta=theta)
+    path = follow(Fold(), np.array([-1.0]), -1.0, p_end=-1.0, options=opts)
+    assert [e.kind for e in path.events] == ["limit point"]
+    assert abs(path.events[0].p) < 1e-6
+    for s in path.states:
+        tx, tp = s.tangent
+        assert float(tx[0]) ** 2 + theta**2 * tp**2 == pytest.approx(1.0, rel=1e-12)
+        if abs(s.x[0]) > 1e-2:
+            assert float(tx[0]) / tp == pytest.approx(-0.5 / s.x[0], rel=1e-6)
+    assert path.last.p == -1.0 and abs(path.last.x[0] - 1.0) < 1e-12
+    # a step of 0.02 (the largest too) is a chord of about that length in the metric
+    a, b = path.states[0], path.states[1]
+    assert np.hypot(b.x[0] - a.x[0], theta * (b.p - a.p)) == pytest.approx(0.02, rel=1e-3)
+
+
 def test_natural_continuation_stops_at_the_fold_with_its_last_state():
     opts = PathOptions(method="natural", step=0.1, min_step=1e-4, tol=1e-13)
     with pytest.raises(PathFailure) as err:

@@ -395,8 +395,8 @@ def _modes(
     Mode 1 is the state the path from the flat sheet finds. The seeds are the flat state's
     unstable modes, each solved by a damped Newton, at a lambda where the flap between two
     arms is slack (or --seed-at); a landing unlike every known state is a new mode, followed
-    down in lambda until it falls onto mode 1, and up. Each negative state is its positive
-    one mirrored. Exit status 5 when the path finds no buckled state.
+    by arclength down in lambda until it ends (where it appears), and up. Each negative
+    state is its positive one mirrored. Exit status 5 when the path finds no buckled state.
     """
     from ..fe import FESolveError
     from ..fe.modes import modes
@@ -441,12 +441,12 @@ def _modes(
         last = m.points[-1]
         text += (f"\n{m.count} mode(s); {sum(bool(x.stable) for x in last.states)} stable "
                  f"states at lambda = {last.lam:g}")  # fmt: skip
-    for mode, bracket in sorted(m.onsets.items()):
-        if bracket is None:
-            text += f"\nmode {mode} stands down to the lowest lambda followed"
+    for mode, onset in sorted(m.onsets.items()):
+        if onset is None:
+            text += f"\nmode {mode} stands down to the threshold lambda_c"
         else:
-            text += (f"\nmode {mode} appears between lambda = {bracket[0]:.4f} (followed down, "
-                     f"it falls onto mode 1) and {bracket[1]:.4f}")  # fmt: skip
+            text += (f"\nmode {mode} appears at lambda = {onset.lam:.5f} +- {onset.tol:.0e} "
+                     f"(followed down, it ends there at a {onset.kind})")  # fmt: skip
     if m.slack_onset is not None:
         text += (f"\nclosed form (kiricalc.flap): the flap's edge between two arms goes slack, "
                  f"so a second mode can exist, where mode 1's H/L exceeds 1/2 sqrt(s^2 - "

@@ -10,10 +10,14 @@ inverts), and solved by a damped Newton, a descent to a minimum
 differs from every state already known (mirror images included) by more than ``1e-3·L`` at
 some node is a new mode, numbered in the order found (where no seed lands on a stable buckled
 state, the seeds are tried again at the path's next λ below). Each new mode is then followed
-down in λ by Newton, from state to state on a grid of at most 0.05 in λ, until it falls onto
-mode 1: it **appears** between that λ and the last one where it stood, a bracket that
-bisection narrows. It is also followed up in λ past where mode 1 stopped (a damped Newton
-from the last state where Newton fails).
+by the path-following engine (:mod:`kiricalc.fe.solve.engine`), in pseudo-arclength steps in
+λ, down until it ends: it **appears** at that event, located to ``onset_tol`` in λ. Generically
+the event is a limit point, where λ turns back and the mode meets a saddle branch (a
+saddle-node); a bifurcation (its tangent losing definiteness without a turn of λ) ends it too.
+It is also followed up in λ through the asked pre-stretches, until it ends or they do. Where
+the path from the flat sheet stops short of the highest λ, mode 1 is continued from its last
+state by the engine's natural steps in λ, and where a step cannot go on, a damped descent
+finds the state the sheet falls into.
 
 Each mode's negative state is its positive one mirrored about the substrate's mid-plane (no
 solve; its inertia checked): the modes are computed for the trilayer, whose flat state is the
@@ -34,7 +38,7 @@ from .solve import FESolveError, NewtonFailure, newton
 from .states import State
 from .threads import one_blas_thread
 
-__all__ = ["ModeState", "ModesPoint", "Seed", "ModesResult", "modes", "PAPER_LAMS"]
+__all__ = ["ModeState", "ModesPoint", "Seed", "Onset", "ModesResult", "modes", "PAPER_LAMS"]
 
 #: the pre-stretches of the paper's study of the modes (its Fig. 5)
 PAPER_LAMS = (1.2, 1.4, 1.6, 1.8, 2.0)
@@ -99,12 +103,28 @@ class Seed:
 
 
 @dataclass
+class Onset:
+    """Where a mode appears: followed down in λ by arclength, it ends at ``lam`` (located to
+    ``tol``) at a ``kind`` of event: a "limit point" (it meets a saddle branch and both end,
+    the fold of a saddle-node) or a "bifurcation" (its tangent loses definiteness without a
+    turn of λ). Below ``lam`` the mode does not exist; above it, it is a stable state."""
+
+    lam: float
+    kind: str
+    tol: float
+
+    @property
+    def bracket(self) -> tuple[float, float]:
+        """(a λ without the mode, a λ with it)."""
+        return (self.lam - self.tol, self.lam + self.tol)
+
+
+@dataclass
 class ModesResult:
     """The modes of a design over the pre-stretches ``lams``.
 
-    points : one :class:`ModesPoint` per λ reached; onsets : mode -> (λ where following it
-    down fell onto mode 1, λ where it last stood), the bracket of where it appears (None: it
-    stood at the lowest λ followed); seeds : the :class:`Seed` s; agree : whether the seeds
+    points : one :class:`ModesPoint` per λ reached; onsets : mode -> its :class:`Onset`, where
+    it appears (None: it stands down to λ_c); seeds : the :class:`Seed` s; agree : whether the seeds
     that reached one mode reached the same state (energies within 1e-9 relative, heights
     within 1e-6); failed : (λ, why) where mode 1 could not be solved; result : the FE check of
     the path (:class:`~kiricalc.fe.FEResult`, None when the path failed part-way); seconds :
@@ -135,9 +155,17 @@ class ModesResult:
             modes=self.count,
             points=[p.as_dict() for p in self.points],
             onsets=[
-                dict(mode=m, lam_without=b[0], lam_with=b[1])
-                for m, b in sorted(self.onsets.items())
-            ],  # fmt: skip
+                dict(mode=m, lam_onset=None, kind=None, lam_without=None, lam_with=None)
+                if o is None
+                else dict(
+                    mode=m,
+                    lam_onset=o.lam,
+                    kind=o.kind,
+                    lam_without=o.bracket[0],
+                    lam_with=o.bracket[1],
+                )  # fmt: skip
+                for m, o in sorted(self.onsets.items())
+            ],
             seeds=[s.as_dict() for s in self.seeds],
             seeds_agree=self.agree,
             failed=[dict(lam=lam, reason=why) for lam, why in self.failed],
@@ -163,28 +191,23 @@ def _grid(lams) -> list:
     return out
 
 
-class _Solver:
-    """The model's states at a λ: Newton from a guess (damped as a fallback), measured."""
+class _Model:
+    """The model at a λ: its equilibrium as an engine :class:`System` (the pre-stretch as the
+    parameter), the damped descent of a seed, and measured states with their mirror images."""
 
     def __init__(self, built, L):
         from .measure import axis_nodes
+        from .solve.adapter import ProblemSystem
         from .stability import mirror_map
 
         self.built, self.L = built, L
         self.nodes = axis_nodes(built.disc, built.lmesh, L)
         self.mirror = mirror_map(built.disc.nodes, built.lmesh.substrate_mid, L)
 
-    def solve(self, lam, guess, damped_from=None, max_iter=40):
-        """Newton from ``guess`` at ``lam``; failing that, a damped Newton from
-        ``damped_from`` (when given). Returns (u, how) or raises NewtonFailure."""
-        self.built.hyper.lam = lam
-        try:
-            u, _ = newton(self.built.problem, guess, max_iter=max_iter)
-            return u, "Newton"
-        except NewtonFailure:
-            if damped_from is None:
-                raise
-        return self.descend(lam, damped_from), "damped Newton"
+        def set_lam(lam):
+            built.hyper.lam = lam
+
+        self.system = ProblemSystem(built.problem, set_lam)
 
     def descend(self, lam, start):
         """A damped Newton from ``start`` at ``lam``: the minimum it descends to."""
@@ -236,7 +259,7 @@ def modes(
     level="quick",
     *,
     seeds: int = 2,
-    refine: int = 3,
+    onset_tol: float = 1e-5,
     tries: int = 3,
     seed_at=None,
     progress=None,
@@ -253,8 +276,8 @@ def modes(
         pre-stretch (and that one).
     seeds : int
         How many of the flat state's unstable modes seed a search (the most unstable first).
-    refine : int
-        Bisections of each bracket of where a mode appears.
+    onset_tol : float
+        How closely (in λ) the λ where each mode appears is located.
     seed_at : sequence of float, optional
         The pre-stretches to seed at (each moved to the nearest one on the path): all are
         seeded, and the modes found at each are added. By default the seeds go where the
@@ -297,6 +320,8 @@ def modes(
     lams = sorted(float(x) for x in lams)
     if not lams or lams[0] <= 1.0:
         raise ArgumentError("lams", f"must be pre-stretches > 1; got {lams!r}")
+    if not 0 < float(onset_tol) < 0.01:
+        raise ArgumentError("onset_tol", f"must lie in (0, 0.01); got {onset_tol!r}")
     if int(seeds) < 1:
         raise ArgumentError("seeds", f"must be a whole number >= 1; got {seeds!r}")
     say = progress or (lambda text: None)
@@ -322,29 +347,23 @@ def modes(
     if threshold is None or threshold.lam_c is None:
         raise FESolveError("no buckling threshold below the pre-stretches asked for: the sheet "
                            "stays flat", lams[-1], 1.0, None, [])  # fmt: skip
-    solver = _Solver(built, L)
+    model = _Model(built, L)
     load = built.load
     if load is not None:
         load.scale = 0.0  # the imperfection picked the path's sign; the modes are solved free
     failed = []
     try:
         mode1 = {lam: u for lam, u in reached.items() if lam > threshold.lam_c}
-        # mode 1 past where the path stopped: from state to state, damped where Newton fails
-        done = sorted(mode1)
-        for lam in [x for x in grid if x > threshold.lam_c and x not in mode1]:
-            if not done or lam < done[-1]:
-                continue
-            prev = mode1[done[-1]]
-            guess = prev if len(done) < 2 else prev + (prev - mode1[done[-2]]) * (
-                (lam - done[-1]) / (done[-1] - done[-2]))  # fmt: skip
-            try:
-                u, _ = solver.solve(lam, guess, damped_from=prev)
-            except NewtonFailure as err:
-                failed.append((lam, f"mode 1 past the path's last state: {err}"))
-                break
-            mode1[lam] = u
-            done.append(lam)
-        if path_failed is not None and not failed and len(done) < len(
+        # mode 1 past where the path stopped: the engine's natural steps in λ from its last
+        # state, jumping by a damped descent where a step cannot go on
+        above = [x for x in grid if x > max(mode1, default=np.inf)]
+        if above:
+            top = max(mode1)
+            more, why = _mode1_beyond(model, top, mode1[top], above)
+            mode1.update(more)
+            if why is not None:
+                failed.append((why[0], f"mode 1 past the path's last state: {why[1]}"))
+        if path_failed is not None and not failed and len(mode1) < len(
                 [x for x in grid if x > threshold.lam_c]):  # fmt: skip
             failed.append((path_failed.lam_failed, path_failed.reason))
         buckled = sorted(mode1)
@@ -352,7 +371,7 @@ def modes(
             raise FESolveError("the path found no buckled state", lams[-1], 1.0, None, [])
         states1 = {}
         for lam in buckled:
-            s = solver.positive(lam, solver.measure(lam, mode1[lam], 1, "the path"))
+            s = model.positive(lam, model.measure(lam, mode1[lam], 1, "the path"))
             states1[lam] = s
             mode1[lam] = s.u
 
@@ -374,22 +393,13 @@ def modes(
                 flat = FlatBranch(built, threshold, L)
             flat.at(at)
             known = {m: st[at] for m, st in by_mode.items() if at in st}
-            records, new = _seed(solver, built, flat.u, at, seeds, known, max(by_mode) + 1,
+            records, new = _seed(model, built, flat.u, at, seeds, known, max(by_mode) + 1,
                                  landed, L, say)  # fmt: skip
             seed_records += records
             for mode in new:
                 say(f"mode {mode}: followed down and up from lambda = {at:g}")
                 states_m, onsets[mode] = _follow_mode(
-                    solver,
-                    at,
-                    known[mode],
-                    mode,
-                    mode1,
-                    buckled,
-                    grid,
-                    threshold.lam_c,
-                    L,
-                    refine,
+                    model, at, known[mode], mode, grid, threshold.lam_c, L, onset_tol
                 )
                 by_mode[mode] = states_m
         agree = None
@@ -409,7 +419,7 @@ def modes(
             s = by_mode[mode].get(lam)
             if s is None:
                 continue
-            mirrored = solver.measure(lam, solver.mirrored(s.u), mode, "mirror image (no solve)")
+            mirrored = model.measure(lam, model.mirrored(s.u), mode, "mirror image (no solve)")
             states += [s, mirrored]
             if mode > 1 and lam in states1:
                 d, k = _distance(s.u, states1[lam].u)
@@ -429,7 +439,7 @@ def modes(
     )
 
 
-def _seed(solver, built, flat_u, lam, count, found, first_new, landed, L, say):
+def _seed(model, built, flat_u, lam, count, found, first_new, landed, L, say):
     """Seed from the flat state ``flat_u`` at ``lam`` along its ``count`` most unstable modes.
     Each stable landing is one of the modes ``found`` there (mode -> positive state), or a new
     one, numbered from ``first_new`` and added to ``found``; ``landed`` collects each mode's
@@ -447,17 +457,17 @@ def _seed(solver, built, flat_u, lam, count, found, first_new, landed, L, say):
             a /= 2
         say(f"seed {i}: unstable mode {i} (eigenvalue {value:.4g}), amplitude {a:.3g} m")
         try:
-            u = solver.descend(lam, flat_u + a * phi)
+            u = model.descend(lam, flat_u + a * phi)
         except NewtonFailure as err:
             records.append(Seed(lam, i, float(value), a, None, note=f"no state: {err}"))
             continue
-        s = solver.measure(lam, u, 0, f"seed {i} (damped Newton)")
+        s = model.measure(lam, u, 0, f"seed {i} (damped Newton)")
         if not s.stable or s.hl_mid * L < 0.5 * built.thickness:
             what = "a saddle" if not s.stable else "the flat state"
             records.append(Seed(lam, i, float(value), a, None, s.name, s.hl_mid, s.energy,
                                 f"landed on {what}"))  # fmt: skip
             continue
-        s = solver.positive(lam, s)
+        s = model.positive(lam, s)
         mode = next((m for m, f in found.items() if _distance(s.u, f.u)[0] < 1e-3 * L), None)
         if mode is None:
             mode = max([first_new - 1, *found]) + 1
@@ -486,46 +496,81 @@ def _seed_lams(seed_at, buckled, slack_onset, tries):
     return [x for x in reversed(buckled) if x <= first][: int(tries)]
 
 
-def _follow_mode(solver, at, state, mode, mode1, buckled, grid, lam_c, L, refine):
-    """Mode ``mode``, standing at ``at`` as ``state``, followed down in λ until it falls onto
-    mode 1 (``mode1``: λ -> its state, filled in below the path's λ as needed) and up through
-    the ``grid`` above ``at``. Returns (λ -> its positive state, the bracket of where it
-    appears, bisected ``refine`` times; None when it stands down to λ_c)."""
-    states_m = {at: state}
-    # below the lowest λ asked for, on down towards λ_c (mode 1 there by Newton)
-    below = [float(x) for x in np.arange(buckled[0] - GRID, lam_c, -GRID)]
-    last, prev, bracket = at, None, None
-    for lam in [x for x in reversed(buckled) if x < at] + below:
-        if lam not in mode1:
-            try:
-                mode1[lam], _ = solver.solve(lam, mode1[min(mode1)])
-            except NewtonFailure:
+def _mode1_beyond(model, lam0, u0, lams):
+    """Mode 1 from its state ``u0`` at ``lam0`` up through ``lams``: the engine's natural steps
+    in λ, a damped descent where a step cannot go on (the state the sheet falls into). Returns
+    (λ -> state, None) or, where the path fails, the states reached and (λ, why)."""
+    from .solve.engine import PathFailure, PathOptions, follow
+    from .solve.strategies import Damped, ProblemNewton
+
+    system = model.system
+    options = PathOptions(method="natural", predictor="tangent2", step=GRID, max_step=GRID,
+                          min_step=GRID / 64, events=False, reuse=1e-6,
+                          jump_step=GRID / 4)  # fmt: skip
+    states = {}
+
+    def keep(state):
+        if state.kind == "target" or state.p == lams[-1]:
+            states[float(state.p)] = system.u(state.x)
+
+    try:
+        follow(system, system.q(u0), lam0, p_end=lams[-1], targets=lams[:-1], options=options,
+               strategy=ProblemNewton(max_iter=40), on_state=keep,
+               jump=Damped(max_iter=300))  # fmt: skip
+    except PathFailure as err:
+        return states, (float(err.p_failed), err.reason)
+    return states, None
+
+
+def _follow_mode(model, at, state, mode, lams, lam_c, L, tol):
+    """Mode ``mode``, standing at ``at`` as ``state``, followed by the engine's pseudo-arclength
+    continuation in λ: down until it ends (a limit point or a bifurcation: its
+    :class:`Onset`) or reaches λ_c, and up through the ``lams`` above ``at`` until it ends or
+    the grid does. Returns (λ -> its positive state at each of ``lams`` it stands at, the
+    onset; None when it stands down to λ_c)."""
+    from .solve.engine import PathFailure, PathOptions, follow
+    from .solve.strategies import ProblemNewton
+
+    system = model.system
+    # the arclength in metres: the unknowns' rms displacement and L times λ's change, so that
+    # a step of GRID·L is one grid spacing where the path moves along λ
+    options = PathOptions(method="arclength", step=GRID * L, max_step=GRID * L,
+                          min_step=1e-5 * GRID * L, theta=L, max_iter=25, easy=4, hard=10,
+                          event_tol=tol, reuse=1e-6, max_turns=1)  # fmt: skip
+    strategy = ProblemNewton(max_iter=25)
+    states_m, onset = {at: state}, None
+
+    def ended(s):
+        return s.kind != "start" and s.negative not in (0, None)
+
+    for direction, goals, end in (
+        (-1.0, [x for x in reversed(lams) if lam_c < x < at], lam_c + tol),
+        (1.0, [x for x in lams if x > at], None),
+    ):
+        if direction > 0 and not goals:
+            continue
+        p_end = goals[-1] if end is None else end
+        targets = goals if end is not None else goals[:-1]
+        try:
+            path = follow(system, system.q(state.u), at, p_end=p_end, targets=targets,
+                          options=options, strategy=strategy, direction=direction,
+                          stop=ended)  # fmt: skip
+        except PathFailure as err:
+            path = err.path
+        if direction < 0 and path.events:
+            first = path.events[0]
+            onset = Onset(float(first.p), first.kind, tol)
+        for s in path.states:
+            lam = float(s.p)
+            if s.kind != "target" and lam != p_end or lam not in lams:
+                continue
+            if onset is not None and lam < onset.lam:
+                continue  # past the end of the mode: the saddle branch it met
+            m = model.measure(lam, system.u(s.x), mode, f"followed from lambda = {at:g}")
+            if not m.stable:
                 break
-        s = _follow(solver, states_m, last, prev, lam, mode, mode1[lam], L)
-        if s is None:
-            # a whole step may jump off the mode: bisect towards λ, and where every midpoint
-            # stands, step onto λ from the last of them before concluding
-            lo, hi, near = _bisect(solver, (lam, last), states_m, mode1, mode, L, refine)
-            if lo == lam:
-                s = _follow(solver, {hi: near}, hi, None, lam, mode, mode1[lam], L)
-            if s is None:
-                bracket = (lo, hi)
-                break
-            prev = None
-        else:
-            prev = last
-        states_m[lam] = s
-        last = lam
-    # and up, past where mode 1 stopped (a damped Newton where Newton fails; compared with
-    # mode 1 where it is known)
-    last, prev = at, None
-    for lam in [x for x in grid if x > at]:
-        s = _follow(solver, states_m, last, prev, lam, mode, mode1.get(lam), L, damped=True)
-        if s is None:
-            break
-        states_m[lam] = s
-        prev, last = last, lam
-    return states_m, bracket
+            states_m[lam] = model.positive(lam, m)
+    return states_m, onset
 
 
 def _crossing(differences):
@@ -535,44 +580,3 @@ def _crossing(differences):
         if da <= 0 < db:
             return a + (b - a) * (-da) / (db - da)
     return None
-
-
-def _follow(solver, states_m, last, prev, lam, mode, u1, L, damped=False):
-    """Mode ``mode`` at ``lam`` by Newton from its states at ``last`` (and ``prev``: a secant;
-    with ``damped``, a damped Newton from the last state where Newton fails), or None when it
-    falls onto mode 1 (``u1`` there; None: mode 1 is not known there), fails or is no minimum.
-    """
-    u = states_m[last].u
-    guess = u if prev is None else u + (u - states_m[prev].u) * (lam - last) / (last - prev)
-    try:
-        x, how = solver.solve(lam, guess, damped_from=u if damped else None)
-    except NewtonFailure:
-        try:
-            x, how = solver.solve(lam, u)
-        except NewtonFailure:
-            return None
-    if u1 is not None and _distance(x, u1)[0] < 1e-3 * L:
-        return None
-    s = solver.positive(lam, solver.measure(lam, x, mode, f"followed from lambda = {last:g}"))
-    return s if s.stable else None
-
-
-def _bisect(solver, bracket, states_m, mode1, mode, L, refine):
-    """Narrow (λ without the mode, λ with it) by ``refine`` bisections; mode 1 at each midpoint
-    by Newton from its nearest state. Returns (lo, hi, the mode's state at hi)."""
-    lo, hi = bracket
-    states_m = dict(states_m)  # the bisection's states carry it on but are not reported
-    for _ in range(int(refine)):
-        mid = 0.5 * (lo + hi)
-        near = min(mode1, key=lambda x: abs(x - mid))
-        try:
-            u1, _ = solver.solve(mid, mode1[near])
-        except NewtonFailure:
-            break
-        s = _follow(solver, states_m, hi, None, mid, mode, u1, L)
-        if s is None:
-            lo = mid
-        else:
-            hi = mid
-            states_m[mid] = s
-    return lo, hi, states_m[hi]

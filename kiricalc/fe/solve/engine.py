@@ -343,8 +343,9 @@ class _Engine:
             # near a bifurcation K⁻¹ amplifies round-off along the critical mode, which the
             # symmetry the states keep removes from the tangent too
             b = project(b)
-        tp = 1.0 / np.sqrt(1.0 + self.inner(b, b) / self.opts.theta**2)
-        tx = tp * b / self.opts.theta**2
+        # the unit tangent in the path's metric ds² = ⟨dx, dx⟩ + θ² dp², along (b, 1)
+        tp = 1.0 / np.sqrt(self.opts.theta**2 + self.inner(b, b))
+        tx = tp * b
         if previous is not None:
             ptx, ptp = previous
             if self.inner(tx, ptx) + self.opts.theta**2 * tp * ptp < 0:
