@@ -218,3 +218,24 @@ def test_split_into_quads_cuts_a_quadrilateral_into_its_four_quarters():
     }
     assert quarters == expected
     assert_a_partition_of_convex_cells(qv, q)
+
+
+@pytest.mark.parametrize("element", ["hex", "tet"])
+@pytest.mark.parametrize("symmetry", [True, False])
+def test_an_outline_pattern_is_meshed_once_over_the_part_it_simulates(symmetry, element):
+    # the lotus's sector (20 copies) or its whole (one): never mirrored into overlapping
+    # images, so the substrate layer's volume is its own outline's area times its thickness
+    from kiricalc import patterns
+    from kiricalc.fe.geometry import from_outlines
+
+    lotus = patterns.lotus()
+    pat = from_outlines(lotus, 0.04, symmetry=symmetry)
+    assert pat.outlined and pat.model == ("sector" if symmetry else "full")
+    m = build_mesh(pat, TRI, 0.04 / 6, element=element)
+    sub = lotus.substrate * (0.04 / lotus.L)
+    x, y = sub[:, 0], sub[:, 1]
+    area = 0.5 * abs(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+    copies = 20 if symmetry else 1
+    vol = _volumes(m)
+    assert (vol > 0).all()
+    assert vol[m.layer == 1].sum() * copies == pytest.approx(area * 1.1e-3, rel=1e-12)

@@ -44,6 +44,8 @@ class Pattern:
         (clipped to the sector): its triangles are kirigami where their centroids lie inside
         one, and ``seeds`` then is empty
     angle : the sector's opening [rad] (model "sector": π/k for a pattern with k mirror lines)
+    outlined : the vertices already span the part simulated (an outline pattern's sector or
+        whole), which the mesh then is not mirrored into; else they are the eighth 0 <= y <= x
     """
 
     name: str
@@ -58,6 +60,7 @@ class Pattern:
     kirigami_polygons: tuple = ()
     holes: tuple = ()
     angle: float | None = None
+    outlined: bool = False
 
     def __post_init__(self):
         if self.model not in MODELS:
@@ -270,4 +273,5 @@ def from_outlines(pattern, L=None, symmetry: bool = True) -> Pattern:
         kir,
         holes,
         angle,
+        outlined=True,
     )

@@ -420,16 +420,23 @@ def build_mesh(
         vertices, triangles, covered = split_into_quads(
             vertices, triangles, covered, quads, quad_covered
         )
-    vertices = snap_to_mirrors(vertices, 1e-9 * pattern.L, pattern.angle)
     origin = np.arange(len(vertices))
-    if pattern.model in ("quarter", "half", "full"):
+    # an outline pattern's vertices span its sector or its whole already; the built-in
+    # patterns' are the eighth, mirrored into the model
+    if not (pattern.outlined and pattern.model == "full"):
+        vertices = snap_to_mirrors(vertices, 1e-9 * pattern.L, pattern.angle)
+    if not pattern.outlined and pattern.model in ("quarter", "half", "full"):
         vertices, triangles, covered, origin = mirror(
             vertices, triangles, covered, origin, _DIAGONAL
         )
-    if pattern.model == "half":
-        vertices, triangles, covered, origin = mirror(vertices, triangles, covered, origin, _HALF)
-    if pattern.model == "full":
-        vertices, triangles, covered, origin = mirror(vertices, triangles, covered, origin, _AXES)
+        if pattern.model == "half":
+            vertices, triangles, covered, origin = mirror(
+                vertices, triangles, covered, origin, _HALF
+            )
+        if pattern.model == "full":
+            vertices, triangles, covered, origin = mirror(
+                vertices, triangles, covered, origin, _AXES
+            )
     if element == "hex":
         return extrude_hex(vertices, triangles, covered, layers, pattern.model)
     return extrude(vertices, triangles, covered, layers, pattern.model, origin)
