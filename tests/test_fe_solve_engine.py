@@ -263,6 +263,8 @@ def test_a_crossing_the_test_function_misses_is_bracketed_by_the_inertia():
     [event] = path.events
     assert event.kind == "bifurcation" and abs(event.p - 1.0) <= 1e-7
     assert path.last.p < 1.95  # it stopped there
+    # the critical mode is the one that crossed (x), not the one the test function watched (y)
+    assert abs(event.mode[0]) == pytest.approx(1.0, abs=1e-9) and abs(event.mode[1]) < 1e-9
 
 
 class Circle:

@@ -433,6 +433,13 @@ def _follow_flat_branch(
     phi = phi / np.abs(phi).max()
     if orient(phi) < 0:
         phi = -phi
+    if event.mode is not None and near.mode is not None and event.mode is not near.mode:
+        # the critical mode is not the eigenvector the test function followed (only the
+        # inertia saw the crossing): its own slope, for the switch's amplitude
+        lam_near = lam_of(float(near.p))
+        tx_, tp_ = near.tangent
+        slope_c = eigenvalue_slope(problem, set_lam, problem.expand(near.x), lam_near, phi,
+                                   problem.expand(tx_ / tp_) / lam_near**2)  # fmt: skip
     # to second order in τ from the state nearest λ_c: μ is sensitive to the state (an error
     # of 1e-6 of the thickness in it shifts μ by as much as 1e-4 of λ does)
     tx, tp = near.tangent

@@ -780,7 +780,13 @@ def _events(eng: _Engine, path: Path, a: State, b: State, strategy=None) -> bool
         located = _locate_by_test(eng, a, b, strategy)
         if located is not None:
             s, root = located
-            path.events.append(Event("bifurcation", s, (a.negative, b.negative), s.mode, root))
+            mode = s.mode
+            if b.test[0] > 0:
+                # only the inertia saw the crossing: the test function followed another
+                # eigenvalue, and its eigenvector is not the critical mode. The one nearest
+                # zero at the located state, within the narrow bracket, is
+                mode = critical_mode(eng, s)
+            path.events.append(Event("bifurcation", s, (a.negative, b.negative), mode, root))
             return True
     changed = a.negative is not None and b.negative is not None and a.negative != b.negative
     if not (turned or changed):
