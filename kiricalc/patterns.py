@@ -229,6 +229,52 @@ class Pattern:
     n: float
     parameters: dict = field(default_factory=dict)
 
+    def narrowest_gap(self) -> float:
+        """The narrowest strip of bare substrate or of kirigami [m]: the smallest distance
+        between two segments of the pattern's outlines (substrate, kirigami, holes), where two
+        segments of one outline count only when that outline runs between them for more than
+        twice their distance (a corner's segments are close without a strip between them).
+
+        Examples
+        --------
+        >>> round(lotus().narrowest_gap() * 1e3, 4)   # the rim beyond the petals' tips
+        1.9837
+        """
+        starts, ends, ring, along, perimeter = [], [], [], [], []
+        for k, poly in enumerate((self.substrate, *self.kirigami, *self.holes)):
+            a, b = _segments(poly)
+            length = np.hypot(*(b - a).T)
+            starts.append(a)
+            ends.append(b)
+            ring.append(np.full(len(a), k))
+            along.append(np.concatenate([[0.0], np.cumsum(length)[:-1]]))
+            perimeter.append(np.full(len(a), length.sum()))
+        A, B = np.vstack(starts), np.vstack(ends)
+        ring, start = np.concatenate(ring), np.concatenate(along)
+        perimeter = np.concatenate(perimeter)
+        end = start + np.hypot(*(B - A).T)
+
+        def to_segments(P):
+            # the distance from each point P[i] to every segment j: (len(P), segments)
+            d = B - A
+            t = np.einsum("ijk,jk->ij", P[:, None, :] - A[None], d) / np.einsum("jk,jk->j", d, d)
+            foot = A[None] + np.clip(t, 0.0, 1.0)[..., None] * d[None]
+            return np.hypot(*(P[:, None, :] - foot).transpose(2, 0, 1))
+
+        # two segments that do not cross lie closest at an end of one of them
+        dist = np.minimum(to_segments(A), to_segments(B))
+        dist = np.minimum(dist, dist.T)
+        # how far one outline runs between two of its segments, the shorter way round
+        forward = np.maximum(start[None, :] - end[:, None], start[:, None] - end[None, :])
+        between = np.minimum(
+            np.maximum(forward, 0.0),
+            perimeter[:, None]
+            - (np.maximum(end[:, None], end[None, :]) - np.minimum(start[:, None], start[None, :])),
+        )
+        apart = (dist < 0.5 * between) & (between > 1e-9 * self.L)  # neighbours: between 0
+        counted = (ring[:, None] != ring[None, :]) | apart
+        return float(dist[counted].min())
+
     def bare_edges(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """The kirigami's edges that lie over bare substrate (not on the substrate's outline):
         where the kirigami ends on the thin, soft membrane, the FE refines its mesh and the

@@ -986,8 +986,8 @@ def test_an_internal_error_exits_1_with_one_line_not_as_bad_input(monkeypatch):
 
 def test_threshold_rows_read_in_lambda_order_and_say_only_what_was_computed():
     # the square on a square: the search steps past λ_c and comes back, so it solves its
-    # states out of order, and the one it ends on lies so near λ_c that no factorisation can
-    # tell μ's sign
+    # states out of order. The state it ends on lies within 1e-8 of λ_c; it locates the event,
+    # so its inertia is read off its own factor, and agrees with μ's sign
     square = str(Path(__file__).parent.parent / "examples" / "patterns" / "square.json")
     out = run_json("threshold", "--pattern", "polygon", "--pattern-file", square)
     rows = out["flat_branch"]
@@ -1000,7 +1000,6 @@ def test_threshold_rows_read_in_lambda_order_and_say_only_what_was_computed():
             assert r["eigenvalue"] > 0, r
         if r["eigenvalue"] < 0:
             assert r["negative"] is None or r["negative"] >= 1, r
-    assert any(r["negative"] is None for r in rows)
+    nearest = min(rows, key=lambda r: abs(r["lam"] - out["lam_c"]))
+    assert abs(nearest["lam"] - out["lam_c"]) < 1e-6 and nearest["negative"] is not None
     assert out["lam_c"] == pytest.approx(1.0584, abs=1e-3)
-    text = run("threshold", "--pattern", "polygon", "--pattern-file", square).stdout
-    assert "negative eigenvalues -: not read at that state" in text

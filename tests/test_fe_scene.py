@@ -437,10 +437,11 @@ def test_the_lotus_buckles_into_a_dome_above_its_threshold():
     r = verify(d, lams=(1.4, 2.0), pattern="lotus")
     flat, dome = r.results
     assert r.model == "sector" and r.copies == 20
-    assert 1.55 < r.lam_c < 1.75 and flat.state == "flat" and flat.stable
-    # docs/patterns.md: H/L 0.134 at the quick level (0.133 at the standard one)
+    # the rim beyond the petals wrinkles first, at the standard level's λ_c (1.534)
+    assert r.lam_c == pytest.approx(1.5335, abs=5e-4) and flat.state == "flat" and flat.stable
+    # docs/patterns.md: H/L 0.1351 at the quick level (0.1331 at the standard one)
     assert dome.state == "positive" and dome.stable
-    assert dome.hl_mid == pytest.approx(0.134, abs=4e-3)
+    assert dome.hl_mid == pytest.approx(0.1351, abs=1e-3)
     # a dome: the rim stands above the centre all the way round
     mid = r.midsurface()
     rim = np.hypot(mid[0], mid[1]) > 0.9 * np.hypot(mid[0], mid[1]).max()
@@ -471,3 +472,24 @@ def test_a_newly_registered_pattern_is_meshed_from_its_outlines_by_the_fe():
     index = problem.index.reshape(-1, 3)
     assert on.sum() > 4 and np.all(index[on, 0] < 0) and np.all(index[on, 1] >= 0)
     assert problem.weights is None
+
+
+def test_the_quick_level_gives_a_narrow_strip_two_substrate_layers():
+    # the lotus's 2 mm rim wrinkles before its dome rises; one quadratic layer through the
+    # substrate cannot follow it (docs/fe.md, "Mesh levels"). The cross keeps its one layer
+    # and its retry on two; an override is taken as it is
+    from kiricalc import patterns
+
+    d = Design(preset("substrate"), preset("kg"), L=0.04, lam=1.6, thinning=True)
+    lotus = Scene.from_design(d, level=1, pattern="lotus", geometry=patterns.lotus())
+    assert lotus.mesh_plan().substrate_sublayers == 2 and not lotus._quick_retry()
+    cross_ = Scene.from_design(d, level=1)
+    assert cross_.mesh_plan().substrate_sublayers == 1 and cross_._quick_retry()
+    one = Scene.from_design(d, level=1, pattern="lotus", geometry=patterns.lotus(),
+                            substrate_sublayers=1)  # fmt: skip
+    assert one.mesh_plan().substrate_sublayers == 1 and not one._quick_retry()
+    assert Scene.from_design(d, level=2, pattern="lotus").mesh_plan().substrate_sublayers == 2
+    # an L whose narrowest strip is 5 mm (4.5 substrate thicknesses) keeps one layer
+    ell = patterns.read_polygon(EXAMPLES / "ell.json")
+    wide = Scene.from_design(d, level=1, pattern="polygon", geometry=ell)
+    assert wide.mesh_plan().substrate_sublayers == 1 and wide._quick_retry()

@@ -173,20 +173,23 @@ def test_lam_c_is_a_property_of_the_design_whatever_targets_are_asked(name):
 
 @pytest.mark.slow
 def test_the_lotus_threshold_is_the_same_whatever_targets_are_asked():
-    # the lotus's flat branch (quick level) snaps near λ 1.62: a mirror-symmetric crease closes
-    # at the petals' tips. Where the steps happened to land decided which side a search found
-    # itself on, and λ_c moved by up to 4e-3 with the targets; followed to the fold and jumped
-    # there, it is one branch and one λ_c
+    # at the quick level an outline pattern has two element layers through the substrate: the
+    # lotus's bare rim beyond its petals wrinkles first, which one layer is too stiff to follow
+    # (it put λ_c at 1.6785, past a fold of its flat branch near 1.62). With two, λ_c is the
+    # standard level's (1.5343, docs/accuracy.md) to 1e-3, and the flat branch does not fold
+    import warnings
+
     from kiricalc import patterns
     from kiricalc.fe import verify
 
     geometry = patterns.pattern("lotus")
     d = k.Design(k.preset("substrate"), k.preset("kg"), L=geometry.L, lam=1.6, n=geometry.n,
                  thinning=True)  # fmt: skip
-    with pytest.warns(UserWarning, match="the flat branch snapped at lambda = 1.6"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "the flat branch snapped"
         alone = threshold(d, pattern="lotus", geometry=geometry)
-    assert alone.lam_c == pytest.approx(1.6785, abs=5e-4)
-    assert len(alone.threshold.snaps) == 1 and 1.6 < alone.threshold.snaps[0] < 1.64
-    for lams in ([1.2], [1.6]):
+    assert alone.lam_c == pytest.approx(1.5343, abs=1e-3)
+    assert alone.threshold.snaps == []
+    for lams in ([1.2], [1.1, 1.3, 1.5]):
         got = verify(d, lams=lams, pattern="lotus", geometry=geometry).lam_c
         assert got == pytest.approx(alone.lam_c, abs=1e-4), (lams, got)

@@ -194,3 +194,21 @@ def test_a_substrate_off_the_origin_is_refused_by_the_cli_before_any_solve(tmp_p
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "must contain the origin" in lines[0]
     assert "step" not in res.stderr
+
+
+def test_the_narrowest_gap_is_the_thinnest_strip_not_a_corner():
+    from kiricalc.patterns import polygon
+
+    sq = lambda h, c=(0.0, 0.0): [[c[0] - h, c[1] - h], [c[0] + h, c[1] - h],  # noqa: E731
+                                  [c[0] + h, c[1] + h], [c[0] - h, c[1] + h]]  # fmt: skip
+    # a 10 mm square 3 mm off the substrate's right side: the bare strip there is 3 mm
+    p = polygon(sq(0.02), [sq(0.005, (0.012, 0.0))])
+    assert p.narrowest_gap() == pytest.approx(0.003, rel=1e-12)
+    # an L's re-entrant corner has segments 10 mm apart around it, no strip: the margin counts
+    ell = [[-0.01, -0.005], [0.01, -0.005], [0.01, 0.015], [0.0, 0.015], [0.0, 0.005],
+           [-0.01, 0.005]]  # fmt: skip
+    assert polygon(sq(0.02), [ell]).narrowest_gap() == pytest.approx(0.005, rel=1e-12)
+    # a slot 1 mm wide and 8 mm deep cut into a kirigami square is a strip of bare substrate
+    slot = [[-0.005, -0.005], [0.005, -0.005], [0.005, 0.005], [0.0005, 0.005],
+            [0.0005, -0.003], [-0.0005, -0.003], [-0.0005, 0.005], [-0.005, 0.005]]  # fmt: skip
+    assert polygon(sq(0.02), [slot]).narrowest_gap() == pytest.approx(0.001, rel=1e-12)

@@ -187,6 +187,7 @@ def run_scene(scene, progress=None) -> FEResult:
                         threshold,
                         above,
                         orient=orient,
+                        mirror=mirror,
                         on_target=lambda lam, u, steps: measure(lam, u, 0, steps),
                         progress=progress,
                         max_iter=2 * scene.max_iter,

@@ -332,8 +332,11 @@ def modes(
         k for k, x in scene_options.items() if x is not None
     }:
         # a failed path is continued here (mode 1 by a damped Newton), not solved again on
-        # the quick level's second mesh: every state is one of the same mesh
-        scene_options = dict(scene_options, substrate_sublayers=1)
+        # the quick level's second mesh: every state is one of the same mesh, the level's own
+        from .scene import Scene
+
+        own = Scene.from_design(design, level=1, **scene_options).mesh_plan()
+        scene_options = dict(scene_options, substrate_sublayers=own.substrate_sublayers)
     say(f"path: mode 1 at {len(grid)} pre-stretches")
     try:
         result = verify(design, level=level, lams=grid, **scene_options)

@@ -95,6 +95,13 @@ LEVELS = {
     3: MeshLevel(1 / 12, 1 / 24, 1, ROWS, 1),
     4: MeshLevel(1 / 5, 1 / 12, 1, ROWS[-1:], 1, 4),
 }
+#: the quick level's element layers through the substrate of an outline pattern with a strip
+#: (of bare substrate or kirigami) narrower than NARROW substrate thicknesses
+#: (Pattern.narrowest_gap): such a strip buckles locally, which one quadratic layer is too
+#: stiff in bending to follow. The lotus's 2 mm rim beyond its petals wrinkles first: its λ_c
+#: is 1.68 with one layer, 1.5335 with two, the standard level's 1.534
+OUTLINE_QUICK_SUBSTRATE = 2
+NARROW = 3.0
 MESH_KINDS = ("strips", "graded")
 LEVEL_NAMES = {"quick": 1, "standard": 2, "fine": 3, "finest": 4}
 
@@ -618,6 +625,8 @@ class Scene:
             substrate = int(self.substrate_sublayers)
         elif self.sublayers is not None or level.substrate is None:
             substrate = 2 * sublayers
+        elif self.level == 1 and self._narrow_strip():
+            substrate = OUTLINE_QUICK_SUBSTRATE
         else:
             substrate = level.substrate
         if self.element == "tet":
@@ -690,7 +699,20 @@ class Scene:
             "substrate layers",
         )
 
+    def _narrow_strip(self) -> bool:
+        """Whether the outline pattern has a strip narrower than NARROW substrate thicknesses
+        (at the design's size)."""
+        if self.geometry is None or not is_outline_pattern(self.pattern):
+            return False
+        gap = self.geometry.narrowest_gap() * float(self.design.L) / float(self.geometry.L)
+        return gap < NARROW * float(self.design.substrate.thickness)
+
     def _quick_retry(self) -> bool:
         """Whether a failed solve is tried again with two substrate layers (the quick level
-        with no through-thickness override)."""
-        return self.level == 1 and self.substrate_sublayers is None and self.sublayers is None
+        with no through-thickness override, on one substrate layer)."""
+        return (
+            self.level == 1
+            and self.substrate_sublayers is None
+            and self.sublayers is None
+            and self.mesh_plan().substrate_sublayers < 2
+        )

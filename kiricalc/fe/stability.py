@@ -58,10 +58,10 @@ __all__ = [
 
 
 #: Newton's iterations for a flat state between targets: a step that needs more is halved.
-#: A long correction can land past a fold of the flat branch itself (on the lotus's quick
-#: mesh a mirror-symmetric crease snaps at the petals' tips near λ 1.62), on whichever side
-#: the step happened to reach: short steps follow the branch to its fold, where the engine's
-#: jump takes it on, the same way whatever targets were asked
+#: A long correction can land past a fold of the flat branch itself (on the lotus with one
+#: substrate layer a mirror-symmetric crease snaps at the petals' tips near λ 1.62), on
+#: whichever side the step happened to reach: short steps follow the branch to its fold, where
+#: the engine's jump takes it on, the same way whatever targets were asked
 FLAT_ITER = 12
 
 
@@ -557,6 +557,7 @@ def follow_branch(
     max_ds: float = 0.25,
     min_ds: float = 2e-3,
     snap_iter: int = 80,
+    mirror=None,
 ):
     """From λ_c along the buckled branch through the sorted ``targets`` (all > λ_c).
 
@@ -573,7 +574,10 @@ def follow_branch(
     state (a "snap" step: the engine's jump) and the path goes on from where it lands. A
     target that converged on a saddle (its tangent's inertia) is left by a damped descent
     along its most unstable mode (:func:`_off_saddle`, a "descent from a saddle" step), and
-    the path goes on from the minimum it lands in.
+    the path goes on from the minimum it lands in. Where the first state is the negative one
+    (a mode local to a strip of bare substrate has no preferred sign at the arm's end) and
+    ``mirror`` (:func:`mirror_map`) is given, the path starts from its mirror image, the
+    positive one; so does a target's state that turned negative on the way.
 
     Returns
     -------
@@ -617,6 +621,21 @@ def follow_branch(
                 ) from None
     flat1 = th.state + (lam1 - lam_c) * th.du_dlam
     departure, guessed = u - flat1, guess - flat1
+    if np.linalg.norm(departure) < 0.2 * np.linalg.norm(guessed):
+        # Newton went back to the flat state, a saddle there. Past a supercritical pitchfork
+        # the guess lies below the saddle's energy, and a descent from it cannot climb back:
+        # it lands on the buckled branch (a mode local to a thin strip of bare substrate, whose
+        # branch rises slowly, leaves Newton's guess that close to the flat state)
+        try:
+            u, rep = newton(problem, guess, rtol=rtol, max_iter=snap_iter, patience=snap_iter,
+                            damped=True)  # fmt: skip
+            departure = u - flat1
+        except NewtonFailure:
+            pass
+    if mirror is not None and orient(departure) < 0:
+        source, sign = mirror
+        u = sign * u[source]  # the positive state: the trilayer's mirror image of this one
+        departure = u - flat1
     # Newton may fall back from the guess onto the flat branch (a mode that does not lead to a
     # buckled state, e.g. one local to a sliver of bare substrate): then the state has lost
     # most of the departure the guess had, whatever the sign of what is left
@@ -697,6 +716,13 @@ def follow_branch(
             steps.append(
                 Step(target, rep.iterations, rep.residual, rep.energy, "descent from a saddle")
             )
+            x, start = system.q(u), None
+        if mirror is not None and orient(u) < 0:
+            # the branch went over to the negative state (the dome of a pattern whose first
+            # mode is local, the lotus's rim wrinkle, need not keep that mode's sign): the
+            # trilayer's positive state is its mirror image, and the path goes on from it
+            source, sign = mirror
+            u = sign * u[source]
             x, start = system.q(u), None
         if on_target is not None:
             on_target(target, u, steps)

@@ -327,11 +327,11 @@ class _Engine:
         """Keep ``F`` as the factor of K at (x, p), for :meth:`reused`."""
         self._last = (np.array(x, copy=True), float(p), F)
 
-    def analyse(self, x, p, previous=None):
-        """K's factor at (x, p) (a corrector's, where it is near enough; else factored): its
-        inertia, the unit tangent, oriented along ``previous``, the factor and whether it is
-        the state's own (not a corrector's iterate's)."""
-        F = self.reused(x, p)
+    def analyse(self, x, p, previous=None, fresh=False):
+        """K's factor at (x, p) (a corrector's, where it is near enough and not ``fresh``;
+        else factored): its inertia, the unit tangent, oriented along ``previous``, the factor
+        and whether it is the state's own (not a corrector's iterate's)."""
+        F = None if fresh else self.reused(x, p)
         own = F is None
         if own:
             _, K = self.sys.tangent(x, p)
@@ -373,7 +373,10 @@ class _Engine:
         project = getattr(self.sys, "project", None)
         if project is not None:
             x = project(x)
-        negative, tangent, F, own = self.analyse(x, p, previous)
+        # a state that locates an event reads the inertia of its own factor: next to a
+        # crossing, a nearby iterate's may count the other side's (and a corrector that
+        # converged in no iteration has no factor of its own)
+        negative, tangent, F, own = self.analyse(x, p, previous, fresh=kind == "event")
         s = State(np.array(x, copy=True), float(p), float(self.sys.energy(x, p)), negative,
                   int(iterations), kind, tangent, residual=self.residual)  # fmt: skip
         tx, tp = tangent
