@@ -14,9 +14,17 @@ element layers through the substrate; level 4 has four).
 Beside the levels it runs "1d", level 1 with two element layers through the substrate.
 
 Run:  python benchmarks/fe_accuracy.py [LEVELS]   (default 1,1d,2,3,4)
+      python benchmarks/fe_accuracy.py patterns [LEVELS] [--cached]   (default quick,standard)
+
+The second form runs the cross, the lotus, the star, the square on a square and the L with no
+mirror line (the FE design, each at its own L) at the given levels, at λ = 1.6 and 2.0, and
+writes their table (level, unknowns, λ_c, H/L, seconds, factorisations, peak memory) between
+its markers in docs/accuracy.md, keeping the rest of the file (cached in
+benchmarks/.fe_accuracy_patterns.json).
 Finished levels are cached in benchmarks/.fe_accuracy_cache.json (delete it after changing the
 model); two processes may run different levels at once (each then slows the other).
-Writes docs/accuracy.md and docs/accuracy.png; prints the table. Nothing is asserted.
+Writes the cross's part of docs/accuracy.md (up to its picture; the sections after it are
+kept) and docs/accuracy.png; prints the table. Nothing is asserted.
 """
 
 import json
@@ -310,9 +318,17 @@ def main(levels):
                 )
     if aims:
         lines += ["Against the aims (wall times of the loaded machine):", ""] + aims + [""]
-    lines += ["![error against time](accuracy.png)", ""]
+    picture = "![error against time](accuracy.png)"
+    lines += [picture, ""]
     text = "\n".join(lines)
-    open(os.path.join(DOCS, "accuracy.md"), "w").write(text)
+    path = os.path.join(DOCS, "accuracy.md")
+    if os.path.exists(path):
+        # the sections after the cross's table (timings, the lotus, the per-pattern table, the
+        # snaps) are kept as they are
+        old = open(path).read()
+        if picture in old:
+            text = text.rstrip("\n") + old.split(picture, 1)[1]
+    open(path, "w").write(text)
     print(text)
     try:
         import matplotlib
@@ -358,7 +374,110 @@ def main(levels):
         print("(matplotlib missing: no plot)")
 
 
+#: the per-pattern table: name -> (pattern, polygon file or None); each at its own L
+PATTERN_RUNS = {
+    "cross": ("cross", None),
+    "lotus": ("lotus", None),
+    "star": ("polygon", "star.json"),
+    "square": ("polygon", "square.json"),
+    "L (no mirror line)": ("polygon", "ell.json"),
+}
+#: the two pre-stretches of the per-pattern table
+PATTERN_LAMS = (1.6, 2.0)
+PATTERN_CACHE = os.path.join(HERE, ".fe_accuracy_patterns.json")
+PATTERN_BEGIN = "<!-- per-pattern table: python benchmarks/fe_accuracy.py patterns -->"
+PATTERN_END = "<!-- end of the per-pattern table -->"
+
+
+def run_pattern(name, level):
+    """One pattern at one level (the FE design, thinning on, its own L): a row of the
+    per-pattern table, or the error where the solve fails."""
+    from kiricalc import patterns
+    from kiricalc.fe import FESolveError
+
+    pattern, file = PATTERN_RUNS[name]
+    geometry = (
+        patterns.read_polygon(os.path.join(HERE, "..", "examples", "patterns", file))
+        if file
+        else (patterns.pattern(pattern) if pattern != "cross" else None)
+    )
+    L = 0.04 if geometry is None else geometry.L
+    d = k.Design(k.preset("substrate-fe"), k.preset("kg-fe"), L=L, lam=PATTERN_LAMS[-1],
+                 thinning=True, **({} if geometry is None else {"n": geometry.n}))  # fmt: skip
+    options = {} if geometry is None else {"pattern": pattern, "geometry": geometry}
+    t0 = time.perf_counter()
+    row = dict(pattern=name, level=level)
+    try:
+        r = verify(d, level=level, lams=list(PATTERN_LAMS), **options)
+        row.update(dofs=r.dofs, lam_c=r.lam_c, hl=[x.hl_mid for x in r.results],
+                   factorizations=r.factorizations, memory_mb=r.peak_memory_mb,
+                   model=r.model, substrate_layers=r.mesh.substrate_sublayers)  # fmt: skip
+    except FESolveError as err:
+        row.update(failed=str(err))
+    row["seconds"] = time.perf_counter() - t0
+    return row
+
+
+def patterns_table(levels, run=True):
+    """The per-pattern table (each run in a process of its own, for its peak memory), written
+    between its markers in docs/accuracy.md (the rest of the file is kept); ``run`` False
+    writes the cached runs only."""
+    cache = json.load(open(PATTERN_CACHE)) if os.path.exists(PATTERN_CACHE) else {}
+    for name in PATTERN_RUNS:
+        for level in levels:
+            key = f"{name}|{level}"
+            if key in cache or not run:
+                continue
+            print(f"running {name} at {level} ...", flush=True)
+            out = subprocess.run([sys.executable, __file__, "--pattern", name, level],
+                                 capture_output=True, text=True, check=True)  # fmt: skip
+            cache[key] = json.loads(out.stdout.strip().splitlines()[-1])
+            json.dump(cache, open(PATTERN_CACHE, "w"), indent=1)
+    lam_a, lam_b = PATTERN_LAMS
+    lines = [
+        PATTERN_BEGIN,
+        "",
+        f"| pattern | level | model | unknowns | substrate layers | λ_c | H/L at {lam_a} | "
+        f"H/L at {lam_b} | seconds | factorisations | peak memory [MB] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name in PATTERN_RUNS:
+        for level in levels:
+            r = cache.get(f"{name}|{level}")
+            if r is None:
+                continue
+            if "failed" in r:
+                lines.append(f"| {name} | {level} | failed: {r['failed'][:120]} |||||||||")
+                continue
+            hl = ["-" if h is None else f"{h:.5f}" for h in r["hl"]]
+            lam_c = "-" if r["lam_c"] is None else f"{r['lam_c']:.5f}"
+            lines.append(
+                f"| {name} | {level} | {r['model']} | {r['dofs']} | {r['substrate_layers']} | "
+                f"{lam_c} | {hl[0]} | {hl[1]} | {r['seconds']:.0f} | {r['factorizations']} | "
+                f"{r['memory_mb']:.0f} |"
+            )
+    lines += ["", PATTERN_END]
+    table = "\n".join(lines)
+    path = os.path.join(DOCS, "accuracy.md")
+    text = open(path).read()
+    if PATTERN_BEGIN in text and PATTERN_END in text:
+        head, rest = text.split(PATTERN_BEGIN, 1)
+        text = head + table + rest.split(PATTERN_END, 1)[1]
+    else:
+        text = text.rstrip("\n") + "\n\n" + table + "\n"
+    open(path, "w").write(text)
+    print(table)
+
+
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["--pattern"]:
+        print(json.dumps(run_pattern(sys.argv[2], sys.argv[3])))
+        sys.exit()
+    if sys.argv[1:2] == ["patterns"]:
+        args = [a for a in sys.argv[2:] if a != "--cached"]
+        patterns_table((args[0] if args else "quick,standard").split(","),
+                       run="--cached" not in sys.argv)  # fmt: skip
+        sys.exit()
     if sys.argv[1:2] == ["--one"]:
         label = sys.argv[2]
         print(json.dumps(run_level(label if label in VARIANTS else int(label))))
