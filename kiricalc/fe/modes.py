@@ -227,8 +227,9 @@ class _Model:
                          r.stable, r.negative_pivots, how, u, mode=mode)  # fmt: skip
 
     def mirrored(self, u):
-        source, sign = self.mirror
-        return sign * u[source]
+        from .stability import mirror_image
+
+        return mirror_image(self.mirror, u)
 
     def positive(self, lam, state):
         """The state itself when positive, else its mirror image (measured)."""

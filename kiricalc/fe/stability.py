@@ -280,12 +280,18 @@ def eigenvalue_slope(problem: Problem, set_lam, u, lam, phi, tangent, step: floa
     return (up - down) / (2 * d)
 
 
+def mirror_image(mirror, u):
+    """M u, the dof vector ``u`` mirrored about the substrate's mid-plane (``mirror`` from
+    :func:`mirror_map`)."""
+    source, sign = mirror
+    return sign * u[source]
+
+
 def even_part(mirror, u):
     """The mirror-symmetric part ½(u + M u) of a dof vector (u itself without a mirror)."""
     if mirror is None:
         return u
-    source, sign = mirror
-    return 0.5 * (u + sign * u[source])
+    return 0.5 * (u + mirror_image(mirror, u))
 
 
 def _follow_flat_branch(
@@ -626,15 +632,12 @@ def follow_branch(
         # the guess lies below the saddle's energy, and a descent from it cannot climb back:
         # it lands on the buckled branch (a mode local to a thin strip of bare substrate, whose
         # branch rises slowly, leaves Newton's guess that close to the flat state)
-        try:
-            u, rep = newton(problem, guess, rtol=rtol, max_iter=snap_iter, patience=snap_iter,
-                            damped=True)  # fmt: skip
+        descended = _descend(problem, guess, rtol, snap_iter)
+        if descended is not None:
+            u, rep = descended
             departure = u - flat1
-        except NewtonFailure:
-            pass
     if mirror is not None and orient(departure) < 0:
-        source, sign = mirror
-        u = sign * u[source]  # the positive state: the trilayer's mirror image of this one
+        u = mirror_image(mirror, u)  # the positive state: the trilayer's mirror image
         departure = u - flat1
     # Newton may fall back from the guess onto the flat branch (a mode that does not lead to a
     # buckled state, e.g. one local to a sliver of bare substrate): then the state has lost
@@ -721,13 +724,20 @@ def follow_branch(
             # the branch went over to the negative state (the dome of a pattern whose first
             # mode is local, the lotus's rim wrinkle, need not keep that mode's sign): the
             # trilayer's positive state is its mirror image, and the path goes on from it
-            source, sign = mirror
-            u = sign * u[source]
+            u = mirror_image(mirror, u)
             x, start = system.q(u), None
         if on_target is not None:
             on_target(target, u, steps)
             set_lam(target)  # on_target may solve with its own loads; λ stays
     return u, steps
+
+
+def _descend(problem: Problem, start, rtol: float, budget: int):
+    """The damped Newton's descent from ``start``: (u, report), or None where it fails."""
+    try:
+        return newton(problem, start, rtol=rtol, max_iter=budget, patience=budget, damped=True)
+    except NewtonFailure:
+        return None
 
 
 def _off_saddle(problem: Problem, u, rtol: float, budget: int):
@@ -742,11 +752,7 @@ def _off_saddle(problem: Problem, u, rtol: float, budget: int):
         return None
     v = modes[0] / np.abs(modes[0]).max()
     for sign in (1.0, -1.0):
-        try:
-            found = newton(problem, u + sign * 1e-3 * problem.length_scale * v, rtol=rtol,
-                           max_iter=budget, patience=budget, damped=True)  # fmt: skip
-        except NewtonFailure:
-            continue
-        if problem.inertia(found[0]) == 0:
+        found = _descend(problem, u + sign * 1e-3 * problem.length_scale * v, rtol, budget)
+        if found is not None and problem.inertia(found[0]) == 0:
             return found
     return None
