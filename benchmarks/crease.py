@@ -100,15 +100,17 @@ def plot(states):
     import matplotlib.pyplot as plt
 
     from kiricalc.fe.build import build_model
-    from kiricalc.fe.overlap import section_outline
+    from kiricalc.fe.edges import edge_bands
+    from kiricalc.fe.overlap import section_outline, substrate_thickness
     from kiricalc.fe.scene import Scene
 
     fig, axes = plt.subplots(1, len(states), figsize=(3.2 * len(states), 4.0), sharey=True)
     for ax, ((contact, layers), u) in zip(np.atleast_1d(axes), states.items()):
         built = build_model(Scene.from_design(design(), lams=(1.6,), **options(contact, layers)))
-        plane, n_out, n_side = section_outline(
-            built.disc.basis, u, built.pattern, built.layers, 0.013, 1
-        )
+        band = edge_bands(built.pattern, substrate_thickness(built.layers))[0]
+        # the +x arm's side at x = 13 mm (arc length from the arm's inner corner)
+        s = 0.013 - float(band.points[0, 0])
+        plane, n_out, n_side = section_outline(built.disc.basis, u, band, built.layers, s, 1)
         p = plane * 1e3
         ax.plot(p[:n_side, 0], p[:n_side, 1], "r-", lw=1.2, label="kirigami's side face")
         ax.plot(

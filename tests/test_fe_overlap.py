@@ -58,12 +58,13 @@ def test_winding_numbers_of_a_figure_eight_and_a_doubled_circle():
 
 @pytest.mark.parametrize(
     "model, layers, corners",
-    [("eighth", TRI, 2), ("eighth", BI, 1), ("quarter", TRI, 2), ("full", TRI, 4)],
+    [("eighth", TRI, 2), ("eighth", BI, 1), ("quarter", TRI, 4), ("full", TRI, 16)],
 )
 def test_the_flat_reference_state_passes(model, layers, corners):
     pattern, disc = _disc(model, layers)
     c = check_edges(disc, np.zeros(disc.ndof), pattern, layers, sections=5)
-    # one outline per section and kirigami corner: the full model has both sides of the arm
+    # one outline per section, arm side and kirigami corner: the quarter holds two arm sides,
+    # the full model all eight
     assert c.sections == 5 * corners
     assert not c.overlap and c.overlapping == 0 and c.fold_depth == 0.0
 
@@ -140,17 +141,22 @@ def test_a_thick_substrate_keeps_every_section_inside_the_model(model):
     pattern = cross(L, model=model)
     disc = Discretisation(build_mesh(pattern, thick, L / 5, L / 12, (1, (0.29 * T_S,)),
                                      element="hex"))  # fmt: skip
+    from kiricalc.fe.edges import edge_bands
     from kiricalc.fe.overlap import _section_points
 
+    band = edge_bands(pattern, 3e-3)[0]
     half_w, tip = HALF_W, float(pattern.vertices[1, 0])
-    x = half_w + 0.25 * (tip - half_w)  # the section nearest the centre
-    P, _, _ = _section_points(pattern, thick, x, 0, 1.0, 120)
+    s = 0.25 * (tip - half_w)  # the section nearest the centre
+    x = half_w + s
+    P, _, _ = _section_points(band, thick, s, 0, 120)
     if model == "eighth":
         assert P[1].max() < x
     else:
         assert P[1].max() == pytest.approx(half_w + 2 * 3e-3, rel=1e-6)
     c = check_edges(disc, np.zeros(disc.ndof), pattern, thick, sections=5)
-    assert c.sections == 10 and not c.overlap
+    # sections about 1.25 substrate thicknesses apart: 3 along the 11 mm checked, per corner
+    # and arm side
+    assert c.sections == 3 * 2 * len(edge_bands(pattern, 3e-3)) and not c.overlap
 
 
 def test_a_section_outside_the_mesh_is_an_internal_error_not_a_bad_input(eighth, monkeypatch):

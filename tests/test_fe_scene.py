@@ -420,6 +420,7 @@ def test_contact_is_refused_for_an_outline_pattern_rather_than_skipped():
     from kiricalc import patterns
 
     d = Design(preset("substrate"), preset("kg"), L=0.04, lam=1.6)
+    assert "contact" not in Scene.from_design(d, pattern="lotus").effects
     with pytest.raises(ValueError, match="'effects'.*contact"):
         Scene(d, pattern="lotus", effects=frozenset({"prestretch", "contact"}))
     with pytest.raises(ValueError, match="'geometry'"):

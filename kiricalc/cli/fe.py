@@ -293,9 +293,9 @@ def _verify(
     )
     if not result.overlap_checked:
         text += (
-            f"\nfolds not checked: the contact surface and the fold check cover the cross's arms "
-            f"only; where the {pattern.value}'s bare substrate folds at a kirigami edge, it may "
-            "pass through the kirigami unseen"
+            f"\nfolds not checked everywhere: some of the {pattern.value}'s kirigami edges over "
+            "bare substrate have no room for the contact surface and the fold check; where the "
+            "bare substrate folds there, it may pass through the kirigami unseen"
         )
     text += "\n" + _threshold_line(result.branch, result.lam_c, result.threshold, result.fallback)
     text += weight_line(result)

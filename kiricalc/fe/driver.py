@@ -271,8 +271,19 @@ def run_scene(scene, progress=None) -> FEResult:
         states,
         disc,
         copies=pattern.copies,
-        overlap_checked=pattern.name == "cross",
+        overlap_checked=_edges_checked(pattern, built.layers),
         angle=pattern.angle,
         _substrate_mid=lmesh.substrate_mid,
         built=built,
     )
+
+
+def _edges_checked(pattern, layers) -> bool:
+    """Whether the fold check watched every run of kirigami edge over bare substrate (true
+    where there is none): a run too short or too crowded for a band goes unchecked."""
+    from .edges import chain_count, edge_bands
+    from .overlap import substrate_thickness
+
+    if not len(pattern.edge_segments):
+        return True
+    return len(edge_bands(pattern, substrate_thickness(layers))) == chain_count(pattern)

@@ -1,14 +1,15 @@
 """Does the free surface beside the kirigami's edge pass through itself?
 
-Where a kirigami arm ends on the bare substrate, the substrate's surface folds into a crease
-under the arm's edge. Without contact (the ``contact`` effect, on by default) the crease's
-lip goes through the kirigami's side face once the substrate has two element layers, and
-through the surface beside it with four. Such a state is not a possible deformation, and its
-energy and H/L cannot be trusted. This module looks for that overlap in cross-sections across the
-arm's long sides: in each one the deformed outline, from the kirigami's far face down its
-side to the corner and out along the bare substrate's surface, must be a simple curve.
+Where the kirigami ends on the bare substrate (a cross's arm, a petal's side, a polygon's edge),
+the substrate's surface folds into a crease under the kirigami's edge. Without contact (the
+``contact`` effect, on by default) the crease's lip goes through the kirigami's side face once
+the substrate has two element layers, and through the surface beside it with four. Such a state
+is not a possible deformation, and its energy and H/L cannot be trusted. This module looks for
+that overlap in cross-sections across every such edge (the bands of :mod:`kiricalc.fe.edges`):
+in each one the deformed outline, from the kirigami's far face down its side to the corner and
+out along the bare substrate's surface, must be a simple curve.
 
-Only the cross has such edges; a full cover has no free surface beside any kirigami.
+A full cover has no free surface beside any kirigami, and nothing to check.
 """
 
 from __future__ import annotations
@@ -17,7 +18,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["EdgeCheck", "check_edges", "crossings", "winding_numbers", "stack_corners"]
+__all__ = [
+    "EdgeCheck",
+    "check_edges",
+    "crossings",
+    "section_outline",
+    "stack_corners",
+    "substrate_thickness",
+    "winding_numbers",
+]
 
 
 @dataclass
@@ -131,66 +140,64 @@ def _overlap_area(polygon, near, pixel):
     return float(np.count_nonzero((w != 0) & (w != o)) * step[0] * step[1])
 
 
-def arm_geometry(pattern, layers):
-    """The +x arm of a cross and the substrate beside it: its half width, its tip's x, the
-    substrate's vertex on the x axis (its edge is x + y = a) [m], and the substrate's thickness
-    as the layers hold it (geometry.cross lists the eighth's vertices)."""
-    v = pattern.vertices
-    t_s = next(s.thickness for s in layers if s.name == "substrate")
-    return float(v[4, 0]), float(v[1, 0]), float(v[2, 0]), t_s
+def substrate_thickness(layers) -> float:
+    """The substrate's thickness as the mesh holds it [m]."""
+    return next(s.thickness for s in layers if s.name == "substrate")
 
 
-def section_outline(basis, u, pattern, layers, x, corner, side=1.0, samples=120):
-    """The deformed outline across the +x arm's long side at reference ``x``, in the plane
-    normal to the arm's deformed direction, relative to the corner [m].
+def section_outline(basis, u, band, layers, s, corner, samples=120):
+    """The deformed outline across the edge ``band`` (:class:`kiricalc.fe.edges.EdgeBand`) at
+    arc length ``s`` along it, in the plane normal to the edge's deformed direction there,
+    relative to the corner [m].
 
-    ``corner`` indexes the kirigami layers on the substrate (``stack_corners``: bottom first);
-    ``side`` is +1 for the side y > 0, −1 for y < 0 (full model only). Returns (plane, n_out,
-    n_side): the points (k, 2), the first ``n_out`` of them the outline (``n_side`` down the
-    side face, then out along the bare surface), the rest its closure through the material.
+    ``corner`` indexes the kirigami layers on the substrate (``stack_corners``: bottom first).
+    Returns (plane, n_out, n_side): the points (k, 2), the first ``n_out`` of them the outline
+    (``n_side`` down the side face, then out along the bare surface), the rest its closure
+    through the material.
     """
-    P, n_out, n_side = _section_points(pattern, layers, x, corner, side, samples)
+    P, n_out, n_side = _section_points(band, layers, s, corner, samples)
     return _deformed_section(P, basis.probes(P), u, n_out, n_side)
 
 
-def _section_points(pattern, layers, x, corner, side, samples):
+def _section_points(band, layers, s, corner, samples):
     """The reference points of :func:`section_outline` (3, k + 2): the outline, its closure and
-    two points along the arm's edge beside the corner; with n_out and n_side."""
-    half_w, _, a, t_s = arm_geometry(pattern, layers)
-    eps = 1e-7 * pattern.L
-    out = min(2.0 * t_s, 0.8 * (a - x - half_w))
-    if pattern.model == "eighth":
-        # the eighth ends at the mirror plane y = x: beyond it lies the fold's own image
-        out = min(out, 0.8 * (x - half_w))
+    two points along the edge beside the corner; with n_out and n_side."""
+    t_s = substrate_thickness(layers)
+    eps = 1e-7 * float(np.abs(band.points).max())
+    # two substrate thicknesses out, or less where another outline or a mirror plane is near
+    out = float(min(2.0 * t_s, 0.8 * band.room(np.array([s]))[0]))
     near, far = stack_corners(layers)[corner]
     inward = np.sign(far - near)  # from the corner into the kirigami
     zk = np.linspace(far - inward * eps, near, samples // 3)
-    ys = half_w + np.linspace(eps, out, samples)
+    os_ = np.linspace(eps, out, samples)
+    # (offset from the edge toward the bare substrate, z)
     pts = np.vstack(
-        [
-            np.r_[np.full(zk.size, half_w - eps), ys],
-            np.r_[zk, np.full(ys.size, near - inward * eps)],
-        ]
+        [np.r_[np.full(zk.size, -eps), os_], np.r_[zk, np.full(os_.size, near - inward * eps)]]
     )
     # the closure through the material, from the bare surface's end back to the kirigami's
-    # far face: down into the substrate, under the arm, up through the kirigami
-    y_in, z_in = half_w - min(t_s, 0.5 * half_w), near - inward * 0.5 * t_s
+    # far face: down into the substrate, under the kirigami, up through it
+    o_in = -float(min(t_s, 0.5 * band.depth(np.array([s]))[0]))
+    z_in = near - inward * 0.5 * t_s
     legs = [
         np.linspace(c0, c1, 12)[1:]
         for c0, c1 in (
-            ((out + half_w, near - inward * eps), (out + half_w, z_in)),
-            ((out + half_w, z_in), (y_in, z_in)),
-            ((y_in, z_in), (y_in, far - inward * eps)),
-            ((y_in, far - inward * eps), (half_w - eps, far - inward * eps)),
+            ((out, near - inward * eps), (out, z_in)),
+            ((out, z_in), (o_in, z_in)),
+            ((o_in, z_in), (o_in, far - inward * eps)),
+            ((o_in, far - inward * eps), (-eps, far - inward * eps)),
         )
     ]
     n_out = pts.shape[1]
     pts = np.hstack([pts, np.vstack(legs)[:-1].T])
-    # the corner's neighbours along the arm give the arm's direction there
+    xy, _, normal = band.at(np.array([s]))
+    # the corner's neighbours along the edge give the edge's direction there
     dx = 0.25 * t_s
-    ends = np.array([[x - dx, x + dx], [half_w - eps] * 2, [near - inward * eps] * 2])
-    P = np.hstack([np.vstack([np.full(pts.shape[1], x), pts[0], pts[1]]), ends])
-    P[1] *= side
+    ends, _, en = band.at(np.clip([s - dx, s + dx], 0.0, band.length))
+    ends = ends - eps * en
+    plane = xy[0][:, None] + pts[0][None, :] * normal[0][:, None]
+    P = np.hstack(
+        [np.vstack([plane, pts[1]]), np.vstack([ends.T, np.full(2, near - inward * eps)])]
+    )
     return P, n_out, zk.size
 
 
@@ -230,38 +237,39 @@ def _probes(disc, P):
 def check_edges(
     disc, u, pattern, layers, sections: int = 8, samples: int = 120, tolerance: float = 0.03
 ) -> EdgeCheck | None:
-    """Check the outline across the +x arm's long side(s) in ``sections`` cross-sections.
+    """Check the outline across every kirigami edge over bare substrate in cross-sections.
 
     ``layers`` are the stack's layers bottom up with their mesh thicknesses (the substrate at
-    its natural thickness, as the mesh holds it). The outline follows the kirigami's side face
-    from its far face to the substrate and the bare substrate's surface out to two substrate
-    thicknesses, sampled ``samples`` times along the surface with the elements' own shape
-    functions, and is compared in the plane normal to the arm's deformed direction there
-    (:func:`section_outline`). Where it crosses itself, the outline is closed through the
-    material and the area it covers twice is measured; an outline overlaps when that area
-    exceeds (tolerance·t_s)². That leaves out what the contact penalty lets through: at λ = 2.0
-    on level 1 its gaps reach 10.6 µm and √area 0.021 t_s, where the folds of a model without
-    contact measure 0.086 t_s and more (docs/fe.md). Returns None for a pattern without kirigami
-    edges over bare substrate.
+    its natural thickness, as the mesh holds it). Each edge band
+    (:func:`kiricalc.fe.edges.edge_bands`) gets up to ``sections`` sections about 1.25
+    substrate thicknesses apart along its checked stretch. The outline follows the kirigami's
+    side face from its far face to the substrate and the bare substrate's surface out to two
+    substrate thicknesses (less where another outline is near), sampled ``samples`` times along
+    the surface with the elements' own shape functions, and is compared in the plane normal to
+    the edge's deformed direction there (:func:`section_outline`). Where it crosses itself, the
+    outline is closed through the material and the area it covers twice is measured; an outline
+    overlaps when that area exceeds (tolerance·t_s)². That leaves out what the contact penalty
+    lets through: at λ = 2.0 on level 1 its gaps reach 10.6 µm and √area 0.021 t_s, where the
+    folds of a model without contact measure 0.086 t_s and more (docs/fe.md). Returns None for
+    a pattern without kirigami edges over bare substrate.
     """
-    if pattern.name != "cross":
+    from .edges import edge_bands
+
+    t_s = substrate_thickness(layers)
+    bands = edge_bands(pattern, t_s)
+    if not bands:
         return None
-    half_w, tip, _, t_s = arm_geometry(pattern, layers)
-    # sections along the arm: clear of the centre's corner and of the tip, where the
-    # substrate's own edge passes close by
-    xs = np.linspace(half_w + 0.25 * (tip - half_w), tip - 0.15 * (tip - half_w), sections)
-    # the eighth and the quarter hold the +x arm's side y > 0 only (y = 0 is a mirror plane)
-    sides = [1.0, -1.0] if pattern.model == "full" else [1.0]
     overlapping, checked, depth, worst = 0, 0, 0.0, 0.0
-    sections = [
-        _section_points(pattern, layers, x, corner, sy, samples)
-        for x in xs
-        for sy in sides
-        for corner in range(len(stack_corners(layers)))
-    ]
-    M = _probes(disc, np.hstack([s[0] for s in sections]))
+    laid = []
+    for band in bands:
+        s0, s1 = band.check
+        count = int(np.clip(np.ceil((s1 - s0) / (1.25 * t_s)), 2, max(sections, 2)))
+        for s in np.linspace(s0, s1, count):
+            for corner in range(len(stack_corners(layers))):
+                laid.append(_section_points(band, layers, float(s), corner, samples))
+    M = _probes(disc, np.hstack([p[0] for p in laid]))
     start = 0
-    for P, n_out, n_side in sections:
+    for P, n_out, n_side in laid:
         rows = slice(start, start + P.shape[1])
         start += P.shape[1]
         plane, n_out, n_side = _deformed_section(P, M[rows], u, n_out, n_side)

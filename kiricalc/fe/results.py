@@ -90,7 +90,7 @@ class FEResult:
     _disc: object = field(default=None, repr=False)
     copies: int = 1  # copies of the simulated part in the whole structure
     #: whether the states were checked for the bare substrate folding through itself or the
-    #: kirigami (the check and the contact surface are the cross's: another pattern's are not)
+    #: kirigami at every kirigami edge over bare substrate (true where there is none)
     overlap_checked: bool = True
     angle: float | None = None  # the opening of the simulated sector [rad] ("sector" model)
     _substrate_mid: float = field(default=0.0, repr=False)

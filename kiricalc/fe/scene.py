@@ -136,10 +136,10 @@ DEFAULT_EFFECTS = frozenset(name for name, e in _REGISTRY.items() if e.default)
 #: small-strain Poisson ratio of every layer by default: close to the closed form's ½, yet
 #: far enough from it that quadratic tetrahedra do not lock (K ≈ 20 μ)
 DEFAULT_POISSON = 0.475
-#: the patterns with a geometry of their own in the FE (fe.geometry: the cross's strips, its
-#: contact surface and fold check). Every other registered pattern (kiricalc.patterns.PATTERNS:
-#: the lotus, a polygon, one added later) is meshed from its outlines: the sector between two
-#: mirror lines where it has them (symmetry "D<k>"), else whole, without contact or fold check
+#: the patterns with a geometry of their own in the FE (fe.geometry: the cross's strips and
+#: arm sides). Every other registered pattern (kiricalc.patterns.PATTERNS: the lotus, a
+#: polygon, one added later) is meshed from its outlines: the sector between two mirror lines
+#: where it has them (symmetry "D<k>"), else whole
 BUILT_IN_FE_PATTERNS = ("cross", "full")
 
 
@@ -437,8 +437,8 @@ class Scene:
         diamond substrate and the full cover have FE geometries of their own; any other (the
         lotus, a polygon) is meshed from its outlines, ``geometry``: with the ``symmetry``
         effect, the sector between two of its mirror lines (the lotus: a twentieth), else the
-        whole; without the contact effect (refused) and without the fold check
-        (``FEResult.overlap_checked``).
+        whole. The fold check watches every kirigami edge over bare substrate
+        (:mod:`kiricalc.fe.edges`); the contact effect is refused for such a pattern.
     geometry : kiricalc.patterns.Pattern, optional
         The outlines of such a pattern, scaled to the design's L (default: the registered
         pattern with its own defaults; a polygon's are required).
@@ -506,9 +506,10 @@ class Scene:
             if "contact" in effects:
                 raise ArgumentError(
                     "effects",
-                    f"cannot hold 'contact' for the {self.pattern} pattern: the contact surface "
-                    "is built on the cross's arms (leave the effect out; the overlap check is "
-                    "the cross's too, so such a result says it was not checked)",
+                    f"cannot hold 'contact' for the {self.pattern} pattern yet: the fold check "
+                    "watches its kirigami edges, but the contact penalty is proven on the "
+                    "cross's arm sides only (leave the effect out; a fold through the kirigami "
+                    "then makes the result untrusted)",
                 )
         elif self.geometry is not None:
             raise ArgumentError(
@@ -584,7 +585,7 @@ class Scene:
         if not design.thinning:
             effects.discard("thinning")
         if is_outline_pattern(options.get("pattern", "cross")):
-            # no contact surface for an outline pattern yet (the cross's is built on its arms)
+            # the contact penalty is the cross's (see __post_init__); the fold check is not
             effects -= {"contact"}
         options.setdefault("effects", frozenset(effects))
         return cls(design, **_sorted_options(options))

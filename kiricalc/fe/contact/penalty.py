@@ -1,11 +1,12 @@
 """The penalty that keeps the bare substrate's surface out of itself and the kirigami's edge.
 
-Beside a kirigami arm's long side the bare substrate's surface folds into a crease under the
-arm's edge (docs/fe.md); without contact a fine mesh lets the fold's lip pass through the
-kirigami's side face and through the surface beside it (:mod:`kiricalc.fe.overlap`). This
-term forbids that on the sampled surface (:mod:`kiricalc.fe.contact.surface`): a slave behind
-the surface (:mod:`kiricalc.fe.contact.search`) is pushed out with the energy ½ k A g², g < 0
-its gap and A the area it stands for.
+Beside a kirigami edge over bare substrate (:mod:`kiricalc.fe.edges`) the bare substrate's
+surface folds into a crease under the edge (docs/fe.md); without contact a fine mesh lets the
+fold's lip pass through the kirigami's side face and through the surface beside it
+(:mod:`kiricalc.fe.overlap`). This term forbids that on the sampled surface
+(:mod:`kiricalc.fe.contact.surface`): a slave behind the surface
+(:mod:`kiricalc.fe.contact.search`) is pushed out with the energy ½ k A g², g < 0 its gap and A
+the area it stands for.
 
 The gap's derivative is exact for a fixed pairing (the foot's sliding and the normal's
 turning drop out at the foot), so the energy and the residual agree. The tangent of a frozen
@@ -40,12 +41,12 @@ class EdgeContact:
     Parameters
     ----------
     disc : the Discretisation
-    pattern : the cross (another pattern has no such edges: the term is then empty)
+    pattern : the simulated pattern (:class:`kiricalc.fe.geometry.Pattern`); one without
+        kirigami edges over bare substrate (a full cover) makes an empty term
     layers : the stack's LayerSpecs bottom up, with their mesh thicknesses
     modulus : a shear modulus [Pa] that scales the penalty (the substrate's)
     stiffness : penalty k = stiffness · modulus / spacing, the outline's finest sample spacing
         (a contact pressure p leaves a penetration of about p·spacing/(stiffness·modulus))
-    along : grid rows along the arm
     spacing : the outline's sample spacing at the corner, as a fraction of the substrate's
         thickness; it grows by ``ratio`` per sample away from the corner, up the side face
         and out along the bare surface, since the crease is finest at the corner
@@ -61,7 +62,6 @@ class EdgeContact:
     layers: list
     modulus: float
     stiffness: float = 10.0
-    along: int = 25
     spacing: float = 0.01
     ratio: float = 1.25
     exclusion: float = 6.0
@@ -77,12 +77,16 @@ class EdgeContact:
     _held: object = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
+        from ..edges import edge_bands
+        from ..overlap import substrate_thickness
+
         self.surface = None
-        if self.pattern.name != "cross":
+        self.bands = edge_bands(self.pattern, substrate_thickness(self.layers))
+        if not self.bands:
             self.k = 0.0  # no surface: an empty term
             return
         self.surface = ContactSurface.build(
-            self.disc, self.pattern, self.layers, self.along, self.spacing, self.ratio
+            self.disc, self.bands, self.layers, self.spacing, self.ratio
         )
         self.k = self.stiffness * self.modulus / self.surface.spacing
         self._gmax = 0.5 * self.surface.t_s

@@ -1,15 +1,14 @@
-"""The contact surface beside the cross's arms: a grid of sample points per kirigami corner and
-arm side, cut into triangles.
+"""The contact surface beside the kirigami's edges over bare substrate: a grid of sample points
+per kirigami corner and edge band, cut into triangles.
 
-Per kirigami corner (top and bottom of a trilayer) and per arm's long side in the simulated
-part (the eighth holds one: the +x arm's side y > 0; the quarter two, the whole cross eight)
-the surface is a grid: rows across the side, each following the outline from the kirigami's far
-face down its side to the corner and out along the bare surface, cut into triangles between
-neighbouring rows. Every grid point is a slave, every triangle a master
-(:mod:`kiricalc.fe.contact.search`). The points are sampled with the elements' own shape
-functions, so the surface is piecewise flat between them: their spacing is the contact's
-resolution.
-"""
+Per kirigami corner (top and bottom of a trilayer) and per band in the simulated part
+(:func:`kiricalc.fe.edges.edge_bands`: the cross's eighth holds one, the +x arm's side y > 0; an
+outline pattern one per run of its edges) the surface is a grid: rows across the edge, each
+following the outline from the kirigami's far face down its side to the corner and out along the
+bare surface, cut into triangles between neighbouring rows. Every grid point is a slave, every
+triangle a master (:mod:`kiricalc.fe.contact.search`). The points are sampled with the elements'
+own shape functions, so the surface is piecewise flat between them: their spacing is the
+contact's resolution."""
 
 from __future__ import annotations
 
@@ -17,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..overlap import arm_geometry, stack_corners
+from ..overlap import stack_corners
 
-__all__ = ["ContactSurface", "graded", "arm_sides"]
+__all__ = ["ContactSurface", "graded"]
 
 
 def graded(length, first, ratio):
@@ -35,24 +34,6 @@ def graded(length, first, ratio):
     x = np.r_[0.0, np.cumsum(steps)]
     x[-1] = length
     return x
-
-
-def arm_sides(model):
-    """The long sides of the arms that the simulated part holds, as (quarter turns about z of the
-    +x arm, side: +1 for y > 0 before the turn, −1 for y < 0).
-
-    >>> arm_sides("eighth"), arm_sides("quarter")
-    ([(0, 1.0)], [(0, 1.0), (1, -1.0)])
-    """
-    if model == "eighth":
-        return [(0, 1.0)]
-    if model == "quarter":
-        # the +x arm's side y > 0 and the +y arm's side x > 0 (the +x arm's y < 0 turned by 90°)
-        return [(0, 1.0), (1, -1.0)]
-    if model == "half":
-        # y >= 0: the +x arm's side y > 0, both sides of the +y arm, the −x arm's side y > 0
-        return [(0, 1.0), (1, 1.0), (1, -1.0), (2, -1.0)]
-    return [(turns, side) for turns in range(4) for side in (1.0, -1.0)]
 
 
 @dataclass
@@ -92,38 +73,45 @@ class ContactSurface:
     spacing: float
 
     @classmethod
-    def build(cls, disc, pattern, layers, along=25, spacing=0.01, ratio=1.25):
-        """The surface of the cross ``pattern`` on ``disc``: ``along`` rows along the arm, the
-        outline sampled ``spacing``·t_s apart at the corner and ``ratio`` times further per
-        sample away from it (the crease is finest at the corner)."""
-        half_w, tip, a, t_s = arm_geometry(pattern, layers)
-        eps = 1e-7 * pattern.L
-        out = min(2.0 * t_s, 0.4 * (tip - half_w))
-        # along the arm from where the bare band beside it clears the mirror plane x = y to
-        # where it still clears the substrate's edge x + y = a
-        x0, x1 = half_w + out, min(tip, a - half_w - 1.25 * out)
-        xs = np.linspace(x0, x1, along)
+    def build(cls, disc, bands, layers, spacing=0.01, ratio=1.25):
+        """The surface beside the ``bands`` (:func:`kiricalc.fe.edges.edge_bands`) on ``disc``:
+        each band's ``rows`` rows along its contact stretch, the outline sampled
+        ``spacing``·t_s apart at the corner and ``ratio`` times further per sample away from it
+        (the crease is finest at the corner). A row reaches the band's width out over the bare
+        substrate, or less where the band has less room."""
+        t_s = next(s.thickness for s in layers if s.name == "substrate")
+        eps = 1e-7 * max(float(np.abs(b.points).max()) for b in bands)
         grids, points, step = [], [], spacing * t_s
+        # every outline has as many samples (the search works on strips of equal size): the
+        # widest band's, each narrower band's outline scaled down to its width
+        widest = max(b.width for b in bands)
         offset = 0
-        for turns, sy in arm_sides(pattern.model):
+        for band in bands:
+            ss = np.linspace(*band.contact, band.rows)
+            xy, _, normal = band.at(ss)
+            fit = np.minimum(1.0, band.room(ss) / band.width) * (band.width / widest)
             for near, far in stack_corners(layers):
                 inward = np.sign(far - near)
                 t_k = abs(far - near)
                 # the outline's arc length: −t_k at the far face, 0 at the corner, out at the end
                 s_side = -graded(t_k, step, ratio)[::-1]
-                s_bare = graded(out, step, ratio)[1:]
+                s_bare = graded(widest, step, ratio)[1:]
                 s = np.r_[s_side, s_bare]
-                y = np.r_[np.full(s_side.size, half_w - eps), half_w + s_bare]
+                # each row's offsets from the edge toward the bare substrate
+                o = np.r_[np.full(s_side.size, -eps), s_bare][None, :] * np.where(
+                    np.arange(s.size) < s_side.size, 1.0, fit[:, None]
+                )
                 z = np.r_[near - inward * s_side, np.full(s_bare.size, near - inward * eps)]
                 z[0] -= inward * eps  # the far face itself, just inside
-                X = np.empty((3, along, len(s)))
-                c, sn = np.cos(0.5 * np.pi * turns), np.sin(0.5 * np.pi * turns)
-                X[0] = c * xs[:, None] - sn * sy * y[None, :]
-                X[1] = sn * xs[:, None] + c * sy * y[None, :]
+                X = np.empty((3, ss.size, s.size))
+                X[0] = xy[:, 0, None] + o * normal[:, 0, None]
+                X[1] = xy[:, 1, None] + o * normal[:, 1, None]
                 X[2] = z[None, :]
-                # sample areas: trapezoid weights along the arm times along the outline
-                wx = np.gradient(xs) if along > 1 else np.ones(1)
-                grids.append(dict(offset=offset, X=X, s=s, area=wx[:, None] * np.gradient(s),
+                # sample areas: trapezoid weights along the edge times along each row's outline
+                ds = np.gradient(ss) if ss.size > 1 else np.ones(1)
+                row_s = np.where(s > 0, s[None, :] * fit[:, None], s[None, :])
+                area = ds[:, None] * np.gradient(row_s, axis=1)
+                grids.append(dict(offset=offset, X=X, s=s, area=area,
                                   void=np.array([0.0, 0.0, inward])))  # fmt: skip
                 offset += X.shape[1] * X.shape[2]
                 points.append(X.reshape(3, -1))
