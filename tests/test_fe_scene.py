@@ -449,6 +449,35 @@ def test_the_lotus_buckles_into_a_dome_above_its_threshold():
     assert mid[2][rim].min() - mid[2].min() > 0.8 * dome.H_mid
 
 
+def _polygon_check(name):
+    from kiricalc import patterns
+
+    geometry = patterns.read_polygon(f"examples/patterns/{name}.json")
+    d = Design(preset("substrate-fe"), preset("kg-fe"), L=geometry.L, n=geometry.n, lam=2.0,
+               thinning=True)  # fmt: skip
+    return verify(d, lams=(1.6, 2.0), pattern="polygon", geometry=geometry)
+
+
+# docs/accuracy.md's per-pattern table (python benchmarks/fe_accuracy.py patterns), at the quick
+# level on the FE design. The tolerances are below what a 2 % change does: on the square, L
+# 2 % larger moves lambda_c by 2.5e-3 and H/L by 1.5e-3 relative; kirigami moduli 2 % stiffer
+# move lambda_c by 1.1e-4 and H/L by 5.8e-4 and 8.7e-4 relative.
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "name, dofs, lam_c, hl",
+    [
+        ("square", 7496, 1.058385, (0.309174, 0.273768)),
+        ("star", 5948, 1.165861, (0.145714, 0.165446)),
+    ],  # fmt: skip
+)
+def test_a_polygon_pattern_at_the_quick_level_keeps_its_measured_figures(name, dofs, lam_c, hl):
+    r = _polygon_check(name)
+    assert r.model == "sector" and r.dofs == dofs and r.overlap_checked
+    assert r.lam_c == pytest.approx(lam_c, abs=5e-5)
+    assert [x.hl_mid for x in r.results] == pytest.approx(list(hl), rel=3e-4)
+    assert all(x.stable and x.state == "positive" for x in r.results)
+
+
 def test_a_newly_registered_pattern_is_meshed_from_its_outlines_by_the_fe():
     from kiricalc import patterns
     from kiricalc.fe.build import build_model
