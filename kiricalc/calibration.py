@@ -59,6 +59,8 @@ from ._validate import ArgumentError
 __all__ = [
     "calibration",
     "calibrated",
+    "calibrated_patterns",
+    "calibration_record",
     "threshold_of",
     "in_range",
     "warn_outside",
@@ -113,6 +115,31 @@ def calibration() -> dict:
     ['beta_bilayer', 'beta_trilayer', 'curl_limit_bilayer']
     """
     return _load(_path())
+
+
+def calibrated_patterns() -> tuple[str, ...]:
+    """The patterns the loaded calibration was fitted on (its provenance's ``pattern``): the
+    calibrated law answers for those only.
+
+    >>> calibrated_patterns()
+    ('cross',)
+    """
+    named = calibration().get("provenance", {}).get("pattern", "cross")
+    return tuple(named) if isinstance(named, list) else (str(named),)
+
+
+def calibration_record(pattern: str) -> dict | None:
+    """What answers for ``pattern`` (a registered pattern's name): the calibration's source
+    file, the pattern it was fitted on and its provenance, or None when it was not fitted on
+    that pattern (the paper's law answers there).
+
+    >>> calibration_record("cross")["pattern"], calibration_record("lotus")
+    ('cross', None)
+    """
+    if pattern not in calibrated_patterns():
+        return None
+    c = calibration()
+    return {"source": _path(), "pattern": pattern, "provenance": c.get("provenance", {})}
 
 
 def _constants(constants=None) -> dict:

@@ -594,18 +594,37 @@ def test_the_default_model_is_the_calibrated_law_inside_its_range():
 
 
 def test_outside_its_range_the_default_is_the_paper_s_with_a_warning():
-    res = run(
-        "predict", "--lam", "1.4", "--L", "40mm", "--json", "--pattern", "full", "--no-thinning"
-    )
+    res = run("predict", "--lam", "1.4", "--L", "40mm", "--json", "--n", "1", "--no-thinning")
     out = json.loads(res.stdout)
-    assert out["model"] == "paper"
+    assert out["model"] == "paper" and out["calibration"] is None
     assert out["results"]["trilayer"]["hl"] == k.Design(SUB, KG, L=0.04, lam=1.4).predict().hl
     assert res.stderr.startswith("kiricalc: warning: n = 1 is outside the fitted")
+    # the paper's law bends from lambda = 1: no threshold beside its heights
+    assert out["results"]["trilayer"]["lam_c"] is None
     # --model calibrated extrapolates, also with a warning
-    res = run(
-        "predict", "--lam", "1.4", "--L", "40mm", "--model", "calibrated", "--pattern", "full"
-    )
-    assert "calibrated model" in res.stdout and "extrapolates" in res.stderr
+    res = run("predict", "--lam", "1.4", "--L", "40mm", "--model", "calibrated", "--n", "1")
+    assert "calibrated model (fitted on the cross)" in res.stdout and "extrapolates" in res.stderr
+
+
+def test_a_pattern_the_law_was_not_fitted_on_gets_the_papers_law_and_says_so():
+    ell = ["--pattern", "polygon", "--pattern-file", "examples/patterns/ell.json"]
+    for pattern in (["--pattern", "lotus"], ["--pattern", "full"], ell):
+        res = run("predict", "--lam", "1.8", "--json", *pattern)
+        out = json.loads(res.stdout)
+        assert out["model"] == "paper" and out["calibration"] is None
+        assert out["results"]["trilayer"]["lam_c"] is None
+        (line,) = res.stderr.splitlines()
+        assert line.startswith(f"kiricalc: warning: no calibration for the {pattern[1]} pattern")
+        table = run("predict", "--lam", "1.8", *pattern).stdout
+        assert "paper model" in table and "calibrated" not in table
+    # asked for by name, the cross's law is not lent to another pattern
+    res = run("predict", "--lam", "1.8", "--pattern", "lotus", "--model", "calibrated", code=2)
+    assert "fitted on the cross pattern, not the lotus" in res.stderr
+    # the cross's own answer names the calibration that gave it
+    out = run_json("predict", "--lam", "1.6")
+    assert out["model"] == "calibrated" and out["calibration"]["pattern"] == "cross"
+    assert out["calibration"]["source"].endswith("calibration.json")
+    assert out["results"]["trilayer"]["lam_c"] < 1.6
 
 
 def test_design_sweep_rescale_and_batch_take_the_model(tmp_path):

@@ -61,7 +61,7 @@ PREDICTION_ROWS = (
 
 
 def _predict_payload(d, pattern):
-    from ..calibration import calibration, in_range
+    from ..calibration import calibration, calibration_record, in_range
     from ..threshold import threshold_estimate
     from ..validity import validity
 
@@ -78,10 +78,13 @@ def _predict_payload(d, pattern):
             # a cap past κL = 4 does not exist: no height, rather than one taller than L/2
             r["hl"] = r["H"] = None
     for stack in ("trilayer", "bilayer"):
-        lam_c = threshold_estimate(d.replace(stack=stack))
+        results[stack]["model"] = model_name(by_stack[stack].model)
+        # the paper's law bends from lambda = 1: a threshold beside its heights would say the
+        # sheet is flat where the table gives it a height
+        paper = results[stack]["model"] != "calibrated"
+        lam_c = math.inf if paper else threshold_estimate(d.replace(stack=stack))
         # a bilayer bends at once (λ_c = 1); inf: the law has no threshold at any pre-stretch
         results[stack]["lam_c"] = float(lam_c) if math.isfinite(lam_c) else None
-        results[stack]["model"] = model_name(by_stack[stack].model)
     lo, hi = calibration()["range"]["n"]
     outside = "" if in_range(d, keys=("n",))[0] else f"at n = {fmt(d.n)} it is an extrapolation; "
     note = (
@@ -89,6 +92,8 @@ def _predict_payload(d, pattern):
         f"{lo:.3f}-{hi:.3f}); "
         f"{outside}a bilayer bends at once (1)"
     )
+    if results[d.stack]["model"] != "calibrated":
+        note = "buckling threshold: none: the paper's law bends from lambda = 1"
     reason = validity(d)
     return p, dict(
         command="predict",
@@ -97,6 +102,7 @@ def _predict_payload(d, pattern):
         rho=p.rho,
         t_s_model=p.t_s,
         model=model_name(p.model),
+        calibration=calibration_record(pattern.value) if model_name(p.model) != "paper" else None,
         results=results,
         threshold_note=note,
         valid=not reason,

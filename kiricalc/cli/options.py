@@ -14,6 +14,7 @@ import typer
 from ..output import dumps
 from ..units import parse_quantity
 from ._app import Fail
+from .calibrated import answering_model
 from .pattern import fe_pattern, pattern_of, pattern_parameters  # noqa: F401 (the commands')
 
 
@@ -297,6 +298,7 @@ def build_design(
         raise Fail(f"give one of --lam and --eps, not both; got --lam {lam} --eps {eps}")
     table = material_table(materials)
     shape_of = pattern_of(pattern, pattern_file, pattern_param)  # once: a polygon's file is I/O
+    model = answering_model(pattern.value, model)
     d = Design(
         material("substrate", substrate, overrides, table),
         material("kirigami", kirigami, overrides, table),
@@ -419,6 +421,10 @@ def describe(d, pattern=None, model=None) -> str:
     from ..output import fmt
 
     text = f"{where}n = {fmt(d.n)}, thinning {on(d.thinning)}, {d.shape} law"
+    if model == "calibrated":
+        from ..calibration import calibrated_patterns
+
+        return text + f", calibrated model (fitted on the {', '.join(calibrated_patterns())})"
     return text + (f", {model} model" if model else "")
 
 
