@@ -49,6 +49,7 @@ import csv
 import json
 import os
 import warnings
+from contextlib import contextmanager
 from functools import lru_cache
 from typing import NamedTuple
 
@@ -61,6 +62,10 @@ __all__ = [
     "calibrated",
     "calibrated_patterns",
     "calibration_record",
+    "put_in_force",
+    "scope",
+    "stacks",
+    "using",
     "threshold_of",
     "in_range",
     "warn_outside",
@@ -85,8 +90,58 @@ class CalibrationWarning(UserWarning):
     """A calibrated answer outside the range the law was fitted on, or the paper's instead."""
 
 
+#: the calibration files :func:`using` put in force, innermost last
+_IN_FORCE: list = []
+
+
 def _path() -> str:
+    if _IN_FORCE:
+        return _IN_FORCE[-1]
     return os.environ.get("KIRICALC_CALIBRATION") or _DEFAULT
+
+
+@contextmanager
+def using(path: str):
+    """Put the calibration in ``path`` in force for the block: every calibrated answer inside it
+    (:func:`calibration`, :func:`calibrated`, the range checks) is that file's. The CLI uses it
+    for a pattern's own calibration (:mod:`kiricalc.calibration_store`).
+
+    >>> with using(_DEFAULT):
+    ...     calibrated_patterns()
+    ('cross',)
+    """
+    _load(path)  # a file that cannot be read fails here, not inside the block
+    _IN_FORCE.append(path)
+    try:
+        yield
+    finally:
+        _IN_FORCE.pop()
+
+
+def put_in_force(path: str) -> None:
+    """Put the calibration in ``path`` in force until the enclosing :func:`scope` ends (the CLI:
+    until the command ends)."""
+    _load(path)
+    _IN_FORCE.append(path)
+
+
+@contextmanager
+def scope():
+    """The calibrations :func:`put_in_force` inside the block are out of force after it."""
+    depth = len(_IN_FORCE)
+    try:
+        yield
+    finally:
+        del _IN_FORCE[depth:]
+
+
+def stacks() -> tuple[str, ...]:
+    """The stacks the calibration in force was fitted on (a pattern's own: the trilayer).
+
+    >>> stacks()
+    ('trilayer', 'bilayer')
+    """
+    return tuple(calibration().get("stacks", ("trilayer", "bilayer")))
 
 
 @lru_cache(maxsize=4)
@@ -139,7 +194,8 @@ def calibration_record(pattern: str) -> dict | None:
     if pattern not in calibrated_patterns():
         return None
     c = calibration()
-    return {"source": _path(), "pattern": pattern, "provenance": c.get("provenance", {})}
+    return {"source": _path(), "pattern": pattern, "pattern_key": c.get("pattern_key"),
+            "provenance": c.get("provenance", {}), "box": c.get("range")}  # fmt: skip
 
 
 def _constants(constants=None) -> dict:

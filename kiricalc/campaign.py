@@ -383,7 +383,10 @@ def _design(point: dict):
         sub = Material(sub.C1, sub.C2, point["t_s"], name=f"{sub.name}*")
     if point.get("t_k") is not None:
         kir = Material(kir.C1, kir.C2, point["t_k"], name=f"{kir.name}*")
-    n = 1.0 if point["pattern"] == "full" else cross_area_fraction(point["w_over_L"])
+    if point.get("n") is not None:  # an outline pattern's own coverage
+        n = float(point["n"])
+    else:
+        n = 1.0 if point["pattern"] == "full" else cross_area_fraction(point["w_over_L"])
     return Design(
         sub,
         kir,

@@ -606,20 +606,23 @@ def test_outside_its_range_the_default_is_the_paper_s_with_a_warning():
     assert "calibrated model (fitted on the cross)" in res.stdout and "extrapolates" in res.stderr
 
 
-def test_a_pattern_the_law_was_not_fitted_on_gets_the_papers_law_and_says_so():
+def test_a_pattern_the_law_was_not_fitted_on_gets_the_papers_law_and_says_so(tmp_path, monkeypatch):
+    monkeypatch.setenv("KIRICALC_CACHE", str(tmp_path))  # no calibration of the user's
     ell = ["--pattern", "polygon", "--pattern-file", "examples/patterns/ell.json"]
-    for pattern in (["--pattern", "lotus"], ["--pattern", "full"], ell):
+    for pattern in (["--pattern", "full"], ell):
         res = run("predict", "--lam", "1.8", "--json", *pattern)
         out = json.loads(res.stdout)
         assert out["model"] == "paper" and out["calibration"] is None
         assert out["results"]["trilayer"]["lam_c"] is None
         (line,) = res.stderr.splitlines()
         assert line.startswith(f"kiricalc: warning: no calibration for the {pattern[1]} pattern")
+        assert "kiricalc calibrate --pattern" in line
         table = run("predict", "--lam", "1.8", *pattern).stdout
         assert "paper model" in table and "calibrated" not in table
     # asked for by name, the cross's law is not lent to another pattern
-    res = run("predict", "--lam", "1.8", "--pattern", "lotus", "--model", "calibrated", code=2)
-    assert "fitted on the cross pattern, not the lotus" in res.stderr
+    res = run("predict", "--lam", "1.8", *ell, "--model", "calibrated", code=2)
+    assert "no calibration for the polygon pattern" in res.stderr
+    assert "fitted on the cross" in res.stderr
     # the cross's own answer names the calibration that gave it
     out = run_json("predict", "--lam", "1.6")
     assert out["model"] == "calibrated" and out["calibration"]["pattern"] == "cross"

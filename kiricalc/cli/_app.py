@@ -132,8 +132,10 @@ def command(func=None, *, options: dict | None = None):
         def run(**kwargs):
             import warnings
 
+            from .calibrated import command_scope
+
             try:
-                with warnings.catch_warnings(record=True) as caught:
+                with warnings.catch_warnings(record=True) as caught, command_scope():
                     warnings.simplefilter("always", UserWarning)
                     try:
                         return func(**kwargs)

@@ -1,42 +1,79 @@
 """Which closed form answers for a pattern: the calibrated law only where its calibration was
 fitted on that pattern; elsewhere the paper's, said once a command."""
 
+from contextlib import contextmanager
+
 import typer
 
 from ._app import Fail
 
 
-def answering_model(pattern: str, model):
-    """The model that answers for ``pattern``: as asked where the calibration was fitted on the
-    pattern; else the paper's (said in one line on stderr), and an explicit ``--model
-    calibrated`` is refused rather than answered with another pattern's law."""
-    from ..calibration import calibrated_patterns
+def answering_model(pattern, model, stack: str = "trilayer"):
+    """The model that answers for ``pattern`` (a :class:`kiricalc.patterns.Pattern`).
 
-    fitted = calibrated_patterns()
-    if pattern in fitted or (model is not None and model.value == "paper"):
+    The cross answers with the shipped calibration. Any other pattern with a calibration of its
+    own (``kiricalc calibrate --pattern``: the user's cache, then the shipped ones) has it put in
+    force for the rest of the command. Where the calibration was fitted on another pattern, or
+    does not cover ``stack``, the paper's law answers (said in one line on stderr), and an
+    explicit ``--model calibrated`` is refused rather than answered with another pattern's law.
+    """
+    from .. import calibration as cal
+
+    name = pattern.name
+    if name != "cross":
+        _put_in_force(pattern)
+    fitted = cal.calibrated_patterns()
+    covered = name in fitted and stack in cal.stacks()
+    if covered or (model is not None and model.value == "paper"):
         return model
+    what = f"the {stack} of the {name}" if name in fitted else f"the {name} pattern"
     if model is not None and model.value == "calibrated":
         raise Fail(
-            f"--model calibrated: the calibration was fitted on the {', '.join(fitted)} pattern, "
-            f"not the {pattern}; give --model paper or leave --model out"
+            f"--model calibrated: no calibration for {what} (the one in force was fitted on the "
+            f"{', '.join(fitted)}, {' and '.join(cal.stacks())}); give --model paper, leave "
+            f"--model out, or fit one with kiricalc calibrate --pattern {name}"
         )
-    _warn_uncalibrated(pattern, fitted)
+    _warn_uncalibrated(what)
     from .options import Model
 
     return Model.paper
 
 
-def _warn_uncalibrated(pattern: str, fitted: tuple) -> None:
-    import click
+#: what the running command has said it has no calibration for (once a command: sweep and
+#: batch build a design a row)
+_SAID: set = set()
 
-    # once a command: sweep and batch build a design per row
-    context = click.get_current_context(silent=True)
-    said = context.meta.setdefault("kiricalc.uncalibrated", set()) if context else set()
-    if pattern in said:
+
+@contextmanager
+def command_scope():
+    """A command's calibrations: those put in force and the warnings given end with it."""
+    from .. import calibration as cal
+
+    said = set(_SAID)
+    try:
+        with cal.scope():
+            yield
+    finally:
+        _SAID.clear()
+        _SAID.update(said)
+
+
+def _put_in_force(pattern) -> None:
+    """Put ``pattern``'s own calibration in force until the command ends, where it has one."""
+    from .. import calibration as cal
+    from ..calibration_store import find
+
+    path = find(pattern)
+    if path is not None and cal._path() != path:
+        cal.put_in_force(path)
+
+
+def _warn_uncalibrated(what: str) -> None:
+    if what in _SAID:
         return
-    said.add(pattern)
+    _SAID.add(what)
     typer.echo(
-        f"kiricalc: warning: no calibration for the {pattern} pattern (the calibrated law is "
-        f"fitted on the {', '.join(fitted)}): the paper's law answers, which has no threshold",
+        f"kiricalc: warning: no calibration for {what}: the paper's law answers, which has no "
+        "threshold (kiricalc calibrate --pattern fits one)",
         err=True,
     )

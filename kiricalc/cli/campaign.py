@@ -8,7 +8,24 @@ import typer
 
 from ..output import fmt, table
 from ._app import EXIT_FE_FAILED, Fail, command
-from .options import JsonOpt, MaterialsOpt, emit, write_output
+from .options import (
+    C1kOpt,
+    C1sOpt,
+    C2kOpt,
+    C2sOpt,
+    JsonOpt,
+    KirigamiOpt,
+    MaterialsOpt,
+    PatternFileOpt,
+    PatternName,
+    PatternParamOpt,
+    SubstrateOpt,
+    ThinOpt,
+    TkOpt,
+    TsOpt,
+    emit,
+    write_output,
+)
 
 
 @command
@@ -153,14 +170,71 @@ def calibrate(
     folds: Annotated[
         int, typer.Option("--folds", help="Groups of designs for the held-out error.")
     ] = 8,
+    pattern: Annotated[
+        Optional[PatternName],
+        typer.Option(
+            "--pattern",
+            help="Fit the law to the FE on this pattern (not the cross) for the trilayer of the "
+            "materials given, and write it into the user's cache.",
+        ),
+    ] = None,
+    pattern_file: PatternFileOpt = None,
+    pattern_param: PatternParamOpt = None,
+    substrate: SubstrateOpt = "substrate",
+    kirigami: KirigamiOpt = "kg",
+    materials: MaterialsOpt = None,
+    c1_s: C1sOpt = None,
+    c2_s: C2sOpt = None,
+    t_s: TsOpt = None,
+    c1_k: C1kOpt = None,
+    c2_k: C2kOpt = None,
+    t_k: TkOpt = None,
+    thinning: ThinOpt = True,
+    L_min: Annotated[
+        Optional[str], typer.Option("--L-min", help="The box's smallest size (default 0.75 L).")
+    ] = None,
+    L_max: Annotated[
+        Optional[str], typer.Option("--L-max", help="The box's largest size (default 1.5 L).")
+    ] = None,
+    lam_max: Annotated[
+        float, typer.Option("--lam-max", help="The box's largest pre-stretch.")
+    ] = 2.0,
+    budget: Annotated[
+        int, typer.Option("--budget", help="At most this many FE points (paths' targets).")
+    ] = 40,
+    level: Annotated[str, typer.Option("--level", help="The FE's mesh level.")] = "quick",
+    workers: Annotated[
+        int, typer.Option("--workers", help="Worker processes of the local Dask cluster.")
+    ] = 2,
+    scheduler: Annotated[
+        Optional[str],
+        typer.Option("--scheduler", help="Use the Dask scheduler at tcp://HOST:PORT instead."),
+    ] = None,
     json: JsonOpt = False,
 ):
-    """Fit the calibrated height law to an FE campaign: constants, held-out error, range.
+    """Fit the calibrated height law to an FE campaign, or to a pattern of one's own.
 
-    Without RESULTS: the calibration in use (the shipped one, or KIRICALC_CALIBRATION's).
+    Without RESULTS: the calibration in use (the shipped one, or KIRICALC_CALIBRATION's). With
+    --pattern: the FE threshold and heights at points chosen where the fit is least sure, the
+    law's constants for that pattern, written where predict, design, sweep, batch and rescale
+    find them; an interrupted run resumes from its cached FE points.
     """
     from .. import calibration as cal
 
+    if pattern is not None:
+        if results is not None or out is not None:
+            raise Fail("--pattern fits from the FE: give no RESULTS file and no --out")
+        from .calibrate_pattern import run
+
+        overrides = {k: v for k, v in dict(c1_s=c1_s, c2_s=c2_s, t_s=t_s, c1_k=c1_k, c2_k=c2_k,
+                                           t_k=t_k).items() if v is not None}  # fmt: skip
+        return run(
+            pattern=pattern, pattern_file=pattern_file, pattern_param=pattern_param,
+            design_options=dict(substrate=substrate, kirigami=kirigami, materials=materials,
+                                thinning=thinning, **overrides),
+            L_min=L_min, L_max=L_max, lam_max=lam_max, budget=budget, level=level,
+            workers=workers, scheduler=scheduler, json=json,
+        )  # fmt: skip
     if results is None:
         if out is not None:
             raise Fail("--out writes a refit: give the campaign's RESULTS file")

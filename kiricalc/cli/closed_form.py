@@ -61,11 +61,13 @@ PREDICTION_ROWS = (
 
 
 def _predict_payload(d, pattern):
-    from ..calibration import calibration, calibration_record, in_range
+    from ..calibration import calibration, calibration_record, in_range, stacks
     from ..threshold import threshold_estimate
     from ..validity import validity
 
     other = d.replace(stack="bilayer" if d.stack == "trilayer" else "trilayer")
+    if other.stack not in stacks():
+        other = other.replace(model="paper")  # a pattern's own calibration: its trilayer only
     p, q = d.predict(), other.predict()
     by_stack = {d.stack: p, other.stack: q}
     results = {

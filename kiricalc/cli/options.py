@@ -298,7 +298,7 @@ def build_design(
         raise Fail(f"give one of --lam and --eps, not both; got --lam {lam} --eps {eps}")
     table = material_table(materials)
     shape_of = pattern_of(pattern, pattern_file, pattern_param)  # once: a polygon's file is I/O
-    model = answering_model(pattern.value, model)
+    model = answering_model(shape_of, model, stack.value)
     d = Design(
         material("substrate", substrate, overrides, table),
         material("kirigami", kirigami, overrides, table),
