@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from test_fe_overlap import TRI, _disc, _fold
+from test_fe_overlap import T_S, TRI, _disc, _fold
 
 from kiricalc.fe.contact import EdgeContact
 from kiricalc.fe.geometry import full_cover
@@ -205,3 +205,38 @@ def test_the_pruned_search_finds_what_the_exhaustive_one_finds(term, seed, monke
         assert len(exhaustive) > 0
         for name in ("slave", "masters", "weights", "normal", "gap", "triangle"):
             assert np.array_equal(getattr(pruned, name), getattr(exhaustive, name)), name
+
+
+def test_the_penalty_is_the_documented_one(term):
+    # docs/fe.md: k = 10 mu_s over the finest sample spacing, 0.01 t_s; the energy 1/2 k A g^2
+    # over the slaves behind the surface (a stiffness scaled by 0.1 fails here)
+    c, disc = term
+    assert c.k == pytest.approx(10 * MU / (0.01 * T_S), rel=1e-12)
+    u = _fold(disc, 3e-4, 2e-4)
+    p = c.find_pairs(u)
+    assert len(p) > 0
+    expected = 0.5 * 10 * MU / (0.01 * T_S) * np.sum(c.surface.area[p.slave] * p.gap**2)
+    assert c.energy(u) == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("frozen", [False, True])
+def test_the_residual_newton_assembles_is_the_energy_s_gradient(term, frozen):
+    # sparse_tangent's residual is what Newton solves with: it must be the energy's gradient,
+    # the same as residual() (a sign flipped in one of them alone fails here)
+    c, disc = term
+    rng = np.random.default_rng(3)
+    u = _fold(disc, 3e-4, 2e-4) + 1e-6 * rng.standard_normal(disc.ndof)
+    if frozen:
+        c.freeze(u)
+    try:
+        r, K = c.sparse_tangent(u)
+        assert np.linalg.norm(r) > 0
+        np.testing.assert_allclose(r, c.residual(u), rtol=1e-12, atol=1e-12 * np.abs(r).max())
+        du = 1e-9 * rng.standard_normal(disc.ndof)
+        h = 1e-3
+        slope = (c.energy(u + h * du) - c.energy(u - h * du)) / (2 * h)
+        assert r @ du == pytest.approx(slope, rel=1e-4)
+        # and the push is outward: a step along -r lowers the penalty
+        assert c.energy(u - 1e-3 * r / np.abs(r).max() * 1e-6) < c.energy(u)
+    finally:
+        c.thaw()
