@@ -99,6 +99,9 @@ def fit_pattern(rows, design) -> dict:
     by_size = {}
     for r in rows:
         by_size.setdefault(float(r["L"]), float(r["lam_c"]))
+    # a saddle or a state folded through the kirigami is no shape the law describes; its path's
+    # threshold (the flat branch's) still counts
+    rows = [r for r in rows if _shape(r)]
     sizes = np.array(sorted(by_size))
     c, h = _fit_threshold(design, sizes, [by_size[L] for L in sizes])
     L = np.array([float(r["L"]) for r in rows])
@@ -127,6 +130,11 @@ def fit_pattern(rows, design) -> dict:
         r_trilayer=float(coef[2]) if several else 0.0,
         p_trilayer=0.0,
     )
+
+
+def _shape(row) -> bool:
+    """Whether an FE row is a shape the law describes: stable and not folded through."""
+    return row.get("stable") is not False and row.get("trusted") is not False
 
 
 def predict(constants, design, L, lam):
@@ -171,7 +179,7 @@ def held_out_errors(rows, design) -> dict:
         except ValueError:
             continue
         for r in out:
-            if float(r["hl_mid"]) > 0:
+            if float(r["hl_mid"]) > 0 and _shape(r):
                 got = float(predict(c, design, r["L"], r["lam"]))
                 rel.append(got / float(r["hl_mid"]) - 1.0)
         dlam.append(float(_lam_c(c, design, out[0]["L"])) - float(out[0]["lam_c"]))

@@ -66,3 +66,39 @@ def test_every_closed_form_command_then_uses_it(calibrated_ell):
     bi = run("predict", "--lam", "1.8", "--stack", "bilayer", "--json", *ELL)
     assert json.loads(bi.stdout)["model"] == "paper"
     assert "no calibration for the bilayer of the polygon" in bi.stderr
+
+
+def test_a_rough_calibration_is_used_and_said_to_be_rough(calibrated_ell):
+    import kiricalc.calibration as cal
+
+    record, _ = calibrated_ell
+    doc = json.loads(open(record["out"]).read())
+    doc["cross_validation"]["rms_rel_error"] = 0.53
+    doc["cross_validation"]["threshold_max_abs_error"] = 0.084
+    with open(record["out"], "w") as f:
+        json.dump(doc, f)
+    cal._load.cache_clear()
+    res = run("predict", "--lam", "1.8", "--json", *ELL)
+    assert json.loads(res.stdout)["model"] == "calibrated"
+    (line,) = res.stderr.splitlines()
+    assert "calibration" in line and "rough" in line and "53%" in line and "0.084" in line
+
+
+@pytest.mark.slow
+def test_calibrate_runs_the_fe_on_a_polygon_and_resumes_from_its_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("KIRICALC_CACHE", str(tmp_path))
+    square = ["--pattern", "polygon", "--pattern-file", "examples/patterns/square.json"]
+    args = ("calibrate", *square, "--substrate", "substrate-fe", "--kirigami", "kg-fe",
+            "--budget", "4", "--json")  # fmt: skip
+    first = run(*args)
+    record = json.loads(first.stdout)
+    assert record["fit"]["points"] == 4 and record["fit"]["sizes"] == 3
+    # the FE's thresholds: the square's 1.058 at its own size (28.3 mm, the table's) lies
+    # between those at the box's ends, and the law passes through them to 0.01
+    assert record["range"]["lam"][0] < 1.058385 < max(p["lam_c"] for p in record["points"])
+    assert record["cross_validation"]["threshold_max_abs_error"] < 0.01
+    assert all(p["stable"] and p["key"] for p in record["points"])
+    # the same command again solves nothing: every point is in the cache
+    again = run(*args)
+    assert "0 solved" in again.stderr and "solved, 0 cached" not in again.stderr
+    assert json.loads(again.stdout)["constants"] == record["constants"]

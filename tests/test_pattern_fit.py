@@ -86,3 +86,14 @@ def test_the_calibration_chooses_its_points_within_the_budget(monkeypatch):
     assert record["stacks"] == ["trilayer"] and record["provenance"]["pattern"] == "lotus"
     # exact data: the jackknife agrees at once, so it stops before the budget
     assert len(record["points"]) < 14
+
+
+def test_a_saddle_or_a_fold_through_is_left_out_of_the_heights_but_not_the_threshold():
+    rows = _rows([(L, lam) for L in (0.03, 0.045, 0.06) for lam in (1.6, 1.8, 2.0)])
+    bad = [dict(rows[2], hl_mid=0.01, stable=False), dict(rows[5], hl_mid=0.02, trusted=False)]
+    got = pf.fit_pattern([r for i, r in enumerate(rows) if i not in (2, 5)] + bad, DESIGN)
+    for key, value in LAW.items():
+        assert got[key] == pytest.approx(value, rel=1e-9)
+    # a size whose only points are saddles still gives its threshold
+    only = [dict(r, stable=False) if r["L"] == 0.03 else r for r in rows]
+    assert pf.fit_pattern(only, DESIGN)["threshold_constant"] == pytest.approx(300.0, rel=1e-9)

@@ -28,6 +28,7 @@ def run(
     from ..calibration_store import pattern_key, user_dir, write
     from ..pattern_fit import calibrate_pattern
     from ..units import parse_quantity
+    from .calibrated import ROUGH
     from .options import Energy, Model, Shape, Stack, build_design, pattern_of
 
     if pattern.value == "cross":
@@ -76,6 +77,13 @@ def run(
         say(f"interrupted: the FE points solved so far are in {points}; the same command resumes")
         raise typer.Exit(130) from None
     path = write(record)
+    rms = record["cross_validation"]["rms_rel_error"]
+    if rms is not None and rms > ROUGH:
+        say(
+            f"warning: held out by {record['cross_validation']['by']}, the fit's H/L is off by "
+            f"{rms:.0%} rms: the law's form does not follow this pattern's FE well; the "
+            "commands that use it will say so"
+        )
     c, cv = record["constants"], record["cross_validation"]
     rows = [
         ["threshold c", c["threshold_constant"]],

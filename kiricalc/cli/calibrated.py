@@ -39,6 +39,8 @@ def answering_model(pattern, model, stack: str = "trilayer"):
     return Model.paper
 
 
+#: a pattern's calibration whose held-out rms H/L error passes this is said to be rough
+ROUGH = 0.10
 #: what the running command has said it has no calibration for (once a command: sweep and
 #: batch build a design a row)
 _SAID: set = set()
@@ -66,6 +68,18 @@ def _put_in_force(pattern) -> None:
     path = find(pattern)
     if path is not None and cal._path() != path:
         cal.put_in_force(path)
+        held_out = cal.calibration().get("cross_validation", {})
+        rms, dlam = held_out.get("rms_rel_error"), held_out.get("threshold_max_abs_error")
+        if rms is not None and rms > ROUGH:
+            key = f"rough {path}"
+            if key not in _SAID:
+                _SAID.add(key)
+                typer.echo(
+                    f"kiricalc: warning: the {pattern.name} pattern's calibration ({path}) is "
+                    f"rough: held out, its H/L is off by {rms:.0%} rms and its lambda_c by up "
+                    f"to {dlam:.3g}",
+                    err=True,
+                )
 
 
 def _warn_uncalibrated(what: str) -> None:
