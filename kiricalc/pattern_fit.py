@@ -19,8 +19,9 @@ The FE points (:func:`calibrate_pattern`) start with a path at the box's smalles
 size to its largest pre-stretch, which gives the threshold at both; each further round adds a
 path at the size where a jackknife of the fit (each size's points left out in turn) spreads
 most, to the pre-stretches where it spreads most, until the budget is spent or the spread is
-below a tolerance (one such path for each worker a round). Every FE point is a campaign row (:mod:`kiricalc.campaign`), solved on Dask
-and cached by its scene's hash, so an interrupted calibration resumes where it stopped.
+below a tolerance (one such path for each worker a round). Every FE point is a campaign row
+(:mod:`kiricalc.campaign`), solved on Dask and cached by its scene's hash, so an interrupted
+calibration resumes where it stopped.
 """
 
 from __future__ import annotations
