@@ -306,6 +306,19 @@ def evaluate(
         lambda i: f"column nu must be in (-1, 0.5]; got {float(nu[i]):g}",
     )
 
+    # the calibrated law answers for the patterns its calibration was fitted on; a row of
+    # another pattern takes the paper's law (asked for the calibrated one by name: an error)
+    from .calibration import calibrated_patterns
+
+    foreign = ~np.isin(choice["pattern"], list(calibrated_patterns()))
+    flag(
+        foreign & (choice["model"] == "calibrated"),
+        "model",
+        lambda i: f"no calibration for the {choice['pattern'][i]} pattern; got "
+        "calibrated (give paper, or auto for the paper's law there)",
+    )
+    choice["model"] = np.where(foreign, "paper", choice["model"])
+
     results = {c: np.full(count, np.nan) for c in RESULT_COLUMNS}
     thin = np.isin(choice["thinning"], np.array(["true", "1", "yes"]))
     groups = np.char.add(

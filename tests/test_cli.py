@@ -290,6 +290,20 @@ def test_batch_good_and_bad_rows(tmp_path):
     assert lines[3].endswith("lam: column lam must be >= 1; got 0.9")
 
 
+def test_a_batch_row_of_an_uncalibrated_pattern_takes_the_papers_law(tmp_path):
+    f = tmp_path / "designs.csv"
+    f.write_text("lam,pattern,model\n1.6,lotus,\n1.6,lotus,calibrated\n1.6,cross,\n")
+    res = runner.invoke(app, ["batch", str(f), "--json"])
+    assert res.exit_code == EXIT_BAD_ROWS
+    out = json.loads(res.stdout)
+    lotus = k.Design(SUB, KG, L=0.04, lam=1.6, n=k.area_fraction("lotus"), thinning=True)
+    assert out["rows"][0]["hl"] == lotus.predict().hl  # the paper's, not the cross's law
+    assert [(b["row"], b["column"]) for b in out["bad"]] == [(2, "model")]
+    assert "no calibration for the lotus pattern" in res.stderr
+    cross = k.Design(SUB, KG, L=0.04, lam=1.6, n=k.area_fraction("cross"), thinning=True)
+    assert out["rows"][2]["hl"] == cross.replace(model="auto").predict().hl
+
+
 def test_batch_all_good(tmp_path):
     f = tmp_path / "ok.csv"
     f.write_text("eps,L\n0.2,0.04\n0.4,50mm\n")
