@@ -314,8 +314,10 @@ def evaluate(
     flag(
         foreign & (choice["model"] == "calibrated"),
         "model",
-        lambda i: f"no calibration for the {choice['pattern'][i]} pattern; got "
-        "calibrated (give paper, or auto for the paper's law there)",
+        lambda i: (
+            f"no calibration for the {choice['pattern'][i]} pattern; got "
+            "calibrated (give paper, or auto for the paper's law there)"
+        ),
     )
     choice["model"] = np.where(foreign, "paper", choice["model"])
 
