@@ -102,3 +102,15 @@ def test_calibrate_runs_the_fe_on_a_polygon_and_resumes_from_its_cache(tmp_path,
     again = run(*args)
     assert "0 solved" in again.stderr and "solved, 0 cached" not in again.stderr
     assert json.loads(again.stdout)["constants"] == record["constants"]
+
+
+def test_design_sweep_and_rescale_name_the_calibration_that_answered(calibrated_ell):
+    record, _ = calibrated_ell
+    sweep = json.loads(run("sweep", "--lam-range", "1.6:2.0:0.2", *ELL, "--json").stdout)
+    assert sweep["calibration"]["source"] == record["out"]
+    design = json.loads(run("design", "--hl", "0.1", "--L", "30mm", *ELL, "--json").stdout)
+    assert design["model"] == "calibrated" and design["calibration"]["source"] == record["out"]
+    # rescale answers for a bilayer, which the pattern's calibration does not cover
+    out = CliRunner().invoke(app, ["rescale", "--lam", "1.3", *ELL, "--json"]).stdout
+    rescale = json.loads(out)
+    assert rescale["model"] == "paper" and rescale["calibration"] is None

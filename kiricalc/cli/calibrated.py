@@ -91,3 +91,13 @@ def _warn_uncalibrated(what: str) -> None:
         "threshold (kiricalc calibrate --pattern fits one)",
         err=True,
     )
+
+
+def answered_by(pattern_name: str, models) -> dict | None:
+    """The JSON ``calibration`` of an answer: the record of the calibration in force
+    (:func:`kiricalc.calibration.calibration_record`) where any of ``models`` (the model names
+    that answered) is the calibrated law, else None."""
+    from ..calibration import calibration_record
+
+    names = {models} if isinstance(models, str) else set(models)
+    return calibration_record(pattern_name) if "calibrated" in names else None

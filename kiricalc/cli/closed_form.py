@@ -9,6 +9,7 @@ import typer
 from ..output import dumps, fmt, table
 from ..units import parse_quantity
 from ._app import EXIT_INFEASIBLE, EXIT_OUTSIDE_VALIDITY, Fail, command
+from .calibrated import answered_by
 from .options import (
     C1kOpt,
     C1sOpt,
@@ -401,6 +402,7 @@ def sweep(
                     shape=shape.value,
                     pattern=pattern.value,
                     thinning=thinning,
+                    calibration=answered_by(pattern.value, [r["model"] for r in rows]),
                     rows=rows,
                 )
             )

@@ -8,6 +8,7 @@ import typer
 from ..output import fmt, table
 from ..units import parse_quantity
 from ._app import EXIT_INFEASIBLE, EXIT_OUTSIDE_VALIDITY, Fail, command
+from .calibrated import answered_by
 from .options import (
     C1kOpt,
     C1sOpt,
@@ -140,6 +141,7 @@ def rescale(
         command="rescale",
         bilayer=design_json(d, pattern),
         model=used,
+        calibration=answered_by(pattern.value, used),
         rho=r.rho,
         kL=r.kL,
         hl=r.hl,
@@ -329,6 +331,7 @@ def design(
         design=design_json(d, pattern)
         | ({"L": None} if fixed_strain else {"lam": None, "eps": None}),
         model=used,
+        calibration=answered_by(pattern.value, used),
         **_solution_json(sol, reason),
         kL=sol.kL,
     )
