@@ -36,7 +36,28 @@ from .shapes import curvature_length, curvature_length_for_height, height_defici
 from .threshold import critical_mismatch, threshold_estimate
 from .validity import validity
 
-__version__ = "0.1.0"
+
+def _version() -> str:
+    """The version of pyproject.toml: the installed distribution's, else (a source tree on the
+    path, not installed) read from the pyproject.toml beside the package."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("kiricalc")
+    except metadata.PackageNotFoundError:
+        import os
+        import re
+
+        here = os.path.join(os.path.dirname(os.path.dirname(__file__)), "pyproject.toml")
+        try:
+            with open(here) as f:
+                found = re.search(r'^version\s*=\s*"([^"]+)"', f.read(), re.M)
+        except OSError:
+            found = None
+        return found.group(1) if found else "0+unknown"
+
+
+__version__ = _version()
 
 __all__ = [
     "Design",

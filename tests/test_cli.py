@@ -32,6 +32,19 @@ def test_version():
     assert run("--version").stdout.strip() == f"kiricalc {k.__version__}"
 
 
+def test_the_version_is_written_once_in_pyproject():
+    import pathlib
+
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python < 3.11
+        import tomli as tomllib
+    root = pathlib.Path(k.__file__).resolve().parent.parent
+    declared = tomllib.loads((root / "pyproject.toml").read_text())["project"]["version"]
+    assert k.__version__ == declared
+    assert f'"{declared}"' not in (root / "kiricalc" / "__init__.py").read_text()
+
+
 def test_predict_json_matches_api_field_by_field():
     out = run_json(
         "predict", "--lam", "1.4", "--L", "60mm", "--n", "0.5", "--kirigami", "kw", *PAPER
