@@ -97,7 +97,9 @@ _IN_FORCE: list = []
 def _path() -> str:
     if _IN_FORCE:
         return _IN_FORCE[-1]
-    return os.environ.get("KIRICALC_CALIBRATION") or _DEFAULT
+    from .config import calibration_file
+
+    return calibration_file() or _DEFAULT
 
 
 @contextmanager

@@ -56,11 +56,9 @@ def pattern_key(pattern) -> str:
 
 def user_dir() -> str:
     """The user's calibrations: ``$KIRICALC_CACHE/calibrations``, else the platform's cache."""
-    root = os.environ.get("KIRICALC_CACHE")
-    if not root:
-        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-        root = os.path.join(base, "kiricalc")
-    return os.path.join(root, "calibrations")
+    from .config import cache_root
+
+    return os.path.join(cache_root(), "calibrations")
 
 
 def shipped_dir() -> str:

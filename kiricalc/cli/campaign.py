@@ -69,7 +69,6 @@ def campaign(
     a repeated or interrupted campaign resumes and a repeated point is a lookup. A point that
     fails is written with its error. Exit status 5 when some point failed (the CSV holds all).
     """
-    import os
 
     from ..campaign import load_campaign, run_campaign, write_csv
 
@@ -79,7 +78,9 @@ def campaign(
         plan = load_campaign(file, materials=materials)
     except ValueError as err:
         raise Fail(str(err)) from None  # its own wording: the file's keys, not options
-    cache_dir = cache or os.environ.get("KIRICALC_CACHE") or ".kiricalc-cache"
+    from ..config import campaign_cache
+
+    cache_dir = cache or campaign_cache()
     total = len(plan.points)
     tty = sys.stderr.isatty()
 

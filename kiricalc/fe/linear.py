@@ -75,7 +75,9 @@ def solver_name(solver: str | None = None) -> str:
     >>> solver_name("auto") in ("pardiso", "superlu")
     True
     """
-    name = solver if solver is not None else os.environ.get(_ENV) or "auto"
+    from ..config import solver as configured
+
+    name = solver if solver is not None else configured() or "auto"
     if name not in SOLVERS:
         where = "argument 'solver'" if solver is not None else f"environment variable {_ENV}"
         raise ValueError(f"{where} must be one of {list(SOLVERS)}; got {name!r}")

@@ -34,7 +34,9 @@ def workers() -> int:
     >>> workers() >= 1
     True
     """
-    value = os.environ.get(_ENV, "").strip()
+    from ..config import threads
+
+    value = threads() or ""
     if value:
         try:
             n = int(value)

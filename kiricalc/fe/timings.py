@@ -21,11 +21,9 @@ KEPT = 5
 
 def timings_path() -> str:
     """Where the record is kept."""
-    explicit = os.environ.get("KIRICALC_TIMINGS")
-    if explicit:
-        return explicit
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return os.path.join(base, "kiricalc", "fe-timings.json")
+    from ..config import timings_file
+
+    return timings_file()
 
 
 def kind(scene) -> str:
