@@ -754,7 +754,7 @@ def cross_validate(rows, *, folds=8, margin=0.1, seed=0) -> dict:
 
 def range_of(rows) -> dict:
     """The box of :data:`RANGE_KEYS` the rows cover (the calibrated range)."""
-    values = {k: [] for k in RANGE_KEYS}
+    values: dict[str, list] = {k: [] for k in RANGE_KEYS}
     for r in rows:
         d = _design_of(r)
         for k, x in _range_values(d, r["lam"] - 1.0, r["L"]).items():

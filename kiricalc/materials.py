@@ -379,7 +379,7 @@ def read_materials(path) -> dict[str, dict]:
         for key in ("C1", "C2", "thickness", "density"):
             if key in entry:
                 row[key] = parse_quantity(
-                    entry[key], MATERIAL_KEYS[key], key, subject=f"{where}: key {key}"
+                    entry[key], str(MATERIAL_KEYS[key]), key, subject=f"{where}: key {key}"
                 )
         try:
             m = Material(

@@ -97,7 +97,7 @@ def fit_pattern(rows, design) -> dict:
     rows = [r for r in rows if r.get("hl_mid") is not None and r.get("lam_c") is not None]
     if not rows:
         raise ValueError("rows: no FE point with a height and a threshold to fit")
-    by_size = {}
+    by_size: dict[float, float] = {}
     for r in rows:
         by_size.setdefault(float(r["L"]), float(r["lam_c"]))
     # a saddle or a state folded through the kirigami is no shape the law describes; its path's
@@ -184,11 +184,11 @@ def held_out_errors(rows, design) -> dict:
                 got = float(predict(c, design, r["L"], r["lam"]))
                 rel.append(got / float(r["hl_mid"]) - 1.0)
         dlam.append(float(_lam_c(c, design, out[0]["L"])) - float(out[0]["lam_c"]))
-    rel = np.array(rel)
+    errs = np.array(rel)
     return dict(
-        points=int(rel.size),
-        rms_rel_error=float(np.sqrt(np.mean(rel**2))) if rel.size else None,
-        max_rel_error=float(np.max(np.abs(rel))) if rel.size else None,
+        points=int(errs.size),
+        rms_rel_error=float(np.sqrt(np.mean(errs**2))) if errs.size else None,
+        max_rel_error=float(np.max(np.abs(errs))) if errs.size else None,
         threshold_max_abs_error=float(np.max(np.abs(dlam))) if dlam else None,
         by="size" if len(sizes) >= 3 else "point",
     )
@@ -307,7 +307,8 @@ def calibrate_pattern(
             say(f"the fit is sure to {score[best]:.2%} everywhere in the box: done")
             break
         # a path a worker: the sizes where the fit is least sure, each to its least sure targets
-        batch, room = [], budget - len(asked)
+        batch: list[tuple[float, np.ndarray]] = []
+        room = budget - len(asked)
         for size in grid_L[np.argsort(-score)]:
             if len(batch) >= max(1, workers) or room <= 0:
                 break

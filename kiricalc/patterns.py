@@ -17,6 +17,7 @@ numpy only.
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -250,8 +251,8 @@ class Pattern:
             along.append(np.concatenate([[0.0], np.cumsum(length)[:-1]]))
             perimeter.append(np.full(len(a), length.sum()))
         A, B = np.vstack(starts), np.vstack(ends)
-        ring, start = np.concatenate(ring), np.concatenate(along)
-        perimeter = np.concatenate(perimeter)
+        rings, start = np.concatenate(ring), np.concatenate(along)
+        perimeters = np.concatenate(perimeter)
         end = start + np.hypot(*(B - A).T)
 
         def to_segments(P):
@@ -268,11 +269,11 @@ class Pattern:
         forward = np.maximum(start[None, :] - end[:, None], start[:, None] - end[None, :])
         between = np.minimum(
             np.maximum(forward, 0.0),
-            perimeter[:, None]
+            perimeters[:, None]
             - (np.maximum(end[:, None], end[None, :]) - np.minimum(start[:, None], start[None, :])),
         )
         apart = (dist < 0.5 * between) & (between > 1e-9 * self.L)  # neighbours: between 0
-        counted = (ring[:, None] != ring[None, :]) | apart
+        counted = (rings[:, None] != rings[None, :]) | apart
         return float(dist[counted].min())
 
     def bare_edges(self) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -570,7 +571,12 @@ def _polygon_factory(**parameters) -> Pattern:
 
 #: the registry: a pattern's name -> the function that makes it from its parameters (the CLI's
 #: --pattern and batch's pattern column offer these names)
-PATTERNS = {"cross": cross, "full": full, "lotus": lotus, "polygon": _polygon_factory}
+PATTERNS: dict[str, Callable[..., Pattern]] = {
+    "cross": cross,
+    "full": full,
+    "lotus": lotus,
+    "polygon": _polygon_factory,
+}
 
 
 def register_pattern(name: str, factory) -> None:

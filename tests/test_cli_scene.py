@@ -97,7 +97,8 @@ def test_a_polygon_scene_runs_from_its_file(tmp_path):
     res = runner.invoke(app, ["verify", str(scene), "--json"])
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout)
-    assert out["model"] == "sector" and out["copies"] == 10 and out["overlap_checked"] is False
+    # the fold check watches the star's edges too (kiricalc.fe.edges)
+    assert out["model"] == "sector" and out["copies"] == 10 and out["overlap_checked"] is True
     assert out["results"][0]["state"] == "positive" and out["results"][0]["stable"]
 
 

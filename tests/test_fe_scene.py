@@ -402,7 +402,7 @@ def test_a_star_polygon_buckles_in_its_tenth_and_unfolds_into_a_five_fold_shape(
     d = Design(preset("substrate"), preset("kg"), L=star.L, n=star.n, lam=1.3, thinning=True)
     r = verify(d, pattern="polygon", geometry=star)
     x = r.results[0]
-    assert r.model == "sector" and r.copies == 10 and not r.overlap_checked
+    assert r.model == "sector" and r.copies == 10 and r.overlap_checked
     assert "contact" not in r.scene.effects  # refused for outline patterns, never half-built
     assert 1.1 < r.lam_c < 1.25 and x.state == "positive" and x.stable
     assert 0.08 < x.hl_mid < 0.14
