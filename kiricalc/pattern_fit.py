@@ -46,16 +46,19 @@ def _features(design, L):
 
 
 def _fit_threshold(design, L, lam_c):
-    """c and h from the FE's thresholds ``lam_c`` at sizes ``L`` (one per size)."""
+    """c and h from the FE's thresholds ``lam_c`` at sizes ``L`` (one per size), both >= 0 as
+    the threshold law has them: where the free fit's h is negative (the thresholds fall off
+    1/L² faster than the law can follow) the law takes h = 0 and the best c for it."""
     L, lam_c = np.asarray(L, dtype=float), np.asarray(lam_c, dtype=float)
     s_c = 1.0 - 1.0 / lam_c
     q1, T = _features(design, L)
     y = q1 / s_c
-    if len(np.unique(np.round(L, 12))) < 2:
-        return 1.0 / float(np.mean(y)), 0.0
-    A = np.c_[np.ones_like(T), T]
-    (a, b), *_ = np.linalg.lstsq(A, y, rcond=None)
-    return 1.0 / a, b / a
+    if len(np.unique(np.round(L, 12))) >= 2:
+        A = np.c_[np.ones_like(T), T]
+        (a, b), *_ = np.linalg.lstsq(A, y, rcond=None)
+        if a > 0 and b >= 0:
+            return 1.0 / a, b / a
+    return 1.0 / float(np.mean(y)), 0.0
 
 
 def _s_c(design, L, c, h):

@@ -13,7 +13,7 @@ LAW = dict(threshold_constant=300.0, threshold_thickness_constant=2000.0, beta_t
            q_trilayer=0.5, r_trilayer=0.3)  # fmt: skip
 
 
-def _hl(L, lam):
+def _hl(L, lam, law=LAW):
     """The law's H/L, written out here (not pattern_fit.predict): the pyramid of eq50 on
     (κL)² = β s^q (L/t_k)^r (s − s_c), s_c = c q1/(1 + h T)."""
     from kiricalc.threshold import stiffness_ratio, thickness_share
@@ -31,10 +31,10 @@ def _hl(L, lam):
     return x / (2 * np.sqrt(x * x + 16)), 1 / (1 - s_c)
 
 
-def _rows(points):
+def _rows(points, law=LAW):
     out = []
     for L, lam in points:
-        hl, lam_c = _hl(L, lam)
+        hl, lam_c = _hl(L, lam, law)
         out.append(dict(L=L, lam=lam, hl_mid=hl, lam_c=lam_c))
     return out
 
@@ -97,3 +97,13 @@ def test_a_saddle_or_a_fold_through_is_left_out_of_the_heights_but_not_the_thres
     # a size whose only points are saddles still gives its threshold
     only = [dict(r, stable=False) if r["L"] == 0.03 else r for r in rows]
     assert pf.fit_pattern(only, DESIGN)["threshold_constant"] == pytest.approx(300.0, rel=1e-9)
+
+
+def test_thresholds_that_fall_faster_than_the_law_give_h_zero_not_a_negative_one():
+    # the law's h is >= 0 (kiricalc.threshold refuses a negative one): thresholds made with
+    # h = -30 fit with h = 0, and the law evaluates
+    law = dict(LAW, threshold_thickness_constant=-30.0)
+    rows = _rows([(L, lam) for L in (0.03, 0.045, 0.06) for lam in (1.6, 1.8, 2.0)], law)
+    got = pf.fit_pattern(rows, DESIGN)
+    assert got["threshold_thickness_constant"] == 0.0 and got["threshold_constant"] > 0
+    assert np.all(np.isfinite(pf.predict(got, DESIGN, 0.04, np.array([1.6, 2.0]))))
