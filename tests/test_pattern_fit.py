@@ -20,13 +20,13 @@ def _hl(L, lam, law=LAW):
 
     tri = DESIGN.replace(L=L)
     s_c = (
-        LAW["threshold_constant"]
+        law["threshold_constant"]
         * stiffness_ratio(tri)
         / L**2
-        / (1 + LAW["threshold_thickness_constant"] * thickness_share(tri))
+        / (1 + law["threshold_thickness_constant"] * thickness_share(tri))
     )
     s = 1 - 1 / lam
-    x2 = LAW["beta_trilayer"] * s ** LAW["q_trilayer"] * (L / 1.6e-3) ** LAW["r_trilayer"]
+    x2 = law["beta_trilayer"] * s ** law["q_trilayer"] * (L / 1.6e-3) ** law["r_trilayer"]
     x = np.sqrt(x2 * max(s - s_c, 0.0))
     return x / (2 * np.sqrt(x * x + 16)), 1 / (1 - s_c)
 
