@@ -112,12 +112,9 @@ def using(path: str):
     ...     calibrated_patterns()
     ('cross',)
     """
-    _load(path)  # a file that cannot be read fails here, not inside the block
-    _IN_FORCE.append(path)
-    try:
+    with scope():
+        put_in_force(path)  # a file that cannot be read fails here, not inside the block
         yield
-    finally:
-        _IN_FORCE.pop()
 
 
 def put_in_force(path: str) -> None:

@@ -62,8 +62,13 @@ def _fit_threshold(design, L, lam_c):
 
 
 def _s_c(design, L, c, h):
-    q1, T = _features(design, L)
-    return c * q1 / (1.0 + h * T)
+    """s_c at sizes ``L`` of the threshold law with the pattern's c and h
+    (:func:`kiricalc.threshold.critical_mismatch`, its other factors 0)."""
+    from .threshold import critical_mismatch
+
+    tri = design.replace(stack="trilayer", L=np.asarray(L, dtype=float))
+    return np.asarray(critical_mismatch(tri, constant=c, exponent=0.0, kirigami=0.0,
+                                        saturation=0.0, thickness=h))  # fmt: skip
 
 
 def _x2(hl):
@@ -143,25 +148,17 @@ def _shape(row) -> bool:
 
 def predict(constants, design, L, lam):
     """H/L of the fitted law at sizes ``L`` and pre-stretches ``lam`` (flat below the
-    threshold)."""
-    L, lam = np.asarray(L, dtype=float), np.asarray(lam, dtype=float)
-    s = 1.0 - 1.0 / lam
-    s_c = _s_c(design, L, constants["threshold_constant"],
-               constants["threshold_thickness_constant"])  # fmt: skip
-    x2 = (
-        constants["beta_trilayer"]
-        * s ** constants["q_trilayer"]
-        * (L / float(design.kirigami.thickness)) ** constants["r_trilayer"]
-        * np.clip(s - s_c, 0.0, None)
-    )
-    x = np.sqrt(x2)
-    return x / (2.0 * np.hypot(x, 4.0))
+    threshold): the calibrated law itself (:func:`kiricalc.calibration.calibrated`)."""
+    from .calibration import calibrated
+
+    e = np.asarray(lam, dtype=float) - 1.0
+    return calibrated(design, e, "trilayer", np.asarray(L, dtype=float), constants)[1]
 
 
 def _lam_c(constants, design, L):
-    s_c = _s_c(design, L, constants["threshold_constant"],
-               constants["threshold_thickness_constant"])  # fmt: skip
-    return 1.0 / (1.0 - s_c)
+    from .calibration import threshold_of
+
+    return threshold_of(design, L, constants)
 
 
 def held_out_errors(rows, design) -> dict:
@@ -176,12 +173,7 @@ def held_out_errors(rows, design) -> dict:
         else [[r] for r in rows]
     )
     rel, dlam = [], []
-    for out in groups:
-        rest = [r for r in rows if all(r is not o for o in out)]
-        try:
-            c = fit_pattern(rest, design)
-        except ValueError:
-            continue
+    for out, c in _left_out(rows, design, groups):
         for r in out:
             if float(r["hl_mid"]) > 0 and _shape(r):
                 got = float(predict(c, design, r["L"], r["lam"]))
@@ -197,17 +189,23 @@ def held_out_errors(rows, design) -> dict:
     )
 
 
+def _left_out(rows, design, groups):
+    """Each of ``groups`` (lists of rows) with the fit to the other rows, where they fit."""
+    for out in groups:
+        rest = [r for r in rows if all(r is not o for o in out)]
+        try:
+            fitted = fit_pattern(rest, design)
+        except ValueError:
+            continue
+        yield out, fitted
+
+
 def _spread(rows, design, L, lam):
     """The jackknife spread (relative std) of the predicted H/L at (L, lam): the fit again with
     each size's points left out in turn."""
     sizes = sorted({float(r["L"]) for r in rows})
-    preds = []
-    for size in sizes:
-        rest = [r for r in rows if float(r["L"]) != size]
-        try:
-            preds.append(predict(fit_pattern(rest, design), design, L, lam))
-        except ValueError:
-            continue
+    groups = [[r for r in rows if float(r["L"]) == size] for size in sizes]
+    preds = [predict(c, design, L, lam) for _, c in _left_out(rows, design, groups)]
     if len(preds) < 2:
         return np.full(np.shape(L), np.inf)
     preds = np.array(preds)
@@ -347,7 +345,7 @@ def calibrate_pattern(
         stacks=list(PATTERN_STACKS),
         constants={**cross["constants"], **constants},
         fit=dict(points=len(rows), sizes=len({float(r["L"]) for r in rows})),
-        cross_validation=dict(errors),
+        cross_validation=errors,
         range=box,
         range_margin=0.02,
         provenance=dict(

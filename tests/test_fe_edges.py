@@ -3,7 +3,7 @@ patterns other than the cross."""
 
 import numpy as np
 import pytest
-from test_fe_overlap import T_K, T_S, TRI
+from test_fe_overlap import T_S, TRI, _fold
 
 from kiricalc import patterns
 from kiricalc.fe.driver import _edges_checked
@@ -88,16 +88,9 @@ def test_the_square_is_checked_along_its_edge_and_passes_flat(square):
 
 
 def _fold_beside_x(disc, shift, lift):
-    """The bare substrate beside the square's edge x = 10 mm, near its top face, carried by
-    (-shift, lift) in (x, z): growing from 0 at the edge to full 0.1 mm out, fading through
-    0.3 mm of depth."""
-    X = disc.nodes
-    ramp = np.clip((X[0] - 0.01) / 1e-4, 0.0, 1.0)
-    fade = np.clip(1.0 - np.abs(X[2] - (T_K + T_S)) / 3e-4, 0.0, 1.0)
-    u = np.zeros((disc.n_nodes, 3))
-    u[:, 0] = -shift * ramp * fade
-    u[:, 2] = lift * ramp * fade
-    return u.ravel()
+    """The bare substrate beside the square's edge x = 10 mm folded toward it
+    (test_fe_overlap's fold, along x)."""
+    return _fold(disc, shift, lift, axis=0, edge=0.01)
 
 
 def test_a_fold_through_the_squares_edge_is_caught(square):

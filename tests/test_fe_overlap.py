@@ -75,17 +75,18 @@ def test_a_full_cover_has_no_edge_to_check():
     assert check_edges(disc, np.zeros(disc.ndof), pattern, TRI) is None
 
 
-def _fold(disc, shift, lift):
-    """Move the bare substrate beside the arm, near its top, by (-shift, lift) in (y, z).
+def _fold(disc, shift, lift, axis=1, edge=HALF_W):
+    """Move the bare substrate beside a kirigami edge at coordinate ``edge`` along ``axis``
+    (by default the arm's side y = w/2), near its top, by (-shift, lift) in (that axis, z).
 
-    The move grows from 0 at the arm's edge to full 0.1 mm out and fades through 0.3 mm of
-    depth, so the surface beside the edge is carried toward the arm and up by it.
+    The move grows from 0 at the edge to full 0.1 mm out and fades through 0.3 mm of depth, so
+    the surface beside the edge is carried toward the kirigami and up by it.
     """
     X = disc.nodes
-    ramp = np.clip((X[1] - HALF_W) / 1e-4, 0.0, 1.0)
+    ramp = np.clip((X[axis] - edge) / 1e-4, 0.0, 1.0)
     fade = np.clip(1.0 - np.abs(X[2] - Z_TOP) / 3e-4, 0.0, 1.0)
     u = np.zeros((disc.n_nodes, 3))
-    u[:, 1] = -shift * ramp * fade
+    u[:, axis] = -shift * ramp * fade
     u[:, 2] = lift * ramp * fade
     return u.ravel()
 

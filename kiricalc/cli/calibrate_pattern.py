@@ -11,11 +11,8 @@ from .options import emit
 
 
 def run(
-    *,
-    pattern,
-    pattern_file,
-    pattern_param,
     design_options: dict,
+    *,
     L_min,
     L_max,
     lam_max: float,
@@ -31,6 +28,7 @@ def run(
     from .calibrated import ROUGH
     from .options import Energy, Model, Shape, Stack, build_design, pattern_of
 
+    pattern = design_options["pattern"]
     if pattern.value == "cross":
         raise Fail(
             "the cross's calibration ships with kiricalc; refit it from a campaign with "
@@ -40,7 +38,8 @@ def run(
         raise Fail(f"option --budget must be at least 4 FE points; got {budget}")
     if workers < 1:
         raise Fail(f"option --workers must be at least 1; got {workers}")
-    shape = pattern_of(pattern, pattern_file, pattern_param)
+    shape = pattern_of(pattern, design_options["pattern_file"], design_options["pattern_param"])
+    # the trilayer of the materials given, with the pattern's own n and L
     d = build_design(
         **design_options,
         lam=str(lam_max),
@@ -52,9 +51,6 @@ def run(
         stack=Stack.trilayer,
         energy=Energy.linear,
         model=Model.paper,
-        pattern=pattern,
-        pattern_file=pattern_file,
-        pattern_param=pattern_param,
     )
     lo = 0.75 * shape.L if L_min is None else parse_quantity(L_min, "length", "--L-min")
     hi = 1.5 * shape.L if L_max is None else parse_quantity(L_max, "length", "--L-max")

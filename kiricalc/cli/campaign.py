@@ -8,6 +8,7 @@ import typer
 
 from ..output import fmt, table
 from ._app import EXIT_FE_FAILED, Fail, command
+from .fe import Level, LevelOpt
 from .options import (
     C1kOpt,
     C1sOpt,
@@ -23,9 +24,23 @@ from .options import (
     ThinOpt,
     TkOpt,
     TsOpt,
+    design_options,
     emit,
     write_output,
 )
+
+WorkersOpt = Annotated[
+    int,
+    typer.Option("--workers", help="Worker processes of the local Dask cluster (one thread each)."),
+]
+SchedulerOpt = Annotated[
+    Optional[str],
+    typer.Option(
+        "--scheduler",
+        help="Use the Dask scheduler at tcp://HOST:PORT instead of a local "
+        "cluster (its workers must see the cache directory).",
+    ),
+]
 
 
 @command
@@ -34,20 +49,8 @@ def campaign(
         str, typer.Argument(help="Campaign TOML file: a [grid] of designs (docs/cli.md).")
     ],
     out: Annotated[str, typer.Option("--out", "-o", help="Write one CSV row per design here.")],
-    workers: Annotated[
-        int,
-        typer.Option(
-            "--workers", help="Worker processes of the local Dask cluster (one thread each)."
-        ),
-    ] = 2,
-    scheduler: Annotated[
-        Optional[str],
-        typer.Option(
-            "--scheduler",
-            help="Use the Dask scheduler at tcp://HOST:PORT instead of a local "
-            "cluster (its workers must see the cache directory).",
-        ),
-    ] = None,
+    workers: WorkersOpt = 2,
+    scheduler: SchedulerOpt = None,
     cache: Annotated[
         Optional[str],
         typer.Option(
@@ -203,14 +206,9 @@ def calibrate(
     budget: Annotated[
         int, typer.Option("--budget", help="At most this many FE points (paths' targets).")
     ] = 40,
-    level: Annotated[str, typer.Option("--level", help="The FE's mesh level.")] = "quick",
-    workers: Annotated[
-        int, typer.Option("--workers", help="Worker processes of the local Dask cluster.")
-    ] = 2,
-    scheduler: Annotated[
-        Optional[str],
-        typer.Option("--scheduler", help="Use the Dask scheduler at tcp://HOST:PORT instead."),
-    ] = None,
+    level: LevelOpt = Level.quick,
+    workers: WorkersOpt = 2,
+    scheduler: SchedulerOpt = None,
     json: JsonOpt = False,
 ):
     """Fit the calibrated height law to an FE campaign, or to a pattern of one's own.
@@ -227,14 +225,9 @@ def calibrate(
             raise Fail("--pattern fits from the FE: give no RESULTS file and no --out")
         from .calibrate_pattern import run
 
-        overrides = {k: v for k, v in dict(c1_s=c1_s, c2_s=c2_s, t_s=t_s, c1_k=c1_k, c2_k=c2_k,
-                                           t_k=t_k).items() if v is not None}  # fmt: skip
         return run(
-            pattern=pattern, pattern_file=pattern_file, pattern_param=pattern_param,
-            design_options=dict(substrate=substrate, kirigami=kirigami, materials=materials,
-                                thinning=thinning, **overrides),
-            L_min=L_min, L_max=L_max, lam_max=lam_max, budget=budget, level=level,
-            workers=workers, scheduler=scheduler, json=json,
+            design_options(locals()), L_min=L_min, L_max=L_max, lam_max=lam_max, budget=budget,
+            level=level.value, workers=workers, scheduler=scheduler, json=json,
         )  # fmt: skip
     if results is None:
         if out is not None:

@@ -63,13 +63,18 @@ class EdgeBand:
     def at(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The points at arc lengths ``s`` along the chain, the unit tangents there and the
         normals toward the bare substrate, each (m, 2); at a vertex the next segment's."""
-        s = np.atleast_1d(np.asarray(s, dtype=float))
-        d = np.diff(self.points, axis=0)
-        seg = np.hypot(*d.T)
-        start = np.r_[0.0, np.cumsum(seg)[:-1]]
-        k = np.clip(np.searchsorted(start, s, side="right") - 1, 0, len(seg) - 1)
-        t = d[k] / seg[k, None]
-        return self.points[k] + (s - start[k])[:, None] * t, t, self.normals[k]
+        return _along(self.points, self.normals, s)
+
+
+def _along(points, normals, s):
+    """:meth:`EdgeBand.at` of the chain ``points`` with segment ``normals``."""
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    d = np.diff(points, axis=0)
+    seg = np.hypot(*d.T)
+    start = np.r_[0.0, np.cumsum(seg)[:-1]]
+    k = np.clip(np.searchsorted(start, s, side="right") - 1, 0, len(seg) - 1)
+    t = d[k] / seg[k, None]
+    return points[k] + (s - start[k])[:, None] * t, t, normals[k]
 
 
 def cross_arm_sides(model: str) -> list[tuple[int, float]]:
@@ -247,11 +252,10 @@ def _band(pattern, chain, t_s):
     seg = np.hypot(*d.T)
     normals = np.c_[d[:, 1], -d[:, 0]] / seg[:, None]
     length = float(seg.sum())
-    draft = EdgeBand(pts, normals, (0.0, length), (0.0, length), 0.0, np.asarray, np.asarray, 2)
     A, B = _outline_segments(pattern)
     skip = 1e-7 * pattern.L
     s = np.linspace(0.0, length, max(200, int(np.ceil(length / (0.05 * t_s))) + 1))
-    p, _, n = draft.at(s)
+    p, _, n = _along(pts, normals, s)
     out = _ray_distances(p, n, A, B, skip)
     into = _ray_distances(p, -n, A, B, skip)
     out = np.minimum(out, 10.0 * t_s)  # no outline near: the band's own width bounds it

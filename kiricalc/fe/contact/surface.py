@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..overlap import stack_corners
+from ..overlap import stack_corners, substrate_thickness
 
 __all__ = ["ContactSurface", "graded"]
 
@@ -79,7 +79,7 @@ class ContactSurface:
         ``spacing``·t_s apart at the corner and ``ratio`` times further per sample away from it
         (the crease is finest at the corner). A row reaches the band's width out over the bare
         substrate, or less where the band has less room."""
-        t_s = next(s.thickness for s in layers if s.name == "substrate")
+        t_s = substrate_thickness(layers)
         eps = 1e-7 * max(float(np.abs(b.points).max()) for b in bands)
         grids, points, step = [], [], spacing * t_s
         # every outline has as many samples (the search works on strips of equal size): the
